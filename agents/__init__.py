@@ -1,0 +1,1 @@
+"""Residual reinforcement learning on top of the classical controllers (Stable-Baselines3)."""

@@ -1,0 +1,38 @@
+"""Median time of one call of the kinematics hot paths.
+
+Run: ``python benchmarks/kinematics_timing.py``.
+"""
+
+from __future__ import annotations
+
+import timeit
+
+import numpy as np
+
+from usm_gym import kinematics
+from usm_gym.robot import load_robot
+
+
+def median_microseconds(function, repeats: int = 200, number: int = 50) -> float:
+    """Median over ``repeats`` batches of ``number`` calls, per call, in microseconds."""
+    times = timeit.repeat(function, number=number, repeat=repeats)
+    return 1e6 * float(np.median(times)) / number
+
+
+def main() -> None:
+    robot = load_robot()
+    q = np.deg2rad([0, 5, 0, -5, 0, 5, 0, -5])
+    R_I0 = np.eye(3)
+    calls = {
+        "forward_kinematics": lambda: kinematics.forward_kinematics(robot, q),
+        "generalized_jacobian": lambda: kinematics.generalized_jacobian(robot, q, R_I0),
+        "restoring_forces": lambda: kinematics.restoring_forces(robot, q, R_I0),
+        "thrust_configuration_matrix": lambda: kinematics.thrust_configuration_matrix(robot, q),
+    }
+    print("| function | median time [us] |\n| --- | --- |")
+    for name, call in calls.items():
+        print(f"| `{name}` | {median_microseconds(call):.1f} |")
+
+
+if __name__ == "__main__":
+    main()

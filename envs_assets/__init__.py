@@ -1,0 +1,1 @@
+"""MuJoCo model files of usm-gym, found at run time through :mod:`importlib.resources`."""

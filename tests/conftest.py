@@ -1,0 +1,42 @@
+"""Shared fixtures. Rendering tests need a headless OpenGL backend: EGL unless told otherwise."""
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from usm_gym import mjcf  # noqa: E402
+from usm_gym.physics import USMPhysics  # noqa: E402
+from usm_gym.robot import load_robot  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def robot():
+    return load_robot()
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(12345)
+
+
+@pytest.fixture
+def vacuum():
+    """The robot alone in space: no gravity, no fluid, no buoyancy."""
+    model = mjcf.load_model(hydrodynamics=False)
+    model.opt.gravity[:] = 0.0
+    return USMPhysics(model)
+
+
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    quat = rng.normal(size=4)
+    rotation = np.zeros(9)
+    mujoco.mju_quat2Mat(rotation, quat / np.linalg.norm(quat))
+    return rotation.reshape(3, 3)
+
+
+def random_configuration(robot, rng: np.random.Generator) -> np.ndarray:
+    return rng.uniform(robot.joint_lower, robot.joint_upper)

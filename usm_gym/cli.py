@@ -1,0 +1,72 @@
+"""The ``usm-gym`` command. Each subcommand imports what it needs when it runs."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+TWITCH_DEG = (0.0, 5.0, 0.0, -5.0, 0.0, 5.0, 0.0, -5.0)
+"""The twitch configuration q0 of thesis eq. 4.3 [deg]."""
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``usm-gym`` console script."""
+    parser = argparse.ArgumentParser(
+        prog="usm-gym",
+        description="Underwater swimming manipulator benchmark (MuJoCo + Gymnasium).",
+    )
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    info = commands.add_parser(
+        "info",
+        help="load the robot model and print a summary",
+        description="Load the USM design model from the MJCF and print its mass, centres of mass "
+        "and buoyancy and the generalized Jacobian at the twitch configuration (eq. 4.3).",
+    )
+    info.add_argument(
+        "--no-restoring",
+        action="store_true",
+        help="the variant without restoring forces (every COM z = 0, thesis section 4.5)",
+    )
+    info.set_defaults(handler=_info)
+    args = parser.parse_args(argv)
+    return args.handler(args)
+
+
+def _info(args: argparse.Namespace) -> int:
+    from usm_gym import kinematics
+    from usm_gym.robot import load_robot
+
+    robot = load_robot(restoring=not args.no_restoring)
+    q = np.deg2rad(TWITCH_DEG)
+    R_I0 = np.eye(3)
+    vector = np.array2string
+    print(f"USM design model ({'with' if robot.restoring else 'without'} restoring forces)")
+    print(f"  links {robot.n_joints + 1}, joints {robot.n_joints}, thrusters {robot.n_thrusters}")
+    print(f"  total mass      {robot.total_mass:.3f} kg")
+    print(f"  length          {robot.length:.3f} m")
+    print(
+        f"  volume          {robot.volumes.sum() * 1e3:.1f} dm^3, "
+        f"rho = {robot.water_density} kg/m^3"
+    )
+    print(
+        f"  joint limits    +-{np.rad2deg(robot.joint_upper.max()):.0f} deg, "
+        f"max joint speed {robot.max_joint_speed} rad/s, max thrust {robot.max_thrust.max()} N"
+    )
+    print(f"\nAt the twitch configuration q0 = {TWITCH_DEG} deg, base upright (R_I0 = I):")
+    with np.printoptions(precision=4, suppress=True, sign=" "):
+        print(f"  COM in F_0 [m]            {vector(kinematics.center_of_mass(robot, q))}")
+        print(f"  COB in F_0 [m]            {vector(kinematics.center_of_buoyancy(robot, q))}")
+        print(f"  restoring vector g [N, Nm] {vector(kinematics.restoring_forces(robot, q, R_I0))}")
+        print(
+            "  generalized Jacobian J* (rows v_x v_y v_z w_x w_y w_z in F_I, columns joints 1-8):"
+        )
+        for row in kinematics.generalized_jacobian(robot, q, R_I0):
+            print(f"    {vector(row)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,251 @@
+"""Kinematics of the free-floating USM (thesis chapter 2 and sections 3.1, 3.2.1-3.2.2, 3.5).
+
+Pure numpy: the functions take a :class:`~usm_gym.robot.RobotModel` and joint positions ``q``
+(shape (n,), rad) and never touch MuJoCo. Twists and wrenches stack the linear part first:
+``(v, omega)`` and ``(f, m)``. Frames: F_0 is the base link's frame, F_i link i's, F_E the
+end-effector's and F_I the inertial frame (z down); ``R_I0`` is the base's orientation in F_I.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+from typing import NamedTuple
+
+import numpy as np
+
+from usm_gym.robot import RobotModel
+from usm_gym.spatial import cross, inverse_3x3, rotate, skew
+from usm_gym.validation import as_finite_array, as_rotation_matrix
+
+_IDENTITY = np.eye(3)
+
+
+class LinkFrames(NamedTuple):
+    """Poses of every link frame and of F_E in the base frame F_0 (eq. 2.1-2.3).
+
+    Attributes:
+        rotations: (n + 1, 3, 3) ^0R_i for i = 0..n (``rotations[0]`` is the identity).
+        positions: (n + 1, 3) ^0p_i [m], the origin of F_i, on joint i's axis.
+        ee_rotation: (3, 3) ^0R_E.
+        ee_position: (3,) ^0p_E [m].
+    """
+
+    rotations: np.ndarray
+    positions: np.ndarray
+    ee_rotation: np.ndarray
+    ee_position: np.ndarray
+
+
+def forward_kinematics(robot: RobotModel, q: np.ndarray) -> LinkFrames:
+    """Poses of all link frames and the end-effector in F_0 (eq. 2.2-2.3).
+
+    ^{i-1}T_i(q_i) rotates about joint i's axis and translates by the fixed offset ^{i-1}p_i; the
+    chain product gives ^0T_i and ^0T_E = ^0T_n ^nT_E.
+    """
+    return _forward_kinematics(robot, joint_positions(robot, q))
+
+
+def link_coms(robot: RobotModel, frames: LinkFrames) -> np.ndarray:
+    """Centre of mass of every link in F_0 [m], shape (n + 1, 3) (eq. 3.18)."""
+    return frames.positions + rotate(frames.rotations, robot.coms)
+
+
+def link_cobs(robot: RobotModel, frames: LinkFrames) -> np.ndarray:
+    """Centre of buoyancy of every link in F_0 [m], shape (n + 1, 3) (eq. 3.20)."""
+    return frames.positions + rotate(frames.rotations, robot.cobs)
+
+
+def joint_axes(robot: RobotModel, frames: LinkFrames) -> np.ndarray:
+    """Unit rotation axis k_i of every joint in F_0, shape (n, 3)."""
+    return rotate(frames.rotations[1:], robot.joint_axes)
+
+
+def spatial_jacobian(robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    """Spatial geometric Jacobian J_g^S in F_0, shape (6, n) (eq. 2.7-2.10).
+
+    Column i is the base joint twist X'_i = Ad(^0T_i) X_i^i = (p_i x k_i, k_i): the twist of the
+    point at F_0's origin produced by a unit rate of joint i.
+    """
+    frames = _forward_kinematics(robot, joint_positions(robot, q))
+    axes = joint_axes(robot, frames)
+    return np.vstack([cross(frames.positions[1:], axes).T, axes.T])
+
+
+def base_jacobian(robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    """Base geometric Jacobian J_g^0, shape (6, n) (eq. 2.5, 2.11).
+
+    Maps joint rates to ^0v_{0,E}: the end-effector's velocity relative to the base, expressed in
+    F_0. J_g^0 = [[I, -S(^0p_E)], [0, I]] J_g^S, whose columns are (k_i x (p_E - p_i), k_i); it is
+    also J_m of eq. 3.2 when expressed in F_I.
+    """
+    frames = _forward_kinematics(robot, joint_positions(robot, q))
+    return _base_jacobian(joint_axes(robot, frames), frames.positions[1:], frames.ee_position)
+
+
+def end_effector_jacobian(robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    """End-effector (body) geometric Jacobian J_g^E, shape (6, n) (eq. 2.6, 2.12).
+
+    Maps joint rates to ^Ev_{0,E}, the end-effector's velocity relative to the base expressed in
+    F_E: J_g^E = Ad(^ET_0) J_g^S = blockdiag(^ER_0, ^ER_0) J_g^0.
+    """
+    frames = _forward_kinematics(robot, joint_positions(robot, q))
+    jacobian = _base_jacobian(joint_axes(robot, frames), frames.positions[1:], frames.ee_position)
+    R_E0 = frames.ee_rotation.T
+    return np.vstack([R_E0 @ jacobian[:3], R_E0 @ jacobian[3:]])
+
+
+def generalized_jacobian(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> np.ndarray:
+    """Generalized Jacobian J*(q, ^IR_0), shape (6, n) (eq. 3.1-3.12).
+
+    Maps joint rates to the end-effector twist (^Iv_E, ^Iomega_E) in F_I of the free-floating robot
+    with zero linear and angular momentum: the base moves so that momentum stays zero.
+
+    J* = J^_m - J^_s I_s^-1 I_m (3.5), with I_s = I_w + m_tot S(r_g) S(r_0g) (3.6, read with the
+    product S(r_g) S(r_0g)), I_m = I_phi - S(r_g) J_Tw (3.7), J^_s and J^_m of 3.4. The sums of
+    3.8-3.12 are evaluated as subtree sums (joint j moves links j..n), which is the same algebra
+    in O(n). All vectors are taken about the base link's COM r_0 and expressed in F_0; the result
+    is rotated into F_I at the end, since J* depends on ^IR_0 only through that rotation.
+    """
+    R_I0 = as_rotation_matrix(R_I0, "R_I0")
+    frames = _forward_kinematics(robot, joint_positions(robot, q))
+    axes = joint_axes(robot, frames)
+    base_com = frames.positions[0] + robot.coms[0]
+    coms = link_coms(robot, frames) - base_com  # r_i = r_0i (origin at r_0)
+    joints = frames.positions[1:] - base_com  # p_j
+    ee = frames.ee_position - base_com  # p_0r
+    rotations = frames.rotations
+    inertias = rotations @ robot.inertias @ rotations.transpose(0, 2, 1)
+
+    # Per-link mass, first moment and inertia about r_0, summed over the subtree of each joint.
+    masses = robot.masses
+    com_skews = skew(coms)
+    about_origin = inertias - masses[:, None, None] * (com_skews @ com_skews)
+    per_link = np.concatenate(
+        [masses[:, None], masses[:, None] * coms, about_origin.reshape(-1, 9)], axis=1
+    )
+    subtree = np.cumsum(per_link[::-1], axis=0)[::-1]
+    subtree_mass, subtree_moment = subtree[:, 0], subtree[:, 1:4]
+    subtree_inertia = subtree[:, 4:].reshape(-1, 3, 3)
+
+    m_tot = subtree_mass[0]
+    r_g = subtree_moment[0] / m_tot  # r_0g = r_g about r_0
+    h = subtree_moment[1:]
+    J_Tw = cross(axes, h - subtree_mass[1:, None] * joints).T  # (3.10), (3.12)
+    # (3.9): I_phi e_j = A_j k_j + sum_i m_i r_i x (k_j x (r_i - p_j)), with h x (k x p) expanded
+    I_phi = (
+        rotate(subtree_inertia[1:], axes)
+        - axes * (h * joints).sum(axis=1, keepdims=True)
+        + joints * (h * axes).sum(axis=1, keepdims=True)
+    ).T
+    S_g = skew(r_g)
+    I_s = subtree_inertia[0] + m_tot * (S_g @ S_g)  # (3.6), (3.8)
+    I_m = I_phi - S_g @ J_Tw  # (3.7)
+
+    base_rate = -inverse_3x3(I_s) @ I_m  # omega_0 = -I_s^-1 I_m qdot
+    base_velocity = S_g @ base_rate - J_Tw / m_tot  # v_0 of the base COM
+    jacobian = np.empty((6, robot.n_joints))
+    # J* = J_m + J_s (v_0, omega_0) (3.2-3.5), with J_m's columns (k_j x (p_r - p_j), k_j)
+    jacobian[:3] = R_I0 @ (cross(axes, ee - joints).T + base_velocity - skew(ee) @ base_rate)
+    jacobian[3:] = R_I0 @ (axes.T + base_rate)
+    return jacobian
+
+
+def center_of_mass(robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    """Total centre of mass ^0p_cm(q) in F_0 [m], shape (3,) (eq. 3.17-3.18), base included."""
+    frames = _forward_kinematics(robot, joint_positions(robot, q))
+    return robot.masses @ link_coms(robot, frames) / robot.masses.sum()
+
+
+def center_of_buoyancy(robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    """Total centre of buoyancy ^0p_cb(q) in F_0 [m], shape (3,) (eq. 3.19-3.20), base included."""
+    frames = _forward_kinematics(robot, joint_positions(robot, q))
+    return robot.volumes @ link_cobs(robot, frames) / robot.volumes.sum()
+
+
+def restoring_forces(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> np.ndarray:
+    """Restoring force vector ^0g(^IR_0, q) in F_0, shape (6,) [N, N m] (eq. 3.13-3.16).
+
+    Gravity W = g m_tot acts at the total COM and buoyancy B = rho g V_tot at the total COB, both
+    along F_I's z (down). As in Fossen's convention, g is minus the hydrostatic wrench on the base
+    about F_0's origin. The thesis writes ^IR_0 f; the forces, given in F_I, are expressed in F_0
+    with ^0R_I = ^IR_0^T.
+    """
+    R_I0 = as_rotation_matrix(R_I0, "R_I0")
+    q = joint_positions(robot, q)
+    down = R_I0.T[:, 2]  # F_I's z axis in F_0
+    weight = robot.gravity * robot.total_mass * down
+    buoyancy = -robot.water_density * robot.gravity * robot.volumes.sum() * down
+    moment = cross(center_of_mass(robot, q), weight) + cross(center_of_buoyancy(robot, q), buoyancy)
+    return -np.concatenate([weight + buoyancy, moment])
+
+
+def thruster_poses(robot: RobotModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Thruster poses in F_0: rotations (n_t, 3, 3), positions (n_t, 3) [m] (eq. 3.55, 3.58)."""
+    frames = _forward_kinematics(robot, joint_positions(robot, q))
+    parent_rotations = frames.rotations[robot.thruster_links]
+    positions = frames.positions[robot.thruster_links] + rotate(
+        parent_rotations, robot.thruster_positions
+    )
+    return parent_rotations @ robot.thruster_rotations, positions
+
+
+def thrust_configuration_matrix(robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    """Thrust configuration matrix B(q) in F_0, shape (6, n_t) (eq. 3.55-3.58).
+
+    Column i, b_i = (^0R_ti e_x, ^0p_ti x ^0R_ti e_x), is the wrench on the base about F_0's
+    origin from a unit thrust of thruster i; tau = B(q) u (3.59).
+    """
+    rotations, positions = thruster_poses(robot, q)
+    directions = rotations[:, :, 0]
+    return np.vstack([directions.T, cross(positions, directions).T])
+
+
+def joint_positions(robot: RobotModel, q: np.ndarray) -> np.ndarray:
+    """Validate joint positions: a finite (n,) array [rad]."""
+    return as_finite_array(q, (robot.n_joints,), "q")
+
+
+def _forward_kinematics(robot: RobotModel, q: np.ndarray) -> LinkFrames:
+    n = robot.n_joints
+    template, generator, generator_squared, ee_transform = _chain_constants(robot)
+    transforms = template.copy()
+    chain = transforms[1:]  # ^{i-1}T_i, then ^0T_i in place
+    sin, cos = np.sin(q)[:, None, None], np.cos(q)[:, None, None]
+    # Rodrigues' formula about each joint axis, after the joint frame's fixed rotation
+    chain[:, :3, :3] += sin * generator + (1.0 - cos) * generator_squared
+    # ^0T_i = ^0T_1 ... ^{i-1}T_i as an inclusive prefix product (Hillis-Steele scan, log2 n steps)
+    step = 1
+    while step < n:
+        chain[step:] = chain[:-step] @ chain[step:]
+        step *= 2
+    ee = transforms[n] @ ee_transform
+    return LinkFrames(transforms[:, :3, :3], transforms[:, :3, 3], ee[:3, :3], ee[:3, 3])
+
+
+@cache
+def _chain_constants(robot: RobotModel) -> tuple[np.ndarray, ...]:
+    """What forward kinematics reuses, per robot.
+
+    Returns the (n + 1, 4, 4) transforms at q = 0 (F_0's identity, then ^{i-1}T_i(0)); the fixed
+    joint-frame rotations times S(k_i) and S(k_i)^2, (n, 3, 3) each; and ^nT_E, (4, 4).
+    """
+    template = np.zeros((robot.n_joints + 1, 4, 4))
+    template[:, 3, 3] = 1.0
+    template[0, :3, :3] = _IDENTITY
+    template[1:, :3, :3] = robot.joint_rotations
+    template[1:, :3, 3] = robot.joint_offsets
+    generator = skew(robot.joint_axes)
+    ee_transform = np.eye(4)
+    ee_transform[:3, :3] = robot.ee_rotation
+    ee_transform[:3, 3] = robot.ee_position
+    return (
+        template,
+        robot.joint_rotations @ generator,
+        robot.joint_rotations @ generator @ generator,
+        ee_transform,
+    )
+
+
+def _base_jacobian(axes: np.ndarray, joints: np.ndarray, point: np.ndarray) -> np.ndarray:
+    """Columns (k_i x (point - p_i), k_i): J_m of eq. 3.2 for the given point."""
+    return np.vstack([cross(axes, point - joints).T, axes.T])

@@ -1,0 +1,109 @@
+"""Small rotation and twist helpers (pure numpy). Quaternions are (w, x, y, z), as in MuJoCo."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _skew_basis() -> np.ndarray:
+    """(3, 9) matrix B with S(p).ravel() = p @ B, from the Levi-Civita symbol: S_ij = -e_ijk p_k."""
+    basis = np.zeros((3, 3, 3))
+    for i, j, k in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
+        basis[k, i, j] = -1.0
+        basis[k, j, i] = 1.0
+    return basis.reshape(3, 9)
+
+
+_SKEW_BASIS = _skew_basis()
+
+
+def skew(vector: np.ndarray) -> np.ndarray:
+    """Skew-symmetric matrix S(p) with S(p) r = p x r (thesis section 2.2.1).
+
+    Args:
+        vector: shape (..., 3).
+
+    Returns:
+        shape (..., 3, 3).
+    """
+    return (vector @ _SKEW_BASIS).reshape(vector.shape[:-1] + (3, 3))
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross product a x b of (..., 3) arrays (faster than ``np.cross`` on small ones)."""
+    return (skew(a) @ b[..., None])[..., 0]
+
+
+def rotate(rotations: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """Row-wise R_i v_i for rotations (..., 3, 3) and vectors (..., 3)."""
+    return (rotations @ vectors[..., None])[..., 0]
+
+
+def inverse_3x3(matrix: np.ndarray) -> np.ndarray:
+    """Inverse of a 3x3 matrix by its adjugate (several times faster than ``np.linalg.inv``).
+
+    Raises:
+        ValueError: if the matrix is singular.
+    """
+    (a, b, c), (d, e, f), (g, h, i) = matrix.tolist()
+    cofactors = (e * i - f * h, c * h - b * i, b * f - c * e)
+    determinant = a * cofactors[0] + d * cofactors[1] + g * cofactors[2]
+    if determinant == 0.0:
+        raise ValueError(f"matrix is singular: {matrix}")
+    adjugate = (
+        cofactors,
+        (f * g - d * i, a * i - c * g, c * d - a * f),
+        (d * h - e * g, b * g - a * h, a * e - b * d),
+    )
+    return np.array(adjugate) / determinant
+
+
+def axis_rotations(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rotation matrices about unit ``axes`` (n, 3) by ``angles`` (n,) [rad], Rodrigues' formula.
+
+    Returns:
+        shape (n, 3, 3).
+    """
+    k = skew(axes)
+    sin = np.sin(angles)[:, None, None]
+    cos = np.cos(angles)[:, None, None]
+    return np.eye(3) + sin * k + (1.0 - cos) * (k @ k)
+
+
+def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
+    """Rotation matrix of the unit quaternion (w, x, y, z), shape (3, 3)."""
+    w, x, y, z = quat / np.linalg.norm(quat)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def matrix_to_quat(rotation: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) with w >= 0 of a rotation matrix (Shepperd's method)."""
+    trace = np.trace(rotation)
+    candidates = np.array([trace, rotation[0, 0], rotation[1, 1], rotation[2, 2]])
+    i = int(np.argmax(candidates))
+    if i == 0:
+        s = 2.0 * np.sqrt(1.0 + trace)
+        quat = np.array(
+            [
+                0.25 * s,
+                (rotation[2, 1] - rotation[1, 2]) / s,
+                (rotation[0, 2] - rotation[2, 0]) / s,
+                (rotation[1, 0] - rotation[0, 1]) / s,
+            ]
+        )
+    else:
+        j, k = (i % 3) + 1, ((i + 1) % 3) + 1
+        a, b, c = i - 1, j - 1, k - 1
+        s = 2.0 * np.sqrt(1.0 + rotation[a, a] - rotation[b, b] - rotation[c, c])
+        quat = np.empty(4)
+        quat[0] = (rotation[c, b] - rotation[b, c]) / s
+        quat[i] = 0.25 * s
+        quat[j] = (rotation[b, a] + rotation[a, b]) / s
+        quat[k] = (rotation[c, a] + rotation[a, c]) / s
+    return quat if quat[0] >= 0.0 else -quat

@@ -1,0 +1,39 @@
+"""Input checks for the numpy modules: each failure is a ``ValueError`` saying what was expected."""
+
+from __future__ import annotations
+
+import numpy as np
+
+ROTATION_TOLERANCE = 1e-6
+_IDENTITY = np.eye(3)
+
+
+def as_finite_array(value: object, shape: tuple[int, ...], name: str) -> np.ndarray:
+    """Return ``value`` as a float64 array of ``shape``, or raise ``ValueError``.
+
+    Args:
+        value: anything ``np.asarray`` accepts.
+        shape: the required shape.
+        name: the argument's name, used in the error message.
+    """
+    array = np.asarray(value, dtype=np.float64)
+    if array.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name} must be finite, got {array}")
+    return array
+
+
+def as_rotation_matrix(value: object, name: str = "R") -> np.ndarray:
+    """Return ``value`` as a 3x3 rotation matrix (orthonormal, det +1), or raise ``ValueError``."""
+    rotation = as_finite_array(value, (3, 3), name)
+    error = np.abs(rotation @ rotation.T - _IDENTITY).max()
+    (a, b, c), (d, e, f), (g, h, i) = rotation.tolist()
+    determinant = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    if error > ROTATION_TOLERANCE or determinant < 0.0:
+        raise ValueError(
+            f"{name} must be a rotation matrix (R R^T = I within {ROTATION_TOLERANCE}, "
+            "det R = +1); "
+            f"got |R R^T - I|max = {error:.3g}, det = {determinant:.3g}"
+        )
+    return rotation
