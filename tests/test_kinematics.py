@@ -265,3 +265,17 @@ def test_straight_robot_cannot_roll_with_its_thrusters(robot):
 def test_bad_input_raises_value_error_that_says_what_was_expected(robot, q, R, match):
     with pytest.raises(ValueError, match=match):
         kinematics.generalized_jacobian(robot, q, R)
+
+
+def test_free_floating_base_jacobian_equals_momentum_oracle(robot, vacuum, rng):
+    for _ in range(20):
+        q, R_I0, _ = place_randomly(vacuum, robot, rng)
+        mass_matrix = np.zeros((vacuum.model.nv, vacuum.model.nv))
+        mujoco.mj_fullM(vacuum.model, vacuum.data, mass_matrix)
+        base, joints = vacuum.base_dofs, vacuum.joint_dofs
+        twist = -np.linalg.solve(mass_matrix[base, base], mass_matrix[base][:, joints])
+        # MuJoCo's free joint: origin velocity in the world, angular velocity in the body frame
+        oracle = np.vstack([frames.R_IW @ twist[:3], R_I0 @ twist[3:]])
+        np.testing.assert_allclose(
+            kinematics.free_floating_base_jacobian(robot, q, R_I0), oracle, atol=1e-10
+        )

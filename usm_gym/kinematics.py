@@ -100,19 +100,56 @@ def generalized_jacobian(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> 
     Maps joint rates to the end-effector twist (^Iv_E, ^Iomega_E) in F_I of the free-floating robot
     with zero linear and angular momentum: the base moves so that momentum stays zero.
 
-    J* = J^_m - J^_s I_s^-1 I_m (3.5), with I_s = I_w + m_tot S(r_g) S(r_0g) (3.6, read with the
-    product S(r_g) S(r_0g)), I_m = I_phi - S(r_g) J_Tw (3.7), J^_s and J^_m of 3.4. The sums of
-    3.8-3.12 are evaluated as subtree sums (joint j moves links j..n), which is the same algebra
-    in O(n). All vectors are taken about the base link's COM r_0 and expressed in F_0; the result
-    is rotated into F_I at the end, since J* depends on ^IR_0 only through that rotation.
+    J* = J^_m - J^_s I_s^-1 I_m (3.5): the fixed-base J_m (3.2) plus J_s (3.3) times the base motion
+    that zero momentum forces (see :func:`_zero_momentum_base_motion`). All vectors are taken about
+    the base link's COM r_0 and expressed in F_0; the result is rotated into F_I at the end, since
+    J* depends on ^IR_0 only through that rotation.
     """
     R_I0 = as_rotation_matrix(R_I0, "R_I0")
     frames = _forward_kinematics(robot, joint_positions(robot, q))
+    axes, joints, base_com, base_velocity, base_rate = _zero_momentum_base_motion(robot, frames)
+    ee = frames.ee_position - base_com  # p_0r
+    jacobian = np.empty((6, robot.n_joints))
+    # J* = J_m + J_s (v_0, omega_0), with J_m's columns (k_j x (p_r - p_j), k_j)
+    jacobian[:3] = R_I0 @ (cross(axes, ee - joints).T + base_velocity - skew(ee) @ base_rate)
+    jacobian[3:] = R_I0 @ (axes.T + base_rate)
+    return jacobian
+
+
+def free_floating_base_jacobian(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> np.ndarray:
+    """Base twist per joint rate at zero momentum, shape (6, n) (section 3.1.1).
+
+    Maps qdot to the velocity of F_0's origin and the base's angular velocity, both in F_I: the
+    reaction motion the GJM compensates for. omega_0 = -I_s^-1 I_m qdot, and the base COM moves at
+    v_0 = S(r_0g) omega_0 - J_Tw qdot / m_tot (from zero linear momentum).
+    """
+    R_I0 = as_rotation_matrix(R_I0, "R_I0")
+    frames = _forward_kinematics(robot, joint_positions(robot, q))
+    _, _, _, base_velocity, base_rate = _zero_momentum_base_motion(robot, frames)
+    jacobian = np.empty((6, robot.n_joints))
+    # the origin sits at -c_0 from the base COM: v_origin = v_0 + omega_0 x (-c_0)
+    jacobian[:3] = R_I0 @ (base_velocity + skew(robot.coms[0]) @ base_rate)
+    jacobian[3:] = R_I0 @ base_rate
+    return jacobian
+
+
+def _zero_momentum_base_motion(robot: RobotModel, frames: LinkFrames) -> tuple[np.ndarray, ...]:
+    """Base motion per joint rate that keeps linear and angular momentum zero (eq. 3.4-3.12).
+
+    With origin at the base COM r_0 and everything in F_0: omega_0 = -I_s^-1 I_m qdot, with
+    I_s = I_w + m_tot S(r_g) S(r_0g) (3.6, read with the product S(r_g) S(r_0g)) and
+    I_m = I_phi - S(r_g) J_Tw (3.7); the base COM velocity is v_0 = S(r_0g) omega_0 - J_Tw qdot /
+    m_tot. The sums of 3.8-3.12 are evaluated as subtree sums (joint j moves links j..n), the
+    same algebra in O(n).
+
+    Returns:
+        joint axes k_j (n, 3), joint positions p_j about r_0 (n, 3), r_0 (3,), v_0 per joint rate
+        (3, n) and omega_0 per joint rate (3, n).
+    """
     axes = joint_axes(robot, frames)
     base_com = frames.positions[0] + robot.coms[0]
     coms = link_coms(robot, frames) - base_com  # r_i = r_0i (origin at r_0)
     joints = frames.positions[1:] - base_com  # p_j
-    ee = frames.ee_position - base_com  # p_0r
     rotations = frames.rotations
     inertias = rotations @ robot.inertias @ rotations.transpose(0, 2, 1)
 
@@ -140,14 +177,9 @@ def generalized_jacobian(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> 
     S_g = skew(r_g)
     I_s = subtree_inertia[0] + m_tot * (S_g @ S_g)  # (3.6), (3.8)
     I_m = I_phi - S_g @ J_Tw  # (3.7)
-
-    base_rate = -inverse_3x3(I_s) @ I_m  # omega_0 = -I_s^-1 I_m qdot
-    base_velocity = S_g @ base_rate - J_Tw / m_tot  # v_0 of the base COM
-    jacobian = np.empty((6, robot.n_joints))
-    # J* = J_m + J_s (v_0, omega_0) (3.2-3.5), with J_m's columns (k_j x (p_r - p_j), k_j)
-    jacobian[:3] = R_I0 @ (cross(axes, ee - joints).T + base_velocity - skew(ee) @ base_rate)
-    jacobian[3:] = R_I0 @ (axes.T + base_rate)
-    return jacobian
+    base_rate = -inverse_3x3(I_s) @ I_m
+    base_velocity = S_g @ base_rate - J_Tw / m_tot
+    return axes, joints, base_com, base_velocity, base_rate
 
 
 def center_of_mass(robot: RobotModel, q: np.ndarray) -> np.ndarray:

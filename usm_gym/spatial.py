@@ -107,3 +107,34 @@ def matrix_to_quat(rotation: np.ndarray) -> np.ndarray:
         quat[j] = (rotation[b, a] + rotation[a, b]) / s
         quat[k] = (rotation[c, a] + rotation[a, c]) / s
     return quat if quat[0] >= 0.0 else -quat
+
+
+def rotation_from_vector(rotation_vector: np.ndarray) -> np.ndarray:
+    """Exponential map: the rotation of ``|r|`` rad about ``r / |r|``, shape (3, 3)."""
+    angle = float(np.linalg.norm(rotation_vector))
+    if angle < 1e-12:
+        return np.eye(3) + skew(rotation_vector)
+    return axis_rotations((rotation_vector / angle)[None], np.array([angle]))[0]
+
+
+def rotation_vector(rotation: np.ndarray) -> np.ndarray:
+    """Logarithmic map: the rotation vector (axis times angle [rad], angle <= pi) of a rotation."""
+    quat = matrix_to_quat(rotation)
+    sin_half = float(np.linalg.norm(quat[1:]))
+    if sin_half < 1e-12:
+        return 2.0 * quat[1:]
+    return quat[1:] * (2.0 * np.arctan2(sin_half, quat[0]) / sin_half)
+
+
+def quat_multiply(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product a b of quaternions (w, x, y, z)."""
+    w1, x1, y1, z1 = a
+    w2, x2, y2, z2 = b
+    return np.array(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ]
+    )

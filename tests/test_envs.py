@@ -1,0 +1,359 @@
+"""The Gymnasium environments: API conformance, physics, conventions, energy, reward, rendering."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import usm_gym  # noqa: F401  (registers the environments)
+from usm_gym import kinematics
+from usm_gym.envs import PoseTrackEnv, ReachEnv, TrackEnv
+from usm_gym.registration import ENVIRONMENTS
+from usm_gym.spatial import quat_to_matrix
+
+ENV_IDS = sorted(ENVIRONMENTS)
+
+
+def rotation_about_x(angle):
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_gymnasium_and_sb3_env_checkers_pass(env_id):
+    env = gym.make(env_id)
+    gym_check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(env.unwrapped, warn=True)
+    assert env.spec.max_episode_steps == round(env.unwrapped.episode_seconds / env.unwrapped.dt)
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_observation_structure_tiles_the_observation(env_id):
+    env = gym.make(env_id).unwrapped
+    observation, info = env.reset(seed=1)
+    parts = sorted(env.observation_structure.values(), key=lambda part: part.start)
+    assert parts[0].start == 0 and parts[-1].stop == observation.size
+    assert all(a.stop == b.start for a, b in zip(parts, parts[1:], strict=False))
+    structure = env.observation_structure
+    # at reset: level base at the origin of F_I, the reference starts at the end-effector
+    np.testing.assert_allclose(observation[structure["base_quat"]], [1, 0, 0, 0], atol=1e-7)
+    np.testing.assert_allclose(observation[structure["base_pos"]], 0.0, atol=1e-7)
+    np.testing.assert_allclose(observation[structure["ee_pos"]], [3.2948, 0, -0.1199], atol=1e-4)
+    if env_id != "usm_gym/Reach-v0":
+        np.testing.assert_allclose(
+            observation[structure["ref_pos"]], observation[structure["ee_pos"]], atol=1e-6
+        )
+    np.testing.assert_allclose(
+        info["position_error"],
+        info["reference_position"] - observation[structure["ee_pos"]],
+        atol=1e-6,
+    )
+
+
+def run(env, actions, seed):
+    observations = [env.reset(seed=seed)[0]]
+    for action in actions:
+        observations.append(env.step(action)[0])
+    return np.array(observations)
+
+
+def test_same_seed_and_actions_give_bit_identical_observations():
+    actions = np.random.default_rng(0).uniform(-1, 1, (30, 15))
+    kwargs = {"trajectory": "random", "sensor_noise": "realistic", "current": "random"}
+    first = run(TrackEnv(**kwargs), actions, seed=7)
+    second = run(TrackEnv(**kwargs), actions, seed=7)
+    assert np.array_equal(first, second)
+    other = run(TrackEnv(**kwargs), actions, seed=8)
+    assert not np.array_equal(first, other)
+
+
+def roll_angles(env, seconds):
+    env.reset(seed=0)
+    env.physics.set_configuration(np.zeros(8), rotation_about_x(np.deg2rad(20)))
+    env._servo_target = np.zeros(8)
+    rolls = []
+    for _ in range(round(seconds / env.dt)):
+        env.step(np.zeros(15))
+        R = env.physics.base_rotation()
+        rolls.append(np.arctan2(R[2, 1], R[2, 2]))
+    return np.array(rolls)
+
+
+def small_angle_roll_period(robot):
+    """2 pi sqrt(I / k): roll inertia about the total COM over the restoring stiffness."""
+    q = np.zeros(8)
+    link_frames = kinematics.forward_kinematics(robot, q)
+    offsets = kinematics.link_coms(robot, link_frames) - kinematics.center_of_mass(robot, q)
+    inertia = sum(
+        R @ inertia @ R.T + m * (r @ r * np.eye(3) - np.outer(r, r))
+        for R, inertia, m, r in zip(
+            link_frames.rotations, robot.inertias, robot.masses, offsets, strict=True
+        )
+    )[0, 0]
+    angle = 1e-4
+    stiffness = kinematics.restoring_forces(robot, q, rotation_about_x(angle))[3] / angle
+    return 2 * np.pi * np.sqrt(inertia / stiffness)
+
+
+def test_buoyancy_rights_a_rolled_robot_with_the_small_angle_period():
+    env = TrackEnv(hydrodynamics=False)
+    rolls = roll_angles(env, 3.0)
+    times = env.dt * np.arange(1, rolls.size + 1)
+    crossings = times[1:][np.diff(np.sign(rolls)) != 0]
+    period = 2 * np.mean(np.diff(crossings))
+    expected = small_angle_roll_period(env.robot)
+    assert len(crossings) >= 5
+    assert period == pytest.approx(expected, rel=0.03)
+    assert np.abs(rolls).max() == pytest.approx(np.deg2rad(20), rel=0.05)  # undamped
+
+
+def test_without_restoring_forces_a_rolled_robot_stays_put():
+    rolls = roll_angles(TrackEnv(hydrodynamics=False, hydrostatics=False), 2.0)
+    np.testing.assert_allclose(rolls, np.deg2rad(20), atol=1e-6)
+
+
+def test_stationary_robot_without_hydrostatics_does_not_drift():
+    env = TrackEnv(hydrostatics=False)
+    env.reset(seed=0)
+    start_base, start_ee = env.physics.base_position(), env.physics.ee_pose()[1]
+    for _ in range(round(10.0 / env.dt)):
+        env.step(np.zeros(15))
+    assert np.linalg.norm(env.physics.base_position() - start_base) < 1e-3
+    assert np.linalg.norm(env.physics.ee_pose()[1] - start_ee) < 1e-3
+
+
+def test_zero_thrust_and_still_joints_use_no_energy():
+    env = TrackEnv(hydrostatics=False)
+    env.reset(seed=0)
+    for _ in range(100):
+        _, _, _, _, info = env.step(np.zeros(15))
+    assert info["thruster_energy"] == 0.0
+    assert info["joint_energy"] < 1e-9
+
+
+def test_full_thrust_draws_rated_power():
+    env = TrackEnv(hydrostatics=False, hydrodynamics=False)
+    env.reset(seed=0)
+    action = np.zeros(15)
+    action[8 + 2] = 1.0  # thruster 3 at full forward thrust
+    for _ in range(50):
+        _, _, _, _, info = env.step(action)
+    assert info["thruster_energy"] == pytest.approx(350.0 * 1.0, rel=1e-9)  # 350 W for 1 s
+
+
+def test_joint_motion_costs_energy_within_the_motor_cap():
+    env = TrackEnv(hydrostatics=False)
+    env.reset(seed=0)
+    action = np.zeros(15)
+    action[:8] = 0.5
+    for _ in range(50):
+        _, _, _, _, info = env.step(action)
+    assert 0.0 < info["joint_energy"] <= 70.0 * 8 * 1.0
+
+
+def test_thrust_pushes_along_the_thruster_axis_in_f_i():
+    # thrusters 3 and 4 push along +x (forward), thrusters 1, 5, 7 along +z (down in F_I)
+    for thrusters, axis in (([2, 3], 0), ([0, 4, 6], 2)):
+        env = TrackEnv(hydrostatics=False, hydrodynamics=False)
+        env.reset(seed=0)
+        action = np.zeros(15)
+        action[8 + np.array(thrusters)] = 0.2
+        for _ in range(25):
+            env.step(action)
+        displacement = env.physics.base_position()
+        assert displacement[axis] > 0.01
+        assert np.abs(np.delete(displacement, axis)).max() < 0.2 * displacement[axis]
+
+
+def test_joint_velocity_commands_move_the_servo_setpoints():
+    env = TrackEnv(hydrostatics=False)
+    env.reset(seed=0)
+    start = env.physics.joint_positions()
+    action = np.zeros(15)
+    action[1] = 0.5  # joint 2 at 0.5 rad/s for 1 s
+    for _ in range(50):
+        env.step(action)
+    moved = env.physics.joint_positions() - start
+    assert moved[1] == pytest.approx(0.5 - 0.5 * 0.1, abs=0.01)  # minus the servo's 0.1 s lag
+    assert np.abs(np.delete(moved, 1)).max() < 1e-3
+
+
+def test_servo_setpoints_stop_at_the_joint_limits():
+    env = TrackEnv(hydrostatics=False)
+    env.reset(seed=0)
+    action = np.zeros(15)
+    action[0] = 1.0
+    for _ in range(100):  # 2 s at 1 rad/s: past the 60 deg limit
+        _, _, _, _, info = env.step(action)
+    assert env._servo_target[0] == pytest.approx(env.robot.joint_upper[0])
+    assert info["joint_limit_saturations"] > 0
+
+
+def test_out_of_range_actions_are_clipped():
+    actions = [np.full(15, 0.7), np.full(15, 1.0)]
+    clipped = run(TrackEnv(), [actions[1]] * 5, seed=0)
+    beyond = run(TrackEnv(), [np.full(15, 3.0)] * 5, seed=0)
+    assert np.array_equal(clipped, beyond)
+
+
+@pytest.mark.parametrize(
+    ("action", "match"), [(np.zeros(14), "shape"), (np.full(15, np.nan), "finite")]
+)
+def test_bad_actions_raise_value_error(action, match):
+    env = TrackEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=match):
+        env.step(action)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"control_dt": 0.003}, "multiple of the physics timestep"),
+        ({"sensor_noise": "perfect"}, "valid: \\['ideal', 'realistic'\\]"),
+        ({"sensor_noise": {"sonar": 0.1}}, "unknown sensor_noise group"),
+        ({"current": "storm"}, "current must be"),
+        ({"current": [0.1, 0, 0], "hydrodynamics": False}, "needs hydrodynamics"),
+        ({"trajectory": "figure8"}, "valid names"),
+        ({"trajectory": 3.0}, "trajectory must be"),
+        ({"energy_weight": -1.0}, "energy_weight must be >= 0"),
+        ({"episode_seconds": -1.0}, "episode_seconds must be positive"),
+    ],
+)
+def test_bad_kwargs_raise_value_error(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        TrackEnv(**kwargs)
+
+
+def test_control_dt_sets_the_substeps():
+    env = TrackEnv(control_dt=0.01)
+    assert env.frame_skip == 5 and env.dt == pytest.approx(0.01)
+
+
+@pytest.mark.parametrize("env_class", [TrackEnv, ReachEnv, PoseTrackEnv])
+def test_reward_terms_sum_to_the_reward(env_class):
+    env = env_class()
+    env.reset(seed=3)
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        _, reward, _, _, info = env.step(rng.uniform(-1, 1, 15))
+        assert reward == pytest.approx(sum(info["reward_terms"].values()), abs=1e-12)
+        assert info["reward_terms"]["energy"] < 0.0 and info["reward_terms"]["tracking"] <= 0.0
+
+
+def test_tracking_reward_is_the_weighted_position_error():
+    env = TrackEnv(tracking_weight=2.0)
+    env.reset(seed=0)
+    for _ in range(150):
+        _, _, _, _, info = env.step(np.zeros(15))
+    error = np.linalg.norm(info["position_error"])
+    assert error > 0.01
+    assert info["reward_terms"]["tracking"] == pytest.approx(-2.0 * error)
+
+
+def test_diverging_simulation_terminates_without_nan():
+    env = TrackEnv()
+    observation, _ = env.reset(seed=0)
+    env.data.qvel[:] = 1e6
+    observation, reward, terminated, truncated, info = env.step(np.zeros(15))
+    assert terminated and info["diverged"] and not truncated
+    assert np.isfinite(observation).all() and np.isfinite(reward)
+    assert info["reward_terms"]["divergence"] == -env.divergence_penalty
+
+
+def test_thesis_reference_in_observation_and_info():
+    env = TrackEnv()
+    observation, _ = env.reset(seed=0)
+    structure = env.observation_structure
+    start = observation[structure["ee_pos"]].astype(np.float64)
+    for _ in range(round(7.5 / env.dt)):
+        observation, _, _, _, info = env.step(np.zeros(15))
+    np.testing.assert_allclose(info["reference_position"] - start, -0.566 / 3, atol=1e-5)
+    assert observation[structure["phase"]][0] == 1.0
+    np.testing.assert_allclose(observation[structure["ref_vel"]], 0.0)
+
+
+def test_pose_track_reference_orientation_is_a_unit_quaternion_and_starts_at_the_ee():
+    env = PoseTrackEnv()
+    observation, info = env.reset(seed=5)
+    structure = env.observation_structure
+    np.testing.assert_allclose(
+        quat_to_matrix(observation[structure["ref_quat"]].astype(np.float64)),
+        quat_to_matrix(observation[structure["ee_quat"]].astype(np.float64)),
+        atol=1e-6,
+    )
+    np.testing.assert_allclose(info["orientation_error"], 0.0, atol=1e-9)
+
+
+def test_reach_target_is_fixed_and_off_the_start():
+    env = ReachEnv()
+    _, info = env.reset(seed=2)
+    target = info["reference_position"]
+    _, _, _, _, info = env.step(np.zeros(15))
+    np.testing.assert_array_equal(info["reference_position"], target)
+    np.testing.assert_array_equal(info["reference_velocity"], 0.0)
+    assert np.linalg.norm(info["position_error"]) > 0.02
+
+
+def test_user_trajectories_as_callable_and_arrays():
+    def circle(t):
+        return 0.05 * np.array([np.cos(t) - 1, np.sin(t), 0]), 0.05 * np.array(
+            [-np.sin(t), np.cos(t), 0]
+        )
+
+    env = TrackEnv(trajectory=circle)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(15))
+    np.testing.assert_allclose(info["reference_velocity"], circle(env.dt)[1])
+    times = np.array([0.0, 1.0, 2.0])
+    positions = np.array([[0, 0, 0], [0.1, 0, 0], [0.1, 0.1, 0]])
+    env = TrackEnv(trajectory=(times, positions))
+    _, info = env.reset(seed=0)
+    for _ in range(50):
+        _, _, _, _, info = env.step(np.zeros(15))
+    np.testing.assert_allclose(info["reference_position"] - env._start_position, [0.1, 0, 0])
+
+
+def test_rgb_array_frame_shows_the_robot():
+    env = TrackEnv(render_mode="rgb_array", width=320, height=240)
+    env.reset(seed=0)
+    frame = env.render()
+    env.close()
+    assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
+    assert len(np.unique(frame.reshape(-1, 3), axis=0)) > 50
+    yellow = (frame[..., 0] > 180) & (frame[..., 1] > 140) & (frame[..., 2] < 90)
+    assert yellow.sum() > 200  # the hull modules are yellow
+
+
+def test_record_video_wrapper_writes_a_file(tmp_path):
+    env = gym.make("usm_gym/Track-v0", render_mode="rgb_array", width=160, height=120)
+    env = gym.wrappers.RecordVideo(env, str(tmp_path), episode_trigger=lambda episode: True)
+    env.reset(seed=0)
+    for _ in range(10):
+        env.step(env.action_space.sample())
+    env.close()
+    assert list(tmp_path.glob("*.mp4"))
+
+
+@pytest.mark.parametrize("mode", ["sync", "async"])
+def test_vector_envs_step(mode):
+    envs = gym.make_vec("usm_gym/Track-v0", num_envs=2, vectorization_mode=mode)
+    observations, _ = envs.reset(seed=0)
+    observations, rewards, terminated, truncated, _ = envs.step(envs.action_space.sample())
+    envs.close()
+    assert observations.shape == (2, 49) and rewards.shape == (2,)
+    assert not terminated.any()
+
+
+def test_sb3_subproc_vec_env_steps():
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    # "module:id" makes each fresh worker process import usm_gym (and so register its envs)
+    envs = make_vec_env("usm_gym:usm_gym/Reach-v0", n_envs=2, vec_env_cls=SubprocVecEnv, seed=0)
+    envs.reset()
+    observations, rewards, dones, _ = envs.step(np.zeros((2, 15)))
+    envs.close()
+    assert observations.shape == (2, 49) and np.isfinite(rewards).all()

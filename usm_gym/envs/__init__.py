@@ -1,0 +1,6 @@
+"""Gymnasium environments of the USM (registered as ``usm_gym/*`` on ``import usm_gym``)."""
+
+from usm_gym.envs.tasks import PoseTrackEnv, ReachEnv, TrackEnv
+from usm_gym.envs.usm_env import USMEnv
+
+__all__ = ["PoseTrackEnv", "ReachEnv", "TrackEnv", "USMEnv"]

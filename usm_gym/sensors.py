@@ -1,0 +1,58 @@
+"""Sensor-noise settings of the environments' observations (pure numpy).
+
+Noise is zero-mean Gaussian, drawn from the environment's RNG, with one standard deviation per
+observation group. The "realistic" preset uses figures typical of the sensors a USM carries:
+joint encoders, an IMU (orientation, gyroscope), a DVL (base velocity) and an acoustic or
+camera position fix; they are this project's assumptions, not thesis values.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+NOISY_GROUPS = (
+    "joint_pos",  # rad
+    "joint_vel",  # rad/s
+    "base_pos",  # m
+    "base_quat",  # rad (small rotation about a random axis)
+    "base_lin_vel",  # m/s
+    "base_ang_vel",  # rad/s
+    "ee_pos",  # m
+    "ee_quat",  # rad
+    "ee_twist",  # m/s and rad/s
+)
+
+PRESETS: dict[str, dict[str, float]] = {
+    "ideal": {},
+    "realistic": {
+        "joint_pos": 1e-3,
+        "joint_vel": 1e-2,
+        "base_pos": 0.02,
+        "base_quat": 0.005,
+        "base_lin_vel": 0.01,
+        "base_ang_vel": 0.002,
+        "ee_pos": 0.02,
+        "ee_quat": 0.005,
+        "ee_twist": 0.01,
+    },
+}
+
+
+def resolve_sensor_noise(setting: str | Mapping[str, float]) -> dict[str, float]:
+    """Standard deviations per observation group from a preset name or an explicit mapping.
+
+    Raises:
+        ValueError: for an unknown preset or group name, or a negative standard deviation.
+    """
+    if isinstance(setting, str):
+        if setting not in PRESETS:
+            raise ValueError(f"unknown sensor_noise preset {setting!r}; valid: {sorted(PRESETS)}")
+        return dict(PRESETS[setting])
+    noise = {}
+    for name, std in dict(setting).items():
+        if name not in NOISY_GROUPS:
+            raise ValueError(f"unknown sensor_noise group {name!r}; valid: {list(NOISY_GROUPS)}")
+        if not std >= 0.0:
+            raise ValueError(f"sensor_noise[{name!r}] must be >= 0, got {std}")
+        noise[name] = float(std)
+    return noise
