@@ -357,3 +357,31 @@ def test_sb3_subproc_vec_env_steps():
     observations, rewards, dones, _ = envs.step(np.zeros((2, 15)))
     envs.close()
     assert observations.shape == (2, 49) and np.isfinite(rewards).all()
+
+
+@pytest.mark.parametrize("env_class", [TrackEnv, PoseTrackEnv])
+def test_observation_equals_the_simulation_state_in_f_i(env_class):
+    env = env_class(current=[0.05, 0.02, 0.0])
+    env.reset(seed=4)
+    rng = np.random.default_rng(4)
+    for _ in range(25):
+        observation, _, _, _, _ = env.step(rng.uniform(-1, 1, 15))
+    physics, structure = env.physics, env.observation_structure
+
+    def group(name):
+        return observation[structure[name]].astype(np.float64)
+
+    R_IE, p_IE = physics.ee_pose()
+    linear, angular = physics.base_velocity_body()
+    np.testing.assert_allclose(group("joint_pos"), physics.joint_positions(), atol=1e-6)
+    np.testing.assert_allclose(group("joint_vel"), physics.joint_velocities(), atol=1e-5)
+    np.testing.assert_allclose(group("base_pos"), physics.base_position(), atol=1e-6)
+    np.testing.assert_allclose(
+        quat_to_matrix(group("base_quat")), physics.base_rotation(), atol=1e-6
+    )
+    np.testing.assert_allclose(group("base_lin_vel"), linear, atol=1e-5)
+    np.testing.assert_allclose(group("base_ang_vel"), angular, atol=1e-5)
+    np.testing.assert_allclose(group("ee_pos"), p_IE, atol=1e-6)
+    np.testing.assert_allclose(quat_to_matrix(group("ee_quat")), R_IE, atol=1e-6)
+    np.testing.assert_allclose(group("ee_twist"), physics.ee_twist(), atol=1e-5)
+    assert group("base_quat")[0] >= 0.0 and group("ee_quat")[0] >= 0.0

@@ -32,7 +32,7 @@ class EnergyModel:
     def thruster_power(self, thrusts: np.ndarray, max_thrust: np.ndarray) -> np.ndarray:
         """Electrical power [W] of each thruster for thrusts [N] (n_t,) with limits [N] (n_t,)."""
         load = np.minimum(np.abs(thrusts) / max_thrust, 1.0)
-        return self.thruster_max_power * load**self.thrust_exponent
+        return self.thruster_max_power * np.power(load, self.thrust_exponent)
 
     def joint_power(self, torques: np.ndarray, velocities: np.ndarray) -> np.ndarray:
         """Electrical power [W] of each joint motor delivering ``torques`` [N m] at ``velocities``

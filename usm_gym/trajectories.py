@@ -327,7 +327,7 @@ def random_reachable_trajectory(
     duration: float = 6.0,
     segments: int = 2,
     max_joint_change: float = 0.25,
-    dt: float = 0.02,
+    dt: float = 0.05,
 ) -> SampledTrajectory:
     """A smooth end-effector trajectory that the free-floating robot can follow exactly:
     :func:`free_floating_trajectory` of a :func:`random_joint_path` from ``q0``, on a ``dt``

@@ -61,6 +61,7 @@
       <inertial pos="0.303 0 0" mass="14.3" fullinertia="0.0579 0.3737 0.3737 0 0 0"/>
       <geom name="link0" class="module" fromto="0 0 0 0.620 0 0"/>
       <site name="cob0" pos="0.303 0 0"/>
+      <site name="imu" pos="0 0 0"/>
       <body name="link1" pos="0.620 0 0">
         <joint name="joint1" class="yaw"/>
         <inertial pos="0.052 0 0" mass="6.0"
@@ -160,6 +161,36 @@
     <motor name="thruster6" class="thruster" site="thruster6"/>
     <motor name="thruster7" class="thruster" site="thruster7"/>
   </actuator>
+
+  <sensor>
+    <!-- joint encoders -->
+    <jointpos name="joint1_pos" joint="joint1"/>
+    <jointpos name="joint2_pos" joint="joint2"/>
+    <jointpos name="joint3_pos" joint="joint3"/>
+    <jointpos name="joint4_pos" joint="joint4"/>
+    <jointpos name="joint5_pos" joint="joint5"/>
+    <jointpos name="joint6_pos" joint="joint6"/>
+    <jointpos name="joint7_pos" joint="joint7"/>
+    <jointpos name="joint8_pos" joint="joint8"/>
+    <jointvel name="joint1_vel" joint="joint1"/>
+    <jointvel name="joint2_vel" joint="joint2"/>
+    <jointvel name="joint3_vel" joint="joint3"/>
+    <jointvel name="joint4_vel" joint="joint4"/>
+    <jointvel name="joint5_vel" joint="joint5"/>
+    <jointvel name="joint6_vel" joint="joint6"/>
+    <jointvel name="joint7_vel" joint="joint7"/>
+    <jointvel name="joint8_vel" joint="joint8"/>
+    <!-- base navigation: position fix, IMU orientation, DVL velocity and gyroscope (base frame) -->
+    <framepos name="base_pos" objtype="site" objname="imu"/>
+    <framequat name="base_quat" objtype="site" objname="imu"/>
+    <velocimeter name="base_lin_vel" site="imu"/>
+    <gyro name="base_ang_vel" site="imu"/>
+    <!-- end-effector pose and twist in the world frame -->
+    <framepos name="ee_pos" objtype="site" objname="ee"/>
+    <framequat name="ee_quat" objtype="site" objname="ee"/>
+    <framelinvel name="ee_lin_vel" objtype="site" objname="ee"/>
+    <frameangvel name="ee_ang_vel" objtype="site" objname="ee"/>
+  </sensor>
 
   <keyframe>
     <!-- home: every joint at zero (a kinematic singularity: straight robot) -->

@@ -3,6 +3,7 @@ energy and reward; the tasks in :mod:`usm_gym.envs.tasks` supply the reference t
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping, Sequence
 
 import mujoco
@@ -16,7 +17,11 @@ from usm_gym.envs.observations import BASE_GROUPS, PHASE_GROUP, POSE_GROUPS, lay
 from usm_gym.physics import USMPhysics
 from usm_gym.robot import load_robot
 from usm_gym.sensors import resolve_sensor_noise
-from usm_gym.spatial import matrix_to_quat, quat_multiply, rotation_from_vector, rotation_vector
+from usm_gym.spatial import (
+    matrix_to_quat,
+    quat_multiply,
+    rotation_from_vector,
+)
 
 TWITCH = np.deg2rad([0.0, 5.0, 0.0, -5.0, 0.0, 5.0, 0.0, -5.0])
 """The twitch configuration q0 of thesis eq. 4.3 [rad]: the start of every episode."""
@@ -177,9 +182,17 @@ class USMEnv(MujocoEnv):
             camera_name=camera_name,
         )
         self.physics = USMPhysics(self.model, self.data)
+        self.control_dt = self.dt  # a plain float: MujocoEnv.dt is a property
+        self._max_joint_step = self.robot.max_joint_speed * self.control_dt
         self._servo_ids = np.array([self.model.actuator(n).id for n in mjcf.SERVO_NAMES])
         self._joint_damping = self.model.dof_damping[self.physics.joint_dofs].copy()
+        self._joint_vel_sensors = _sensor_addresses(self.model, mjcf.JOINT_VEL_SENSORS)
         self._marker = self.model.body("reference").mocapid[0]
+        self._sensor_index, self._sensor_sign = _measurement_map(self.model)
+        self._measured = len(self._sensor_index)
+        structure = self.observation_structure
+        self._quat_starts = [structure[name].start for name in ("base_quat", "ee_quat")]
+        self._ee_pos, self._ref_pos = structure["ee_pos"], structure["ref_pos"]
         self._reset_state()
 
     # --- MujocoEnv hooks -------------------------------------------------------------------
@@ -205,23 +218,21 @@ class USMEnv(MujocoEnv):
         self._start_rotation, self._start_position = self.physics.ee_pose()
         self.trajectory = self._make_trajectory()
         times = np.arange(self._horizon_steps + 1) * self.dt
-        self._reference_table = self.trajectory.sample(times)
+        self._reference_table = np.array([self._reference_row(t) for t in times])
         self._observation = self._observe(0)
         return self._observation.copy()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         action = self._check_action(action)
         robot = self.robot
-        target = self._servo_target + action[: mjcf.N_JOINTS] * robot.max_joint_speed * self.dt
-        clipped = np.clip(target, robot.joint_lower, robot.joint_upper)
+        target = self._servo_target + action[: mjcf.N_JOINTS] * self._max_joint_step
+        clipped = np.minimum(np.maximum(target, robot.joint_lower), robot.joint_upper)
         self._saturations += int(np.count_nonzero(clipped != target))
         self._servo_target = clipped
         thrusts = action[mjcf.N_JOINTS :] * robot.max_thrust
         self.physics.set_servo_targets(clipped)
         self.physics.set_thrusts(thrusts)
-        mujoco.mj_step(self.model, self.data, nstep=self.frame_skip)
-        mujoco.mj_kinematics(self.model, self.data)
-        mujoco.mj_comPos(self.model, self.data)
+        self._simulate()
         self._step_index += 1
 
         diverged = self._diverged()
@@ -239,6 +250,28 @@ class USMEnv(MujocoEnv):
     def _get_reset_info(self) -> dict:
         return self._info({}, False)
 
+    def render(self):
+        """Render with the reference marker at the current reference pose."""
+        reference = self._reference(self._step_index)
+        self.data.mocap_pos[self._marker] = frames.inertial_vector_to_world(reference[:3])
+        R_d = self._reference_rotation(self.trajectory(self._step_index * self.dt).rotation)
+        self.data.mocap_quat[self._marker] = matrix_to_quat(frames.inertial_rotation_to_world(R_d))
+        return super().render()
+
+    def _simulate(self) -> None:
+        """Advance ``frame_skip`` physics steps and leave sensors and kinematics current.
+
+        ``mj_step2`` finishes the step that the previous ``mj_step1`` began (with the new
+        controls), ``mj_step`` runs the middle ones and a last ``mj_step1`` computes positions,
+        velocities and sensors of the final state: ``frame_skip`` steps of physics in all,
+        equivalent to ``mj_step`` under the Euler integrator.
+        """
+        model, data = self.model, self.data
+        mujoco.mj_step2(model, data)
+        if self.frame_skip > 1:
+            mujoco.mj_step(model, data, nstep=self.frame_skip - 1)
+        mujoco.mj_step1(model, data)
+
     # --- pieces of a step ------------------------------------------------------------------
     @property
     def _horizon_steps(self) -> int:
@@ -251,7 +284,8 @@ class USMEnv(MujocoEnv):
         self._thruster_energy = 0.0
         self._joint_energy = 0.0
         self._saturations = 0
-        self._bad_acceleration_warnings = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        self._bad_acceleration = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
+        self._bad_acceleration_warnings = self._bad_acceleration.number
 
     def _check_action(self, action: np.ndarray) -> np.ndarray:
         action = np.asarray(action, dtype=np.float64)
@@ -259,9 +293,9 @@ class USMEnv(MujocoEnv):
             raise ValueError(
                 f"action must have shape {self.action_space.shape}, got {action.shape}"
             )
-        if not np.isfinite(action).all():
+        if not math.isfinite(action.sum()):  # NaN or inf anywhere makes the sum non-finite
             raise ValueError(f"action must be finite, got {action}")
-        return np.clip(action, -1.0, 1.0)
+        return np.minimum(np.maximum(action, -1.0), 1.0)
 
     def _set_current(self) -> None:
         current = self._current_setting
@@ -275,71 +309,71 @@ class USMEnv(MujocoEnv):
     def _make_trajectory(self) -> trajectories.Trajectory:
         return make_trajectory(self._trajectory_setting, self)
 
-    def _reference(self, step: int) -> np.ndarray:
-        if step < len(self._reference_table):
-            return self._reference_table[step]
-        return self.trajectory(step * self.dt).stacked()
-
     def _diverged(self) -> bool:
         data = self.data
-        warnings = data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number
+        warnings = self._bad_acceleration.number
         bad = warnings != self._bad_acceleration_warnings
         self._bad_acceleration_warnings = warnings
-        return bool(
-            bad
-            or not np.isfinite(data.qpos).all()
-            or not np.isfinite(data.qvel).all()
-            or np.abs(data.qvel).max() > DIVERGED_SPEED
-        )
+        # NaN fails every comparison, so "not <=" also catches a non-finite state
+        return bool(bad or not np.abs(data.qvel).max() <= DIVERGED_SPEED)
 
     def _account_energy(self, thrusts: np.ndarray) -> float:
         """Add this step's thruster and joint energy [J]; return their sum."""
-        joint_velocity = self.physics.joint_velocities()
+        joint_velocity = self.data.sensordata[self._joint_vel_sensors]
         # the torque reaching the links: servo force plus the servo's own damping
         torque = self.data.actuator_force[self._servo_ids] - self._joint_damping * joint_velocity
-        thruster = self.energy_model.thruster_power(thrusts, self.robot.max_thrust).sum() * self.dt
-        joint = self.energy_model.joint_power(torque, joint_velocity).sum() * self.dt
+        power = self.energy_model.thruster_power(thrusts, self.robot.max_thrust)
+        thruster = power.sum() * self.control_dt
+        joint = self.energy_model.joint_power(torque, joint_velocity).sum() * self.control_dt
         self._thruster_energy += thruster
         self._joint_energy += joint
         return thruster + joint
 
-    def _observe(self, step: int) -> np.ndarray:
-        physics = self.physics
-        reference = self._reference(step)
-        R_IE, p_IE = physics.ee_pose()
-        base_linear, base_angular = physics.base_velocity_body()
-        values = {
-            "joint_pos": physics.joint_positions(),
-            "joint_vel": physics.joint_velocities(),
-            "base_pos": physics.base_position(),
-            "base_quat": physics.base_quaternion(),
-            "base_lin_vel": base_linear,
-            "base_ang_vel": base_angular,
-            "ee_pos": p_IE,
-            "ee_quat": matrix_to_quat(R_IE),
-            "ee_twist": physics.ee_twist(),
-            "ref_pos": self._start_position + reference[0:3],
-            "ref_vel": reference[3:6],
-            "phase": self.trajectory.phase(step * self.dt),
-        }
+    def _reference_row(self, t: float) -> np.ndarray:
+        """The reference part of the observation at time ``t``: absolute pose, rates, phase."""
+        point = self.trajectory(t)
+        row = [self._start_position + point.position, point.velocity]
         if self.task_dof == 6:
-            values["ref_quat"] = matrix_to_quat(self._reference_rotation(reference))
-            values["ref_ang_vel"] = reference[9:12]
-        self._true = values
-        self.data.mocap_pos[self._marker] = frames.inertial_vector_to_world(values["ref_pos"])
-        self.data.mocap_quat[self._marker] = matrix_to_quat(
-            frames.inertial_rotation_to_world(self._reference_rotation(reference))
-        )
-        self._position_error = values["ref_pos"] - p_IE
-        self._orientation_error = rotation_vector(self._reference_rotation(reference) @ R_IE.T)
-        observation = np.empty(self.observation_space.shape, dtype=np.float64)
-        for name, part in self.observation_structure.items():
-            observation[part] = values[name]
-        self._add_noise(observation)
+            R_d = self._reference_rotation(point.rotation)
+            row += [matrix_to_quat(R_d), point.angular_velocity]
+        return np.concatenate([*row, [self.trajectory.phase(t)]])
+
+    def _reference(self, step: int) -> np.ndarray:
+        if step < len(self._reference_table):
+            return self._reference_table[step]
+        return self._reference_row(step * self.dt)
+
+    def _observe(self, step: int) -> np.ndarray:
+        """The observation after a step; keeps the noise-free values for ``info``."""
+        true = np.empty(self.observation_space.shape)
+        measured = self._measured
+        true[:measured] = self._sensor_sign * self.data.sensordata[self._sensor_index]
+        for start in self._quat_starts:  # one sign convention for quaternions: w >= 0
+            if true[start] < 0.0:
+                true[start : start + 4] *= -1.0
+        true[measured:] = self._reference(step)
+        self._true = true
+        self._position_error = true[self._ref_pos] - true[self._ee_pos]
+        if self.task_dof == 6:
+            self._orientation_error = self._orientation_error_of(true)
+        observation = true
+        if self.sensor_noise:
+            observation = true.copy()
+            self._add_noise(observation)
         return observation.astype(np.float32)
 
-    def _reference_rotation(self, reference: np.ndarray) -> np.ndarray:
-        return rotation_from_vector(reference[6:9]) @ self._start_rotation
+    def _orientation_error_of(self, true: np.ndarray) -> np.ndarray:
+        """Rotation vector of ^IR_d ^IR_E^T [rad] in F_I (MuJoCo's quaternion routines)."""
+        structure = self.observation_structure
+        conjugate, difference, error = np.empty(4), np.empty(4), np.empty(3)
+        mujoco.mju_negQuat(conjugate, true[structure["ee_quat"]])
+        mujoco.mju_mulQuat(difference, true[structure["ref_quat"]], conjugate)
+        mujoco.mju_quat2Vel(error, difference, 1.0)
+        return error
+
+    def _reference_rotation(self, rotation: np.ndarray) -> np.ndarray:
+        """^IR_d from the reference's orientation offset (a rotation vector in F_I)."""
+        return rotation_from_vector(rotation) @ self._start_rotation
 
     def _add_noise(self, observation: np.ndarray) -> None:
         for name, std in self.sensor_noise.items():
@@ -355,7 +389,8 @@ class USMEnv(MujocoEnv):
                 observation[part] += self.np_random.normal(0.0, std, part.stop - part.start)
 
     def _reward_terms(self, action: np.ndarray, energy: float, diverged: bool) -> dict[str, float]:
-        tracking = -self.tracking_weight * float(np.linalg.norm(self._position_error))
+        error = self._position_error
+        tracking = -self.tracking_weight * math.sqrt(error @ error)
         if self.task_dof == 6:
             tracking -= self.orientation_weight * float(np.linalg.norm(self._orientation_error))
         change = action - self._previous_action
@@ -367,16 +402,16 @@ class USMEnv(MujocoEnv):
         }
 
     def _info(self, terms: dict[str, float], diverged: bool) -> dict:
-        true = self._true
+        true, structure = self._true, self.observation_structure
         info = {
-            "time": self._step_index * self.dt,
-            "position_error": self._position_error.copy(),
-            "reference_position": true["ref_pos"].copy(),
-            "reference_velocity": true["ref_vel"].copy(),
-            "end_effector_position": true["ee_pos"].copy(),
-            "end_effector_velocity": true["ee_twist"][:3].copy(),
-            "base_position": true["base_pos"].copy(),
-            "base_quat": true["base_quat"].copy(),
+            "time": self._step_index * self.control_dt,
+            "position_error": self._position_error,
+            "reference_position": true[structure["ref_pos"]],
+            "reference_velocity": true[structure["ref_vel"]],
+            "end_effector_position": true[structure["ee_pos"]],
+            "end_effector_velocity": true[structure["ee_twist"]][:3],
+            "base_position": true[structure["base_pos"]],
+            "base_quat": true[structure["base_quat"]],
             "thruster_energy": self._thruster_energy,
             "joint_energy": self._joint_energy,
             "joint_limit_saturations": self._saturations,
@@ -384,8 +419,42 @@ class USMEnv(MujocoEnv):
             "reward_terms": terms,
         }
         if self.task_dof == 6:
-            info["orientation_error"] = self._orientation_error.copy()
+            info["orientation_error"] = self._orientation_error
         return info
+
+
+def _sensor_addresses(model: mujoco.MjModel, names: Sequence[str]) -> np.ndarray:
+    """Indices in ``sensordata`` of the named scalar or vector sensors, concatenated."""
+    return np.concatenate(
+        [model.sensor(n).adr[0] + np.arange(model.sensor(n).dim[0]) for n in names]
+    )
+
+
+def _measurement_map(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
+    """(index, sign) with measured groups = sign * sensordata[index], in F_I where it applies.
+
+    World vectors and quaternions go through :mod:`usm_gym.frames`' signed permutations; joint
+    and base-frame (IMU, DVL) readings pass unchanged.
+    """
+    one = np.ones(3)
+    groups = (
+        (mjcf.JOINT_POS_SENSORS, np.ones(mjcf.N_JOINTS), None),
+        (mjcf.JOINT_VEL_SENSORS, np.ones(mjcf.N_JOINTS), None),
+        (("base_pos",), frames.VECTOR_SIGNS, None),
+        (("base_quat",), frames.QUAT_SIGNS, frames.QUAT_INDEX),
+        (("base_lin_vel",), one, None),
+        (("base_ang_vel",), one, None),
+        (("ee_pos",), frames.VECTOR_SIGNS, None),
+        (("ee_quat",), frames.QUAT_SIGNS, frames.QUAT_INDEX),
+        (("ee_lin_vel",), frames.VECTOR_SIGNS, None),
+        (("ee_ang_vel",), frames.VECTOR_SIGNS, None),
+    )
+    indices, signs = [], []
+    for names, sign, permutation in groups:
+        address = _sensor_addresses(model, names)
+        indices.append(address if permutation is None else address[permutation])
+        signs.append(sign)
+    return np.concatenate(indices), np.concatenate(signs)
 
 
 def _add_reference_marker(spec: mujoco.MjSpec) -> None:
