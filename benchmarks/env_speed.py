@@ -9,6 +9,7 @@ For each registered environment: env steps per second of the unwrapped env and o
 from __future__ import annotations
 
 import argparse
+import copy
 import time
 
 import gymnasium as gym
@@ -29,9 +30,10 @@ def seconds_per_step(env: gym.Env, actions: np.ndarray) -> float:
     return (time.perf_counter() - start) / len(actions)
 
 
-def seconds_per_bare_step(model: mujoco.MjModel, frame_skip: int, steps: int) -> float:
-    data = mujoco.MjData(model)
-    mujoco.mj_resetDataKeyframe(model, data, model.key("twitch").id)
+def seconds_per_bare_step(env, steps: int) -> float:
+    """``frame_skip`` bare ``mj_step`` calls from a copy of the env's current state."""
+    model, frame_skip = env.model, env.frame_skip
+    data = copy.copy(env.data)
     start = time.perf_counter()
     for _ in range(steps):
         mujoco.mj_step(model, data, nstep=frame_skip)
@@ -40,7 +42,7 @@ def seconds_per_bare_step(model: mujoco.MjModel, frame_skip: int, steps: int) ->
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--steps", type=int, default=3000, help="env steps per measurement")
+    parser.add_argument("--steps", type=int, default=2000, help="env steps per measurement")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     actions = rng.uniform(-0.2, 0.2, (args.steps, 15)).astype(np.float32)
@@ -49,19 +51,19 @@ def main() -> None:
     for env_id in ENVIRONMENTS:
         wrapped = gym.make(env_id)
         env = wrapped.unwrapped
-        # best of three interleaved runs, so that both sides see the same machine state
+        # five interleaved runs, medians, so that both sides see the same machine state
         runs = [
             (
-                seconds_per_bare_step(env.model, env.frame_skip, args.steps),
                 seconds_per_step(env, actions),
+                seconds_per_bare_step(env, len(actions)),
                 seconds_per_step(wrapped, actions),
             )
-            for _ in range(3)
+            for _ in range(5)
         ]
-        bare, unwrapped, made = np.min(runs, axis=0)
+        unwrapped, bare, made = np.median(runs, axis=0)
+        ratio = float(np.median([run[0] / run[1] for run in runs]))
         print(
-            f"| {env_id} | {1 / unwrapped:,.0f} | {1 / made:,.0f} | {1 / bare:,.0f} | "
-            f"{unwrapped / bare:.2f} |"
+            f"| {env_id} | {1 / unwrapped:,.0f} | {1 / made:,.0f} | {1 / bare:,.0f} | {ratio:.2f} |"
         )
 
 
