@@ -1,1 +1,18 @@
-"""Classical USM controllers usable as policies (thesis chapter 3). Built on ``usm_gym``."""
+"""Classical USM controllers usable as policies (thesis chapter 3), built on ``usm_gym``.
+
+:class:`ReferencePolicy` is the thesis's full GJM controller, :class:`TraditionalPolicy` the
+stationkeeping baseline of Case 0, and :func:`evaluate` measures either (or any SB3-style policy)
+on a usm-gym environment.
+"""
+
+from baselines.evaluation import Rollout, evaluate, rollout, tracking_metrics
+from baselines.policies import ReferencePolicy, TraditionalPolicy
+
+__all__ = [
+    "ReferencePolicy",
+    "Rollout",
+    "TraditionalPolicy",
+    "evaluate",
+    "rollout",
+    "tracking_metrics",
+]

@@ -1,0 +1,63 @@
+"""Quaternion PD control of the base: attitude (thesis section 3.2.7) and full-pose
+stationkeeping (Case 0), after Fjellstad and Fossen's singularity-free controller. Pure numpy."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from usm_gym.spatial import matrix_to_quat, quat_multiply
+
+
+def quaternion_error(quat: np.ndarray, desired: np.ndarray) -> np.ndarray:
+    """h~ = conj(h_d) h (eq. 3.32), unit quaternions (w, x, y, z); identity when h = h_d.
+
+    Its vector part is the same in the desired and the current body frame (it is the axis of
+    the error rotation).
+    """
+    conjugate = desired * np.array([1.0, -1.0, -1.0, -1.0])
+    return quat_multiply(conjugate, quat)
+
+
+def attitude_pd(
+    R_I0: np.ndarray,
+    R_desired: np.ndarray,
+    angular_velocity: np.ndarray,
+    kp: float | np.ndarray,
+    kd: float | np.ndarray,
+    restoring_moment: np.ndarray | None = None,
+) -> np.ndarray:
+    """Commanded moment m on the base, in the base frame [N m] (eq. 3.33-3.34):
+
+        m = -K_d omega - K_p sgn(eta~) eps~ + g_rot.
+
+    The text writes ^IR_0^T K_p sgn(eta~) eps~; with h~ = conj(h_d) h the error vector eps~ is
+    already in the body frame (Fjellstad and Fossen put ^IR_0^T on the position error only).
+    sgn(eta~) picks the shorter way round. ``restoring_moment`` is the rotational part of g
+    (eq. 3.16, Fossen's sign): adding it cancels the hydrostatic moment.
+    """
+    error = quaternion_error(matrix_to_quat(R_I0), matrix_to_quat(R_desired))
+    sign = -1.0 if error[0] < 0.0 else 1.0  # eq. 3.34
+    moment = -kd * angular_velocity - kp * sign * error[1:]
+    return moment if restoring_moment is None else moment + restoring_moment
+
+
+def stationkeeping_pd(
+    R_I0: np.ndarray,
+    position: np.ndarray,
+    R_desired: np.ndarray,
+    position_desired: np.ndarray,
+    body_velocity: np.ndarray,
+    kp: float = 200.0,
+    ko: float = 400.0,
+    kd: float = 50.0,
+    restoring: np.ndarray | None = None,
+) -> np.ndarray:
+    """Full-pose quaternion PD of the base (thesis Case 0: K_p = 200 I, K_o = 400 I, K_d = 50 I).
+
+    tau = -K_d nu - (^IR_0^T K_p (p - p_d), K_o sgn(eta~) eps~) + g, a wrench on the base in its
+    frame [N, N m]; ``body_velocity`` nu = (v, omega) of the base in its frame, positions in F_I.
+    """
+    force = -kp * (R_I0.T @ (position - position_desired))
+    moment = attitude_pd(R_I0, R_desired, np.zeros(3), ko, 0.0)
+    wrench = np.concatenate([force, moment]) - kd * body_velocity
+    return wrench if restoring is None else wrench + restoring

@@ -1,0 +1,64 @@
+"""Predictions of the hydrostatic motion of the USM (thesis sections 3.2.3-3.2.4), pure numpy."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from usm_gym import kinematics
+from usm_gym.robot import RobotModel
+from usm_gym.validation import as_rotation_matrix
+
+DOWN = np.array([0.0, 0.0, 1.0])
+"""Gravity's direction in F_I (z down)."""
+
+
+def equilibrium_orientation(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> np.ndarray:
+    """Predicted base orientation ^IR_0,eq at hydrostatic equilibrium (eq. 3.21-3.24).
+
+    With the joints held at ``q``, gravity and buoyancy turn the robot about its COM until the COB
+    sits straight above the COM. F_m1 has x along r_cm,cb = p_cb - p_cm and z along f_grav x
+    r_cm,cb (F_I's x when the two are parallel); F_m2 has x straight up, the same z. The
+    equilibrium is the orientation closest to the current one:
+
+        ^IR_0,eq = ^IR_0 ^0R_m1 ^m1R_m2 ^0R_m1^-1 = (^IR_m2 ^IR_m1^T) ^IR_0,
+
+    a rotation about the horizontal axis z_m1 that brings r_cm,cb upright.
+
+    Returns:
+        ^IR_0,eq, shape (3, 3); ^IR_0 itself when the COM and COB coincide.
+    """
+    R_I0 = as_rotation_matrix(R_I0, "R_I0")
+    offset = R_I0 @ (kinematics.center_of_buoyancy(robot, q) - kinematics.center_of_mass(robot, q))
+    if np.linalg.norm(offset) < 1e-12:
+        return R_I0
+    R_Im1 = _frame(offset, _horizontal_axis(offset))
+    R_Im2 = _frame(-DOWN, _horizontal_axis(offset))
+    return R_Im2 @ R_Im1.T @ R_I0
+
+
+def hydrostatic_end_effector_velocity(
+    robot: RobotModel, q: np.ndarray, R_I0: np.ndarray, base_angular_velocity: np.ndarray
+) -> np.ndarray:
+    """End-effector velocity in F_I [m/s] from the base's rotation about the total COM
+    (eq. 3.25-3.26): the rigid robot turning at the gyroscope's rate ``base_angular_velocity``
+    (rad/s, base frame) moves its end-effector at omega x (p_E - p_cm)."""
+    R_I0 = as_rotation_matrix(R_I0, "R_I0")
+    lever = kinematics.forward_kinematics(robot, q).ee_position - kinematics.center_of_mass(
+        robot, q
+    )
+    return R_I0 @ np.cross(base_angular_velocity, lever)
+
+
+def _horizontal_axis(offset: np.ndarray) -> np.ndarray:
+    """z'_m1 of eq. 3.21: f_grav x r_cm,cb, or F_I's x axis when they are parallel."""
+    axis = np.cross(DOWN, offset)
+    if np.linalg.norm(axis) < 1e-9 * np.linalg.norm(offset):
+        return np.array([1.0, 0.0, 0.0])
+    return axis
+
+
+def _frame(x_axis: np.ndarray, z_axis: np.ndarray) -> np.ndarray:
+    """Rotation matrix with columns (x, z x x, z), normalised (eq. 3.21-3.23)."""
+    x = x_axis / np.linalg.norm(x_axis)
+    z = z_axis / np.linalg.norm(z_axis)
+    return np.column_stack([x, np.cross(z, x), z])

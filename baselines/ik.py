@@ -1,0 +1,90 @@
+"""Inverse kinematics at the velocity level (thesis section 3.3), pure numpy.
+
+Every solver maps a task velocity ``t_dot`` (m,) through a task Jacobian ``J`` (m, n) to joint
+rates ``q_dot`` (n,). Units follow the Jacobian (here m/s or rad/s per rad/s).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def pseudoinverse(J: np.ndarray, t_dot: np.ndarray) -> np.ndarray:
+    """Least-norm solution q_dot = J^T (J J^T)^-1 t_dot (eq. 3.36-3.37)."""
+    return J.T @ np.linalg.solve(J @ J.T, t_dot)
+
+
+def weighted_pseudoinverse(J: np.ndarray, t_dot: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """Weighted least-norm solution W^-1 J^T (J W^-1 J^T)^-1 t_dot (eq. 3.39-3.40).
+
+    Solves min q_dot^T W q_dot subject to J q_dot = t_dot (3.38), W = diag(weights) > 0.
+    """
+    J_w = J / weights  # J W^-1
+    return J_w.T @ np.linalg.solve(J_w @ J.T, t_dot)
+
+
+def adaptive_damping(sigma_min: float, epsilon: float, lambda_max: float) -> float:
+    """Squared damping factor lambda_d^2 of eq. 3.43: 0 while sigma_min >= epsilon, rising to
+    lambda_max^2 as the smallest singular value sigma_min falls to zero."""
+    if sigma_min >= epsilon:
+        return 0.0
+    return (1.0 - (sigma_min / epsilon) ** 2) * lambda_max**2
+
+
+def damped_least_squares(
+    J: np.ndarray, t_dot: np.ndarray, epsilon: float = 0.05, lambda_max: float = 0.1
+) -> np.ndarray:
+    """Damped least squares q_dot = J^T (J J^T + lambda_d^2 I)^-1 t_dot (eq. 3.41-3.42), with the
+    damping adapted to the smallest singular value of J (eq. 3.43)."""
+    damping = adaptive_damping(_smallest_singular_value(J), epsilon, lambda_max)
+    return J.T @ np.linalg.solve(J @ J.T + damping * np.eye(J.shape[0]), t_dot)
+
+
+def weighted_damped_least_squares(
+    J: np.ndarray,
+    t_dot: np.ndarray,
+    weights: np.ndarray,
+    lambda_w: float = 1.0,
+    epsilon: float = 0.05,
+    lambda_max: float = 0.1,
+) -> np.ndarray:
+    """Weighted damped least squares (eq. 3.44-3.45, with the J^T the text drops):
+
+    q_dot = (J^T J + lambda_d^2 I + lambda_w^2 W)^-1 J^T t_dot, minimising
+    |t_dot - J q_dot|^2 + lambda_d^2 |q_dot|^2 + lambda_w^2 q_dot^T W q_dot, W = diag(weights) >= 0.
+    """
+    damping = adaptive_damping(_smallest_singular_value(J), epsilon, lambda_max)
+    # The normal matrix J^T J + D of 3.45 is singular for a redundant arm when D = lambda_d^2 I +
+    # lambda_w^2 W has zeros (no damping, joints not approaching a limit). The least-squares
+    # problem [J; sqrt(D)] q_dot = [t_dot; 0] has the same minimisers; lstsq returns the
+    # least-norm one, which is the pseudoinverse solution when D = 0.
+    regulariser = np.diag(np.sqrt(damping + lambda_w**2 * weights))
+    system = np.vstack([J, regulariser])
+    target = np.concatenate([t_dot, np.zeros(J.shape[1])])
+    return np.linalg.lstsq(system, target, rcond=None)[0]
+
+
+def numerical_filtering(
+    J: np.ndarray,
+    t_dot: np.ndarray,
+    epsilon: float = 0.05,
+    lambda_n: float = 0.3,
+    lambda_d: float = 0.01,
+) -> np.ndarray:
+    """Numerical filtering (eq. 3.46-3.47): damp only the ill-conditioned directions.
+
+    q_dot = J^T (J J^T + lambda_d^2 I + lambda_n^2 sum_{sigma_i < epsilon} u_i u_i^T)^-1 t_dot,
+    with u_i the output singular vectors of J = U Sigma V^T; lambda_d is a small fallback damping.
+    """
+    U, sigma, _ = np.linalg.svd(J, full_matrices=False)
+    m = J.shape[0]
+    singular = np.zeros(m)
+    singular[: sigma.size] = sigma
+    poorly_conditioned = U[:, singular[: U.shape[1]] < epsilon]
+    damping = lambda_d**2 * np.eye(m) + lambda_n**2 * poorly_conditioned @ poorly_conditioned.T
+    return J.T @ np.linalg.solve(J @ J.T + damping, t_dot)
+
+
+def _smallest_singular_value(J: np.ndarray) -> float:
+    sigma = np.linalg.svd(J, compute_uv=False)
+    return float(sigma[-1]) if sigma.size == J.shape[0] else 0.0

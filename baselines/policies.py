@@ -1,0 +1,346 @@
+"""The thesis's controllers as policies on the usm-gym environments (thesis chapter 3).
+
+Both policies act from the observation alone (plus internal state such as the attitude-damping
+switch), through the same action space an RL agent uses, and follow Stable-Baselines3's
+``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)`` for
+single and batched observations.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+
+from baselines import ik
+from baselines.allocation import allocate_thrust
+from baselines.attitude import attitude_pd, stationkeeping_pd
+from baselines.feedback import position_feedback, velocity_feedback
+from baselines.hydrostatics import equilibrium_orientation
+from baselines.joint_limits import DEFAULT_ALPHA, joint_limit_weights
+from usm_gym import kinematics
+from usm_gym.spatial import quat_to_matrix, rotation_vector
+
+FEEDBACK_MODES = ("none", "velocity", "position")
+IK_METHODS = (
+    "pseudoinverse",
+    "weighted_pseudoinverse",
+    "dls",
+    "weighted_dls",
+    "numerical_filtering",
+)
+
+
+@dataclasses.dataclass
+class _EpisodeState:
+    """What a policy remembers within one episode."""
+
+    attitude_damping: bool = False
+    limit_magnitude: np.ndarray | None = None
+    base_setpoint: tuple[np.ndarray, np.ndarray] | None = None
+    servo_setpoint: np.ndarray | None = None
+
+
+class _EnvPolicy:
+    """Shared plumbing: reads the env's observation layout, action scaling and robot model."""
+
+    def __init__(self, env: gym.Env, task_dof: int | None, servo_compensation: bool) -> None:
+        env = env.unwrapped
+        self.robot = env.robot
+        self.control_dt = env.dt
+        self.servo_compensation = servo_compensation
+        self.structure = dict(env.observation_structure)
+        self.task_dof = env.task_dof if task_dof is None else task_dof
+        if self.task_dof not in (3, 6):
+            raise ValueError(f"task_dof must be 3 or 6, got {task_dof}")
+        if self.task_dof == 6 and "ref_quat" not in self.structure:
+            raise ValueError("task_dof=6 needs an environment with an orientation reference")
+        self.action_size = env.action_space.shape[0]
+        self._states: list[_EpisodeState] = []
+
+    def reset(self) -> None:
+        """Forget the episode state (attitude-damping switch, joint-limit history, setpoints)."""
+        self._states = []
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: object = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """Action(s) for one observation (obs_dim,) or a batch (n_envs, obs_dim).
+
+        ``episode_start`` (n_envs,) marks environments whose episode just began: their state is
+        reset. ``state`` and ``deterministic`` exist for SB3 compatibility (the policy is
+        deterministic and keeps its state itself); the returned state is None.
+        """
+        observation = np.asarray(observation, dtype=np.float64)
+        single = observation.ndim == 1
+        batch = observation[None] if single else observation
+        if batch.ndim != 2 or batch.shape[1] != self.structure["phase"].stop:
+            raise ValueError(
+                f"observation must have shape ({self.structure['phase'].stop},) or "
+                f"(n_envs, {self.structure['phase'].stop}), got {observation.shape}"
+            )
+        while len(self._states) < len(batch):
+            self._states.append(_EpisodeState())
+        if episode_start is not None:
+            for index in np.flatnonzero(np.asarray(episode_start, dtype=bool).reshape(-1)):
+                self._states[index] = _EpisodeState()
+        actions = np.array([self._act(obs, self._states[i]) for i, obs in enumerate(batch)])
+        actions = actions.astype(np.float32)
+        return (actions[0] if single else actions), None
+
+    def _act(self, observation: np.ndarray, state: _EpisodeState) -> np.ndarray:
+        raise NotImplementedError
+
+    def _get(self, observation: np.ndarray, name: str) -> np.ndarray:
+        return observation[self.structure[name]]
+
+    def _task_velocity(self, observation: np.ndarray, feedback: str, gain: float, gain_o: float):
+        """Commanded task velocity from the reference and the chosen feedback (eq. 3.27, 3.29)."""
+        desired = self._get(observation, "ref_vel")
+        measured = self._get(observation, "ee_twist")
+        if feedback == "velocity":
+            linear = velocity_feedback(desired, measured[:3])
+        elif feedback == "position":
+            linear = position_feedback(
+                desired, self._get(observation, "ref_pos"), self._get(observation, "ee_pos"), gain
+            )
+        else:
+            linear = desired
+        if self.task_dof == 3:
+            return linear
+        desired_rate = self._get(observation, "ref_ang_vel")
+        if feedback == "velocity":
+            angular = velocity_feedback(desired_rate, measured[3:])
+        elif feedback == "position":
+            R_d = quat_to_matrix(self._get(observation, "ref_quat"))
+            R_E = quat_to_matrix(self._get(observation, "ee_quat"))
+            angular = desired_rate + gain_o * rotation_vector(R_d @ R_E.T)
+        else:
+            angular = desired_rate
+        return np.concatenate([linear, angular])
+
+    def _joint_action(
+        self, joint_rates: np.ndarray, q: np.ndarray, state: _EpisodeState
+    ) -> np.ndarray:
+        """Joint rates [rad/s] as actions in [-1, 1], scaled down together if one saturates.
+
+        With ``servo_compensation`` the policy inverts the first-order servo (time constant tau,
+        read from the MJCF): it moves the setpoint s (which it tracks, as the env integrates its
+        actions from the episode's start configuration) to q + q_dot dt / (1 - exp(-dt / tau)),
+        so that the joints move by q_dot dt over the step instead of lagging by tau.
+        """
+        robot = self.robot
+        if not self.servo_compensation:
+            action = joint_rates / robot.max_joint_speed
+            peak = np.abs(action).max()
+            return action / peak if peak > 1.0 else action
+        if state.servo_setpoint is None:
+            state.servo_setpoint = q.copy()
+        dt = self.control_dt
+        lead = dt / -np.expm1(-dt / robot.servo_time_constant)
+        target = np.clip(q + joint_rates * lead, robot.joint_lower, robot.joint_upper)
+        action = (target - state.servo_setpoint) / (robot.max_joint_speed * dt)
+        peak = np.abs(action).max()
+        action = action / peak if peak > 1.0 else action
+        state.servo_setpoint = np.clip(
+            state.servo_setpoint + action * robot.max_joint_speed * dt,
+            robot.joint_lower,
+            robot.joint_upper,
+        )
+        return action
+
+    def _thrust_action(self, wrench: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Thruster actions for a wrench on the base (base frame) through B(q) (eq. 3.55-3.61)."""
+        B = kinematics.thrust_configuration_matrix(self.robot, q)
+        return allocate_thrust(B, wrench, self.robot.max_thrust) / self.robot.max_thrust
+
+
+class ReferencePolicy(_EnvPolicy):
+    """The thesis's full controller: GJM inverse kinematics with feedback and attitude damping.
+
+    Each step: the generalized Jacobian J*(q, ^IR_0) (eq. 3.1-3.12) of the observed configuration;
+    a task velocity from the reference with ``feedback`` ("none", "velocity": eq. 3.27,
+    "position": CLIK eq. 3.29 with K = ``position_gain`` I); joint rates from ``ik`` (default
+    weighted damped least squares with adaptive damping and joint-limit weights, eq. 3.43-3.45,
+    3.52-3.54). With ``attitude_damping``, once the reference has ended (phase 1, t = 7 s for the
+    thesis maneuver) the thrusters drive the base toward its predicted hydrostatic equilibrium
+    (eq. 3.24) with the quaternion PD of eq. 3.33, through B(q) allocation (eq. 3.60).
+
+    Args:
+        env: a usm-gym environment (wrapped or not).
+        feedback: "none", "velocity" or "position".
+        ik: one of :data:`IK_METHODS`.
+        position_gain: K of the CLIK law [1/s].
+        orientation_gain: the same for orientation, 6-DOF tasks [1/s].
+        attitude_damping: switch the attitude controller on when the reference ends.
+        attitude_kp: K_p of eq. 3.33 [N m].
+        attitude_kd: K_d of eq. 3.33 [N m s].
+        task_dof: 3 (position) or 6 (pose); the env's task by default.
+        epsilon: singular-value threshold of the adaptive damping (eq. 3.43).
+        lambda_max: largest damping factor (eq. 3.43).
+        lambda_w: weight of the joint-limit term (eq. 3.44).
+        limit_alpha: alpha of the normalised joint-limit gradient (eq. 3.52).
+        servo_compensation: invert the joints' first-order servo lag (not in the thesis).
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        feedback: str = "position",
+        ik: str = "weighted_dls",
+        position_gain: float = 3.0,
+        orientation_gain: float = 1.0,
+        attitude_damping: bool = True,
+        attitude_kp: float = 100.0,
+        attitude_kd: float = 20.0,
+        task_dof: int | None = None,
+        epsilon: float = 0.02,
+        lambda_max: float = 0.05,
+        lambda_w: float = 0.1,
+        limit_alpha: float = DEFAULT_ALPHA,
+        servo_compensation: bool = False,
+    ) -> None:
+        super().__init__(env, task_dof, servo_compensation)
+        _check_choice("feedback", feedback, FEEDBACK_MODES)
+        _check_choice("ik", ik, IK_METHODS)
+        self.feedback = feedback
+        self.ik = ik
+        self.position_gain = position_gain
+        self.orientation_gain = orientation_gain
+        self.attitude_damping = attitude_damping
+        self.attitude_kp = attitude_kp
+        self.attitude_kd = attitude_kd
+        self.epsilon = epsilon
+        self.lambda_max = lambda_max
+        self.lambda_w = lambda_w
+        self.limit_alpha = limit_alpha
+
+    def _act(self, observation: np.ndarray, state: _EpisodeState) -> np.ndarray:
+        robot = self.robot
+        q = self._get(observation, "joint_pos")
+        R_I0 = quat_to_matrix(self._get(observation, "base_quat"))
+        J = kinematics.generalized_jacobian(robot, q, R_I0)[: self.task_dof]
+        t_dot = self._task_velocity(
+            observation, self.feedback, self.position_gain, self.orientation_gain
+        )
+        action = np.zeros(self.action_size)
+        action[: robot.n_joints] = self._joint_action(self._solve(J, t_dot, q, state), q, state)
+        if self.attitude_damping and (
+            state.attitude_damping or self._get(observation, "phase")[0] >= 1.0
+        ):
+            state.attitude_damping = True
+            action[robot.n_joints :] = self._attitude_thrust(observation, q, R_I0)
+        return action
+
+    def _solve(self, J: np.ndarray, t_dot: np.ndarray, q: np.ndarray, state: _EpisodeState):
+        robot = self.robot
+        if self.ik == "pseudoinverse":
+            return ik.pseudoinverse(J, t_dot)
+        if self.ik == "dls":
+            return ik.damped_least_squares(J, t_dot, self.epsilon, self.lambda_max)
+        if self.ik == "numerical_filtering":
+            return ik.numerical_filtering(J, t_dot, self.epsilon)
+        offset = self.ik == "weighted_dls"
+        weights, state.limit_magnitude = joint_limit_weights(
+            q,
+            robot.joint_lower,
+            robot.joint_upper,
+            state.limit_magnitude,
+            self.limit_alpha,
+            offset=offset,
+        )
+        if offset:
+            return ik.weighted_damped_least_squares(
+                J, t_dot, weights, self.lambda_w, self.epsilon, self.lambda_max
+            )
+        return ik.weighted_pseudoinverse(J, t_dot, weights)
+
+    def _attitude_thrust(self, observation: np.ndarray, q: np.ndarray, R_I0: np.ndarray):
+        """Thrusts that turn the base toward its predicted equilibrium (eq. 3.24, 3.33)."""
+        setpoint = equilibrium_orientation(self.robot, q, R_I0)
+        restoring = kinematics.restoring_forces(self.robot, q, R_I0)[3:]
+        moment = attitude_pd(
+            R_I0,
+            setpoint,
+            self._get(observation, "base_ang_vel"),
+            self.attitude_kp,
+            self.attitude_kd,
+            restoring,
+        )
+        return self._thrust_action(np.concatenate([np.zeros(3), moment]), q)
+
+
+class TraditionalPolicy(_EnvPolicy):
+    """The thesis's Case 0: stationkeeping of the base with thrusters plus fixed-base IK.
+
+    The thrusters hold the base at its pose at the start of the episode with the full-pose
+    quaternion PD (K_p = 200 I, K_o = 400 I, K_d = 50 I, restoring forces compensated) allocated
+    through B(q); the arm moves as if the base were fixed, by damped least squares on the
+    fixed-base Jacobian ^IR_0 J_g^0 (eq. 2.11, 3.42), with ``feedback`` as in
+    :class:`ReferencePolicy` ("none" in the thesis).
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        feedback: str = "none",
+        position_gain: float = 3.0,
+        orientation_gain: float = 1.0,
+        kp: float = 200.0,
+        ko: float = 400.0,
+        kd: float = 50.0,
+        task_dof: int | None = None,
+        epsilon: float = 0.02,
+        lambda_max: float = 0.05,
+        servo_compensation: bool = False,
+    ) -> None:
+        super().__init__(env, task_dof, servo_compensation)
+        _check_choice("feedback", feedback, FEEDBACK_MODES)
+        self.feedback = feedback
+        self.position_gain = position_gain
+        self.orientation_gain = orientation_gain
+        self.kp, self.ko, self.kd = kp, ko, kd
+        self.epsilon = epsilon
+        self.lambda_max = lambda_max
+
+    def _act(self, observation: np.ndarray, state: _EpisodeState) -> np.ndarray:
+        robot = self.robot
+        q = self._get(observation, "joint_pos")
+        R_I0 = quat_to_matrix(self._get(observation, "base_quat"))
+        position = self._get(observation, "base_pos")
+        if state.base_setpoint is None:
+            state.base_setpoint = (R_I0.copy(), position.copy())
+        fixed_base = kinematics.base_jacobian(robot, q)
+        J = np.vstack([R_I0 @ fixed_base[:3], R_I0 @ fixed_base[3:]])[: self.task_dof]
+        t_dot = self._task_velocity(
+            observation, self.feedback, self.position_gain, self.orientation_gain
+        )
+        body_velocity = np.concatenate(
+            [self._get(observation, "base_lin_vel"), self._get(observation, "base_ang_vel")]
+        )
+        wrench = stationkeeping_pd(
+            R_I0,
+            position,
+            *state.base_setpoint,
+            body_velocity,
+            self.kp,
+            self.ko,
+            self.kd,
+            kinematics.restoring_forces(robot, q, R_I0),
+        )
+        action = np.zeros(self.action_size)
+        action[: robot.n_joints] = self._joint_action(
+            ik.damped_least_squares(J, t_dot, self.epsilon, self.lambda_max), q, state
+        )
+        action[robot.n_joints :] = self._thrust_action(wrench, q)
+        return action
+
+
+def _check_choice(name: str, value: str, valid: tuple[str, ...]) -> None:
+    if value not in valid:
+        raise ValueError(f"unknown {name} {value!r}; valid: {list(valid)}")
