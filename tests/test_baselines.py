@@ -5,8 +5,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from baselines import ReferencePolicy, TraditionalPolicy, evaluate, rollout
-from baselines import ik
+from baselines import ReferencePolicy, TraditionalPolicy, evaluate, ik, rollout
 from baselines.allocation import allocate_thrust
 from baselines.attitude import attitude_pd, quaternion_error
 from baselines.evaluation import Rollout, tracking_metrics
