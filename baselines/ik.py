@@ -44,22 +44,28 @@ def weighted_damped_least_squares(
     J: np.ndarray,
     t_dot: np.ndarray,
     weights: np.ndarray,
-    lambda_w: float = 1.0,
+    lambda_w: float = 0.3,
     epsilon: float = 0.05,
     lambda_max: float = 0.1,
+    lambda_min: float = 0.0,
 ) -> np.ndarray:
     """Weighted damped least squares (eq. 3.44-3.45, with the J^T the text drops):
 
     q_dot = (J^T J + lambda_d^2 I + lambda_w^2 W)^-1 J^T t_dot, minimising
-    |t_dot - J q_dot|^2 + lambda_d^2 |q_dot|^2 + lambda_w^2 q_dot^T W q_dot, W = diag(weights) >= 0.
+    |t_dot - J q_dot|^2 + lambda_d^2 |q_dot|^2 + lambda_w^2 q_dot^T W q_dot, W = diag(weights) >= 0,
+    with lambda_d^2 from eq. 3.43 but at least ``lambda_min``^2.
+
+    The floor matters for a redundant arm: far from singularities eq. 3.43 gives lambda_d = 0,
+    and then any W > 0, however small, alone decides the null-space motion, which it piles onto
+    the joints whose weight is zero (measured on the thesis maneuver: joint rates of 47 rad/s
+    requested). With lambda_min > 0 the joint-limit term acts only where it is comparable to the
+    damping, near the limits. When the normal matrix is singular (no damping, zero weights) the
+    least-norm minimiser is returned, the pseudoinverse solution for D = 0.
     """
     damping = adaptive_damping(_smallest_singular_value(J), epsilon, lambda_max)
-    # The normal matrix J^T J + D of 3.45 is singular for a redundant arm when D = lambda_d^2 I +
-    # lambda_w^2 W has zeros (no damping, joints not approaching a limit). The least-squares
-    # problem [J; sqrt(D)] q_dot = [t_dot; 0] has the same minimisers; lstsq returns the
-    # least-norm one, which is the pseudoinverse solution when D = 0.
-    regulariser = np.diag(np.sqrt(damping + lambda_w**2 * weights))
-    system = np.vstack([J, regulariser])
+    regulariser = max(damping, lambda_min**2) + lambda_w**2 * weights
+    # [J; sqrt(D)] q_dot = [t_dot; 0] has the minimisers of 3.44; lstsq returns the least-norm one
+    system = np.vstack([J, np.diag(np.sqrt(regulariser))])
     target = np.concatenate([t_dot, np.zeros(J.shape[1])])
     return np.linalg.lstsq(system, target, rcond=None)[0]
 

@@ -184,6 +184,8 @@ class ReferencePolicy(_EnvPolicy):
         epsilon: singular-value threshold of the adaptive damping (eq. 3.43).
         lambda_max: largest damping factor (eq. 3.43).
         lambda_w: weight of the joint-limit term (eq. 3.44).
+        lambda_min: floor of the damping in weighted DLS (see
+            :func:`baselines.ik.weighted_damped_least_squares`).
         limit_alpha: alpha of the normalised joint-limit gradient (eq. 3.52).
         servo_compensation: invert the joints' first-order servo lag (not in the thesis).
     """
@@ -201,7 +203,8 @@ class ReferencePolicy(_EnvPolicy):
         task_dof: int | None = None,
         epsilon: float = 0.02,
         lambda_max: float = 0.05,
-        lambda_w: float = 0.1,
+        lambda_w: float = 0.3,
+        lambda_min: float = 0.01,
         limit_alpha: float = DEFAULT_ALPHA,
         servo_compensation: bool = False,
     ) -> None:
@@ -218,6 +221,7 @@ class ReferencePolicy(_EnvPolicy):
         self.epsilon = epsilon
         self.lambda_max = lambda_max
         self.lambda_w = lambda_w
+        self.lambda_min = lambda_min
         self.limit_alpha = limit_alpha
 
     def _act(self, observation: np.ndarray, state: _EpisodeState) -> np.ndarray:
@@ -256,7 +260,7 @@ class ReferencePolicy(_EnvPolicy):
         )
         if offset:
             return ik.weighted_damped_least_squares(
-                J, t_dot, weights, self.lambda_w, self.epsilon, self.lambda_max
+                J, t_dot, weights, self.lambda_w, self.epsilon, self.lambda_max, self.lambda_min
             )
         return ik.weighted_pseudoinverse(J, t_dot, weights)
 

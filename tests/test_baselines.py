@@ -79,7 +79,7 @@ def test_weighted_damped_least_squares_minimises_eq_3_44(rng):
     t_dot = rng.normal(size=3)
     weights = rng.uniform(0.0, 2.0, 8)
     solution = ik.weighted_damped_least_squares(
-        J, t_dot, weights, lambda_w=0.3, epsilon=0.05, lambda_max=0.05
+        J, t_dot, weights, lambda_w=0.3, epsilon=0.05, lambda_max=0.05, lambda_min=0.0
     )
     damping = ik.adaptive_damping(0.01, 0.05, 0.05) + 0.09 * weights
     gradient = J.T @ (J @ solution - t_dot) + damping * solution
@@ -236,13 +236,19 @@ def test_attitude_pd_and_allocation_turn_the_base_to_a_setpoint():
 # --- policies end to end ------------------------------------------------------------------
 def test_open_loop_gjm_in_vacuum_tracks_the_thesis_maneuver():
     env = TrackEnv(hydrostatics=False, hydrodynamics=False)
-    compensated = ReferencePolicy(env, feedback="none", servo_compensation=True)
-    record = rollout(compensated, env, seed=0)
+    record = rollout(ReferencePolicy(env, feedback="none"), env, seed=0)
     assert np.linalg.norm(record.position_error[-1]) < 0.005
     assert np.linalg.norm(record.reference_position[-1] - record.reference_position[0]) > 0.3
-    # the servos' 100 ms lag alone, uncompensated, costs several millimetres
-    lagging = rollout(ReferencePolicy(env, feedback="none"), env, seed=0)
-    assert np.linalg.norm(lagging.position_error[-1]) > np.linalg.norm(record.position_error[-1])
+
+
+def test_servo_compensation_removes_the_lag_error_of_plain_dls():
+    env = TrackEnv(hydrostatics=False, hydrodynamics=False)
+    lagging = rollout(ReferencePolicy(env, feedback="none", ik="dls"), env, seed=0)
+    compensated = ReferencePolicy(env, feedback="none", ik="dls", servo_compensation=True)
+    record = rollout(compensated, env, seed=0)
+    lag_error = np.linalg.norm(lagging.position_error[-1])
+    assert lag_error > 0.005  # the servos' 100 ms lag alone costs millimetres
+    assert np.linalg.norm(record.position_error[-1]) < 0.6 * lag_error
 
 
 def test_gjm_beats_the_fixed_base_jacobian_on_a_free_floating_robot():
