@@ -64,6 +64,10 @@ def weighted_damped_least_squares(
     """
     damping = adaptive_damping(_smallest_singular_value(J), epsilon, lambda_max)
     regulariser = max(damping, lambda_min**2) + lambda_w**2 * weights
+    if regulariser.min() > 0.0:  # positive definite normal matrix: solve it directly
+        normal = J.T @ J
+        normal.flat[:: J.shape[1] + 1] += regulariser  # the diagonal
+        return np.linalg.solve(normal, J.T @ t_dot)
     # [J; sqrt(D)] q_dot = [t_dot; 0] has the minimisers of 3.44; lstsq returns the least-norm one
     system = np.vstack([J, np.diag(np.sqrt(regulariser))])
     target = np.concatenate([t_dot, np.zeros(J.shape[1])])

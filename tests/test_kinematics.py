@@ -279,3 +279,10 @@ def test_free_floating_base_jacobian_equals_momentum_oracle(robot, vacuum, rng):
         np.testing.assert_allclose(
             kinematics.free_floating_base_jacobian(robot, q, R_I0), oracle, atol=1e-10
         )
+
+
+def test_non_finite_rotation_is_rejected(robot):
+    rotation = np.eye(3)
+    rotation[0, 0] = np.nan
+    with pytest.raises(ValueError, match="finite rotation matrix"):
+        kinematics.generalized_jacobian(robot, np.zeros(8), rotation)

@@ -26,14 +26,15 @@ def as_finite_array(value: object, shape: tuple[int, ...], name: str) -> np.ndar
 
 def as_rotation_matrix(value: object, name: str = "R") -> np.ndarray:
     """Return ``value`` as a 3x3 rotation matrix (orthonormal, det +1), or raise ``ValueError``."""
-    rotation = as_finite_array(value, (3, 3), name)
-    error = np.abs(rotation @ rotation.T - _IDENTITY).max()
+    rotation = np.asarray(value, dtype=np.float64)
+    if rotation.shape != (3, 3):
+        raise ValueError(f"{name} must have shape (3, 3), got {rotation.shape}")
+    error = np.abs(rotation @ rotation.T - _IDENTITY).max()  # NaN for a non-finite matrix
     (a, b, c), (d, e, f), (g, h, i) = rotation.tolist()
     determinant = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
-    if error > ROTATION_TOLERANCE or determinant < 0.0:
+    if not (error <= ROTATION_TOLERANCE and determinant > 0.0):
         raise ValueError(
-            f"{name} must be a rotation matrix (R R^T = I within {ROTATION_TOLERANCE}, "
-            "det R = +1); "
-            f"got |R R^T - I|max = {error:.3g}, det = {determinant:.3g}"
+            f"{name} must be a finite rotation matrix (R R^T = I within {ROTATION_TOLERANCE}, "
+            f"det R = +1); got |R R^T - I|max = {error:.3g}, det = {determinant:.3g}"
         )
     return rotation
