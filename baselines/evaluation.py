@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from typing import Protocol
 
 import gymnasium as gym
@@ -30,6 +31,7 @@ class Rollout:
         thruster_energy, joint_energy: (k,) cumulative energy [J].
         joint_limit_saturations: cumulative count at the end.
         diverged: whether the simulation diverged.
+        frames: rendered images at the requested ``frame_times`` (with their times).
     """
 
     times: np.ndarray
@@ -44,6 +46,7 @@ class Rollout:
     joint_energy: np.ndarray
     joint_limit_saturations: int
     diverged: bool
+    frames: tuple[tuple[float, np.ndarray], ...] = ()
 
     @property
     def position_error(self) -> np.ndarray:
@@ -56,11 +59,17 @@ class Rollout:
         return self.reference_velocity - self.ee_velocity
 
 
-def rollout(policy: Policy, env: gym.Env, seed: int | None = None) -> Rollout:
+def rollout(
+    policy: Policy,
+    env: gym.Env,
+    seed: int | None = None,
+    frame_times: Sequence[float] = (),
+) -> Rollout:
     """Run one episode of ``policy`` on ``env`` and record it.
 
     The episode ends when the env terminates or truncates, or after its ``episode_seconds``
-    when it has no time limit of its own.
+    when it has no time limit of its own. ``frame_times`` [s] asks for ``env.render()`` images
+    at those times (the env needs ``render_mode="rgb_array"``).
     """
     unwrapped = env.unwrapped
     horizon = round(unwrapped.episode_seconds / unwrapped.dt)
@@ -71,6 +80,14 @@ def rollout(policy: Policy, env: gym.Env, seed: int | None = None) -> Rollout:
     max_thrust = unwrapped.robot.max_thrust
     records, thrusts = [info], [np.zeros_like(max_thrust)]
     joints = [observation[structure["joint_pos"]]]
+    pending = sorted(frame_times)
+    frames = []
+
+    def capture(time: float) -> None:
+        while pending and time >= pending[0] - 1e-9:
+            frames.append((pending.pop(0), env.render()))
+
+    capture(0.0)
     episode_start = True
     for _ in range(horizon):
         action, _ = policy.predict(observation, episode_start=np.array([episode_start]))
@@ -79,6 +96,7 @@ def rollout(policy: Policy, env: gym.Env, seed: int | None = None) -> Rollout:
         records.append(info)
         thrusts.append(np.clip(action[-len(max_thrust) :], -1.0, 1.0) * max_thrust)
         joints.append(observation[structure["joint_pos"]])
+        capture(info["time"])
         if terminated or truncated:
             break
 
@@ -98,6 +116,7 @@ def rollout(policy: Policy, env: gym.Env, seed: int | None = None) -> Rollout:
         joint_energy=stack("joint_energy"),
         joint_limit_saturations=int(records[-1]["joint_limit_saturations"]),
         diverged=bool(records[-1]["diverged"]),
+        frames=tuple(frames),
     )
 
 

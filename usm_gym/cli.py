@@ -31,6 +31,26 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="the variant without restoring forces (every COM z = 0, thesis section 4.5)",
     )
     info.set_defaults(handler=_info)
+
+    cases = commands.add_parser(
+        "cases",
+        help="rerun the thesis's simulation cases 0-8 and compare with its results",
+        description="Simulate the thesis's cases 0-8 (chapter 4) in MuJoCo and write cases.json, "
+        "cases.md (the comparison table) and figures to --out.",
+    )
+    cases.add_argument("--cases", default=None, help="e.g. 0,3,5-8 (default: all)")
+    cases.add_argument(
+        "--out", default="usm-gym-cases", help="output folder (default: %(default)s)"
+    )
+    cases.add_argument("--no-plots", action="store_true", help="skip the figures")
+    cases.add_argument(
+        "--hydrodynamics",
+        choices=("on", "off"),
+        default="on",
+        help="MuJoCo's fluid forces, our stand-in for Vortex (default: on)",
+    )
+    cases.add_argument("--readme", default=None, help="README whose case block to rewrite")
+    cases.set_defaults(handler=_cases)
     args = parser.parse_args(argv)
     return args.handler(args)
 
@@ -65,6 +85,39 @@ def _info(args: argparse.Namespace) -> int:
         )
         for row in kinematics.generalized_jacobian(robot, q, R_I0):
             print(f"    {vector(row)}")
+    return 0
+
+
+def _cases(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        print("usm-gym cases needs the plots extra: pip install 'usm-gym[plots]'", file=sys.stderr)
+        return 2
+    from baselines.case_report import update_readme, write_report
+    from baselines.cases import run_cases, select_cases
+
+    try:
+        selected = select_cases(args.cases)
+    except ValueError as error:
+        print(f"usm-gym cases: {error}", file=sys.stderr)
+        return 2
+    hydrodynamics = args.hydrodynamics == "on"
+    plots = not args.no_plots
+
+    def progress(items):
+        return tqdm(items, desc="cases", unit="case")
+
+    results = run_cases(selected, hydrodynamics, snapshots=plots, progress=progress)
+    out = Path(args.out)
+    written = write_report(results, out, plots, hydrodynamics)
+    if args.readme:
+        update_readme(Path(args.readme), out, results)
+        written.append(Path(args.readme))
+    print((out / "cases.md").read_text())
+    print("wrote " + ", ".join(str(path) for path in written))
     return 0
 
 

@@ -136,7 +136,7 @@ THESIS_DISPLACEMENT_SUM = 0.566
 """Sum of the three axis changes of the thesis maneuver [m] (56.6 cm, NOTES.md)."""
 
 
-def thesis_maneuver(speed_scale: float = 1.0) -> SmoothTrapezoidTrajectory:
+def thesis_maneuver(speed_scale: float = 1.0, size_scale: float = 1.0) -> SmoothTrapezoidTrajectory:
     """The thesis's reference maneuver (section 4.4): end-effector back, left and up.
 
     From rest at the twitch configuration, the motion starts at t = 1 s and is over by t = 7 s;
@@ -146,14 +146,15 @@ def thesis_maneuver(speed_scale: float = 1.0) -> SmoothTrapezoidTrajectory:
     reading the free-floating kinematics can reach.
 
     Args:
-        speed_scale: > 1 compresses the same path into ``6 / speed_scale`` seconds (Case 4's fast
-            variant), < 1 stretches it.
+        speed_scale: > 1 compresses the motion into ``6 / speed_scale`` seconds from t = 1 s,
+            < 1 stretches it.
+        size_scale: scales the displacement (and so the speeds).
     """
-    if speed_scale <= 0.0:
-        raise ValueError(f"speed_scale must be positive, got {speed_scale}")
+    if speed_scale <= 0.0 or size_scale <= 0.0:
+        raise ValueError(f"scales must be positive, got {speed_scale}, {size_scale}")
     duration = 6.0 / speed_scale
     return SmoothTrapezoidTrajectory(
-        displacement=np.full(3, -THESIS_DISPLACEMENT_SUM / 3.0),
+        displacement=np.full(3, -size_scale * THESIS_DISPLACEMENT_SUM / 3.0),
         start=1.0,
         end=1.0 + duration,
         ramp=duration / 6.0,

@@ -30,5 +30,7 @@
           contype="0" conaffinity="0"/>
     <camera name="overview" pos="1.2 -3.0 1.5" mode="targetbodycom" target="link0"/>
     <camera name="top" pos="1.65 0 6" xyaxes="1 0 0 0 1 0"/>
+    <!-- fixed side view: shows how the base moves while the end-effector works -->
+    <camera name="side" pos="1.3 -3.4 0.25" xyaxes="1 0 0 0 0.07 1"/>
   </worldbody>
 </mujoco>

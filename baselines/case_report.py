@@ -1,0 +1,75 @@
+"""Writing the case benchmark's results: JSON, a Markdown table, figures, the README block."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from pathlib import Path
+
+from baselines.cases import CaseResult, results_json, results_table
+
+README_START = "<!-- cases:start (written by usm-gym cases --readme) -->"
+README_END = "<!-- cases:end -->"
+README_FIGURES = ("rms_cases_5_8.png", "case8_tracking.png", "energy.png")
+
+
+def write_report(
+    results: Sequence[CaseResult], out: Path, plots: bool, hydrodynamics: bool
+) -> list[Path]:
+    """Write ``cases.json``, ``cases.md`` and (with ``plots``) the figures into ``out``.
+
+    Returns:
+        The paths written.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    written = [out / "cases.json", out / "cases.md"]
+    written[0].write_text(json.dumps(results_json(results, hydrodynamics), indent=2) + "\n")
+    model = "on" if hydrodynamics else "off"
+    written[1].write_text(
+        f"MuJoCo fluid forces {model}. Command: `usm-gym cases"
+        f"{'' if hydrodynamics else ' --hydrodynamics off'}`.\n\n{results_table(results)}\n"
+    )
+    if plots:
+        written += _write_figures(results, out)
+    return written
+
+
+def _write_figures(results: Sequence[CaseResult], out: Path) -> list[Path]:
+    from baselines import case_figures
+
+    written = []
+    for result in results:
+        key = result.case.key
+        path = out / f"case{key}_tracking.png"
+        case_figures.tracking_figure(result, path)
+        written.append(path)
+        if result.record.frames:
+            path = out / f"case{key}_snapshots.png"
+            case_figures.snapshots_figure(result, path)
+            written.append(path)
+        if result.case.policy == "traditional":
+            path = out / f"case{key}_thrusters.png"
+            case_figures.thrusters_figure(result, path)
+            written.append(path)
+    restoring = [r for r in results if r.case.metric == "rms_position_error"]
+    if restoring:
+        written.append(out / "rms_cases_5_8.png")
+        case_figures.rms_figure(restoring, written[-1])
+    written.append(out / "energy.png")
+    case_figures.energy_figure(results, written[-1])
+    return written
+
+
+def update_readme(readme: Path, out: Path, results: Sequence[CaseResult]) -> None:
+    """Replace the README's block between the case markers with the table and figures."""
+    text = readme.read_text()
+    if README_START not in text or README_END not in text:
+        raise ValueError(f"{readme} has no '{README_START}' ... '{README_END}' block")
+    relative = out.resolve().relative_to(readme.resolve().parent)
+    figures = "\n".join(
+        f"![{name}]({relative / name})" for name in README_FIGURES if (out / name).exists()
+    )
+    block = f"{README_START}\n{results_table(results)}\n\n{figures}\n{README_END}"
+    before, rest = text.split(README_START, 1)
+    after = rest.split(README_END, 1)[1]
+    readme.write_text(before + block + after)

@@ -1,0 +1,323 @@
+"""The thesis's simulation cases 0-8 (chapter 4) as a reproducible benchmark.
+
+Each case is a controller setting on the Track environment following the thesis maneuver
+(:func:`usm_gym.trajectories.thesis_maneuver`: from rest at the twitch configuration, end-effector
+back-left-up by 0.566 m summed over the axes, motion from t = 1 s to t = 7 s). Cases 0-4 use the
+model without restoring forces and last 8 s; cases 5-8 use the full model and last 16 s. The
+hydrodynamics (MuJoCo's fluid model) stand in for Vortex's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Iterable
+
+import numpy as np
+
+from baselines.evaluation import Rollout, rollout, tracking_metrics
+from baselines.policies import ReferencePolicy, TraditionalPolicy
+from usm_gym import trajectories
+from usm_gym.envs import TrackEnv
+
+THESIS_AXIS_PEAK_SPEED = trajectories.thesis_maneuver().peak_speed / np.sqrt(3)
+"""Largest speed of each axis of the thesis maneuver [m/s] (3.8 cm/s)."""
+
+SLOW_SIZE_SCALE = 0.01 / THESIS_AXIS_PEAK_SPEED
+"""Case 4's slow maneuver: the same 6 s motion, scaled to at most 1 cm/s on each axis."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    """One simulation case of the thesis.
+
+    Attributes:
+        key: "0" to "8", "4-slow" and "4-fast".
+        title: what the case tests.
+        policy: "traditional" (Case 0) or "reference" (the GJM controller).
+        feedback: "none", "velocity" or "position".
+        hydrostatics: the full model (True) or the one without restoring forces.
+        seconds: horizon [s].
+        attitude_damping: thruster damping toward the predicted equilibrium after t = 7 s.
+        speed_scale, size_scale: the maneuver's time compression and size (Case 4).
+        metric: the :func:`~baselines.evaluation.tracking_metrics` key the thesis reports.
+        thesis_value: the thesis's value of ``metric`` (SI units), or None if only described.
+        thesis_text: the thesis's result in words.
+    """
+
+    key: str
+    title: str
+    policy: str
+    feedback: str
+    hydrostatics: bool
+    seconds: float
+    metric: str
+    thesis_value: float | None
+    thesis_text: str
+    attitude_damping: bool = False
+    speed_scale: float = 1.0
+    size_scale: float = 1.0
+
+    @property
+    def setting(self) -> str:
+        """A one-line description of the controller and model."""
+        model = "with restoring forces" if self.hydrostatics else "no restoring forces"
+        if self.policy == "traditional":
+            control = "stationkeeping + fixed-base IK"
+        else:
+            control = {
+                "none": "GJM open loop",
+                "velocity": "GJM + velocity feedback",
+                "position": "GJM + position feedback",
+            }[self.feedback]
+        if self.attitude_damping:
+            control += " + attitude damping"
+        return f"{control}, {model}, {self.seconds:g} s"
+
+
+CASES: tuple[Case, ...] = (
+    Case(
+        "0",
+        "traditional control",
+        "traditional",
+        "none",
+        False,
+        8.0,
+        "max_thrust",
+        5.0,
+        "thruster forces within about +-5 N",
+    ),
+    Case(
+        "1",
+        "open loop",
+        "reference",
+        "none",
+        False,
+        8.0,
+        "final_position_error",
+        0.022,
+        "position deviation about 2.2 cm at t = 8 s",
+    ),
+    Case(
+        "2",
+        "velocity feedback",
+        "reference",
+        "velocity",
+        False,
+        8.0,
+        "final_position_error",
+        0.015,
+        "position deviation about 1.5 cm at t = 8 s",
+    ),
+    Case(
+        "3",
+        "position feedback",
+        "reference",
+        "position",
+        False,
+        8.0,
+        "final_position_error",
+        None,
+        "position deviation of millimetres at t = 8 s",
+    ),
+    Case(
+        "4-slow",
+        "slow open loop",
+        "reference",
+        "none",
+        False,
+        8.0,
+        "max_velocity_error",
+        0.012,
+        "largest velocity error 1.2 cm/s (slow, at most 1 cm/s commanded)",
+        size_scale=SLOW_SIZE_SCALE,
+    ),
+    Case(
+        "4-fast",
+        "fast open loop",
+        "reference",
+        "none",
+        False,
+        8.0,
+        "max_velocity_error",
+        0.071,
+        "largest velocity error 7.1 cm/s (fast)",
+        speed_scale=3.0,
+    ),
+    Case(
+        "5",
+        "open loop",
+        "reference",
+        "none",
+        True,
+        16.0,
+        "rms_position_error",
+        0.263,
+        "RMS of the position error norm 26.3 cm",
+    ),
+    Case(
+        "6",
+        "velocity feedback",
+        "reference",
+        "velocity",
+        True,
+        16.0,
+        "rms_position_error",
+        0.133,
+        "RMS of the position error norm 13.3 cm",
+    ),
+    Case(
+        "7",
+        "position feedback",
+        "reference",
+        "position",
+        True,
+        16.0,
+        "rms_position_error",
+        0.011,
+        "RMS of the position error norm 1.1 cm",
+    ),
+    Case(
+        "8",
+        "position feedback + attitude damping",
+        "reference",
+        "position",
+        True,
+        16.0,
+        "rms_position_error",
+        0.004,
+        "RMS of the position error norm 0.4 cm",
+        attitude_damping=True,
+    ),
+)
+CASE_KEYS = tuple(case.key for case in CASES)
+
+
+def select_cases(spec: str | None) -> tuple[Case, ...]:
+    """Cases from a list such as ``"0,3,5-8"`` (a number selects every variant of it, so "4"
+    is 4-slow and 4-fast); all of them for None.
+
+    Raises:
+        ValueError: for a number or range outside 0-8, listing the valid keys.
+    """
+    if spec is None:
+        return CASES
+    numbers: set[int] = set()
+    for part in spec.split(","):
+        part = part.strip()
+        try:
+            if "-" in part:
+                low, high = (int(x) for x in part.split("-"))
+                numbers.update(range(low, high + 1))
+            else:
+                numbers.add(int(part))
+        except ValueError:
+            raise ValueError(
+                f"bad case list {spec!r}; use numbers and ranges such as 0,3,5-8"
+            ) from None
+    unknown = sorted(n for n in numbers if not 0 <= n <= 8)
+    if unknown:
+        raise ValueError(f"no case {unknown}; valid cases: {list(CASE_KEYS)}")
+    return tuple(case for case in CASES if int(case.key.split("-")[0]) in numbers)
+
+
+def make_environment(case: Case, hydrodynamics: bool = True, render: bool = False) -> TrackEnv:
+    """The Track environment of a case (fixed side camera when rendering snapshots)."""
+    maneuver = trajectories.thesis_maneuver(case.speed_scale, case.size_scale)
+    return TrackEnv(
+        trajectory=maneuver,
+        hydrostatics=case.hydrostatics,
+        hydrodynamics=hydrodynamics,
+        episode_seconds=case.seconds,
+        render_mode="rgb_array" if render else None,
+        camera_name="side",
+        width=480,
+        height=270,
+    )
+
+
+def make_policy(case: Case, env: TrackEnv) -> ReferencePolicy | TraditionalPolicy:
+    """The controller of a case."""
+    if case.policy == "traditional":
+        return TraditionalPolicy(env, feedback=case.feedback)
+    return ReferencePolicy(env, feedback=case.feedback, attitude_damping=case.attitude_damping)
+
+
+@dataclasses.dataclass(frozen=True)
+class CaseResult:
+    """A case, its recorded episode and its metrics."""
+
+    case: Case
+    record: Rollout
+    metrics: dict[str, float]
+
+    @property
+    def value(self) -> float:
+        """The value of the metric the thesis reports."""
+        return self.metrics[self.case.metric]
+
+
+def run_case(case: Case, hydrodynamics: bool = True, snapshots: bool = False) -> CaseResult:
+    """Simulate one case (seed 0); with ``snapshots``, render frames every 2 s."""
+    env = make_environment(case, hydrodynamics, render=snapshots)
+    frame_times = np.arange(0.0, case.seconds + 1e-9, 2.0) if snapshots else ()
+    record = rollout(make_policy(case, env), env, seed=0, frame_times=frame_times)
+    env.close()
+    return CaseResult(case, record, tracking_metrics(record))
+
+
+def run_cases(
+    cases: Iterable[Case], hydrodynamics: bool = True, snapshots: bool = False, progress=None
+) -> list[CaseResult]:
+    """Run cases in order; ``progress`` wraps the iterable (e.g. ``tqdm``) when given."""
+    cases = list(cases)
+    iterator = progress(cases) if progress is not None else cases
+    return [run_case(case, hydrodynamics, snapshots) for case in iterator]
+
+
+METRIC_UNITS = {
+    "max_thrust": ("N", 1.0),
+    "final_position_error": ("cm", 100.0),
+    "rms_position_error": ("cm", 100.0),
+    "max_velocity_error": ("cm/s", 100.0),
+}
+
+
+def results_table(results: Iterable[CaseResult]) -> str:
+    """The Markdown table: case, setting, metric, usm-gym value, thesis value, energy."""
+    header = (
+        "case",
+        "setting",
+        "metric",
+        "usm-gym",
+        "thesis (Vortex)",
+        "thruster energy [J]",
+        "joint energy [J]",
+    )
+    rows = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    for result in results:
+        case = result.case
+        unit, scale = METRIC_UNITS[case.metric]
+        name = case.metric.replace("_", " ")
+        thesis = case.thesis_text
+        rows.append(
+            f"| {case.key} | {case.setting} | {name} [{unit}] | {result.value * scale:.2f} | "
+            f"{thesis} | {result.metrics['thruster_energy']:.1f} | "
+            f"{result.metrics['joint_energy']:.1f} |"
+        )
+    return "\n".join(rows)
+
+
+def results_json(results: Iterable[CaseResult], hydrodynamics: bool) -> dict:
+    """Every metric of every case, with the case definitions and the thesis values (SI units)."""
+    return {
+        "hydrodynamics": hydrodynamics,
+        "cases": [
+            {
+                **dataclasses.asdict(result.case),
+                "setting": result.case.setting,
+                "value": result.value,
+                "metrics": result.metrics,
+            }
+            for result in results
+        ],
+    }
