@@ -1,0 +1,124 @@
+"""Controlled variations of the thesis cases that differ most from the thesis.
+
+Run: ``python benchmarks/case_discrepancies.py``. Each row changes one thing against the case as
+``usm-gym cases`` runs it and prints the case's metric, so that a difference from the thesis can
+be traced to the model, the maneuver, the gains or the hydrodynamics.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import mujoco
+import numpy as np
+
+from baselines.cases import CASES, make_environment, make_policy
+from baselines.evaluation import rollout, tracking_metrics
+from baselines.policies import ReferencePolicy
+from usm_gym.envs.usm_env import TWITCH
+
+CASE = {case.key: case for case in CASES}
+
+
+def metric(case, env=None, policy=None, start_at_home=False) -> float:
+    env = env or make_environment(case)
+    policy = policy or make_policy(case, env)
+    if start_at_home:  # the thesis's start: home configuration, commanded to twitch at t = 0
+        original = env.reset_model
+
+        def reset_at_home():
+            observation = original()
+            env.physics.set_configuration(np.zeros(8))
+            env.physics.set_servo_targets(TWITCH)
+            return observation
+
+        env.reset_model = reset_at_home
+    return tracking_metrics(rollout(policy, env, seed=0))[case.metric]
+
+
+def with_added_inertia(case, factor: float):
+    """The case with every link's mass and inertia times ``1 + factor`` in the simulation
+    (weight kept by gravity compensation of the extra mass): a crude isotropic stand-in for the
+    added mass MuJoCo's fluid model omits. The controller's design model is unchanged, and the
+    GJM does not change under a uniform mass scaling."""
+    env = make_environment(case)
+    model = env.model
+    links = [model.body(f"link{i}").id for i in range(9)]
+    model.body_mass[links] *= 1.0 + factor
+    model.body_inertia[links] *= 1.0 + factor
+    model.body_gravcomp[links] = factor / (1.0 + factor)
+    mujoco.mj_setConst(model, env.data)
+    return env
+
+
+def with_fluid(case, drag_scale: float = 1.0, lift: bool = True):
+    """The case with MuJoCo's ellipsoid drag coefficients (blunt, slender, angular) scaled, and
+    optionally without its Kutta and Magnus lift."""
+    env = make_environment(case)
+    coefficients = env.model.geom_fluid
+    fluid = coefficients[:, 0] > 0.0  # geoms with the ellipsoid model
+    coefficients[fluid, 1:4] *= drag_scale
+    if not lift:
+        coefficients[fluid, 4:6] = 0.0
+    return env
+
+
+def main() -> None:
+    rows = []
+
+    def add(key, change, value):
+        case = CASE[key]
+        unit, scale = ("cm/s", 100) if case.metric == "max_velocity_error" else ("cm", 100)
+        thesis = "-" if case.thesis_value is None else f"{case.thesis_value * scale:.2f}"
+        rows.append(f"| {key} | {change} | {case.metric} | {value * scale:.2f} {unit} | {thesis} |")
+
+    for key in ("1", "4-slow", "4-fast"):
+        case = CASE[key]
+        add(key, "as run by usm-gym cases", metric(case))
+        add(key, "hydrodynamics off", metric(case, make_environment(case, hydrodynamics=False)))
+        add(
+            key,
+            "start at home, twitch at t = 0 (the thesis's start)",
+            metric(case, start_at_home=True),
+        )
+        add(key, "fluid lift off (drag only)", metric(case, with_fluid(case, lift=False)))
+    for key in ("7", "8"):
+        case = CASE[key]
+        add(key, "as run by usm-gym cases", metric(case))
+        add(key, "hydrodynamics off", metric(case, make_environment(case, hydrodynamics=False)))
+        for scale in (3.0, 10.0):
+            add(key, f"fluid drag coefficients x {scale:g}", metric(case, with_fluid(case, scale)))
+        for factor in (0.5, 1.0):
+            add(
+                key,
+                f"simulated link mass and inertia x {1 + factor:g} (added-mass stand-in)",
+                metric(case, with_added_inertia(case, factor)),
+            )
+        env = make_environment(case)
+        add(
+            key,
+            "plain damped least squares (no joint-limit weights)",
+            metric(
+                case, env, ReferencePolicy(env, attitude_damping=case.attitude_damping, ik="dls")
+            ),
+        )
+        env = make_environment(case)
+        add(
+            key,
+            "servo lag compensated",
+            metric(
+                case,
+                env,
+                ReferencePolicy(
+                    env, attitude_damping=case.attitude_damping, servo_compensation=True
+                ),
+            ),
+        )
+        slow = dataclasses.replace(case, speed_scale=0.5, seconds=20.0)
+        add(key, "the same path over 12 s instead of 6 s (20 s horizon)", metric(slow))
+    print("| case | change | metric | usm-gym | thesis |\n| --- | --- | --- | --- | --- |")
+    print("\n".join(rows))
+
+
+if __name__ == "__main__":
+    main()
