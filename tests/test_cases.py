@@ -1,0 +1,96 @@
+"""The thesis-case benchmark: case selection, a shortened run of every case, the report files."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from baselines.case_report import README_END, README_START, update_readme, write_report
+from baselines.cases import CASE_KEYS, CASES, CaseResult, results_table, run_cases, select_cases
+from baselines.evaluation import tracking_metrics
+from usm_gym import trajectories
+
+
+def test_case_list_parsing():
+    assert [c.key for c in select_cases("0,3,5-8")] == ["0", "3", "5", "6", "7", "8"]
+    assert [c.key for c in select_cases("4")] == ["4-slow", "4-fast"]
+    assert select_cases(None) == CASES
+    with pytest.raises(ValueError, match="valid cases"):
+        select_cases("9")
+    with pytest.raises(ValueError, match="bad case list"):
+        select_cases("one")
+
+
+def test_case_definitions_follow_the_thesis():
+    by_key = {case.key: case for case in CASES}
+    assert CASE_KEYS == ("0", "1", "2", "3", "4-slow", "4-fast", "5", "6", "7", "8")
+    assert all(not by_key[k].hydrostatics and by_key[k].seconds == 8.0 for k in CASE_KEYS[:6])
+    assert all(by_key[k].hydrostatics and by_key[k].seconds == 16.0 for k in CASE_KEYS[6:])
+    assert by_key["8"].attitude_damping and not by_key["7"].attitude_damping
+    slow = trajectories.thesis_maneuver(by_key["4-slow"].speed_scale, by_key["4-slow"].size_scale)
+    axis_speed = np.abs(slow.sample(np.linspace(0, 8, 801))[:, 3:6]).max()
+    assert axis_speed == pytest.approx(0.01)  # "at most about 1 cm/s"
+    fast = trajectories.thesis_maneuver(by_key["4-fast"].speed_scale)
+    assert fast.end == pytest.approx(3.0)
+
+
+@pytest.fixture(scope="module")
+def short_results():
+    """Every case, 2.2 s long, with snapshots: enough to exercise every path of the report."""
+    short = [dataclasses.replace(case, seconds=2.2) for case in CASES]
+    return run_cases(short, snapshots=True)
+
+
+def test_every_case_runs_and_writes_a_well_formed_report(short_results, tmp_path):
+    written = write_report(short_results, tmp_path, plots=True, hydrodynamics=True)
+    report = json.loads((tmp_path / "cases.json").read_text())
+    assert report["hydrodynamics"] is True
+    assert [entry["key"] for entry in report["cases"]] == list(CASE_KEYS)
+    for entry, result in zip(report["cases"], short_results, strict=True):
+        assert entry["value"] == result.metrics[entry["metric"]]
+        assert np.isfinite(list(entry["metrics"].values())).all()
+        assert entry["metrics"]["diverged"] == 0.0
+    for key in CASE_KEYS:
+        assert (tmp_path / f"case{key}_tracking.png") in written
+        assert (tmp_path / f"case{key}_snapshots.png") in written
+    for name in ("case0_thrusters.png", "rms_cases_5_8.png", "energy.png"):
+        assert (tmp_path / name) in written
+    for path in written:
+        assert path.stat().st_size > 0
+        if path.suffix == ".png":
+            assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    table = (tmp_path / "cases.md").read_text()
+    assert table.count("\n| ") == len(CASE_KEYS) + 2  # header, separator, one row per case
+    assert all(len(result.record.frames) == 2 for result in short_results)  # t = 0 s and 2 s
+
+
+def test_results_table_reports_the_thesis_metric_in_display_units(short_results):
+    result = next(r for r in short_results if r.case.key == "5")
+    changed = CaseResult(
+        result.case, result.record, {**result.metrics, "rms_position_error": 0.1234}
+    )
+    row = results_table([changed]).splitlines()[-1]
+    assert "| 5 |" in row and "| 12.34 |" in row and "26.3 cm" in row
+
+
+def test_case0_traditional_control_keeps_thrusts_small_and_metrics_match_the_record(short_results):
+    case0 = short_results[0]
+    assert case0.case.policy == "traditional"
+    assert 0.0 < case0.metrics["max_thrust"] < case0.record.thrusts.shape[1] * 50.0
+    assert case0.metrics == tracking_metrics(case0.record)
+
+
+def test_readme_block_is_rewritten_between_the_markers(short_results, tmp_path):
+    out = tmp_path / "docs" / "cases"
+    write_report(short_results, out, plots=True, hydrodynamics=True)
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{README_START}\nold table\n{README_END}\noutro\n")
+    update_readme(readme, out, short_results)
+    text = readme.read_text()
+    assert text.startswith("intro\n") and text.endswith("\noutro\n")
+    assert "old table" not in text and "| 8 |" in text
+    assert "![rms_cases_5_8.png](docs/cases/rms_cases_5_8.png)" in text
+    readme.write_text("no markers")
+    with pytest.raises(ValueError, match="block"):
+        update_readme(readme, out, short_results)
