@@ -41,8 +41,9 @@ def tracking_figure(result: CaseResult, path: Path) -> None:
     bottom.set_ylabel("position change in F_I [cm]")
     bottom.set_xlabel("time [s]")
     top.legend(loc="upper right", ncol=3, fontsize="small")
-    top.set_title(f"Case {result.case.key}: {result.case.setting}\n(dashed: reference)",
-                  fontsize="medium")
+    top.set_title(
+        f"Case {result.case.key}: {result.case.setting}\n(dashed: reference)", fontsize="medium"
+    )
     for axes in (top, bottom):
         axes.grid(alpha=0.3)
     _save(figure, path)

@@ -28,7 +28,8 @@ def equilibrium_orientation(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) 
         ^IR_0,eq, shape (3, 3); ^IR_0 itself when the COM and COB coincide.
     """
     R_I0 = as_rotation_matrix(R_I0, "R_I0")
-    offset = R_I0 @ (kinematics.center_of_buoyancy(robot, q) - kinematics.center_of_mass(robot, q))
+    com, cob = kinematics.mass_and_buoyancy_centers(robot, q)
+    offset = R_I0 @ (cob - com)
     if np.linalg.norm(offset) < 1e-12:
         return R_I0
     R_Im1 = _frame(offset, _horizontal_axis(offset))

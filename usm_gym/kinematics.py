@@ -184,14 +184,21 @@ def _zero_momentum_base_motion(robot: RobotModel, frames: LinkFrames) -> tuple[n
 
 def center_of_mass(robot: RobotModel, q: np.ndarray) -> np.ndarray:
     """Total centre of mass ^0p_cm(q) in F_0 [m], shape (3,) (eq. 3.17-3.18), base included."""
-    frames = _forward_kinematics(robot, joint_positions(robot, q))
-    return robot.masses @ link_coms(robot, frames) / robot.masses.sum()
+    return mass_and_buoyancy_centers(robot, q)[0]
 
 
 def center_of_buoyancy(robot: RobotModel, q: np.ndarray) -> np.ndarray:
     """Total centre of buoyancy ^0p_cb(q) in F_0 [m], shape (3,) (eq. 3.19-3.20), base included."""
+    return mass_and_buoyancy_centers(robot, q)[1]
+
+
+def mass_and_buoyancy_centers(robot: RobotModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Total COM and COB in F_0 [m] from one forward-kinematics pass (eq. 3.17-3.20): the
+    mass-weighted mean of the link COMs and the volume-weighted mean of the link COBs."""
     frames = _forward_kinematics(robot, joint_positions(robot, q))
-    return robot.volumes @ link_cobs(robot, frames) / robot.volumes.sum()
+    com = robot.masses @ link_coms(robot, frames) / robot.masses.sum()
+    cob = robot.volumes @ link_cobs(robot, frames) / robot.volumes.sum()
+    return com, cob
 
 
 def restoring_forces(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> np.ndarray:
@@ -203,11 +210,11 @@ def restoring_forces(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> np.n
     with ^0R_I = ^IR_0^T.
     """
     R_I0 = as_rotation_matrix(R_I0, "R_I0")
-    q = joint_positions(robot, q)
+    com, cob = mass_and_buoyancy_centers(robot, q)
     down = R_I0.T[:, 2]  # F_I's z axis in F_0
     weight = robot.gravity * robot.total_mass * down
     buoyancy = -robot.water_density * robot.gravity * robot.volumes.sum() * down
-    moment = cross(center_of_mass(robot, q), weight) + cross(center_of_buoyancy(robot, q), buoyancy)
+    moment = cross(com, weight) + cross(cob, buoyancy)
     return -np.concatenate([weight + buoyancy, moment])
 
 

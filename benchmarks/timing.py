@@ -1,6 +1,6 @@
-"""Median time of one call of the kinematics hot paths.
+"""Median time of one call of the kinematics and controller hot paths.
 
-Run: ``python benchmarks/kinematics_timing.py``.
+Run: ``python benchmarks/timing.py``.
 """
 
 from __future__ import annotations
@@ -9,7 +9,9 @@ import timeit
 
 import numpy as np
 
+from baselines import ReferencePolicy, TraditionalPolicy
 from usm_gym import kinematics
+from usm_gym.envs import TrackEnv
 from usm_gym.robot import load_robot
 
 
@@ -23,11 +25,19 @@ def main() -> None:
     robot = load_robot()
     q = np.deg2rad([0, 5, 0, -5, 0, 5, 0, -5])
     R_I0 = np.eye(3)
+    env = TrackEnv()
+    observation, _ = env.reset(seed=0)
+    damping_phase = observation.copy()
+    damping_phase[env.observation_structure["phase"]] = 1.0  # attitude damping on
+    reference, traditional = ReferencePolicy(env), TraditionalPolicy(env)
     calls = {
         "forward_kinematics": lambda: kinematics.forward_kinematics(robot, q),
         "generalized_jacobian": lambda: kinematics.generalized_jacobian(robot, q, R_I0),
         "restoring_forces": lambda: kinematics.restoring_forces(robot, q, R_I0),
         "thrust_configuration_matrix": lambda: kinematics.thrust_configuration_matrix(robot, q),
+        "ReferencePolicy.predict (tracking)": lambda: reference.predict(observation),
+        "ReferencePolicy.predict (attitude damping on)": lambda: reference.predict(damping_phase),
+        "TraditionalPolicy.predict": lambda: traditional.predict(observation),
     }
     print("| function | median time [us] |\n| --- | --- |")
     for name, call in calls.items():
