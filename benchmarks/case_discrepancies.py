@@ -1,13 +1,15 @@
 """Controlled variations of the thesis cases that differ most from the thesis.
 
-Run: ``python benchmarks/case_discrepancies.py``. Each row changes one thing against the case as
-``usm-gym cases`` runs it and prints the case's metric, so that a difference from the thesis can
-be traced to the model, the maneuver, the gains or the hydrodynamics.
+Run: ``python benchmarks/case_discrepancies.py [--out FILE.md]``. Each row changes one thing
+against the case as ``usm-gym cases`` runs it and prints the case's metric, so that a difference
+from the thesis can be traced to the model, the maneuver, the gains or the hydrodynamics.
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -64,6 +66,9 @@ def with_fluid(case, drag_scale: float = 1.0, lift: bool = True):
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--out", default=None, help="also write the table to this Markdown file")
+    args = parser.parse_args()
     rows = []
 
     def add(key, change, value):
@@ -116,8 +121,13 @@ def main() -> None:
         )
         slow = dataclasses.replace(case, speed_scale=0.5, seconds=20.0)
         add(key, "the same path over 12 s instead of 6 s (20 s horizon)", metric(slow))
-    print("| case | change | metric | usm-gym | thesis |\n| --- | --- | --- | --- | --- |")
-    print("\n".join(rows))
+    table = "| case | change | metric | usm-gym | thesis |\n| --- | --- | --- | --- | --- |\n"
+    table += "\n".join(rows) + "\n"
+    print(table)
+    if args.out:
+        Path(args.out).write_text(
+            f"Written by `python benchmarks/case_discrepancies.py`.\n\n{table}"
+        )
 
 
 if __name__ == "__main__":

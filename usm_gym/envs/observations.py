@@ -44,14 +44,3 @@ def layout(groups: tuple[ObservationGroup, ...]) -> dict[str, slice]:
         slices[group.name] = slice(offset, offset + group.size)
         offset += group.size
     return slices
-
-
-def markdown_table(groups: tuple[ObservationGroup, ...]) -> str:
-    """The observation table (index, name, unit, frame) as Markdown, for docs."""
-    rows = ["| index | name | unit | frame | description |", "| --- | --- | --- | --- | --- |"]
-    for group, part in zip(groups, layout(groups).values(), strict=True):
-        rows.append(
-            f"| {part.start}-{part.stop - 1} | {group.name} | {group.unit} | {group.frame} | "
-            f"{group.description} |"
-        )
-    return "\n".join(rows)
