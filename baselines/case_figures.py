@@ -65,11 +65,11 @@ def thrusters_figure(result: CaseResult, path: Path) -> None:
 
 def rms_figure(results: Sequence[CaseResult], path: Path) -> None:
     """RMS of the position error norm, usm-gym against the thesis (the thesis's Figure 5.1)."""
-    labels = [f"Case {r.case.key}\n{r.case.title}" for r in results]
+    labels = [f"Case {r.case.key}\n{r.case.title.replace(' + ', chr(10) + '+ ')}" for r in results]
     ours = [100 * r.metrics["rms_position_error"] for r in results]
     thesis = [100 * (r.case.thesis_value or np.nan) for r in results]
     positions = np.arange(len(results))
-    figure, axes = plt.subplots(figsize=(8, 3.8))
+    figure, axes = plt.subplots(figsize=(8, 4))
     axes.bar(positions - 0.2, ours, 0.4, label="usm-gym (MuJoCo)")
     axes.bar(positions + 0.2, thesis, 0.4, label="thesis (Vortex)")
     axes.set_xticks(positions, labels, fontsize="small")
@@ -81,15 +81,31 @@ def rms_figure(results: Sequence[CaseResult], path: Path) -> None:
 
 
 def energy_figure(results: Sequence[CaseResult], path: Path) -> None:
-    """Energy drawn per case, thrusters against joint motors (log scale)."""
-    labels = [r.case.key for r in results]
-    thrusters = [max(r.metrics["thruster_energy"], 1e-2) for r in results]
-    joints = [max(r.metrics["joint_energy"], 1e-2) for r in results]
+    """Energy drawn per case, thrusters against joint motors (log scale; zero is marked)."""
     positions = np.arange(len(results))
-    figure, axes = plt.subplots(figsize=(8, 3.5))
-    axes.bar(positions - 0.2, thrusters, 0.4, label="thrusters")
-    axes.bar(positions + 0.2, joints, 0.4, label="joint motors")
-    axes.set_xticks(positions, [f"Case {label}" for label in labels], fontsize="small")
+    figure, axes = plt.subplots(figsize=(8, 3.8))
+    for offset, key, label in (
+        (-0.2, "thruster_energy", "thrusters"),
+        (0.2, "joint_energy", "joint motors"),
+    ):
+        energy = np.array([r.metrics[key] for r in results])
+        bars = axes.bar(
+            positions + offset, np.where(energy > 0.0, energy, np.nan), 0.4, label=label
+        )
+        for x in positions[energy <= 0.0]:
+            axes.annotate(
+                "0",
+                (x + offset, 0.0),
+                xycoords=("data", "axes fraction"),
+                xytext=(0, 3),
+                textcoords="offset points",
+                ha="center",
+                color=bars.patches[0].get_facecolor(),
+                fontsize="small",
+            )
+    axes.set_xticks(
+        positions, [f"Case {r.case.key}" for r in results], fontsize="small", rotation=30
+    )
     axes.set_ylabel("energy over the case [J]")
     axes.set_yscale("log")
     axes.legend()
