@@ -45,11 +45,27 @@ class _EpisodeState:
 class _EnvPolicy:
     """Shared plumbing: reads the env's observation layout, action scaling and robot model."""
 
-    def __init__(self, env: gym.Env, task_dof: int | None, servo_compensation: bool) -> None:
+    def __init__(
+        self,
+        env: gym.Env,
+        task_dof: int | None,
+        feedback: str,
+        position_gain: float,
+        orientation_gain: float,
+        epsilon: float,
+        lambda_max: float,
+        servo_compensation: bool,
+    ) -> None:
+        _check_choice("feedback", feedback, FEEDBACK_MODES)
+        self.feedback = feedback
+        self.position_gain = position_gain
+        self.orientation_gain = orientation_gain
+        self.epsilon = epsilon
+        self.lambda_max = lambda_max
+        self.servo_compensation = servo_compensation
         env = env.unwrapped
         self.robot = env.robot
         self.control_dt = env.dt
-        self.servo_compensation = servo_compensation
         self.structure = dict(env.observation_structure)
         self.task_dof = env.task_dof if task_dof is None else task_dof
         if self.task_dof not in (3, 6):
@@ -99,8 +115,14 @@ class _EnvPolicy:
     def _get(self, observation: np.ndarray, name: str) -> np.ndarray:
         return observation[self.structure[name]]
 
-    def _task_velocity(self, observation: np.ndarray, feedback: str, gain: float, gain_o: float):
+    def _configuration(self, observation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The observed joint positions q and base orientation ^IR_0."""
+        q = self._get(observation, "joint_pos")
+        return q, quat_to_matrix(self._get(observation, "base_quat"))
+
+    def _task_velocity(self, observation: np.ndarray) -> np.ndarray:
         """Commanded task velocity from the reference and the chosen feedback (eq. 3.27, 3.29)."""
+        feedback, gain, gain_o = self.feedback, self.position_gain, self.orientation_gain
         desired = self._get(observation, "ref_vel")
         measured = self._get(observation, "ee_twist")
         if feedback == "velocity":
@@ -208,30 +230,30 @@ class ReferencePolicy(_EnvPolicy):
         limit_alpha: float = DEFAULT_ALPHA,
         servo_compensation: bool = False,
     ) -> None:
-        super().__init__(env, task_dof, servo_compensation)
-        _check_choice("feedback", feedback, FEEDBACK_MODES)
+        super().__init__(
+            env,
+            task_dof,
+            feedback,
+            position_gain,
+            orientation_gain,
+            epsilon,
+            lambda_max,
+            servo_compensation,
+        )
         _check_choice("ik", ik, IK_METHODS)
-        self.feedback = feedback
         self.ik = ik
-        self.position_gain = position_gain
-        self.orientation_gain = orientation_gain
         self.attitude_damping = attitude_damping
         self.attitude_kp = attitude_kp
         self.attitude_kd = attitude_kd
-        self.epsilon = epsilon
-        self.lambda_max = lambda_max
         self.lambda_w = lambda_w
         self.lambda_min = lambda_min
         self.limit_alpha = limit_alpha
 
     def _act(self, observation: np.ndarray, state: _EpisodeState) -> np.ndarray:
         robot = self.robot
-        q = self._get(observation, "joint_pos")
-        R_I0 = quat_to_matrix(self._get(observation, "base_quat"))
+        q, R_I0 = self._configuration(observation)
         J = kinematics.generalized_jacobian(robot, q, R_I0)[: self.task_dof]
-        t_dot = self._task_velocity(
-            observation, self.feedback, self.position_gain, self.orientation_gain
-        )
+        t_dot = self._task_velocity(observation)
         action = np.zeros(self.action_size)
         action[: robot.n_joints] = self._joint_action(self._solve(J, t_dot, q, state), q, state)
         if self.attitude_damping and (
@@ -303,27 +325,27 @@ class TraditionalPolicy(_EnvPolicy):
         lambda_max: float = 0.05,
         servo_compensation: bool = False,
     ) -> None:
-        super().__init__(env, task_dof, servo_compensation)
-        _check_choice("feedback", feedback, FEEDBACK_MODES)
-        self.feedback = feedback
-        self.position_gain = position_gain
-        self.orientation_gain = orientation_gain
+        super().__init__(
+            env,
+            task_dof,
+            feedback,
+            position_gain,
+            orientation_gain,
+            epsilon,
+            lambda_max,
+            servo_compensation,
+        )
         self.kp, self.ko, self.kd = kp, ko, kd
-        self.epsilon = epsilon
-        self.lambda_max = lambda_max
 
     def _act(self, observation: np.ndarray, state: _EpisodeState) -> np.ndarray:
         robot = self.robot
-        q = self._get(observation, "joint_pos")
-        R_I0 = quat_to_matrix(self._get(observation, "base_quat"))
+        q, R_I0 = self._configuration(observation)
         position = self._get(observation, "base_pos")
         if state.base_setpoint is None:
             state.base_setpoint = (R_I0.copy(), position.copy())
         fixed_base = kinematics.base_jacobian(robot, q)
         J = np.vstack([R_I0 @ fixed_base[:3], R_I0 @ fixed_base[3:]])[: self.task_dof]
-        t_dot = self._task_velocity(
-            observation, self.feedback, self.position_gain, self.orientation_gain
-        )
+        t_dot = self._task_velocity(observation)
         body_velocity = np.concatenate(
             [self._get(observation, "base_lin_vel"), self._get(observation, "base_ang_vel")]
         )

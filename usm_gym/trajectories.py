@@ -324,22 +324,14 @@ def random_reachable_trajectory(
     rng: np.random.Generator,
     q0: np.ndarray,
     *,
-    start: float = 1.0,
-    duration: float = 6.0,
-    segments: int = 2,
-    max_joint_change: float = 0.25,
     dt: float = 0.05,
+    **path_options: float,
 ) -> SampledTrajectory:
     """A smooth end-effector trajectory that the free-floating robot can follow exactly:
-    :func:`free_floating_trajectory` of a :func:`random_joint_path` from ``q0``, on a ``dt``
-    grid from 0 to ``start + duration`` [s]."""
-    path = random_joint_path(
-        robot,
-        rng,
-        q0,
-        start=start,
-        duration=duration,
-        segments=segments,
-        max_joint_change=max_joint_change,
-    )
-    return free_floating_trajectory(robot, path, np.arange(0.0, start + duration + 0.5 * dt, dt))
+    :func:`free_floating_trajectory` of a :func:`random_joint_path` from ``q0`` (which takes
+    ``path_options``: start, duration, segments, max_joint_change), on a ``dt`` grid from 0 to
+    the end of the motion [s]."""
+    options = {"start": 1.0, "duration": 6.0, **path_options}
+    path = random_joint_path(robot, rng, q0, **options)
+    end = options["start"] + options["duration"]
+    return free_floating_trajectory(robot, path, np.arange(0.0, end + 0.5 * dt, dt))
