@@ -18,6 +18,8 @@ from baselines.cases import CASES, make_environment, make_policy
 from baselines.evaluation import rollout, tracking_metrics
 from baselines.policies import ReferencePolicy
 from usm_gym.envs.usm_env import TWITCH
+from usm_gym.kinematics import free_floating_base_jacobian
+from usm_gym.spatial import quat_to_matrix
 
 CASE = {case.key: case for case in CASES}
 
@@ -63,6 +65,26 @@ def with_fluid(case, drag_scale: float = 1.0, lift: bool = True):
     if not lift:
         coefficients[fluid, 4:6] = 0.0
     return env
+
+
+def hydrostatic_base_rate(case) -> float:
+    """RMS [rad/s] of the base's angular velocity less the reaction to the joint motion that
+    zero momentum predicts (:func:`usm_gym.kinematics.free_floating_base_jacobian`): the part of
+    the base's rotation that hydrostatics and hydrodynamics cause."""
+    env = make_environment(case)
+    policy = make_policy(case, env)
+    observation, _ = env.reset(seed=0)
+    policy.reset()
+    structure, robot, rates = env.observation_structure, env.robot, []
+    for _ in range(round(case.seconds / env.dt)):
+        action, _ = policy.predict(observation)
+        observation, _, _, _, _ = env.step(action)
+        q = observation[structure["joint_pos"]].astype(np.float64)
+        R_I0 = quat_to_matrix(observation[structure["base_quat"]].astype(np.float64))
+        joint_rates = observation[structure["joint_vel"]].astype(np.float64)
+        reaction = R_I0.T @ (free_floating_base_jacobian(robot, q, R_I0)[3:] @ joint_rates)
+        rates.append(observation[structure["base_ang_vel"]] - reaction)
+    return float(np.sqrt(np.mean(np.sum(np.square(rates), axis=1))))
 
 
 def main() -> None:
@@ -122,7 +144,11 @@ def main() -> None:
         slow = dataclasses.replace(case, speed_scale=0.5, seconds=20.0)
         add(key, "the same path over 12 s instead of 6 s (20 s horizon)", metric(slow))
     table = "| case | change | metric | usm-gym | thesis |\n| --- | --- | --- | --- | --- |\n"
-    table += "\n".join(rows) + "\n"
+    table += "\n".join(rows) + "\n\n"
+    table += "| case | RMS base rotation rate not caused by the arm [rad/s] |\n| --- | --- |\n"
+    table += "".join(
+        f"| {k} | {hydrostatic_base_rate(CASE[k]):.3f} |\n" for k in ("5", "6", "7", "8")
+    )
     print(table)
     if args.out:
         Path(args.out).write_text(
