@@ -1,7 +1,6 @@
 """Classical controllers: IK solvers, joint-limit weights, hydrostatic prediction, attitude
 control, thrust allocation, and the policies end to end (thesis chapter 3)."""
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -287,12 +286,29 @@ def test_traditional_policy_holds_the_base_while_the_arm_moves():
     assert record.thruster_energy[-1] > 0.0
 
 
-@pytest.mark.parametrize("env_class", [ReachEnv, PoseTrackEnv])
-def test_reference_policy_closes_in_on_reach_and_pose_targets(env_class):
-    env = env_class(hydrostatics=False)
+def test_reference_policy_reaches_and_holds_a_target():
+    env = ReachEnv(hydrostatics=False)
     record = rollout(ReferencePolicy(env), env, seed=1)
     error = np.linalg.norm(record.position_error, axis=1)
-    assert error[-1] < 0.01 and error.max() > 0.02 if env_class is ReachEnv else error[-1] < 0.01
+    assert error[0] > 0.02  # the target is away from the start
+    assert error[-1] < 0.005
+
+
+def test_reference_policy_tracks_position_and_orientation_in_pose_track():
+    env = PoseTrackEnv(hydrostatics=False)
+    policy = ReferencePolicy(env)
+    observation, info = env.reset(seed=1)
+    policy.reset()
+    angles = []
+    for _ in range(round(env.episode_seconds / env.dt)):
+        action, _ = policy.predict(observation)
+        observation, _, _, _, info = env.step(action)
+        angles.append(np.linalg.norm(info["orientation_error"]))
+    motion = env.trajectory(env.trajectory.end)
+    assert np.linalg.norm(motion.rotation) > 0.1  # the reference turns the end-effector
+    assert np.linalg.norm(info["position_error"]) < 0.01
+    # within a tenth of the commanded rotation, and never off by more than about 6 deg
+    assert angles[-1] < 0.1 * np.linalg.norm(motion.rotation) and max(angles) < 0.1
 
 
 def test_predict_handles_batches_and_episode_starts():
@@ -378,6 +394,6 @@ def test_policies_do_not_read_the_simulator(monkeypatch):
     policy.reset()
     monkeypatch.setattr(env, "data", None)
     monkeypatch.setattr(env, "physics", None)
-    monkeypatch.setattr(mujoco, "mj_forward", None)
+    monkeypatch.setattr(env, "model", None)
     actual, _ = policy.predict(observation)
     np.testing.assert_array_equal(actual, expected)
