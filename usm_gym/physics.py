@@ -65,10 +65,6 @@ class USMPhysics:
         """^IR_0, orientation of the base frame in F_I, shape (3, 3)."""
         return frames.world_rotation_to_inertial(self.data.xmat[self._base_body].reshape(3, 3))
 
-    def base_quaternion(self) -> np.ndarray:
-        """^IR_0 as a unit quaternion (w, x, y, z) with w >= 0."""
-        return matrix_to_quat(self.base_rotation())
-
     def base_position(self) -> np.ndarray:
         """Origin of the base frame in F_I [m], shape (3,)."""
         return frames.world_vector_to_inertial(self.data.xpos[self._base_body])
@@ -133,11 +129,3 @@ class USMPhysics:
     def set_thrusts(self, thrusts: np.ndarray) -> None:
         """Thruster forces [N] along each thruster's +x, shape (7,)."""
         self.data.ctrl[self._thrusters] = thrusts
-
-    def servo_targets(self) -> np.ndarray:
-        """Current servo setpoints [rad], shape (8,)."""
-        return self.data.ctrl[self._servos].copy()
-
-    def thrusts(self) -> np.ndarray:
-        """Current thrust commands [N], shape (7,)."""
-        return self.data.ctrl[self._thrusters].copy()

@@ -25,9 +25,6 @@ from usm_gym.robot import RobotModel
 from usm_gym.spatial import rotation_from_vector, rotation_vector
 from usm_gym.validation import as_finite_array
 
-REFERENCE_SIZE = 12
-"""Length of a stacked reference: position, velocity, rotation, angular velocity (3 each)."""
-
 
 class ReferencePoint(NamedTuple):
     """The reference at one instant, as offsets from the start pose, in F_I (shapes (3,))."""
