@@ -44,9 +44,8 @@ def hydrostatic_end_effector_velocity(
     (eq. 3.25-3.26): the rigid robot turning at the gyroscope's rate ``base_angular_velocity``
     (rad/s, base frame) moves its end-effector at omega x (p_E - p_cm)."""
     R_I0 = as_rotation_matrix(R_I0, "R_I0")
-    lever = kinematics.forward_kinematics(robot, q).ee_position - kinematics.center_of_mass(
-        robot, q
-    )
+    link_frames = kinematics.forward_kinematics(robot, q)
+    lever = link_frames.ee_position - kinematics.frames_center_of_mass(robot, link_frames)
     return R_I0 @ np.cross(base_angular_velocity, lever)
 
 

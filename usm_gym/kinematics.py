@@ -184,7 +184,12 @@ def _zero_momentum_base_motion(robot: RobotModel, frames: LinkFrames) -> tuple[n
 
 def center_of_mass(robot: RobotModel, q: np.ndarray) -> np.ndarray:
     """Total centre of mass ^0p_cm(q) in F_0 [m], shape (3,) (eq. 3.17-3.18), base included."""
-    return mass_and_buoyancy_centers(robot, q)[0]
+    return frames_center_of_mass(robot, _forward_kinematics(robot, joint_positions(robot, q)))
+
+
+def frames_center_of_mass(robot: RobotModel, frames: LinkFrames) -> np.ndarray:
+    """Total centre of mass in F_0 [m] of already computed link frames (eq. 3.17)."""
+    return robot.masses @ link_coms(robot, frames) / robot.total_mass
 
 
 def center_of_buoyancy(robot: RobotModel, q: np.ndarray) -> np.ndarray:
@@ -196,9 +201,8 @@ def mass_and_buoyancy_centers(robot: RobotModel, q: np.ndarray) -> tuple[np.ndar
     """Total COM and COB in F_0 [m] from one forward-kinematics pass (eq. 3.17-3.20): the
     mass-weighted mean of the link COMs and the volume-weighted mean of the link COBs."""
     frames = _forward_kinematics(robot, joint_positions(robot, q))
-    com = robot.masses @ link_coms(robot, frames) / robot.masses.sum()
     cob = robot.volumes @ link_cobs(robot, frames) / robot.volumes.sum()
-    return com, cob
+    return frames_center_of_mass(robot, frames), cob
 
 
 def restoring_forces(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> np.ndarray:

@@ -306,7 +306,7 @@ def free_floating_trajectory(
             base = kinematics.free_floating_base_jacobian(robot, q_middle, rotation)
             rotation = rotation_from_vector(base[3:] @ (q - q_previous)) @ rotation
         link_frames = kinematics.forward_kinematics(robot, q)
-        base_position = com - rotation @ kinematics.center_of_mass(robot, q)
+        base_position = com - rotation @ kinematics.frames_center_of_mass(robot, link_frames)
         poses.append(
             (rotation @ link_frames.ee_rotation, base_position + rotation @ link_frames.ee_position)
         )
