@@ -193,38 +193,55 @@ CASE_KEYS = tuple(case.key for case in CASES)
 
 
 def select_cases(spec: str | None) -> tuple[Case, ...]:
-    """Cases from a list such as ``"0,3,5-8"`` (a number selects every variant of it, so "4"
-    is 4-slow and 4-fast); all of them for None.
+    """Cases from a list such as ``"0,3,5-8"`` or ``"4-slow,7"``: a number selects every
+    variant of it (so "4" is 4-slow and 4-fast), a key one case; all of them for None.
 
     Raises:
-        ValueError: for a number or range outside 0-8, listing the valid keys.
+        ValueError: for an unknown key, a number outside 0-8, a descending range or an empty
+            selection, listing the valid keys.
     """
     if spec is None:
         return CASES
+    keys: set[str] = set()
     numbers: set[int] = set()
     for part in spec.split(","):
         part = part.strip()
+        if part in CASE_KEYS:
+            keys.add(part)
+            continue
         try:
             if "-" in part:
                 low, high = (int(x) for x in part.split("-"))
+                if low > high:
+                    raise ValueError(f"descending range {part!r} in {spec!r}")
                 numbers.update(range(low, high + 1))
             else:
                 numbers.add(int(part))
-        except ValueError:
+        except ValueError as error:
+            if "descending" in str(error):
+                raise
             raise ValueError(
-                f"bad case list {spec!r}; use numbers and ranges such as 0,3,5-8"
+                f"bad case list {spec!r}; use keys {list(CASE_KEYS)} and ranges such as 5-8"
             ) from None
     unknown = sorted(n for n in numbers if not 0 <= n <= 8)
     if unknown:
         raise ValueError(f"no case {unknown}; valid cases: {list(CASE_KEYS)}")
-    return tuple(case for case in CASES if int(case.key.split("-")[0]) in numbers)
+    return tuple(
+        case for case in CASES if case.key in keys or int(case.key.split("-")[0]) in numbers
+    )
 
 
-def make_environment(case: Case, hydrodynamics: bool = True, render: bool = False) -> TrackEnv:
-    """The Track environment of a case (fixed side camera when rendering snapshots)."""
+def make_environment(
+    case: Case,
+    hydrodynamics: bool = True,
+    render: bool = False,
+    trajectory: trajectories.Trajectory | None = None,
+) -> TrackEnv:
+    """The Track environment of a case (fixed side camera when rendering snapshots); the case's
+    maneuver unless ``trajectory`` is given."""
     maneuver = trajectories.thesis_maneuver(case.speed_scale, case.size_scale)
     return TrackEnv(
-        trajectory=maneuver,
+        trajectory=maneuver if trajectory is None else trajectory,
         hydrostatics=case.hydrostatics,
         hydrodynamics=hydrodynamics,
         episode_seconds=case.seconds,

@@ -64,16 +64,17 @@ def rollout(
     env: gym.Env,
     seed: int | None = None,
     frame_times: Sequence[float] = (),
+    options: dict | None = None,
 ) -> Rollout:
     """Run one episode of ``policy`` on ``env`` and record it.
 
-    The episode ends when the env terminates or truncates, or after its ``episode_seconds``
-    when it has no time limit of its own. ``frame_times`` [s] asks for ``env.render()`` images
-    at those times (the env needs ``render_mode="rgb_array"``).
+    The episode ends when the env terminates or truncates (after its ``episode_seconds``).
+    ``frame_times`` [s] asks for ``env.render()`` images at those times (the env needs
+    ``render_mode="rgb_array"``); ``options`` go to ``env.reset`` (the start pose).
     """
     unwrapped = env.unwrapped
     horizon = round(unwrapped.episode_seconds / unwrapped.dt)
-    observation, info = env.reset(seed=seed)
+    observation, info = env.reset(seed=seed, options=options)
     if hasattr(policy, "reset"):
         policy.reset()
     structure = unwrapped.observation_structure

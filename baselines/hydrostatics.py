@@ -5,11 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from usm_gym import kinematics
+from usm_gym.frames import DOWN
 from usm_gym.robot import RobotModel
 from usm_gym.validation import as_rotation_matrix
-
-DOWN = np.array([0.0, 0.0, 1.0])
-"""Gravity's direction in F_I (z down)."""
 
 
 def equilibrium_orientation(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> np.ndarray:

@@ -17,27 +17,41 @@ import numpy as np
 from baselines.cases import CASES, make_environment, make_policy
 from baselines.evaluation import rollout, tracking_metrics
 from baselines.policies import ReferencePolicy
-from usm_gym.envs.usm_env import TWITCH
-from usm_gym.kinematics import free_floating_base_jacobian
+from usm_gym import trajectories
+from usm_gym.kinematics import forward_kinematics, free_floating_base_jacobian
+from usm_gym.mjcf import keyframe_joint_positions
+from usm_gym.robot import load_robot
 from usm_gym.spatial import quat_to_matrix
 
+TWITCH = keyframe_joint_positions("twitch")
 CASE = {case.key: case for case in CASES}
 
 
 def metric(case, env=None, policy=None, start_at_home=False) -> float:
+    options = None
+    if start_at_home:  # the thesis's start: home configuration, commanded to twitch at t = 0
+        env = make_environment(case, trajectory=maneuver_from_the_twitch_pose(case))
+        options = {"joint_pos": np.zeros(8), "servo_target": TWITCH}
     env = env or make_environment(case)
     policy = policy or make_policy(case, env)
-    if start_at_home:  # the thesis's start: home configuration, commanded to twitch at t = 0
-        original = env.reset_model
+    return tracking_metrics(rollout(policy, env, seed=0, options=options))[case.metric]
 
-        def reset_at_home():
-            observation = original()
-            env.physics.set_configuration(np.zeros(8))
-            env.physics.set_servo_targets(TWITCH)
-            return observation
 
-        env.reset_model = reset_at_home
-    return tracking_metrics(rollout(policy, env, seed=0))[case.metric]
+def maneuver_from_the_twitch_pose(case) -> trajectories.Trajectory:
+    """The case's maneuver as offsets from the home pose's end-effector, so that it starts
+    where the end-effector of the twitch configuration is (base at the origin, level)."""
+    maneuver = trajectories.thesis_maneuver(case.speed_scale, case.size_scale)
+    robot = load_robot(restoring=case.hydrostatics)
+    shift = (
+        forward_kinematics(robot, TWITCH).ee_position
+        - forward_kinematics(robot, np.zeros(8)).ee_position
+    )
+
+    def shifted(t: float) -> trajectories.ReferencePoint:
+        point = maneuver(t)
+        return point._replace(position=point.position + shift)
+
+    return trajectories.FunctionTrajectory(shifted, maneuver.start, maneuver.end)
 
 
 def with_added_inertia(case, factor: float):

@@ -14,9 +14,8 @@ import numpy as np
 
 from baselines.hydrostatics import equilibrium_orientation
 from usm_gym.envs import TrackEnv
+from usm_gym.frames import DOWN
 from usm_gym.spatial import rotation_vector
-
-DOWN = np.array([0.0, 0.0, 1.0])
 
 
 def angle_between(a: np.ndarray, b: np.ndarray) -> float:

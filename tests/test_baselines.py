@@ -11,6 +11,7 @@ from baselines.evaluation import Rollout, tracking_metrics
 from baselines.hydrostatics import equilibrium_orientation, hydrostatic_end_effector_velocity
 from baselines.joint_limits import joint_limit_weights, limit_gradient
 from usm_gym import kinematics
+from usm_gym.frames import DOWN
 from usm_gym.envs import PoseTrackEnv, ReachEnv, TrackEnv
 from usm_gym.spatial import matrix_to_quat, rotation_from_vector, rotation_vector
 
@@ -146,12 +147,10 @@ def test_predicted_equilibrium_tilt_matches_the_settled_simulation():
     by hydrostatics (every yaw is an equilibrium); see the closing note of issue 4."""
     env = TrackEnv()
     rng = np.random.default_rng(0)
-    down = np.array([0.0, 0.0, 1.0])
+    down = DOWN
     for trial in range(3):
-        env.reset(seed=trial)
         q = rng.uniform(-0.5, 0.5, 8)
-        env.physics.set_configuration(q)
-        env._servo_target = q.copy()
+        env.reset(seed=trial, options={"joint_pos": q})
         prediction = equilibrium_orientation(env.robot, q, env.physics.base_rotation())
         start_error = np.arccos(np.clip(prediction.T[:, 2] @ down, -1, 1))
         for _ in range(5000):
@@ -164,10 +163,8 @@ def test_predicted_equilibrium_tilt_matches_the_settled_simulation():
 
 def test_hydrostatic_end_effector_velocity_of_a_rigidly_turning_robot():
     env = TrackEnv(hydrodynamics=False)
-    env.reset(seed=0)
     q = np.deg2rad([10, 20, -15, 25, 10, -20, 15, 30])
-    env.physics.set_configuration(q)
-    env._servo_target = q.copy()
+    env.reset(seed=0, options={"joint_pos": q})
     for _ in range(25):
         env.step(np.zeros(15))
     _, omega = env.physics.base_velocity_body()

@@ -22,10 +22,10 @@ def rotation_about_x(angle):
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_gymnasium_and_sb3_env_checkers_pass(env_id):
-    env = gym.make(env_id)
+    # a random current, realistic noise: check_env also resets twice with one seed and compares
+    env = gym.make(env_id, current="random", sensor_noise="realistic")
     gym_check_env(env.unwrapped, skip_render_check=True)
     sb3_check_env(env.unwrapped, warn=True)
-    assert env.spec.max_episode_steps == round(env.unwrapped.episode_seconds / env.unwrapped.dt)
     env.close()
 
 
@@ -70,9 +70,9 @@ def test_same_seed_and_actions_give_bit_identical_observations():
 
 
 def roll_angles(env, seconds):
-    env.reset(seed=0)
-    env.physics.set_configuration(np.zeros(8), rotation_about_x(np.deg2rad(20)))
-    env._servo_target = np.zeros(8)
+    roll = np.deg2rad(20)
+    base_quat = [np.cos(roll / 2), np.sin(roll / 2), 0, 0]
+    env.reset(seed=0, options={"joint_pos": np.zeros(8), "base_quat": base_quat})
     rolls = []
     for _ in range(round(seconds / env.dt)):
         env.step(np.zeros(15))
@@ -187,7 +187,8 @@ def test_servo_setpoints_stop_at_the_joint_limits():
     action[0] = 1.0
     for _ in range(100):  # 2 s at 1 rad/s: past the 60 deg limit
         _, _, _, _, info = env.step(action)
-    assert env._servo_target[0] == pytest.approx(env.robot.joint_upper[0])
+    servo = env.model.actuator("servo1").id
+    assert env.data.ctrl[servo] == pytest.approx(env.robot.joint_upper[0])
     assert info["joint_limit_saturations"] > 0
 
 
@@ -218,8 +219,26 @@ def test_bad_actions_raise_value_error(action, match):
         ({"current": [0.1, 0, 0], "hydrodynamics": False}, "needs hydrodynamics"),
         ({"trajectory": "figure8"}, "valid names"),
         ({"trajectory": 3.0}, "trajectory must be"),
-        ({"energy_weight": -1.0}, "energy_weight must be >= 0"),
-        ({"episode_seconds": -1.0}, "episode_seconds must be positive"),
+        ({"energy_weight": -1.0}, "energy_weight must be finite and >= 0"),
+        ({"episode_seconds": -1.0}, "episode_seconds must be finite and > 0"),
+        ({"episode_seconds": 0}, "episode_seconds must be finite and > 0"),
+        ({"episode_seconds": np.inf}, "episode_seconds"),
+        ({"hydrostatics": "False"}, "hydrostatics must be True or False"),
+        ({"hydrodynamics": 1}, "hydrodynamics must be True or False"),
+        ({"sensor_noise": {"joint_pos": np.inf}}, "sensor_noise\\['joint_pos'\\]"),
+        ({"sensor_noise": 0.1}, "sensor_noise must be a preset name or a mapping"),
+        ({"tracking_weight": np.inf}, "tracking_weight must be finite"),
+        ({"energy_weight": np.nan}, "energy_weight"),
+        ({"action_rate_weight": "1"}, "action_rate_weight must be a real number"),
+        ({"current": [np.inf, 0, 0]}, "finite 3-vector"),
+        ({"current": [1e7, 0, 0]}, "at most 3.0 m/s"),
+        ({"current": "random", "max_current_speed": 10.0}, "max_current_speed"),
+        ({"max_current_speed": -0.1}, "max_current_speed"),
+        ({"control_dt": np.nan}, "control_dt must be finite"),
+        ({"control_dt": 0.0}, "control_dt"),
+        ({"width": 0}, "width must be a positive integer"),
+        ({"height": 2.5}, "height must be a positive integer"),
+        ({"camera_name": "drone"}, "unknown camera_name 'drone'; valid: \\["),
     ],
 )
 def test_bad_kwargs_raise_value_error(kwargs, match):
@@ -260,7 +279,7 @@ def test_diverging_simulation_terminates_without_nan():
     observation, reward, terminated, truncated, info = env.step(np.zeros(15))
     assert terminated and info["diverged"] and not truncated
     assert np.isfinite(observation).all() and np.isfinite(reward)
-    assert info["reward_terms"]["divergence"] == -env.divergence_penalty
+    assert info["reward_terms"]["divergence"] == -env.task.divergence_penalty
 
 
 def test_thesis_reference_in_observation_and_info():
@@ -311,9 +330,10 @@ def test_user_trajectories_as_callable_and_arrays():
     positions = np.array([[0, 0, 0], [0.1, 0, 0], [0.1, 0.1, 0]])
     env = TrackEnv(trajectory=(times, positions))
     _, info = env.reset(seed=0)
+    start = info["end_effector_position"]
     for _ in range(50):
         _, _, _, _, info = env.step(np.zeros(15))
-    np.testing.assert_allclose(info["reference_position"] - env._start_position, [0.1, 0, 0])
+    np.testing.assert_allclose(info["reference_position"] - start, [0.1, 0, 0])
 
 
 def test_rgb_array_frame_shows_the_robot():

@@ -8,7 +8,7 @@ from usm_gym import mjcf, trajectories
 from usm_gym.physics import USMPhysics
 from usm_gym.spatial import rotation_vector
 
-TWITCH = np.deg2rad([0, 5, 0, -5, 0, 5, 0, -5])
+TWITCH = mjcf.keyframe_joint_positions("twitch")
 
 
 def test_thesis_maneuver_moves_back_left_up_by_56_6_cm_between_1_and_7_s():

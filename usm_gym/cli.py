@@ -8,9 +8,6 @@ from collections.abc import Sequence
 
 import numpy as np
 
-TWITCH_DEG = (0.0, 5.0, 0.0, -5.0, 0.0, 5.0, 0.0, -5.0)
-"""The twitch configuration q0 of thesis eq. 4.3 [deg]."""
-
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``usm-gym`` console script."""
@@ -56,11 +53,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _info(args: argparse.Namespace) -> int:
-    from usm_gym import kinematics
+    from usm_gym import kinematics, mjcf
     from usm_gym.robot import load_robot
 
     robot = load_robot(restoring=not args.no_restoring)
-    q = np.deg2rad(TWITCH_DEG)
+    q = mjcf.keyframe_joint_positions("twitch")
+    twitch_deg = tuple(round(float(angle), 6) for angle in np.rad2deg(q))
     R_I0 = np.eye(3)
     vector = np.array2string
     print(f"USM design model ({'with' if robot.restoring else 'without'} restoring forces)")
@@ -75,7 +73,7 @@ def _info(args: argparse.Namespace) -> int:
         f"  joint limits    +-{np.rad2deg(robot.joint_upper.max()):.0f} deg, "
         f"max joint speed {robot.max_joint_speed} rad/s, max thrust {robot.max_thrust.max()} N"
     )
-    print(f"\nAt the twitch configuration q0 = {TWITCH_DEG} deg, base upright (R_I0 = I):")
+    print(f"\nAt the twitch configuration q0 = {twitch_deg} deg, base upright (R_I0 = I):")
     with np.printoptions(precision=4, suppress=True, sign=" "):
         print(f"  COM in F_0 [m]            {vector(kinematics.center_of_mass(robot, q))}")
         print(f"  COB in F_0 [m]            {vector(kinematics.center_of_buoyancy(robot, q))}")

@@ -17,6 +17,9 @@ R_WI = np.diag([1.0, -1.0, -1.0])
 R_IW = R_WI.T
 """Orientation of the MuJoCo world in F_I."""
 
+DOWN = np.array([0.0, 0.0, 1.0])
+"""The direction of gravity in F_I (z down)."""
+
 Q_IW = np.array([0.0, 1.0, 0.0, 0.0])
 """R_IW as a unit quaternion (w, x, y, z)."""
 

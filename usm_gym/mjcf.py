@@ -13,6 +13,7 @@ edits made through :class:`mujoco.MjSpec` at load time, never second copies of t
 
 from __future__ import annotations
 
+from functools import cache
 from importlib import resources
 
 import mujoco
@@ -63,6 +64,22 @@ def load_model(
 ) -> mujoco.MjModel:
     """Compile the scene with the requested variant; see the module docstring for the flags."""
     return load_spec(restoring, buoyancy, hydrodynamics).compile()
+
+
+@cache
+def keyframe_joint_positions(name: str = "twitch") -> np.ndarray:
+    """Joint positions q [rad], shape (8,) and read-only, of one of the MJCF's :data:`KEYFRAMES`.
+
+    ``"twitch"`` is q0 of thesis eq. 4.3, (0, 5, 0, -5, 0, 5, 0, -5) deg, where every episode
+    starts; ``"home"`` is the straight robot (a kinematic singularity).
+    """
+    if name not in KEYFRAMES:
+        raise ValueError(f"unknown keyframe {name!r}; valid: {list(KEYFRAMES)}")
+    model = load_model()
+    addresses = [model.joint(joint).qposadr[0] for joint in JOINT_NAMES]
+    q = model.key(name).qpos[addresses].copy()
+    q.setflags(write=False)
+    return q
 
 
 def remove_restoring_offsets(spec: mujoco.MjSpec) -> None:

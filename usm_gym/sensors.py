@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+from usm_gym.validation import as_finite_number
+
 NOISY_GROUPS = (
     "joint_pos",  # rad
     "joint_vel",  # rad/s
@@ -42,17 +44,18 @@ def resolve_sensor_noise(setting: str | Mapping[str, float]) -> dict[str, float]
     """Standard deviations per observation group from a preset name or an explicit mapping.
 
     Raises:
-        ValueError: for an unknown preset or group name, or a negative standard deviation.
+        ValueError: for an unknown preset or group name, or a standard deviation that is
+            negative, infinite or not a number.
     """
     if isinstance(setting, str):
         if setting not in PRESETS:
             raise ValueError(f"unknown sensor_noise preset {setting!r}; valid: {sorted(PRESETS)}")
         return dict(PRESETS[setting])
+    if not isinstance(setting, Mapping):
+        raise ValueError(f"sensor_noise must be a preset name or a mapping, got {setting!r}")
     noise = {}
-    for name, std in dict(setting).items():
+    for name, std in setting.items():
         if name not in NOISY_GROUPS:
             raise ValueError(f"unknown sensor_noise group {name!r}; valid: {list(NOISY_GROUPS)}")
-        if not std >= 0.0:
-            raise ValueError(f"sensor_noise[{name!r}] must be >= 0, got {std}")
-        noise[name] = float(std)
+        noise[name] = as_finite_number(std, f"sensor_noise[{name!r}]", minimum=0.0)
     return noise

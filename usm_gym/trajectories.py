@@ -5,7 +5,7 @@ start of the episode, in F_I: position offset [m], velocity [m/s], orientation o
 vector of ^IR_d ^IR_E(0)^T) [rad] and angular velocity [rad/s]. Position references are integrals
 of the velocity references (thesis eq. 4.4-4.6).
 
-* :func:`thesis_maneuver`: the thesis's back-left-up maneuver (section 4.4, NOTES.md).
+* :func:`thesis_maneuver`: the thesis's back-left-up maneuver (section 4.4).
 * :func:`random_reachable_trajectory`: smooth trajectories that the free-floating robot can
   follow, made by moving its joints and recording where the end-effector goes.
 * :class:`SampledTrajectory` and :class:`FunctionTrajectory`: user-supplied arrays or callables.
@@ -23,7 +23,7 @@ import numpy as np
 from usm_gym import kinematics
 from usm_gym.robot import RobotModel
 from usm_gym.spatial import rotation_from_vector, rotation_vector
-from usm_gym.validation import as_finite_array
+from usm_gym.validation import as_finite_array, as_rotation_matrix
 
 
 class ReferencePoint(NamedTuple):
@@ -139,7 +139,7 @@ def thesis_maneuver(speed_scale: float = 1.0, size_scale: float = 1.0) -> Smooth
     From rest at the twitch configuration, the motion starts at t = 1 s and is over by t = 7 s;
     each axis changes by 0.566 / 3 m toward -x, -y, -z in F_I (z down: up), with 1 s velocity
     ramps, a peak speed of 6.5 cm/s (3.8 cm/s per axis). The thesis describes the maneuver only
-    in words (NOTES.md); reading its 56.6 cm as the sum of three equal axis changes is the
+    in words; reading its 56.6 cm as the sum of three equal axis changes is the
     reading the free-floating kinematics can reach.
 
     Args:
@@ -285,17 +285,21 @@ def random_joint_path(
 
 
 def free_floating_trajectory(
-    robot: RobotModel, joint_path: Callable[[float], np.ndarray], times: np.ndarray
+    robot: RobotModel,
+    joint_path: Callable[[float], np.ndarray],
+    times: np.ndarray,
+    base_rotation: np.ndarray | None = None,
 ) -> SampledTrajectory:
     """The end-effector trajectory of the free-floating robot (zero momentum) moving its joints
     along ``joint_path``, sampled at ``times`` (k,), as offsets from the pose at ``times[0]``.
 
-    The robot starts at rest with ^IR_0 = I. The base rotation is integrated from the reaction
+    The robot starts at rest with ^IR_0 = ``base_rotation`` (identity when None). The base
+    rotation is integrated from the reaction
     (:func:`usm_gym.kinematics.free_floating_base_jacobian`, midpoint rule); the base translation
     follows from the fixed total COM. Under zero momentum the result depends only on the path
     in joint space, not on its timing.
     """
-    rotation = np.eye(3)
+    rotation = np.eye(3) if base_rotation is None else as_rotation_matrix(base_rotation)
     q = joint_path(float(times[0]))
     com = kinematics.center_of_mass(robot, q)
     poses = []
@@ -322,13 +326,15 @@ def random_reachable_trajectory(
     q0: np.ndarray,
     *,
     dt: float = 0.05,
+    base_rotation: np.ndarray | None = None,
     **path_options: float,
 ) -> SampledTrajectory:
     """A smooth end-effector trajectory that the free-floating robot can follow exactly:
     :func:`free_floating_trajectory` of a :func:`random_joint_path` from ``q0`` (which takes
     ``path_options``: start, duration, segments, max_joint_change), on a ``dt`` grid from 0 to
-    the end of the motion [s]."""
+    the end of the motion [s], for a robot starting at ^IR_0 = ``base_rotation``."""
     options = {"start": 1.0, "duration": 6.0, **path_options}
     path = random_joint_path(robot, rng, q0, **options)
     end = options["start"] + options["duration"]
-    return free_floating_trajectory(robot, path, np.arange(0.0, end + 0.5 * dt, dt))
+    times = np.arange(0.0, end + 0.5 * dt, dt)
+    return free_floating_trajectory(robot, path, times, base_rotation)

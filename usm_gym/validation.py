@@ -24,6 +24,41 @@ def as_finite_array(value: object, shape: tuple[int, ...], name: str) -> np.ndar
     return array
 
 
+def as_finite_number(
+    value: object,
+    name: str,
+    *,
+    minimum: float = -np.inf,
+    strict: bool = False,
+    maximum: float = np.inf,
+) -> float:
+    """Return ``value`` as a float if it is a finite real number within the bounds.
+
+    Args:
+        value: a Python or numpy real number (not a bool, string or array).
+        name: the argument's name, used in the error message.
+        minimum, maximum: inclusive bounds; ``strict`` makes the lower one exclusive.
+    """
+    if isinstance(value, bool | np.bool_) or not isinstance(
+        value, int | float | np.integer | np.floating
+    ):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    number = float(value)
+    above = number > minimum if strict else number >= minimum
+    if not (np.isfinite(number) and above and number <= maximum):
+        bound = f"> {minimum}" if strict else f">= {minimum}"
+        limits = bound if maximum == np.inf else f"{bound} and <= {maximum}"
+        raise ValueError(f"{name} must be finite and {limits}, got {value!r}")
+    return number
+
+
+def as_bool(value: object, name: str) -> bool:
+    """Return ``value`` if it is a bool (Python's or numpy's), else raise ``ValueError``."""
+    if not isinstance(value, bool | np.bool_):
+        raise ValueError(f"{name} must be True or False, got {value!r}")
+    return bool(value)
+
+
 def as_rotation_matrix(value: object, name: str = "R") -> np.ndarray:
     """Return ``value`` as a 3x3 rotation matrix (orthonormal, det +1), or raise ``ValueError``."""
     rotation = np.asarray(value, dtype=np.float64)

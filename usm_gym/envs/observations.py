@@ -1,4 +1,8 @@
-"""The layout of the environments' flat observation vector: names, sizes, units and frames."""
+"""The layout of the environments' flat observation vector: names, sizes, units and frames.
+
+The environment measures :data:`MEASURED_GROUPS` (its sensors); the task appends its reference
+groups (:mod:`usm_gym.envs.tasks`).
+"""
 
 from __future__ import annotations
 
@@ -15,7 +19,7 @@ class ObservationGroup(NamedTuple):
     description: str
 
 
-BASE_GROUPS = (
+MEASURED_GROUPS = (
     ObservationGroup("joint_pos", 8, "rad", "joint", "joint positions q1..q8"),
     ObservationGroup("joint_vel", 8, "rad/s", "joint", "joint velocities"),
     ObservationGroup("base_pos", 3, "m", "F_I", "base frame origin"),
@@ -27,14 +31,7 @@ BASE_GROUPS = (
     ObservationGroup("ee_pos", 3, "m", "F_I", "end-effector position"),
     ObservationGroup("ee_quat", 4, "-", "F_I", "end-effector orientation ^IR_E (w, x, y, z)"),
     ObservationGroup("ee_twist", 6, "m/s, rad/s", "F_I", "end-effector (v, omega)"),
-    ObservationGroup("ref_pos", 3, "m", "F_I", "reference end-effector position"),
-    ObservationGroup("ref_vel", 3, "m/s", "F_I", "reference end-effector velocity"),
 )
-POSE_GROUPS = (
-    ObservationGroup("ref_quat", 4, "-", "F_I", "reference end-effector orientation (w, x, y, z)"),
-    ObservationGroup("ref_ang_vel", 3, "rad/s", "F_I", "reference end-effector angular velocity"),
-)
-PHASE_GROUP = ObservationGroup("phase", 1, "-", "-", "fraction of the reference motion done, 0..1")
 
 
 def layout(groups: tuple[ObservationGroup, ...]) -> dict[str, slice]:

@@ -1,5 +1,8 @@
-"""The USM under water as a Gymnasium MuJoCo environment: the shared physics, action, observation,
-energy and reward; the tasks in :mod:`usm_gym.envs.tasks` supply the reference trajectory."""
+"""The USM under water as a Gymnasium MuJoCo environment: physics, action, sensors and energy.
+
+What an episode asks (reference, reward, the task's ``info``) lives in a
+:class:`~usm_gym.envs.tasks.Task`; :class:`USMEnv` asks its task at every step.
+"""
 
 from __future__ import annotations
 
@@ -10,45 +13,50 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
+from gymnasium.error import ResetNeeded
+from gymnasium.utils import EzPickle
 
-from usm_gym import frames, mjcf, trajectories
+from usm_gym import frames, mjcf
 from usm_gym.energy import EnergyModel
-from usm_gym.envs.observations import BASE_GROUPS, PHASE_GROUP, POSE_GROUPS, layout
+from usm_gym.envs.observations import MEASURED_GROUPS, layout
+from usm_gym.envs.tasks import EpisodeStart, StepOutcome, Task, TrackingTask, TrajectorySetting
 from usm_gym.physics import USMPhysics
 from usm_gym.robot import load_robot
 from usm_gym.sensors import resolve_sensor_noise
-from usm_gym.spatial import (
-    matrix_to_quat,
-    quat_multiply,
-    rotation_from_vector,
-)
-
-TWITCH = np.deg2rad([0.0, 5.0, 0.0, -5.0, 0.0, 5.0, 0.0, -5.0])
-"""The twitch configuration q0 of thesis eq. 4.3 [rad]: the start of every episode."""
+from usm_gym.spatial import matrix_to_quat, quat_multiply, quat_to_matrix
+from usm_gym.validation import as_bool, as_finite_array, as_finite_number
 
 DIVERGED_SPEED = 100.0
 """A generalized velocity above this [m/s or rad/s] counts as a diverged simulation."""
 
-TrajectorySetting = (
-    str
-    | trajectories.Trajectory
-    | Callable[[float], object]
-    | tuple[np.ndarray, ...]
-    | Mapping[str, np.ndarray]
+MAX_CURRENT_SPEED = 3.0
+"""Largest water current accepted [m/s]: above the strongest tidal streams (about 2.5-3 m/s)."""
+
+DIVERGENCE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
 )
+"""MuJoCo's warnings that it reset a diverged state (bad acceleration, position, velocity)."""
+
+RESET_OPTIONS = ("joint_pos", "base_quat", "servo_target")
+"""Keys ``reset(options=...)`` accepts."""
+
+PhysicsStepHook = Callable[[mujoco.MjModel, mujoco.MjData], None]
 
 
-class USMEnv(MujocoEnv):
+class USMEnv(MujocoEnv, EzPickle):
     """End-effector tracking with the free-floating USM under water.
 
     The robot floats in water with reaction forces (MuJoCo's rigid-body dynamics), hydrostatic
     forces (buoyancy at each link's centre of buoyancy, inside MuJoCo's step) and hydrodynamic
     forces (MuJoCo's ellipsoid fluid model). Every episode starts at rest in the twitch
-    configuration (thesis eq. 4.3) with the base level. Subclasses choose the reference.
+    configuration (thesis eq. 4.3, the MJCF's ``twitch`` keyframe) with the base level, unless
+    ``reset(options=...)`` says otherwise. The task (``task_class``) chooses the reference.
 
     ## Action space
-    ``Box(-1, 1, (15,), float32)``; values outside [-1, 1] are clipped, a wrong shape or a
-    non-finite value raises ``ValueError``.
+    ``Box(-1, 1, (15,), float32)``; values outside [-1, 1] are clipped; a wrong shape, a
+    non-numeric dtype (bool, string, object) or a non-finite value raises ``ValueError``.
 
     | index | action | unit after scaling |
     | --- | --- | --- |
@@ -66,9 +74,9 @@ class USMEnv(MujocoEnv):
     | base_quat | 4 | unit quaternion (w, x, y, z) of ^IR_0 | F_I |
     | base_lin_vel, base_ang_vel | 3, 3 | m/s, rad/s | base frame F_0 |
     | ee_pos, ee_quat, ee_twist | 3, 4, 6 | m, -, (m/s, rad/s) | F_I |
-    | ref_pos, ref_vel | 3, 3 | m, m/s | F_I |
-    | ref_quat, ref_ang_vel (PoseTrack only) | 4, 3 | -, rad/s | F_I |
-    | phase | 1 | fraction of the reference motion done | - |
+    | ref_pos, ref_vel (task) | 3, 3 | m, m/s | F_I |
+    | ref_quat, ref_ang_vel (6-DOF tasks) | 4, 3 | -, rad/s | F_I |
+    | phase (task) | 1 | fraction of the reference motion done | - |
 
     F_I is the inertial frame of the thesis: x forward along the robot's initial axis, y right,
     z down (MuJoCo's world rotated 180 deg about x).
@@ -80,36 +88,58 @@ class USMEnv(MujocoEnv):
     thrusters and joint motors drew this step, ``-action_rate_weight * |a_t - a_{t-1}|^2``, and
     ``-divergence_penalty`` on the step the simulation diverges (which terminates the episode).
 
+    ## Episode end
+    ``terminated`` when the simulation diverges (a MuJoCo bad-position, bad-velocity or
+    bad-acceleration reset, or a generalized velocity above 100); ``truncated`` after
+    ``episode_seconds`` (the environment owns its time limit; the registry adds none).
+
     ## Arguments
     | kwarg | default | meaning |
     | --- | --- | --- |
     | trajectory | task's | ``"thesis"``, ``"random"``, a :class:`~usm_gym.trajectories.Trajectory`, a callable ``t -> (position, velocity)`` (offsets in F_I from the start pose), or sampled arrays ``(times, positions[, velocities])`` or a dict of :class:`~usm_gym.trajectories.SampledTrajectory`'s arguments |
     | hydrostatics | True | False: the thesis's model without restoring forces (every COM z = 0) |
     | hydrodynamics | True | MuJoCo's fluid forces (drag, lift) on or off |
-    | current | None | constant water velocity (3,) in F_I [m/s], or ``"random"`` (horizontal, up to ``max_current_speed``, drawn per episode); needs hydrodynamics |
-    | max_current_speed | 0.2 | [m/s], for ``current="random"`` |
+    | current | None | constant water velocity (3,) in F_I [m/s], at most 3 m/s, or ``"random"`` (horizontal, up to ``max_current_speed``, drawn per episode); needs hydrodynamics |
+    | max_current_speed | 0.2 | [m/s], for ``current="random"``; 0-3 |
     | sensor_noise | "ideal" | ``"ideal"``, ``"realistic"`` or ``{group: std}`` (see :mod:`usm_gym.sensors`) |
     | control_dt | 0.02 | [s], a multiple of the 2 ms physics step |
-    | episode_seconds | task's | horizon of the reference [s]; the registry's time limit matches the default, so pass ``max_episode_steps`` with another value |
+    | episode_seconds | task's | episode length [s]; the env truncates after it |
     | tracking_weight | 10.0 | per metre of position error |
     | orientation_weight | 1.0 | per radian of orientation error (PoseTrack) |
     | energy_weight | 1e-3 | per joule |
     | action_rate_weight | 1e-2 | per squared action change |
     | divergence_penalty | 100.0 | once, when the simulation diverges |
     | energy_model | EnergyModel() | thruster and joint power model (:mod:`usm_gym.energy`) |
-    | render_mode, width, height, camera_name | None, 640, 480, "track" | Gymnasium rendering; ``"track"`` follows the robot |
+    | render_mode, width, height, camera_name | None, 640, 480, "track" | Gymnasium rendering; ``"track"`` follows the robot, ``"side"`` and ``"top"`` are fixed |
+
+    ## Reset options
+    ``reset(seed=..., options={...})`` with any of ``joint_pos`` (8,) [rad] within the joint
+    limits (the start configuration, default the twitch keyframe), ``base_quat`` (4,) unit
+    quaternion (w, x, y, z) of ^IR_0 in F_I (default level), ``servo_target`` (8,) [rad], the
+    servos' first setpoint (default ``joint_pos``). Random trajectories start from that pose.
 
     ## Info
-    ``time`` [s], ``position_error`` (3,) [m] in F_I, ``reference_position`` (3,) [m],
-    ``reference_velocity`` (3,) [m/s], ``thruster_energy`` and ``joint_energy`` (cumulative,
-    J), ``joint_limit_saturations`` (cumulative count of servo setpoints clipped at a limit),
-    ``diverged``, ``reward_terms``, and the true base pose (``base_position``, ``base_quat``).
+    | key | shape, unit | meaning |
+    | --- | --- | --- |
+    | time | s | time since reset |
+    | position_error | (3,) m, F_I | reference minus end-effector position (true, noise-free) |
+    | reference_position, reference_velocity | (3,) m, m/s, F_I | the reference |
+    | orientation_error | (3,) rad, F_I | rotation vector of ^IR_d ^IR_E^T (6-DOF tasks only) |
+    | end_effector_position, end_effector_velocity | (3,) m, m/s, F_I | true end-effector state |
+    | base_position, base_quat | (3,) m, (4,) | true base pose in F_I |
+    | thruster_energy, joint_energy | J | cumulative since reset |
+    | joint_limit_saturations | count | cumulative servo setpoints clipped at a joint limit |
+    | diverged | bool | the simulation diverged on this step |
+    | reward_terms | dict | the reward's terms (empty at reset) |
+
+    ## Extra forces
+    :meth:`add_physics_step_hook` registers ``hook(model, data)``, called before every physics
+    step with positions, velocities and sensors current; it may write ``qfrc_applied`` or
+    ``xfrc_applied``. Hooks are not pickled.
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}
-    task_dof = 3
-    default_trajectory = "thesis"
-    default_episode_seconds = 16.0
+    task_class: type[Task] = TrackingTask
 
     def __init__(
         self,
@@ -132,42 +162,49 @@ class USMEnv(MujocoEnv):
         height: int = 480,
         camera_name: str = "track",
     ) -> None:
-        self.hydrostatics = bool(hydrostatics)
-        self.hydrodynamics = bool(hydrodynamics)
+        EzPickle.__init__(
+            self,
+            trajectory=trajectory,
+            hydrostatics=hydrostatics,
+            hydrodynamics=hydrodynamics,
+            current=current,
+            max_current_speed=max_current_speed,
+            sensor_noise=sensor_noise,
+            control_dt=control_dt,
+            episode_seconds=episode_seconds,
+            tracking_weight=tracking_weight,
+            orientation_weight=orientation_weight,
+            energy_weight=energy_weight,
+            action_rate_weight=action_rate_weight,
+            divergence_penalty=divergence_penalty,
+            energy_model=energy_model,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+            camera_name=camera_name,
+        )
+        self.hydrostatics = as_bool(hydrostatics, "hydrostatics")
+        self.hydrodynamics = as_bool(hydrodynamics, "hydrodynamics")
         self.robot = load_robot(restoring=self.hydrostatics)
-        self._trajectory_setting = self.default_trajectory if trajectory is None else trajectory
-        _check_trajectory_setting(self._trajectory_setting)
+        self.task = self.task_class(
+            trajectory=trajectory,
+            episode_seconds=episode_seconds,
+            tracking_weight=tracking_weight,
+            orientation_weight=orientation_weight,
+            energy_weight=energy_weight,
+            action_rate_weight=action_rate_weight,
+            divergence_penalty=divergence_penalty,
+        )
         self._current_setting = _check_current(current, self.hydrodynamics)
-        self.max_current_speed = float(max_current_speed)
+        self.max_current_speed = as_finite_number(
+            max_current_speed, "max_current_speed", minimum=0.0, maximum=MAX_CURRENT_SPEED
+        )
         self.sensor_noise = resolve_sensor_noise(sensor_noise)
-        self.episode_seconds = float(episode_seconds or self.default_episode_seconds)
-        if self.episode_seconds <= 0.0:
-            raise ValueError(f"episode_seconds must be positive, got {episode_seconds}")
-        for name, value in (
-            ("tracking_weight", tracking_weight),
-            ("orientation_weight", orientation_weight),
-            ("energy_weight", energy_weight),
-            ("action_rate_weight", action_rate_weight),
-            ("divergence_penalty", divergence_penalty),
-        ):
-            if not value >= 0.0:
-                raise ValueError(f"{name} must be >= 0, got {value}")
-        self.tracking_weight = float(tracking_weight)
-        self.orientation_weight = float(orientation_weight)
-        self.energy_weight = float(energy_weight)
-        self.action_rate_weight = float(action_rate_weight)
-        self.divergence_penalty = float(divergence_penalty)
         self.energy_model = EnergyModel() if energy_model is None else energy_model
-
-        timestep = mjcf.load_spec().option.timestep
-        frame_skip = round(control_dt / timestep)
-        if frame_skip < 1 or abs(frame_skip * timestep - control_dt) > 1e-9:
-            raise ValueError(
-                f"control_dt must be a positive multiple of the physics timestep {timestep} s, "
-                f"got {control_dt}"
-            )
+        frame_skip = _frame_skip(control_dt, mjcf.load_spec().option.timestep)
+        _check_render_size(width, height)
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / control_dt)}
-        groups = BASE_GROUPS + (POSE_GROUPS if self.task_dof == 6 else ()) + (PHASE_GROUP,)
+        groups = MEASURED_GROUPS + self.task.observation_groups
         self.observation_groups = groups
         self.observation_structure = layout(groups)
         size = sum(group.size for group in groups)
@@ -181,8 +218,11 @@ class USMEnv(MujocoEnv):
             height=height,
             camera_name=camera_name,
         )
+        _check_camera(self.model, camera_name)
         self.physics = USMPhysics(self.model, self.data)
         self.control_dt = self.dt  # a plain float: MujocoEnv.dt is a property
+        self.task.bind(self.observation_structure)
+        self._physics_step_hooks: list[PhysicsStepHook] = []
         self._max_joint_step = self.robot.max_joint_speed * self.control_dt
         self._servo_ids = np.array([self.model.actuator(n).id for n in mjcf.SERVO_NAMES])
         self._joint_damping = self.model.dof_damping[self.physics.joint_dofs].copy()
@@ -192,8 +232,28 @@ class USMEnv(MujocoEnv):
         self._measured = len(self._sensor_index)
         structure = self.observation_structure
         self._quat_starts = [structure[name].start for name in ("base_quat", "ee_quat")]
-        self._ee_pos, self._ref_pos = structure["ee_pos"], structure["ref_pos"]
-        self._reset_state()
+        self._ready = False
+
+    @property
+    def episode_seconds(self) -> float:
+        """Episode length [s] (the task's); the env truncates after it."""
+        return self.task.episode_seconds
+
+    @property
+    def task_dof(self) -> int:
+        """3 (position) or 6 (pose) task-space degrees of freedom."""
+        return self.task.dof
+
+    @property
+    def trajectory(self):
+        """This episode's reference trajectory (offsets from the start pose, F_I)."""
+        return self.task.trajectory
+
+    def add_physics_step_hook(self, hook: PhysicsStepHook) -> None:
+        """Call ``hook(model, data)`` before each physics step (see the class docstring)."""
+        if not callable(hook):
+            raise ValueError(f"a physics step hook must be callable, got {hook!r}")
+        self._physics_step_hooks.append(hook)
 
     # --- MujocoEnv hooks -------------------------------------------------------------------
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -211,18 +271,24 @@ class USMEnv(MujocoEnv):
         return self.action_space
 
     # --- Gymnasium API ---------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: Mapping | None = None):
+        """Start an episode; ``options`` may set the start pose (see the class docstring)."""
+        start = self._start_from_options(options)
+        super(MujocoEnv, self).reset(seed=seed)
+        mujoco.mj_resetData(self.model, self.data)
+        observation = self._reset_to(*start)
+        info = self._get_reset_info()
+        if self.render_mode == "human":
+            self.render()
+        return observation, info
+
     def reset_model(self) -> np.ndarray:
-        self.physics.set_configuration(TWITCH)
-        self._set_current()
-        self._reset_state()
-        self._start_rotation, self._start_position = self.physics.ee_pose()
-        self.trajectory = self._make_trajectory()
-        times = np.arange(self._horizon_steps + 1) * self.dt
-        self._reference_table = np.array([self._reference_row(t) for t in times])
-        self._observation = self._observe(0)
-        return self._observation.copy()
+        """Reset to the default start (twitch configuration, level base)."""
+        return self._reset_to(*self._start_from_options(None))
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        if not self._ready:
+            raise ResetNeeded("call reset() before step()")
         action = self._check_action(action)
         robot = self.robot
         target = self._servo_target + action[: mjcf.N_JOINTS] * self._max_joint_step
@@ -240,21 +306,24 @@ class USMEnv(MujocoEnv):
         if not diverged:
             step_energy = self._account_energy(thrusts)
             self._observation = self._observe(self._step_index)
-        terms = self._reward_terms(action, step_energy, diverged)
+        outcome = StepOutcome(action, self._previous_action, step_energy, diverged)
+        terms = self.task.reward_terms(outcome)
         self._previous_action = action
         info = self._info(terms, diverged)
+        truncated = not diverged and self._step_index >= self._horizon_steps
         if self.render_mode == "human":
             self.render()
-        return self._observation.copy(), sum(terms.values()), diverged, False, info
+        return self._observation.copy(), sum(terms.values()), diverged, truncated, info
 
     def _get_reset_info(self) -> dict:
         return self._info({}, False)
 
     def render(self):
         """Render with the reference marker at the current reference pose."""
-        reference = self._reference(self._step_index)
-        self.data.mocap_pos[self._marker] = frames.inertial_vector_to_world(reference[:3])
-        R_d = self._reference_rotation(self.trajectory(self._step_index * self.dt).rotation)
+        if not self._ready:
+            raise ResetNeeded("call reset() before render()")
+        R_d, p_d = self.task.reference_pose(self._step_index)
+        self.data.mocap_pos[self._marker] = frames.inertial_vector_to_world(p_d)
         self.data.mocap_quat[self._marker] = matrix_to_quat(frames.inertial_rotation_to_world(R_d))
         return super().render()
 
@@ -264,38 +333,83 @@ class USMEnv(MujocoEnv):
         ``mj_step2`` finishes the step that the previous ``mj_step1`` began (with the new
         controls), ``mj_step`` runs the middle ones and a last ``mj_step1`` computes positions,
         velocities and sensors of the final state: ``frame_skip`` steps of physics in all,
-        equivalent to ``mj_step`` under the Euler integrator.
+        equivalent to ``mj_step`` under the Euler integrator. With physics step hooks, each
+        step is ``hooks; mj_step2; mj_step1``.
         """
         model, data = self.model, self.data
+        if self._physics_step_hooks:
+            for _ in range(self.frame_skip):
+                for hook in self._physics_step_hooks:
+                    hook(model, data)
+                mujoco.mj_step2(model, data)
+                mujoco.mj_step1(model, data)
+            return
         mujoco.mj_step2(model, data)
         if self.frame_skip > 1:
             mujoco.mj_step(model, data, nstep=self.frame_skip - 1)
         mujoco.mj_step1(model, data)
 
-    # --- pieces of a step ------------------------------------------------------------------
-    @property
-    def _horizon_steps(self) -> int:
-        return round(self.episode_seconds / self.dt)
+    # --- pieces of a reset -----------------------------------------------------------------
+    def _start_from_options(
+        self, options: Mapping | None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(q, ^IR_0, servo setpoint) from the reset options, checked before anything moves."""
+        options = {} if options is None else options
+        if not isinstance(options, Mapping):
+            raise ValueError(f"reset options must be a dict, got {type(options).__name__}")
+        unknown = sorted(set(options) - set(RESET_OPTIONS))
+        if unknown:
+            raise ValueError(f"unknown reset options {unknown}; valid: {list(RESET_OPTIONS)}")
+        q = self._joint_option(options, "joint_pos", mjcf.keyframe_joint_positions("twitch"))
+        servo_target = self._joint_option(options, "servo_target", q)
+        rotation = np.eye(3)
+        if options.get("base_quat") is not None:
+            quat = as_finite_array(options["base_quat"], (4,), "options['base_quat']")
+            norm = float(np.linalg.norm(quat))
+            if abs(norm - 1.0) > 1e-3:
+                raise ValueError(f"options['base_quat'] must be a unit quaternion, |q| = {norm}")
+            rotation = quat_to_matrix(quat / norm)
+        return q, rotation, servo_target
 
-    def _reset_state(self) -> None:
-        self._servo_target = TWITCH.copy()
-        self._previous_action = np.zeros(self.action_space.shape, dtype=np.float32)
+    def _joint_option(self, options: Mapping, name: str, default: np.ndarray) -> np.ndarray:
+        if options.get(name) is None:
+            return np.array(default, dtype=np.float64)
+        q = as_finite_array(options[name], (mjcf.N_JOINTS,), f"options[{name!r}]")
+        robot = self.robot
+        if np.any(q < robot.joint_lower) or np.any(q > robot.joint_upper):
+            raise ValueError(
+                f"options[{name!r}] must lie within the joint limits "
+                f"[{robot.joint_lower.min():.3f}, {robot.joint_upper.max():.3f}] rad, got {q}"
+            )
+        return q
+
+    def _reset_to(self, q: np.ndarray, R_I0: np.ndarray, servo_target: np.ndarray) -> np.ndarray:
+        self._set_current()  # before set_configuration's mj_forward
+        self.physics.set_configuration(q, R_I0)
+        self.physics.set_servo_targets(servo_target)
+        self._servo_target = servo_target.copy()
+        self._previous_action = np.zeros(self.action_space.shape, dtype=np.float64)
         self._step_index = 0
         self._thruster_energy = 0.0
         self._joint_energy = 0.0
         self._saturations = 0
-        self._bad_acceleration = self.data.warning[mujoco.mjtWarning.mjWARN_BADQACC]
-        self._bad_acceleration_warnings = self._bad_acceleration.number
-
-    def _check_action(self, action: np.ndarray) -> np.ndarray:
-        action = np.asarray(action, dtype=np.float64)
-        if action.shape != self.action_space.shape:
-            raise ValueError(
-                f"action must have shape {self.action_space.shape}, got {action.shape}"
+        self._warning_counts = self._divergence_warning_counts()
+        ee_rotation, ee_position = self.physics.ee_pose()
+        self.task.begin_episode(
+            EpisodeStart(
+                robot=self.robot,
+                rng=self.np_random,
+                joint_positions=q,
+                base_rotation=R_I0,
+                ee_rotation=ee_rotation,
+                ee_position=ee_position,
+                control_dt=self.control_dt,
+                steps=self._horizon_steps,
             )
-        if not math.isfinite(action.sum()):  # NaN or inf anywhere makes the sum non-finite
-            raise ValueError(f"action must be finite, got {action}")
-        return np.minimum(np.maximum(action, -1.0), 1.0)
+        )
+        self._ready = True
+        self._observation = self._observe(0)
+        return self._observation.copy()
 
     def _set_current(self) -> None:
         current = self._current_setting
@@ -306,16 +420,32 @@ class USMEnv(MujocoEnv):
         self.current = np.zeros(3) if current is None else np.asarray(current, dtype=np.float64)
         self.model.opt.wind[:] = frames.inertial_vector_to_world(self.current)
 
-    def _make_trajectory(self) -> trajectories.Trajectory:
-        return make_trajectory(self._trajectory_setting, self)
+    # --- pieces of a step ------------------------------------------------------------------
+    @property
+    def _horizon_steps(self) -> int:
+        return round(self.episode_seconds / self.control_dt)
+
+    def _check_action(self, action: np.ndarray) -> np.ndarray:
+        array = np.asarray(action)
+        if array.dtype.kind not in "iuf":
+            raise ValueError(f"action must be a numeric array, got dtype {array.dtype}")
+        if array.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {array.shape}")
+        array = array.astype(np.float64)
+        if not math.isfinite(array.sum()):  # NaN or inf anywhere makes the sum non-finite
+            raise ValueError(f"action must be finite, got {array}")
+        return np.minimum(np.maximum(array, -1.0), 1.0)
+
+    def _divergence_warning_counts(self) -> tuple[int, ...]:
+        warnings = self.data.warning
+        return tuple(warnings[kind].number for kind in DIVERGENCE_WARNINGS)
 
     def _diverged(self) -> bool:
-        data = self.data
-        warnings = self._bad_acceleration.number
-        bad = warnings != self._bad_acceleration_warnings
-        self._bad_acceleration_warnings = warnings
+        counts = self._divergence_warning_counts()
+        reset_by_mujoco = counts != self._warning_counts
+        self._warning_counts = counts
         # NaN fails every comparison, so "not <=" also catches a non-finite state
-        return bool(bad or not np.abs(data.qvel).max() <= DIVERGED_SPEED)
+        return bool(reset_by_mujoco or not np.abs(self.data.qvel).max() <= DIVERGED_SPEED)
 
     def _account_energy(self, thrusts: np.ndarray) -> float:
         """Add this step's thruster and joint energy [J]; return their sum."""
@@ -329,55 +459,26 @@ class USMEnv(MujocoEnv):
         self._joint_energy += joint
         return thruster + joint
 
-    def _reference_row(self, t: float) -> np.ndarray:
-        """The reference part of the observation at time ``t``: absolute pose, rates, phase."""
-        point = self.trajectory(t)
-        row = [self._start_position + point.position, point.velocity]
-        if self.task_dof == 6:
-            R_d = self._reference_rotation(point.rotation)
-            row += [matrix_to_quat(R_d), point.angular_velocity]
-        return np.concatenate([*row, [self.trajectory.phase(t)]])
-
-    def _reference(self, step: int) -> np.ndarray:
-        if step < len(self._reference_table):
-            return self._reference_table[step]
-        return self._reference_row(step * self.dt)
-
     def _observe(self, step: int) -> np.ndarray:
-        """The observation after a step; keeps the noise-free values for ``info``."""
+        """The observation after a step; the task measures its errors on the noise-free one."""
         true = np.empty(self.observation_space.shape)
         measured = self._measured
         true[:measured] = self._sensor_sign * self.data.sensordata[self._sensor_index]
         for start in self._quat_starts:  # one sign convention for quaternions: w >= 0
             if true[start] < 0.0:
                 true[start : start + 4] *= -1.0
-        true[measured:] = self._reference(step)
+        true[measured:] = self.task.reference(step)
         self._true = true
-        self._position_error = true[self._ref_pos] - true[self._ee_pos]
-        if self.task_dof == 6:
-            self._orientation_error = self._orientation_error_of(true)
+        self.task.measure(true)
         observation = true
         if self.sensor_noise:
             observation = true.copy()
             self._add_noise(observation)
         return observation.astype(np.float32)
 
-    def _orientation_error_of(self, true: np.ndarray) -> np.ndarray:
-        """Rotation vector of ^IR_d ^IR_E^T [rad] in F_I (MuJoCo's quaternion routines)."""
-        structure = self.observation_structure
-        conjugate, difference, error = np.empty(4), np.empty(4), np.empty(3)
-        mujoco.mju_negQuat(conjugate, true[structure["ee_quat"]])
-        mujoco.mju_mulQuat(difference, true[structure["ref_quat"]], conjugate)
-        mujoco.mju_quat2Vel(error, difference, 1.0)
-        return error
-
-    def _reference_rotation(self, rotation: np.ndarray) -> np.ndarray:
-        """^IR_d from the reference's orientation offset (a rotation vector in F_I)."""
-        return rotation_from_vector(rotation) @ self._start_rotation
-
     def _add_noise(self, observation: np.ndarray) -> None:
         for name, std in self.sensor_noise.items():
-            if std == 0.0 or name not in self.observation_structure:
+            if std == 0.0:
                 continue
             part = self.observation_structure[name]
             if name.endswith("_quat"):  # a small random rotation, kept a unit quaternion
@@ -388,26 +489,11 @@ class USMEnv(MujocoEnv):
             else:
                 observation[part] += self.np_random.normal(0.0, std, part.stop - part.start)
 
-    def _reward_terms(self, action: np.ndarray, energy: float, diverged: bool) -> dict[str, float]:
-        error = self._position_error
-        tracking = -self.tracking_weight * math.sqrt(error @ error)
-        if self.task_dof == 6:
-            tracking -= self.orientation_weight * float(np.linalg.norm(self._orientation_error))
-        change = action - self._previous_action
-        return {
-            "tracking": tracking,
-            "energy": -self.energy_weight * energy,
-            "action_rate": -self.action_rate_weight * float(change @ change),
-            "divergence": -self.divergence_penalty if diverged else 0.0,
-        }
-
     def _info(self, terms: dict[str, float], diverged: bool) -> dict:
         true, structure = self._true, self.observation_structure
-        info = {
+        return {
             "time": self._step_index * self.control_dt,
-            "position_error": self._position_error,
-            "reference_position": true[structure["ref_pos"]],
-            "reference_velocity": true[structure["ref_vel"]],
+            **self.task.info(),
             "end_effector_position": true[structure["ee_pos"]],
             "end_effector_velocity": true[structure["ee_twist"]][:3],
             "base_position": true[structure["base_pos"]],
@@ -418,9 +504,30 @@ class USMEnv(MujocoEnv):
             "diverged": diverged,
             "reward_terms": terms,
         }
-        if self.task_dof == 6:
-            info["orientation_error"] = self._orientation_error
-        return info
+
+
+def _frame_skip(control_dt: float, timestep: float) -> int:
+    control_dt = as_finite_number(control_dt, "control_dt", minimum=0.0, strict=True)
+    frame_skip = round(control_dt / timestep)
+    if frame_skip < 1 or abs(frame_skip * timestep - control_dt) > 1e-9:
+        raise ValueError(
+            f"control_dt must be a positive multiple of the physics timestep {timestep} s, "
+            f"got {control_dt}"
+        )
+    return frame_skip
+
+
+def _check_render_size(width: int, height: int) -> None:
+    for name, value in (("width", width), ("height", height)):
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+            raise ValueError(f"{name} must be a positive integer number of pixels, got {value!r}")
+
+
+def _check_camera(model: mujoco.MjModel, camera_name: str | None) -> None:
+    """Raise unless the model has the camera (None stands for MuJoCo's free camera)."""
+    names = [model.camera(i).name for i in range(model.ncam)]
+    if camera_name is not None and camera_name not in names:
+        raise ValueError(f"unknown camera_name {camera_name!r}; valid: {names}")
 
 
 def _sensor_addresses(model: mujoco.MjModel, names: Sequence[str]) -> np.ndarray:
@@ -434,7 +541,7 @@ def _measurement_map(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
     """(index, sign) with measured groups = sign * sensordata[index], in F_I where it applies.
 
     World vectors and quaternions go through :mod:`usm_gym.frames`' signed permutations; joint
-    and base-frame (IMU, DVL) readings pass unchanged.
+    and base-frame (IMU, DVL) readings pass unchanged. The order is :data:`MEASURED_GROUPS`'.
     """
     one = np.ones(3)
     groups = (
@@ -486,41 +593,12 @@ def _check_current(current: Sequence[float] | str | None, hydrodynamics: bool):
         current = np.asarray(current, dtype=np.float64)
         if current.shape != (3,) or not np.isfinite(current).all():
             raise ValueError(f"current must be a finite 3-vector in F_I [m/s], got {current}")
+        if np.linalg.norm(current) > MAX_CURRENT_SPEED:
+            raise ValueError(
+                f"current must be at most {MAX_CURRENT_SPEED} m/s, got {np.linalg.norm(current):g}"
+            )
     if not hydrodynamics:
         raise ValueError(
             "a water current acts through the fluid model: it needs hydrodynamics=True"
         )
     return current
-
-
-TRAJECTORY_NAMES = ("thesis", "random")
-
-
-def _check_trajectory_setting(setting: TrajectorySetting) -> None:
-    if isinstance(setting, str) and setting not in TRAJECTORY_NAMES:
-        raise ValueError(f"unknown trajectory {setting!r}; valid names: {list(TRAJECTORY_NAMES)}")
-    if not isinstance(setting, str | trajectories.Trajectory | tuple | Mapping) and not callable(
-        setting
-    ):
-        raise ValueError(
-            "trajectory must be a name, a Trajectory, a callable t -> (position, velocity), "
-            f"or sampled arrays; got {type(setting).__name__}"
-        )
-
-
-def make_trajectory(setting: TrajectorySetting, env: USMEnv) -> trajectories.Trajectory:
-    """Turn a ``trajectory=`` setting into a :class:`~usm_gym.trajectories.Trajectory`."""
-    if isinstance(setting, trajectories.Trajectory):
-        return setting
-    if setting == "thesis":
-        return trajectories.thesis_maneuver()
-    if setting == "random":
-        duration = max(1.0, min(6.0, env.episode_seconds - 2.0))
-        return trajectories.random_reachable_trajectory(
-            env.robot, env.np_random, TWITCH, start=1.0, duration=duration
-        )
-    if isinstance(setting, Mapping):
-        return trajectories.SampledTrajectory(**setting)
-    if isinstance(setting, tuple):
-        return trajectories.SampledTrajectory(*setting)
-    return trajectories.FunctionTrajectory(setting, start=0.0, end=env.episode_seconds)
