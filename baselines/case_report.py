@@ -60,11 +60,32 @@ def _write_figures(results: Sequence[CaseResult], out: Path) -> list[Path]:
     return written
 
 
-def update_readme(readme: Path, out: Path, results: Sequence[CaseResult]) -> None:
-    """Replace the README's block between the case markers with the table and figures."""
-    text = readme.read_text()
+def check_output(out: Path, readme: Path | None = None) -> None:
+    """Raise ``ValueError`` unless ``out`` can be written and ``readme`` (if any) has the case
+    block and lies at or above ``out``: checked before any simulation runs."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".usm-gym-write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as error:
+        raise ValueError(f"cannot write to --out {str(out)!r}: {error.strerror}") from None
+    if readme is None:
+        return
+    try:
+        text = readme.read_text()
+    except OSError as error:
+        raise ValueError(f"cannot read --readme {str(readme)!r}: {error.strerror}") from None
     if README_START not in text or README_END not in text:
         raise ValueError(f"{readme} has no '{README_START}' ... '{README_END}' block")
+    if not out.resolve().is_relative_to(readme.resolve().parent):
+        raise ValueError(f"--out {str(out)!r} must lie inside the README's folder")
+
+
+def update_readme(readme: Path, out: Path, results: Sequence[CaseResult]) -> None:
+    """Replace the README's block between the case markers with the table and figures."""
+    check_output(out, readme)
+    text = readme.read_text()
     relative = out.resolve().relative_to(readme.resolve().parent)
     figures = "\n".join(
         f"![{name}]({relative / name})" for name in README_FIGURES if (out / name).exists()

@@ -2,11 +2,26 @@
 
 Every solver maps a task velocity ``t_dot`` (m,) through a task Jacobian ``J`` (m, n) to joint
 rates ``q_dot`` (n,). Units follow the Jacobian (here m/s or rad/s per rad/s).
+
+The defaults below are the ones every controller in :mod:`baselines` uses. They were chosen on
+this robot: the twitch configuration has sigma_min(J*) = 0.023, so a threshold of 0.05 would
+already damp the thesis maneuver's x motion (6.4 cm open-loop miss in vacuum).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+EPSILON = 0.02
+"""Singular-value threshold below which the adaptive damping of eq. 3.43 acts."""
+LAMBDA_MAX = 0.05
+"""Largest damping factor of eq. 3.43."""
+LAMBDA_W = 0.3
+"""Weight of the joint-limit term of eq. 3.44."""
+LAMBDA_MIN = 0.01
+"""Floor of the damping in weighted DLS (see :func:`weighted_damped_least_squares`)."""
+LAMBDA_N = 0.3
+"""Damping of the ill-conditioned directions in numerical filtering (eq. 3.46)."""
 
 
 def pseudoinverse(J: np.ndarray, t_dot: np.ndarray) -> np.ndarray:
@@ -32,7 +47,7 @@ def adaptive_damping(sigma_min: float, epsilon: float, lambda_max: float) -> flo
 
 
 def damped_least_squares(
-    J: np.ndarray, t_dot: np.ndarray, epsilon: float = 0.05, lambda_max: float = 0.1
+    J: np.ndarray, t_dot: np.ndarray, epsilon: float = EPSILON, lambda_max: float = LAMBDA_MAX
 ) -> np.ndarray:
     """Damped least squares q_dot = J^T (J J^T + lambda_d^2 I)^-1 t_dot (eq. 3.41-3.42), with the
     damping adapted to the smallest singular value of J (eq. 3.43)."""
@@ -44,10 +59,10 @@ def weighted_damped_least_squares(
     J: np.ndarray,
     t_dot: np.ndarray,
     weights: np.ndarray,
-    lambda_w: float = 0.3,
-    epsilon: float = 0.05,
-    lambda_max: float = 0.1,
-    lambda_min: float = 0.0,
+    lambda_w: float = LAMBDA_W,
+    epsilon: float = EPSILON,
+    lambda_max: float = LAMBDA_MAX,
+    lambda_min: float = LAMBDA_MIN,
 ) -> np.ndarray:
     """Weighted damped least squares (eq. 3.44-3.45, with the J^T the text drops):
 
@@ -77,9 +92,9 @@ def weighted_damped_least_squares(
 def numerical_filtering(
     J: np.ndarray,
     t_dot: np.ndarray,
-    epsilon: float = 0.05,
-    lambda_n: float = 0.3,
-    lambda_d: float = 0.01,
+    epsilon: float = EPSILON,
+    lambda_n: float = LAMBDA_N,
+    lambda_d: float = LAMBDA_MIN,
 ) -> np.ndarray:
     """Numerical filtering (eq. 3.46-3.47): damp only the ill-conditioned directions.
 

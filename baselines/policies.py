@@ -63,7 +63,7 @@ class _EnvPolicy:
         self.epsilon = epsilon
         self.lambda_max = lambda_max
         self.servo_compensation = servo_compensation
-        env = env.unwrapped
+        env = _raw_observation_env(env).unwrapped
         self.robot = env.robot
         self.control_dt = env.dt
         self.structure = dict(env.observation_structure)
@@ -223,10 +223,10 @@ class ReferencePolicy(_EnvPolicy):
         attitude_kp: float = 100.0,
         attitude_kd: float = 20.0,
         task_dof: int | None = None,
-        epsilon: float = 0.02,
-        lambda_max: float = 0.05,
-        lambda_w: float = 0.3,
-        lambda_min: float = 0.01,
+        epsilon: float = ik.EPSILON,
+        lambda_max: float = ik.LAMBDA_MAX,
+        lambda_w: float = ik.LAMBDA_W,
+        lambda_min: float = ik.LAMBDA_MIN,
         limit_alpha: float = DEFAULT_ALPHA,
         servo_compensation: bool = False,
     ) -> None:
@@ -321,8 +321,8 @@ class TraditionalPolicy(_EnvPolicy):
         ko: float = 400.0,
         kd: float = 50.0,
         task_dof: int | None = None,
-        epsilon: float = 0.02,
-        lambda_max: float = 0.05,
+        epsilon: float = ik.EPSILON,
+        lambda_max: float = ik.LAMBDA_MAX,
         servo_compensation: bool = False,
     ) -> None:
         super().__init__(
@@ -365,6 +365,39 @@ class TraditionalPolicy(_EnvPolicy):
         )
         action[robot.n_joints :] = self._thrust_action(wrench, q)
         return action
+
+
+def _raw_observation_env(env: gym.Env) -> gym.Env:
+    """``env`` if its observations are the usm-gym env's own; otherwise raise.
+
+    The policies index the observation by the env's ``observation_structure``, in SI units: a
+    wrapper that changes the observation (NormalizeObservation, FrameStack, ...) would make them
+    act on wrong numbers without a sign of it.
+    """
+    if not isinstance(env, gym.Env):
+        if hasattr(env, "num_envs"):
+            raise TypeError(
+                f"got a vectorised environment ({type(env).__name__}, {env.num_envs} envs); "
+                "pass one of its environments instead (e.g. vec_env.envs[0], or gym.make(id) "
+                "with the same kwargs): predict() takes the batched observations (n_envs, "
+                "obs_dim) and episode_start"
+            )
+        raise TypeError(f"expected a usm-gym gymnasium.Env, got {type(env).__name__}")
+    layer = env
+    while isinstance(layer, gym.Wrapper):
+        inner = layer.env
+        if isinstance(layer, gym.ObservationWrapper) or layer.observation_space != getattr(
+            inner, "observation_space", layer.observation_space
+        ):
+            raise ValueError(
+                f"{type(layer).__name__} changes the observations, and the policy reads the raw "
+                "usm-gym observation: build the policy on the env inside that wrapper (the "
+                "residual wrapper in agents does so for you)"
+            )
+        layer = inner
+    if not hasattr(layer, "observation_structure"):
+        raise TypeError(f"expected a usm-gym environment, got {type(layer).__name__}")
+    return env
 
 
 def _check_choice(name: str, value: str, valid: tuple[str, ...]) -> None:

@@ -33,10 +33,8 @@ def main() -> None:
     )
     print("| " + " | ".join(header) + " |\n|" + " --- |" * len(header))
     for trial in range(5):
-        env.reset(seed=trial)
         q = rng.uniform(-0.5, 0.5, 8)
-        env.physics.set_configuration(q)
-        env._servo_target = q.copy()
+        env.reset(seed=trial, options={"joint_pos": q})
         start = env.physics.base_rotation()
         prediction = equilibrium_orientation(env.robot, q, start)
         for _ in range(5000):

@@ -10,7 +10,7 @@ import timeit
 import numpy as np
 
 from baselines import ReferencePolicy, TraditionalPolicy
-from usm_gym import kinematics
+from usm_gym import kinematics, mjcf
 from usm_gym.envs import TrackEnv
 from usm_gym.robot import load_robot
 
@@ -23,7 +23,7 @@ def median_microseconds(function, repeats: int = 200, number: int = 50) -> float
 
 def main() -> None:
     robot = load_robot()
-    q = np.deg2rad([0, 5, 0, -5, 0, 5, 0, -5])
+    q = mjcf.keyframe_joint_positions("twitch")
     R_I0 = np.eye(3)
     env = TrackEnv()
     observation, _ = env.reset(seed=0)

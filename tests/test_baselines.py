@@ -11,8 +11,8 @@ from baselines.evaluation import Rollout, tracking_metrics
 from baselines.hydrostatics import equilibrium_orientation, hydrostatic_end_effector_velocity
 from baselines.joint_limits import joint_limit_weights, limit_gradient
 from usm_gym import kinematics
-from usm_gym.frames import DOWN
 from usm_gym.envs import PoseTrackEnv, ReachEnv, TrackEnv
+from usm_gym.frames import DOWN
 from usm_gym.spatial import matrix_to_quat, rotation_from_vector, rotation_vector
 
 
@@ -90,7 +90,7 @@ def test_weighted_damped_least_squares_with_zero_weights_is_the_pseudoinverse(rn
     J, _ = jacobian_with_singular_values(rng, [1.0, 0.5, 0.3])
     t_dot = rng.normal(size=3)
     np.testing.assert_allclose(
-        ik.weighted_damped_least_squares(J, t_dot, np.zeros(8)),
+        ik.weighted_damped_least_squares(J, t_dot, np.zeros(8), lambda_min=0.0),
         ik.pseudoinverse(J, t_dot),
         atol=1e-10,
     )
@@ -394,3 +394,18 @@ def test_policies_do_not_read_the_simulator(monkeypatch):
     monkeypatch.setattr(env, "model", None)
     actual, _ = policy.predict(observation)
     np.testing.assert_array_equal(actual, expected)
+
+
+def test_policies_refuse_envs_whose_observations_are_changed():
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    env = gym.wrappers.NormalizeObservation(gym.make("usm_gym/Track-v0"))
+    with pytest.raises(ValueError, match="NormalizeObservation changes the observations"):
+        ReferencePolicy(env)
+    with pytest.raises(ValueError, match="FlattenObservation|changes the observations"):
+        TraditionalPolicy(gym.wrappers.FrameStackObservation(gym.make("usm_gym/Track-v0"), 2))
+    vec_env = DummyVecEnv([lambda: gym.make("usm_gym/Track-v0")])
+    with pytest.raises(TypeError, match="vec_env.envs\\[0\\]"):
+        ReferencePolicy(vec_env)
+    ReferencePolicy(vec_env.envs[0])  # an env with only bookkeeping wrappers is fine

@@ -20,6 +20,9 @@ def test_case_list_parsing():
         select_cases("9")
     with pytest.raises(ValueError, match="bad case list"):
         select_cases("one")
+    assert [c.key for c in select_cases("4-fast,1")] == ["1", "4-fast"]
+    with pytest.raises(ValueError, match="descending range"):
+        select_cases("5-3")
 
 
 def test_case_definitions_follow_the_thesis():
@@ -37,13 +40,14 @@ def test_case_definitions_follow_the_thesis():
 
 @pytest.fixture(scope="module")
 def short_results():
-    """Every case, 2.2 s long, with snapshots: enough to exercise every path of the report."""
+    """Every case, 2.2 s long: enough to exercise every path of the report."""
     short = [dataclasses.replace(case, seconds=2.2) for case in CASES]
-    return run_cases(short, snapshots=True)
+    return run_cases(short)
 
 
 def test_every_case_runs_and_writes_a_well_formed_report(short_results, tmp_path):
-    written = write_report(short_results, tmp_path, plots=True, hydrodynamics=True)
+    written = write_report(short_results, tmp_path, plots=False, hydrodynamics=True)
+    assert written == [tmp_path / "cases.json", tmp_path / "cases.md"]
     report = json.loads((tmp_path / "cases.json").read_text())
     assert report["hydrodynamics"] is True
     assert [entry["key"] for entry in report["cases"]] == list(CASE_KEYS)
@@ -51,18 +55,30 @@ def test_every_case_runs_and_writes_a_well_formed_report(short_results, tmp_path
         assert entry["value"] == result.metrics[entry["metric"]]
         assert np.isfinite(list(entry["metrics"].values())).all()
         assert entry["metrics"]["diverged"] == 0.0
-    for key in CASE_KEYS:
-        assert (tmp_path / f"case{key}_tracking.png") in written
-        assert (tmp_path / f"case{key}_snapshots.png") in written
-    for name in ("case0_thrusters.png", "rms_cases_5_8.png", "energy.png"):
+    table = (tmp_path / "cases.md").read_text()
+    assert table.count("\n| ") == len(CASE_KEYS) + 2  # header, separator, one row per case
+
+
+def test_the_report_figures_are_written(tmp_path):
+    """The one figure test: a traditional and a restoring-force case, with snapshots."""
+    cases = [dataclasses.replace(case, seconds=2.2) for case in select_cases("0,8")]
+    results = run_cases(cases, snapshots=True)
+    written = write_report(results, tmp_path, plots=True, hydrodynamics=True)
+    for name in (
+        "case0_tracking.png",
+        "case0_snapshots.png",
+        "case0_thrusters.png",
+        "case8_tracking.png",
+        "case8_snapshots.png",
+        "rms_cases_5_8.png",
+        "energy.png",
+    ):
         assert (tmp_path / name) in written
     for path in written:
         assert path.stat().st_size > 0
         if path.suffix == ".png":
             assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    table = (tmp_path / "cases.md").read_text()
-    assert table.count("\n| ") == len(CASE_KEYS) + 2  # header, separator, one row per case
-    assert all(len(result.record.frames) == 2 for result in short_results)  # t = 0 s and 2 s
+    assert all(len(result.record.frames) == 2 for result in results)  # t = 0 s and 2 s
 
 
 def test_results_table_reports_the_thesis_metric_in_display_units(short_results):
@@ -83,7 +99,8 @@ def test_case0_traditional_control_keeps_thrusts_small_and_metrics_match_the_rec
 
 def test_readme_block_is_rewritten_between_the_markers(short_results, tmp_path):
     out = tmp_path / "docs" / "cases"
-    write_report(short_results, out, plots=True, hydrodynamics=True)
+    write_report(short_results, out, plots=False, hydrodynamics=True)
+    (out / "rms_cases_5_8.png").write_bytes(b"")  # a figure that exists is linked
     readme = tmp_path / "README.md"
     readme.write_text(f"intro\n{README_START}\nold table\n{README_END}\noutro\n")
     update_readme(readme, out, short_results)

@@ -30,6 +30,49 @@ def test_cases_runs_a_selection_and_writes_its_table(tmp_path, capsys):
     assert "| 3 |" in capsys.readouterr().out
 
 
-def test_cases_rejects_a_bad_selection(capsys):
-    assert main(["cases", "--cases", "12", "--no-plots"]) == 2
-    assert "valid cases" in capsys.readouterr().err
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["--cases", "12"], "valid cases"),
+        (["--cases", "5-3"], "descending range"),
+        (["--cases", "4-medium"], "use keys"),
+        (["--out", "/proc/nope"], "cannot write to --out"),
+        (["--readme", "missing/README.md"], "cannot read --readme"),
+    ],
+)
+def test_cases_rejects_user_errors_in_one_line_before_simulating(
+    arguments, message, capsys, monkeypatch, tmp_path
+):
+    import baselines.cases
+
+    def no_simulation(*args, **kwargs):
+        raise AssertionError("simulated before checking the arguments")
+
+    monkeypatch.setattr(baselines.cases, "run_cases", no_simulation)
+    monkeypatch.chdir(tmp_path)
+    assert main(["cases", "--no-plots", *arguments]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_cases_rejects_a_readme_without_the_block(tmp_path, capsys):
+    readme = tmp_path / "README.md"
+    readme.write_text("# no block here\n")
+    arguments = ["cases", "--no-plots", "--out", str(tmp_path / "out"), "--readme", str(readme)]
+    assert main(arguments) == 2
+    assert "has no" in capsys.readouterr().err
+
+
+def test_case_keys_select_one_variant(tmp_path):
+    assert main(["cases", "--cases", "4-slow", "--no-plots", "--out", str(tmp_path)]) == 0
+    report = json.loads((tmp_path / "cases.json").read_text())
+    assert [entry["key"] for entry in report["cases"]] == ["4-slow"]
+
+
+def test_version(capsys):
+    import usm_gym
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--version"])
+    assert exit_info.value.code == 0
+    assert capsys.readouterr().out.strip() == f"usm-gym {usm_gym.__version__}"

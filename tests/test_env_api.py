@@ -53,9 +53,7 @@ def test_envs_pickle_and_copy_and_the_copies_behave_like_the_original():
         assert terminated and info["diverged"]
 
 
-@pytest.mark.parametrize(
-    ("corrupt", "index"), [("qpos", 0), ("qvel", 0)]
-)
+@pytest.mark.parametrize(("corrupt", "index"), [("qpos", 0), ("qvel", 0)])
 def test_mujoco_state_resets_count_as_divergence(corrupt, index):
     """MuJoCo resets a state with |qpos| or |qvel| > 1e10 and only warns; that ends the episode."""
     env = TrackEnv()

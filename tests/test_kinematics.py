@@ -115,7 +115,7 @@ def test_base_and_end_effector_jacobians_equal_mj_jac_site(robot, vacuum, rng):
 
 
 def momentum_oracle(physics):
-    """GJM from MuJoCo's mass matrix: base twist = -M_bb^-1 M_bq qdot (NOTES.md)."""
+    """GJM from MuJoCo's mass matrix: zero momentum gives base twist = -M_bb^-1 M_bq qdot."""
     model, data = physics.model, physics.data
     mass_matrix = np.zeros((model.nv, model.nv))
     mujoco.mj_fullM(model, data, mass_matrix)
@@ -137,7 +137,7 @@ def test_generalized_jacobian_equals_momentum_conservation_oracle(robot, vacuum,
 
 def test_generalized_jacobian_differs_from_the_fixed_base_jacobian(robot):
     # a free-floating base must matter: the GJM is not the fixed-base J_m of eq. 3.2
-    q = np.deg2rad([0, 5, 0, -5, 0, 5, 0, -5])
+    q = mjcf.keyframe_joint_positions("twitch")
     gjm = kinematics.generalized_jacobian(robot, q, np.eye(3))
     assert np.abs(gjm - kinematics.base_jacobian(robot, q)).max() > 0.1
 
@@ -148,7 +148,7 @@ def gjm_prediction_error(robot, timestep):
     model.opt.gravity[:] = 0.0
     model.opt.timestep = timestep
     physics = USMPhysics(model)
-    q0 = np.deg2rad([0, 5, 0, -5, 0, 5, 0, -5])
+    q0 = mjcf.keyframe_joint_positions("twitch")
     physics.set_configuration(q0)
     start = physics.ee_pose()[1]
     predicted = start.copy()

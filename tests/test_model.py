@@ -32,7 +32,8 @@ def test_joint_axes_alternate_yaw_and_pitch(robot):
 def test_appendix_a_totals(robot):
     assert robot.total_mass == pytest.approx(81.3, abs=1e-9)
     assert robot.length == pytest.approx(3.3, abs=1e-9)
-    # each link neutrally buoyant: V_i = m_i / rho (NOTES.md, Table A.1 volume erratum)
+    # each link neutrally buoyant: V_i = m_i / rho (thesis Assumption 6; Table A.1's volume
+    # column shows 10 m_i)
     np.testing.assert_allclose(robot.volumes * robot.water_density, robot.masses, rtol=1e-12)
 
 
@@ -86,7 +87,7 @@ def fitted_time_constant(times: np.ndarray, response: np.ndarray) -> float:
 @pytest.mark.parametrize("joint", [2, 5])
 def test_servo_is_first_order_with_100_ms_time_constant(joint):
     physics = USMPhysics(mjcf.load_model(buoyancy=True))
-    q0 = np.deg2rad([0, 5, 0, -5, 0, 5, 0, -5])
+    q0 = mjcf.keyframe_joint_positions("twitch")
     physics.set_configuration(q0)
     target = q0.copy()
     target[joint - 1] += 0.1

@@ -11,10 +11,13 @@ import numpy as np
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``usm-gym`` console script."""
+    from usm_gym import __version__
+
     parser = argparse.ArgumentParser(
         prog="usm-gym",
         description="Underwater swimming manipulator benchmark (MuJoCo + Gymnasium).",
     )
+    parser.add_argument("--version", action="version", version=f"usm-gym {__version__}")
     commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     info = commands.add_parser(
         "info",
@@ -35,7 +38,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         description="Simulate the thesis's cases 0-8 (chapter 4) in MuJoCo and write cases.json, "
         "cases.md (the comparison table) and figures to --out.",
     )
-    cases.add_argument("--cases", default=None, help="e.g. 0,3,5-8 (default: all)")
+    cases.add_argument(
+        "--cases", default=None, help="keys and ranges, e.g. 0,3,4-slow,5-8 (default: all)"
+    )
     cases.add_argument(
         "--out", default="usm-gym-cases", help="output folder (default: %(default)s)"
     )
@@ -94,11 +99,14 @@ def _cases(args: argparse.Namespace) -> int:
     except ImportError:
         print("usm-gym cases needs the plots extra: pip install 'usm-gym[plots]'", file=sys.stderr)
         return 2
-    from baselines.case_report import update_readme, write_report
+    from baselines.case_report import check_output, update_readme, write_report
     from baselines.cases import run_cases, select_cases
 
-    try:
+    out = Path(args.out)
+    readme = Path(args.readme) if args.readme else None
+    try:  # every user error before the first simulation
         selected = select_cases(args.cases)
+        check_output(out, readme)
     except ValueError as error:
         print(f"usm-gym cases: {error}", file=sys.stderr)
         return 2
@@ -109,11 +117,10 @@ def _cases(args: argparse.Namespace) -> int:
         return tqdm(items, desc="cases", unit="case")
 
     results = run_cases(selected, hydrodynamics, snapshots=plots, progress=progress)
-    out = Path(args.out)
     written = write_report(results, out, plots, hydrodynamics)
-    if args.readme:
-        update_readme(Path(args.readme), out, results)
-        written.append(Path(args.readme))
+    if readme is not None:
+        update_readme(readme, out, results)
+        written.append(readme)
     print((out / "cases.md").read_text())
     print("wrote " + ", ".join(str(path) for path in written))
     return 0

@@ -130,7 +130,7 @@ class SmoothTrapezoidTrajectory(Trajectory):
 
 
 THESIS_DISPLACEMENT_SUM = 0.566
-"""Sum of the three axis changes of the thesis maneuver [m] (56.6 cm, NOTES.md)."""
+"""Sum of the three axis changes of the thesis maneuver [m] (56.6 cm, section 4.4)."""
 
 
 def thesis_maneuver(speed_scale: float = 1.0, size_scale: float = 1.0) -> SmoothTrapezoidTrajectory:

@@ -57,7 +57,7 @@
   <worldbody>
     <body name="link0" childclass="usm" quat="0 1 0 0">
       <freejoint name="root"/>
-      <camera name="track" mode="trackcom" pos="1.65 2.6 -1.2" xyaxes="1 0 0 0 -1.2 -2.6"/>
+      <camera name="track" mode="trackcom" pos="1.65 3.4 -1.6" xyaxes="1 0 0 0 -1.6 -3.4"/>
       <inertial pos="0.303 0 0" mass="14.3" fullinertia="0.0579 0.3737 0.3737 0 0 0"/>
       <geom name="link0" class="module" fromto="0 0 0 0.620 0 0"/>
       <site name="cob0" pos="0.303 0 0"/>
