@@ -34,10 +34,12 @@ def attitude_pd(
     already in the body frame (Fjellstad and Fossen put ^IR_0^T on the position error only).
     sgn(eta~) picks the shorter way round. ``restoring_moment`` is the rotational part of g
     (eq. 3.16, Fossen's sign): adding it cancels the hydrostatic moment.
+
+    h~ = conj(h_d) h is the quaternion of ^dR_0 = ^IR_d^T ^IR_0; taken with eta~ >= 0 (as
+    :func:`~usm_gym.spatial.matrix_to_quat` returns it) it already is sgn(eta~) h~.
     """
-    error = quaternion_error(matrix_to_quat(R_I0), matrix_to_quat(R_desired))
-    sign = -1.0 if error[0] < 0.0 else 1.0  # eq. 3.34
-    moment = -kd * angular_velocity - kp * sign * error[1:]
+    error = matrix_to_quat(R_desired.T @ R_I0)  # sgn(eta~) h~, eq. 3.32 and 3.34
+    moment = -kd * angular_velocity - kp * error[1:]
     return moment if restoring_moment is None else moment + restoring_moment
 
 

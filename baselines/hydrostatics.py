@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from usm_gym import kinematics
@@ -26,12 +28,18 @@ def equilibrium_orientation(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) 
         ^IR_0,eq, shape (3, 3); ^IR_0 itself when the COM and COB coincide.
     """
     R_I0 = as_rotation_matrix(R_I0, "R_I0")
-    com, cob = kinematics.mass_and_buoyancy_centers(robot, q)
+    return equilibrium_from_centers(*kinematics.mass_and_buoyancy_centers(robot, q), R_I0)
+
+
+def equilibrium_from_centers(com: np.ndarray, cob: np.ndarray, R_I0: np.ndarray) -> np.ndarray:
+    """:func:`equilibrium_orientation` from the total COM and COB in F_0 [m], (3,) each."""
     offset = R_I0 @ (cob - com)
-    if np.linalg.norm(offset) < 1e-12:
+    length = math.sqrt(offset @ offset)
+    if length < 1e-12:
         return R_I0
-    R_Im1 = _frame(offset, _horizontal_axis(offset))
-    R_Im2 = _frame(-DOWN, _horizontal_axis(offset))
+    axis = _horizontal_axis(offset, length)
+    R_Im1 = _frame(offset / length, axis)
+    R_Im2 = _frame(-DOWN, axis)
     return R_Im2 @ R_Im1.T @ R_I0
 
 
@@ -47,16 +55,16 @@ def hydrostatic_end_effector_velocity(
     return R_I0 @ np.cross(base_angular_velocity, lever)
 
 
-def _horizontal_axis(offset: np.ndarray) -> np.ndarray:
-    """z'_m1 of eq. 3.21: f_grav x r_cm,cb, or F_I's x axis when they are parallel."""
-    axis = np.cross(DOWN, offset)
-    if np.linalg.norm(axis) < 1e-9 * np.linalg.norm(offset):
+def _horizontal_axis(offset: np.ndarray, length: float) -> np.ndarray:
+    """Unit z'_m1 of eq. 3.21: f_grav x r_cm,cb, or F_I's x axis when they are parallel."""
+    axis = np.array([-offset[1], offset[0], 0.0])  # DOWN x offset, DOWN = (0, 0, 1)
+    norm = math.sqrt(axis @ axis)
+    if norm < 1e-9 * length:
         return np.array([1.0, 0.0, 0.0])
-    return axis
+    return axis / norm
 
 
-def _frame(x_axis: np.ndarray, z_axis: np.ndarray) -> np.ndarray:
-    """Rotation matrix with columns (x, z x x, z), normalised (eq. 3.21-3.23)."""
-    x = x_axis / np.linalg.norm(x_axis)
-    z = z_axis / np.linalg.norm(z_axis)
-    return np.column_stack([x, np.cross(z, x), z])
+def _frame(x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """Rotation matrix with columns (x, z x x, z) for orthonormal x and z (eq. 3.21-3.23)."""
+    y = np.array([z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]])
+    return np.array([x, y, z]).T

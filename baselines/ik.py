@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from usm_gym.linalg import smallest_singular_value, solve_spd
+
 EPSILON = 0.02
 """Singular-value threshold below which the adaptive damping of eq. 3.43 acts."""
 LAMBDA_MAX = 0.05
@@ -51,8 +53,10 @@ def damped_least_squares(
 ) -> np.ndarray:
     """Damped least squares q_dot = J^T (J J^T + lambda_d^2 I)^-1 t_dot (eq. 3.41-3.42), with the
     damping adapted to the smallest singular value of J (eq. 3.43)."""
-    damping = adaptive_damping(_smallest_singular_value(J), epsilon, lambda_max)
-    return J.T @ np.linalg.solve(J @ J.T + damping * np.eye(J.shape[0]), t_dot)
+    damping = adaptive_damping(smallest_singular_value(J), epsilon, lambda_max)
+    normal = J @ J.T
+    normal.flat[:: J.shape[0] + 1] += damping
+    return J.T @ solve_spd(normal, t_dot)
 
 
 def weighted_damped_least_squares(
@@ -77,12 +81,12 @@ def weighted_damped_least_squares(
     damping, near the limits. When the normal matrix is singular (no damping, zero weights) the
     least-norm minimiser is returned, the pseudoinverse solution for D = 0.
     """
-    damping = adaptive_damping(_smallest_singular_value(J), epsilon, lambda_max)
+    damping = adaptive_damping(smallest_singular_value(J), epsilon, lambda_max)
     regulariser = max(damping, lambda_min**2) + lambda_w**2 * weights
     if regulariser.min() > 0.0:  # positive definite normal matrix: solve it directly
         normal = J.T @ J
         normal.flat[:: J.shape[1] + 1] += regulariser  # the diagonal
-        return np.linalg.solve(normal, J.T @ t_dot)
+        return solve_spd(normal, J.T @ t_dot)
     # [J; sqrt(D)] q_dot = [t_dot; 0] has the minimisers of 3.44; lstsq returns the least-norm one
     system = np.vstack([J, np.diag(np.sqrt(regulariser))])
     target = np.concatenate([t_dot, np.zeros(J.shape[1])])
@@ -100,16 +104,11 @@ def numerical_filtering(
 
     q_dot = J^T (J J^T + lambda_d^2 I + lambda_n^2 sum_{sigma_i < epsilon} u_i u_i^T)^-1 t_dot,
     with u_i the output singular vectors of J = U Sigma V^T; lambda_d is a small fallback damping.
+    The u_i and sigma_i^2 are the eigenvectors and eigenvalues of J J^T.
     """
-    U, sigma, _ = np.linalg.svd(J, full_matrices=False)
-    m = J.shape[0]
-    singular = np.zeros(m)
-    singular[: sigma.size] = sigma
-    poorly_conditioned = U[:, singular[: U.shape[1]] < epsilon]
-    damping = lambda_d**2 * np.eye(m) + lambda_n**2 * poorly_conditioned @ poorly_conditioned.T
-    return J.T @ np.linalg.solve(J @ J.T + damping, t_dot)
-
-
-def _smallest_singular_value(J: np.ndarray) -> float:
-    sigma = np.linalg.svd(J, compute_uv=False)
-    return float(sigma[-1]) if sigma.size == J.shape[0] else 0.0
+    normal = J @ J.T
+    squared_singular, U = np.linalg.eigh(normal)
+    poorly_conditioned = U[:, squared_singular < epsilon**2]
+    damping = lambda_n**2 * poorly_conditioned @ poorly_conditioned.T
+    damping.flat[:: J.shape[0] + 1] += lambda_d**2
+    return J.T @ solve_spd(normal + damping, t_dot)

@@ -17,9 +17,9 @@ from baselines import ik
 from baselines.allocation import allocate_thrust
 from baselines.attitude import attitude_pd, stationkeeping_pd
 from baselines.feedback import position_feedback, velocity_feedback
-from baselines.hydrostatics import equilibrium_orientation
+from baselines.hydrostatics import equilibrium_from_centers
 from baselines.joint_limits import DEFAULT_ALPHA, joint_limit_weights
-from usm_gym import kinematics
+from usm_gym.design_kinematics import KINEMATICS_BACKENDS
 from usm_gym.spatial import quat_to_matrix, rotation_vector
 
 FEEDBACK_MODES = ("none", "velocity", "position")
@@ -55,8 +55,10 @@ class _EnvPolicy:
         epsilon: float,
         lambda_max: float,
         servo_compensation: bool,
+        kinematics: str,
     ) -> None:
         _check_choice("feedback", feedback, FEEDBACK_MODES)
+        _check_choice("kinematics", kinematics, tuple(KINEMATICS_BACKENDS))
         self.feedback = feedback
         self.position_gain = position_gain
         self.orientation_gain = orientation_gain
@@ -65,6 +67,8 @@ class _EnvPolicy:
         self.servo_compensation = servo_compensation
         env = _raw_observation_env(env).unwrapped
         self.robot = env.robot
+        self.kinematics = kinematics
+        self.design = KINEMATICS_BACKENDS[kinematics](self.robot)
         self.control_dt = env.dt
         self.structure = dict(env.observation_structure)
         self.task_dof = env.task_dof if task_dof is None else task_dof
@@ -116,8 +120,10 @@ class _EnvPolicy:
         return observation[self.structure[name]]
 
     def _configuration(self, observation: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The observed joint positions q and base orientation ^IR_0."""
+        """The observed joint positions q and base orientation ^IR_0; the design model is set
+        to q."""
         q = self._get(observation, "joint_pos")
+        self.design.set_configuration(q)
         return q, quat_to_matrix(self._get(observation, "base_quat"))
 
     def _task_velocity(self, observation: np.ndarray) -> np.ndarray:
@@ -176,9 +182,9 @@ class _EnvPolicy:
         )
         return action
 
-    def _thrust_action(self, wrench: np.ndarray, q: np.ndarray) -> np.ndarray:
+    def _thrust_action(self, wrench: np.ndarray) -> np.ndarray:
         """Thruster actions for a wrench on the base (base frame) through B(q) (eq. 3.55-3.61)."""
-        B = kinematics.thrust_configuration_matrix(self.robot, q)
+        B = self.design.thrust_configuration_matrix()
         return allocate_thrust(B, wrench, self.robot.max_thrust) / self.robot.max_thrust
 
 
@@ -210,6 +216,9 @@ class ReferencePolicy(_EnvPolicy):
             :func:`baselines.ik.weighted_damped_least_squares`).
         limit_alpha: alpha of the normalised joint-limit gradient (eq. 3.52).
         servo_compensation: invert the joints' first-order servo lag (not in the thesis).
+        kinematics: "mujoco" (:class:`~usm_gym.design_kinematics.DesignKinematics`, a private
+            MuJoCo copy of the design model) or "numpy" (the reference implementation); they
+            agree to rounding.
     """
 
     def __init__(
@@ -229,6 +238,7 @@ class ReferencePolicy(_EnvPolicy):
         lambda_min: float = ik.LAMBDA_MIN,
         limit_alpha: float = DEFAULT_ALPHA,
         servo_compensation: bool = False,
+        kinematics: str = "mujoco",
     ) -> None:
         super().__init__(
             env,
@@ -239,6 +249,7 @@ class ReferencePolicy(_EnvPolicy):
             epsilon,
             lambda_max,
             servo_compensation,
+            kinematics,
         )
         _check_choice("ik", ik, IK_METHODS)
         self.ik = ik
@@ -252,7 +263,7 @@ class ReferencePolicy(_EnvPolicy):
     def _act(self, observation: np.ndarray, state: _EpisodeState) -> np.ndarray:
         robot = self.robot
         q, R_I0 = self._configuration(observation)
-        J = kinematics.generalized_jacobian(robot, q, R_I0)[: self.task_dof]
+        J = self.design.generalized_jacobian(R_I0)[: self.task_dof]
         t_dot = self._task_velocity(observation)
         action = np.zeros(self.action_size)
         action[: robot.n_joints] = self._joint_action(self._solve(J, t_dot, q, state), q, state)
@@ -260,7 +271,7 @@ class ReferencePolicy(_EnvPolicy):
             state.attitude_damping or self._get(observation, "phase")[0] >= 1.0
         ):
             state.attitude_damping = True
-            action[robot.n_joints :] = self._attitude_thrust(observation, q, R_I0)
+            action[robot.n_joints :] = self._attitude_thrust(observation, R_I0)
         return action
 
     def _solve(self, J: np.ndarray, t_dot: np.ndarray, q: np.ndarray, state: _EpisodeState):
@@ -286,10 +297,10 @@ class ReferencePolicy(_EnvPolicy):
             )
         return ik.weighted_pseudoinverse(J, t_dot, weights)
 
-    def _attitude_thrust(self, observation: np.ndarray, q: np.ndarray, R_I0: np.ndarray):
+    def _attitude_thrust(self, observation: np.ndarray, R_I0: np.ndarray):
         """Thrusts that turn the base toward its predicted equilibrium (eq. 3.24, 3.33)."""
-        setpoint = equilibrium_orientation(self.robot, q, R_I0)
-        restoring = kinematics.restoring_forces(self.robot, q, R_I0)[3:]
+        setpoint = equilibrium_from_centers(*self.design.mass_and_buoyancy_centers(), R_I0)
+        restoring = self.design.restoring_forces(R_I0)[3:]
         moment = attitude_pd(
             R_I0,
             setpoint,
@@ -298,7 +309,7 @@ class ReferencePolicy(_EnvPolicy):
             self.attitude_kd,
             restoring,
         )
-        return self._thrust_action(np.concatenate([np.zeros(3), moment]), q)
+        return self._thrust_action(np.concatenate([np.zeros(3), moment]))
 
 
 class TraditionalPolicy(_EnvPolicy):
@@ -324,6 +335,7 @@ class TraditionalPolicy(_EnvPolicy):
         epsilon: float = ik.EPSILON,
         lambda_max: float = ik.LAMBDA_MAX,
         servo_compensation: bool = False,
+        kinematics: str = "mujoco",
     ) -> None:
         super().__init__(
             env,
@@ -334,6 +346,7 @@ class TraditionalPolicy(_EnvPolicy):
             epsilon,
             lambda_max,
             servo_compensation,
+            kinematics,
         )
         self.kp, self.ko, self.kd = kp, ko, kd
 
@@ -343,7 +356,7 @@ class TraditionalPolicy(_EnvPolicy):
         position = self._get(observation, "base_pos")
         if state.base_setpoint is None:
             state.base_setpoint = (R_I0.copy(), position.copy())
-        fixed_base = kinematics.base_jacobian(robot, q)
+        fixed_base = self.design.base_jacobian()
         J = np.vstack([R_I0 @ fixed_base[:3], R_I0 @ fixed_base[3:]])[: self.task_dof]
         t_dot = self._task_velocity(observation)
         body_velocity = np.concatenate(
@@ -357,13 +370,13 @@ class TraditionalPolicy(_EnvPolicy):
             self.kp,
             self.ko,
             self.kd,
-            kinematics.restoring_forces(robot, q, R_I0),
+            self.design.restoring_forces(R_I0),
         )
         action = np.zeros(self.action_size)
         action[: robot.n_joints] = self._joint_action(
             ik.damped_least_squares(J, t_dot, self.epsilon, self.lambda_max), q, state
         )
-        action[robot.n_joints :] = self._thrust_action(wrench, q)
+        action[robot.n_joints :] = self._thrust_action(wrench)
         return action
 
 

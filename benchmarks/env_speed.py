@@ -1,9 +1,11 @@
 """Environment speed against bare MuJoCo: ``python benchmarks/env_speed.py [--steps N]``.
 
-For each registered environment: env steps per second of the unwrapped env and of the
-``gym.make`` one (with Gymnasium's wrappers, episode resets included), "bare steps": groups of
-``frame_skip`` ``mj_step`` calls per second on the same model, and the ratio of one unwrapped
-``env.step`` to one such group, in the same run.
+For each registered environment, in interleaved rounds (medians, so that both sides see the
+same machine state): env steps per second of the unwrapped env and of the ``gym.make`` one
+(Gymnasium's checker wrappers on), "bare steps": groups of ``frame_skip`` ``mj_step`` calls per
+second on the same model from a copy of the same state, and the ratio of one unwrapped
+``env.step`` to one such group (the speed issue's goal: at most 1.25). Episode resets are not
+timed. Then the time of one ``rgb_array`` frame at the default size (goal: well under 50 ms).
 """
 
 from __future__ import annotations
@@ -21,12 +23,11 @@ from usm_gym.registration import ENVIRONMENTS
 
 
 def seconds_per_step(env: gym.Env, actions: np.ndarray) -> float:
+    """Mean time of one ``env.step`` over ``actions``, from a fresh episode."""
     env.reset(seed=0)
     start = time.perf_counter()
     for action in actions:
-        _, _, terminated, truncated, _ = env.step(action)
-        if terminated or truncated:
-            env.reset()
+        env.step(action)
     return (time.perf_counter() - start) / len(actions)
 
 
@@ -40,9 +41,22 @@ def seconds_per_bare_step(env, steps: int) -> float:
     return (time.perf_counter() - start) / steps
 
 
+def seconds_per_frame(env_id: str, frames: int = 20) -> float:
+    env = gym.make(env_id, render_mode="rgb_array")
+    env.reset(seed=0)
+    env.render()  # the first frame sets up the context
+    start = time.perf_counter()
+    for _ in range(frames):
+        env.render()
+    seconds = (time.perf_counter() - start) / frames
+    env.close()
+    return seconds
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--steps", type=int, default=2000, help="env steps per measurement")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=500, help="env steps per measurement")
+    parser.add_argument("--rounds", type=int, default=7, help="interleaved rounds")
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     actions = rng.uniform(-0.2, 0.2, (args.steps, 15)).astype(np.float32)
@@ -51,20 +65,21 @@ def main() -> None:
     for env_id in ENVIRONMENTS:
         wrapped = gym.make(env_id)
         env = wrapped.unwrapped
-        # five interleaved runs, medians, so that both sides see the same machine state
         runs = [
             (
                 seconds_per_step(env, actions),
                 seconds_per_bare_step(env, len(actions)),
                 seconds_per_step(wrapped, actions),
             )
-            for _ in range(5)
+            for _ in range(args.rounds)
         ]
         unwrapped, bare, made = np.median(runs, axis=0)
         ratio = float(np.median([run[0] / run[1] for run in runs]))
         print(
             f"| {env_id} | {1 / unwrapped:,.0f} | {1 / made:,.0f} | {1 / bare:,.0f} | {ratio:.2f} |"
         )
+    frame = seconds_per_frame("usm_gym/Track-v0")
+    print(f"\none rgb_array frame, 640x480, Track-v0 camera 'track': {frame * 1e3:.1f} ms")
 
 
 if __name__ == "__main__":

@@ -1,47 +1,87 @@
-"""Median time of one call of the kinematics and controller hot paths.
+"""Cost of the kinematics and controller hot paths, as ratios to MuJoCo measured in the same run.
 
-Run: ``python benchmarks/timing.py``.
+Run: ``python benchmarks/timing.py [--rounds N]``. Absolute times swing by 2x on a shared VM,
+so every figure is timed in interleaved rounds next to its anchor (one bare ``mj_step`` of the
+Track model, or one Track ``env.step``) and the medians of the per-round ratios are printed
+next to the goals of the speed issue.
 """
 
 from __future__ import annotations
 
+import argparse
+import copy
 import timeit
 
+import mujoco
 import numpy as np
 
 from baselines import ReferencePolicy, TraditionalPolicy
 from usm_gym import kinematics, mjcf
+from usm_gym.design_kinematics import DesignKinematics
 from usm_gym.envs import TrackEnv
-from usm_gym.robot import load_robot
 
 
-def median_microseconds(function, repeats: int = 200, number: int = 50) -> float:
-    """Median over ``repeats`` batches of ``number`` calls, per call, in microseconds."""
-    times = timeit.repeat(function, number=number, repeat=repeats)
-    return 1e6 * float(np.median(times)) / number
+def microseconds(function, number: int) -> float:
+    """Best of three batches of ``number`` calls, per call [us]."""
+    return 1e6 * min(timeit.repeat(function, number=number, repeat=3)) / number
 
 
 def main() -> None:
-    robot = load_robot()
-    q = mjcf.keyframe_joint_positions("twitch")
-    R_I0 = np.eye(3)
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=7, help="interleaved rounds (medians)")
+    args = parser.parse_args()
     env = TrackEnv()
     observation, _ = env.reset(seed=0)
-    damping_phase = observation.copy()
-    damping_phase[env.observation_structure["phase"]] = 1.0  # attitude damping on
-    reference, traditional = ReferencePolicy(env), TraditionalPolicy(env)
+    robot, q, R_I0 = env.robot, mjcf.keyframe_joint_positions("twitch"), np.eye(3)
+    damping = observation.copy()
+    damping[env.observation_structure["phase"]] = 1.0  # attitude damping on
+    batch = np.tile(damping, (8, 1))
+    tracking, reference, batched = (ReferencePolicy(env) for _ in range(3))
+    traditional = TraditionalPolicy(env)
+    design = DesignKinematics(robot)
+    data = copy.copy(env.data)
+
+    def design_gjm():
+        design.set_configuration(q)
+        return design.generalized_jacobian(R_I0)
+
+    def env_step():
+        env.step(np.zeros(15, dtype=np.float32))
+        if env._step_index >= 700:
+            env.reset(seed=0)
+
+    anchors = {
+        "mj_step": lambda: mujoco.mj_step(env.model, data),
+        "env.step": env_step,
+    }
     calls = {
-        "forward_kinematics": lambda: kinematics.forward_kinematics(robot, q),
-        "generalized_jacobian": lambda: kinematics.generalized_jacobian(robot, q, R_I0),
-        "restoring_forces": lambda: kinematics.restoring_forces(robot, q, R_I0),
-        "thrust_configuration_matrix": lambda: kinematics.thrust_configuration_matrix(robot, q),
-        "ReferencePolicy.predict (tracking)": lambda: reference.predict(observation),
-        "ReferencePolicy.predict (attitude damping on)": lambda: reference.predict(damping_phase),
+        "generalized_jacobian, numpy": (lambda: kinematics.generalized_jacobian(robot, q, R_I0)),
+        "generalized_jacobian, MuJoCo design model": design_gjm,
+        "ReferencePolicy.predict, tracking": lambda: tracking.predict(observation),
+        "ReferencePolicy.predict, attitude damping on": lambda: reference.predict(damping),
+        "ReferencePolicy.predict, 8 envs batched, per env": lambda: batched.predict(batch),
         "TraditionalPolicy.predict": lambda: traditional.predict(observation),
     }
-    print("| function | median time [us] |\n| --- | --- |")
-    for name, call in calls.items():
-        print(f"| `{name}` | {median_microseconds(call):.1f} |")
+    per_env = {"ReferencePolicy.predict, 8 envs batched, per env": 8}
+    goals = {
+        "generalized_jacobian, MuJoCo design model": ("mj_step", 2.5),
+        "ReferencePolicy.predict, attitude damping on": ("env.step", 0.4),
+    }
+    rows: dict[str, list[tuple[float, float, float]]] = {name: [] for name in calls}
+    for _ in range(args.rounds):
+        anchor_times = {name: microseconds(call, 300) for name, call in anchors.items()}
+        for name, call in calls.items():
+            time = microseconds(call, 300) / per_env.get(name, 1)
+            rows[name].append(
+                (time, time / anchor_times["mj_step"], time / anchor_times["env.step"])
+            )
+    print("| function | median time [us] | x one mj_step | x one Track env.step | goal |")
+    print("| --- | --- | --- | --- | --- |")
+    for name, values in rows.items():
+        time, to_step, to_env = np.median(values, axis=0)
+        anchor, limit = goals.get(name, (None, None))
+        goal = "" if anchor is None else f"<= {limit} x one {anchor}"
+        print(f"| `{name}` | {time:.1f} | {to_step:.2f} | {to_env:.2f} | {goal} |")
 
 
 if __name__ == "__main__":

@@ -186,6 +186,15 @@ def test_quaternion_error_is_identity_at_the_setpoint(rng):
     np.testing.assert_allclose(moment, 0.0, atol=1e-12)
 
 
+def test_attitude_pd_uses_eq_3_32_and_3_34(rng):
+    """m = -K_p sgn(eta~) eps~ with h~ = conj(h_d) h, for errors on both sides of 180 deg."""
+    for _ in range(20):
+        R, R_d = rotation_from_vector(rng.normal(size=3)), rotation_from_vector(rng.normal(size=3))
+        error = quaternion_error(matrix_to_quat(R), matrix_to_quat(R_d))
+        expected = -2.0 * np.sign(error[0]) * error[1:]
+        np.testing.assert_allclose(attitude_pd(R, R_d, np.zeros(3), 2.0, 0.0), expected, atol=1e-12)
+
+
 def test_allocation_reproduces_the_wrench_when_b_has_full_rank(robot, rng):
     for _ in range(10):
         q = rng.uniform(-0.6, 0.6, 8)

@@ -29,10 +29,10 @@ class EnergyModel:
     joint_efficiency: float = 0.7
     joint_max_power: float = 70.0
 
-    def thruster_power(self, thrusts: np.ndarray, max_thrust: np.ndarray) -> np.ndarray:
-        """Electrical power [W] of each thruster for thrusts [N] (n_t,) with limits [N] (n_t,)."""
-        load = np.minimum(np.abs(thrusts) / max_thrust, 1.0)
-        return self.thruster_max_power * np.power(load, self.thrust_exponent)
+    def thruster_power(self, load: np.ndarray) -> np.ndarray:
+        """Electrical power [W] of each thruster at ``load`` = |thrust| / max thrust, (n_t,),
+        each in [0, 1] (the environment's thruster actions are this load with a sign)."""
+        return self.thruster_max_power * load**self.thrust_exponent
 
     def joint_power(self, torques: np.ndarray, velocities: np.ndarray) -> np.ndarray:
         """Electrical power [W] of each joint motor delivering ``torques`` [N m] at ``velocities``

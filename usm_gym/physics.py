@@ -14,6 +14,15 @@ from usm_gym import frames, mjcf
 from usm_gym.spatial import matrix_to_quat
 
 
+def compact_index(indices) -> slice | np.ndarray:
+    """Indices as a slice when they are consecutive (a view, cheaper to read and write), else as
+    an integer array."""
+    indices = np.fromiter(indices, dtype=np.int64)
+    if np.array_equal(indices, np.arange(indices[0], indices[0] + len(indices))):
+        return slice(int(indices[0]), int(indices[-1]) + 1)
+    return indices
+
+
 class USMPhysics:
     """A USM ``MjModel``/``MjData`` pair with named, F_I-valued accessors.
 
@@ -31,8 +40,8 @@ class USMPhysics:
         joints = [model.joint(name) for name in mjcf.JOINT_NAMES]
         self._joint_qpos = np.array([int(j.qposadr[0]) for j in joints])
         self._joint_dofs = np.array([int(j.dofadr[0]) for j in joints])
-        self._servos = np.array([model.actuator(name).id for name in mjcf.SERVO_NAMES])
-        self._thrusters = np.array([model.actuator(name).id for name in mjcf.THRUSTER_NAMES])
+        self._servos = compact_index(model.actuator(name).id for name in mjcf.SERVO_NAMES)
+        self._thrusters = compact_index(model.actuator(name).id for name in mjcf.THRUSTER_NAMES)
         self._base_body = model.body(mjcf.LINK_NAMES[0]).id
         self._ee_site = model.site(mjcf.EE_SITE).id
 

@@ -1,7 +1,9 @@
-"""Small rotation and twist helpers (pure numpy). Quaternions are (w, x, y, z), as in MuJoCo."""
+"""Small rotation and twist helpers (numpy, with MuJoCo's quaternion routines). Quaternions are
+(w, x, y, z), as in MuJoCo."""
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 
@@ -71,41 +73,18 @@ def axis_rotations(axes: np.ndarray, angles: np.ndarray) -> np.ndarray:
 
 
 def quat_to_matrix(quat: np.ndarray) -> np.ndarray:
-    """Rotation matrix of the unit quaternion (w, x, y, z), shape (3, 3)."""
-    w, x, y, z = quat / np.linalg.norm(quat)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
+    """Rotation matrix of the quaternion (w, x, y, z), normalised first, shape (3, 3)."""
+    unit = np.array(quat, dtype=np.float64)
+    mujoco.mju_normalize4(unit)
+    rotation = np.empty(9)
+    mujoco.mju_quat2Mat(rotation, unit)
+    return rotation.reshape(3, 3)
 
 
 def matrix_to_quat(rotation: np.ndarray) -> np.ndarray:
-    """Unit quaternion (w, x, y, z) with w >= 0 of a rotation matrix (Shepperd's method)."""
-    trace = np.trace(rotation)
-    candidates = np.array([trace, rotation[0, 0], rotation[1, 1], rotation[2, 2]])
-    i = int(np.argmax(candidates))
-    if i == 0:
-        s = 2.0 * np.sqrt(1.0 + trace)
-        quat = np.array(
-            [
-                0.25 * s,
-                (rotation[2, 1] - rotation[1, 2]) / s,
-                (rotation[0, 2] - rotation[2, 0]) / s,
-                (rotation[1, 0] - rotation[0, 1]) / s,
-            ]
-        )
-    else:
-        j, k = (i % 3) + 1, ((i + 1) % 3) + 1
-        a, b, c = i - 1, j - 1, k - 1
-        s = 2.0 * np.sqrt(1.0 + rotation[a, a] - rotation[b, b] - rotation[c, c])
-        quat = np.empty(4)
-        quat[0] = (rotation[c, b] - rotation[b, c]) / s
-        quat[i] = 0.25 * s
-        quat[j] = (rotation[b, a] + rotation[a, b]) / s
-        quat[k] = (rotation[c, a] + rotation[a, c]) / s
+    """Unit quaternion (w, x, y, z) with w >= 0 of a rotation matrix (MuJoCo's mju_mat2Quat)."""
+    quat = np.empty(4)
+    mujoco.mju_mat2Quat(quat, np.ascontiguousarray(rotation, dtype=np.float64).reshape(9))
     return quat if quat[0] >= 0.0 else -quat
 
 

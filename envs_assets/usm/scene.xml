@@ -14,7 +14,6 @@
     <headlight diffuse="0.5 0.5 0.5" ambient="0.3 0.3 0.35" specular="0 0 0"/>
     <rgba haze="0.1 0.3 0.45 1"/>
     <global azimuth="-90" elevation="-20" offwidth="1280" offheight="720"/>
-    <quality shadowsize="2048"/>
   </visual>
 
   <asset>
@@ -25,7 +24,9 @@
   </asset>
 
   <worldbody>
-    <light name="sun" pos="1.65 0 6" dir="0 0 -1" directional="true" diffuse="0.6 0.65 0.7"/>
+    <!-- no shadow map: a 640x480 frame renders in about 30 ms on CPU instead of 60-70 ms -->
+    <light name="sun" pos="1.65 0 6" dir="0 0 -1" directional="true" diffuse="0.6 0.65 0.7"
+           castshadow="false"/>
     <geom name="seabed" type="plane" pos="0 0 -2.5" size="0 0 0.05" material="seabed"
           contype="0" conaffinity="0"/>
     <camera name="overview" pos="1.2 -3.0 1.5" mode="targetbodycom" target="link0"/>

@@ -20,7 +20,7 @@ from usm_gym import frames, mjcf
 from usm_gym.energy import EnergyModel
 from usm_gym.envs.observations import MEASURED_GROUPS, layout
 from usm_gym.envs.tasks import EpisodeStart, StepOutcome, Task, TrackingTask, TrajectorySetting
-from usm_gym.physics import USMPhysics
+from usm_gym.physics import USMPhysics, compact_index
 from usm_gym.robot import load_robot
 from usm_gym.sensors import resolve_sensor_noise
 from usm_gym.spatial import matrix_to_quat, quat_multiply, quat_to_matrix
@@ -224,14 +224,14 @@ class USMEnv(MujocoEnv, EzPickle):
         self.task.bind(self.observation_structure)
         self._physics_step_hooks: list[PhysicsStepHook] = []
         self._max_joint_step = self.robot.max_joint_speed * self.control_dt
-        self._servo_ids = np.array([self.model.actuator(n).id for n in mjcf.SERVO_NAMES])
+        self._servo_forces = compact_index(self.model.actuator(n).id for n in mjcf.SERVO_NAMES)
         self._joint_damping = self.model.dof_damping[self.physics.joint_dofs].copy()
-        self._joint_vel_sensors = _sensor_addresses(self.model, mjcf.JOINT_VEL_SENSORS)
         self._marker = self.model.body("reference").mocapid[0]
         self._sensor_index, self._sensor_sign = _measurement_map(self.model)
         self._measured = len(self._sensor_index)
         structure = self.observation_structure
         self._quat_starts = [structure[name].start for name in ("base_quat", "ee_quat")]
+        self._joint_vel = structure["joint_vel"]
         self._ready = False
 
     @property
@@ -304,8 +304,8 @@ class USMEnv(MujocoEnv, EzPickle):
         diverged = self._diverged()
         step_energy = 0.0
         if not diverged:
-            step_energy = self._account_energy(thrusts)
             self._observation = self._observe(self._step_index)
+            step_energy = self._account_energy(np.abs(action[mjcf.N_JOINTS :]))
         outcome = StepOutcome(action, self._previous_action, step_energy, diverged)
         terms = self.task.reward_terms(outcome)
         self._previous_action = action
@@ -385,6 +385,7 @@ class USMEnv(MujocoEnv, EzPickle):
 
     def _reset_to(self, q: np.ndarray, R_I0: np.ndarray, servo_target: np.ndarray) -> np.ndarray:
         self._set_current()  # before set_configuration's mj_forward
+        self.data.time = 0.0  # _diverged compares it with the steps taken
         self.physics.set_configuration(q, R_I0)
         self.physics.set_servo_targets(servo_target)
         self._servo_target = servo_target.copy()
@@ -393,7 +394,6 @@ class USMEnv(MujocoEnv, EzPickle):
         self._thruster_energy = 0.0
         self._joint_energy = 0.0
         self._saturations = 0
-        self._warning_counts = self._divergence_warning_counts()
         ee_rotation, ee_position = self.physics.ee_pose()
         self.task.begin_episode(
             EpisodeStart(
@@ -436,24 +436,26 @@ class USMEnv(MujocoEnv, EzPickle):
             raise ValueError(f"action must be finite, got {array}")
         return np.minimum(np.maximum(array, -1.0), 1.0)
 
-    def _divergence_warning_counts(self) -> tuple[int, ...]:
-        warnings = self.data.warning
-        return tuple(warnings[kind].number for kind in DIVERGENCE_WARNINGS)
-
     def _diverged(self) -> bool:
-        counts = self._divergence_warning_counts()
-        reset_by_mujoco = counts != self._warning_counts
-        self._warning_counts = counts
-        # NaN fails every comparison, so "not <=" also catches a non-finite state
-        return bool(reset_by_mujoco or not np.abs(self.data.qvel).max() <= DIVERGED_SPEED)
+        """Whether MuJoCo reset a diverged state during the step, or a speed is beyond bounds.
 
-    def _account_energy(self, thrusts: np.ndarray) -> float:
-        """Add this step's thruster and joint energy [J]; return their sum."""
-        joint_velocity = self.data.sensordata[self._joint_vel_sensors]
+        Each of MuJoCo's divergence resets (the warnings in :data:`DIVERGENCE_WARNINGS`) restarts
+        ``data.time`` at zero, so the simulated time falling short of the steps taken shows one
+        with a single comparison.
+        """
+        data = self.data
+        expected = self._step_index * self.control_dt
+        reset_by_mujoco = data.time < expected - 0.5 * self.model.opt.timestep
+        # NaN fails every comparison, so "not <=" also catches a non-finite state
+        return bool(reset_by_mujoco or not np.abs(data.qvel).max() <= DIVERGED_SPEED)
+
+    def _account_energy(self, thruster_load: np.ndarray) -> float:
+        """Add this step's thruster and joint energy [J] at ``thruster_load`` = |thrust| / max
+        thrust (7,); return their sum. Reads the joint velocities that _observe measured."""
+        joint_velocity = self._true[self._joint_vel]  # the encoders' reading, noise-free
         # the torque reaching the links: servo force plus the servo's own damping
-        torque = self.data.actuator_force[self._servo_ids] - self._joint_damping * joint_velocity
-        power = self.energy_model.thruster_power(thrusts, self.robot.max_thrust)
-        thruster = power.sum() * self.control_dt
+        torque = self.data.actuator_force[self._servo_forces] - self._joint_damping * joint_velocity
+        thruster = self.energy_model.thruster_power(thruster_load).sum() * self.control_dt
         joint = self.energy_model.joint_power(torque, joint_velocity).sum() * self.control_dt
         self._thruster_energy += thruster
         self._joint_energy += joint

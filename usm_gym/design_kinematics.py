@@ -1,0 +1,173 @@
+"""The controller's design model as a private MuJoCo model: the kinematics of
+:mod:`usm_gym.kinematics` computed by MuJoCo's C routines (as mink does).
+
+:mod:`usm_gym.kinematics` is the documented reference implementation of the thesis's equations;
+:class:`DesignKinematics` gives the same quantities (``tests/test_design_kinematics.py`` holds
+them equal to 1e-10) several times faster, which matters because the reference policy runs
+inside every step of a residual-RL environment.
+
+The private model is compiled from the same MJCF as the robot (without the simulation's
+buoyancy bodies) and never touches the plant's ``MjData``. Its base sits at the world origin
+with the identity orientation, so MuJoCo's world coordinates *are* the base frame F_0: no
+z-up/z-down mapping happens here, and results in F_I are rotated by ^IR_0 at the end.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from usm_gym import kinematics, mjcf
+from usm_gym.linalg import cross3
+from usm_gym.robot import RobotModel, load_robot
+from usm_gym.spatial import cross
+
+
+class DesignKinematics:
+    """Kinematic queries on the design model at one joint configuration.
+
+    Call :meth:`set_configuration` once per control step, then any of the queries; each is
+    computed at most once per configuration.
+
+    Args:
+        robot: the design model whose variant (with or without restoring forces) to compile;
+            :func:`~usm_gym.robot.load_robot`'s default when None.
+    """
+
+    def __init__(self, robot: RobotModel | None = None) -> None:
+        self.robot = load_robot() if robot is None else robot
+        self.model = mjcf.load_model(restoring=self.robot.restoring)
+        self.data = mujoco.MjData(self.model)
+        model = self.model
+        root = model.joint(mjcf.ROOT_JOINT)
+        self._root_qpos = int(root.qposadr[0])
+        base_dof = int(root.dofadr[0])
+        self._base_dofs = slice(base_dof, base_dof + 6)
+        self._joint_qpos = np.array([model.joint(n).qposadr[0] for n in mjcf.JOINT_NAMES])
+        joint_dofs = [int(model.joint(n).dofadr[0]) for n in mjcf.JOINT_NAMES]
+        if joint_dofs != list(range(joint_dofs[0], joint_dofs[0] + len(joint_dofs))):
+            raise ValueError("the USM's joint dofs must be consecutive")
+        self._joint_dofs = slice(joint_dofs[0], joint_dofs[-1] + 1)
+        self._base_body = model.body(mjcf.LINK_NAMES[0]).id
+        self._ee_site = model.site(mjcf.EE_SITE).id
+        self._cob_sites = np.array([model.site(n).id for n in mjcf.COB_SITE_NAMES])
+        self._thruster_sites = np.array([model.site(n).id for n in mjcf.THRUSTER_NAMES])
+        self._volume_weights = self.robot.volumes / self.robot.volumes.sum()
+        self._jacobian = np.zeros((6, model.nv))
+        self._mass_matrix = np.zeros((model.nv, model.nv))
+        self.data.qpos[self._root_qpos : self._root_qpos + 7] = [0, 0, 0, 1, 0, 0, 0]
+        self._gjm_0: np.ndarray | None = None
+        self._centers: tuple[np.ndarray, np.ndarray] | None = None
+        self._thrust_matrix: np.ndarray | None = None
+
+    def set_configuration(self, q: np.ndarray) -> None:
+        """Joint positions q [rad], shape (8,); runs MuJoCo's forward kinematics once."""
+        if q.shape != (self.robot.n_joints,) or not np.isfinite(q).all():
+            raise ValueError(f"q must be a finite array of shape (8,), got {q!r}")
+        data = self.data
+        data.qpos[self._joint_qpos] = q
+        mujoco.mj_kinematics(self.model, data)
+        mujoco.mj_comPos(self.model, data)
+        self._gjm_0 = None
+        self._centers = None
+        self._thrust_matrix = None
+
+    def generalized_jacobian(self, R_I0: np.ndarray) -> np.ndarray:
+        """J*(q, ^IR_0) in F_I, shape (6, 8): as :func:`usm_gym.kinematics.generalized_jacobian`.
+
+        From MuJoCo's mass matrix M and the end-effector Jacobian J = [J_b, J_q] (base and joint
+        columns): zero base momentum, M_bb nu_b + M_bq qdot = 0, gives the base motion
+        nu_b = -M_bb^-1 M_bq qdot and J* = J_q - J_b M_bb^-1 M_bq (eq. 3.5), in F_0; then
+        rotated into F_I.
+        """
+        if self._gjm_0 is None:
+            self._gjm_0 = self._generalized_jacobian_in_base_frame()
+        J = np.empty((6, self.robot.n_joints))
+        J[:3] = R_I0 @ self._gjm_0[:3]
+        J[3:] = R_I0 @ self._gjm_0[3:]
+        return J
+
+    def base_jacobian(self) -> np.ndarray:
+        """J_g^0(q) in F_0, shape (6, 8): as :func:`usm_gym.kinematics.base_jacobian` (eq. 2.11),
+        the joint columns of MuJoCo's end-effector Jacobian with the base held."""
+        jacobian = self._jacobian
+        mujoco.mj_jacSite(self.model, self.data, jacobian[:3], jacobian[3:], self._ee_site)
+        return jacobian[:, self._joint_dofs].copy()
+
+    def mass_and_buoyancy_centers(self) -> tuple[np.ndarray, np.ndarray]:
+        """Total COM and COB in F_0 [m], (3,) each (eq. 3.17-3.20)."""
+        if self._centers is None:
+            data = self.data
+            com = data.subtree_com[self._base_body].copy()
+            cob = self._volume_weights @ data.site_xpos[self._cob_sites]
+            self._centers = (com, cob)
+        return self._centers
+
+    def restoring_forces(self, R_I0: np.ndarray) -> np.ndarray:
+        """^0g(^IR_0, q) in F_0, shape (6,) [N, N m]: as
+        :func:`usm_gym.kinematics.restoring_forces` (eq. 3.13-3.16)."""
+        com, cob = self.mass_and_buoyancy_centers()
+        robot = self.robot
+        down = R_I0[2]  # F_I's z axis in F_0: the third row of ^IR_0
+        weight = robot.gravity * robot.total_mass * down
+        buoyancy = -robot.water_density * robot.gravity * robot.volumes.sum() * down
+        moment = cross3(com, weight) + cross3(cob, buoyancy)
+        return -np.concatenate([weight + buoyancy, moment])
+
+    def thrust_configuration_matrix(self) -> np.ndarray:
+        """B(q) in F_0, shape (6, 7): as :func:`usm_gym.kinematics.thrust_configuration_matrix`
+        (eq. 3.55-3.58); column i is (direction, position x direction) of thruster i."""
+        if self._thrust_matrix is None:
+            data = self.data
+            directions = data.site_xmat[self._thruster_sites][:, [0, 3, 6]]  # each site's x
+            positions = data.site_xpos[self._thruster_sites]
+            self._thrust_matrix = np.vstack([directions.T, cross(positions, directions).T])
+        return self._thrust_matrix
+
+    def _generalized_jacobian_in_base_frame(self) -> np.ndarray:
+        model, data = self.model, self.data
+        mujoco.mj_crb(model, data)
+        mujoco.mj_fullM(model, data, self._mass_matrix)
+        jacobian = self._jacobian
+        mujoco.mj_jacSite(model, data, jacobian[:3], jacobian[3:], self._ee_site)
+        base, joints = self._base_dofs, self._joint_dofs
+        M = self._mass_matrix
+        base_motion = np.linalg.solve(M[base, base], M[base, joints])
+        return jacobian[:, joints] - jacobian[:, base] @ base_motion
+
+
+class ReferenceKinematics:
+    """The same queries as :class:`DesignKinematics` from the pure-numpy reference
+    implementation (:mod:`usm_gym.kinematics`): slower, and the documented equations."""
+
+    def __init__(self, robot: RobotModel | None = None) -> None:
+        self.robot = load_robot() if robot is None else robot
+        self._q = np.zeros(self.robot.n_joints)
+
+    def set_configuration(self, q: np.ndarray) -> None:
+        """Joint positions q [rad], shape (8,)."""
+        self._q = kinematics.joint_positions(self.robot, q).copy()
+
+    def generalized_jacobian(self, R_I0: np.ndarray) -> np.ndarray:
+        """J*(q, ^IR_0) in F_I, shape (6, 8) (eq. 3.1-3.12)."""
+        return kinematics.generalized_jacobian(self.robot, self._q, R_I0)
+
+    def base_jacobian(self) -> np.ndarray:
+        """J_g^0(q) in F_0, shape (6, 8) (eq. 2.11)."""
+        return kinematics.base_jacobian(self.robot, self._q)
+
+    def mass_and_buoyancy_centers(self) -> tuple[np.ndarray, np.ndarray]:
+        """Total COM and COB in F_0 [m] (eq. 3.17-3.20)."""
+        return kinematics.mass_and_buoyancy_centers(self.robot, self._q)
+
+    def restoring_forces(self, R_I0: np.ndarray) -> np.ndarray:
+        """^0g(^IR_0, q) in F_0, shape (6,) (eq. 3.13-3.16)."""
+        return kinematics.restoring_forces(self.robot, self._q, R_I0)
+
+    def thrust_configuration_matrix(self) -> np.ndarray:
+        """B(q) in F_0, shape (6, 7) (eq. 3.55-3.58)."""
+        return kinematics.thrust_configuration_matrix(self.robot, self._q)
+
+
+KINEMATICS_BACKENDS = {"mujoco": DesignKinematics, "numpy": ReferenceKinematics}
+"""Interchangeable implementations of the design model's queries, by name."""

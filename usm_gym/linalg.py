@@ -1,0 +1,52 @@
+"""Small dense linear algebra for the control hot path, through MuJoCo's ``mju_`` routines.
+
+numpy's LAPACK wrappers cost 5-25 us a call on 3x3 to 8x8 matrices (almost all of it call
+overhead; ``np.cross`` on two 3-vectors takes about 20 us); MuJoCo's routines do the same work in
+about 1-2 us. The results agree with numpy's to rounding (``tests/test_linalg.py``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+
+def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b of two 3-vectors, shape (3,)."""
+    result = np.empty(3)
+    mujoco.mju_cross(result, a, b)
+    return result
+
+
+def solve_spd(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """x with A x = b for a symmetric positive definite A (n, n) and b (n,), by Cholesky.
+
+    Raises:
+        np.linalg.LinAlgError: if A is not positive definite.
+    """
+    n = rhs.shape[0]
+    factor = np.array(matrix, dtype=np.float64, order="C")
+    rank = mujoco.mju_cholFactor(factor, 0.0)
+    if rank < n:
+        raise np.linalg.LinAlgError(f"matrix is not positive definite (Cholesky rank {rank} < {n})")
+    result = np.empty(n)
+    mujoco.mju_cholSolve(result, factor, np.ascontiguousarray(rhs, dtype=np.float64))
+    return result
+
+
+def smallest_singular_value(J: np.ndarray) -> float:
+    """sigma_min of a wide matrix J (m, n), m <= n; 0 for m > n (rank-deficient rows).
+
+    For m = 3 (position tasks) from the eigenvalues of J J^T by MuJoCo's symmetric 3x3 solver,
+    otherwise by numpy's SVD.
+    """
+    m, n = J.shape
+    if m > n:
+        return 0.0
+    if m == 3:
+        eigenvalues, vectors, quat = np.empty(3), np.empty(9), np.empty(4)
+        mujoco.mju_eig3(eigenvalues, vectors, quat, (J @ J.T).reshape(9))
+        return math.sqrt(max(float(eigenvalues.min()), 0.0))
+    return float(np.linalg.svd(J, compute_uv=False)[-1])
