@@ -27,7 +27,9 @@ class Rollout:
         ee_velocity, reference_velocity: (k, 3) [m/s].
         joint_positions: (k, 8) [rad].
         base_quat: (k, 4) true base orientation (w, x, y, z) in F_I.
-        thrusts: (k, 7) commanded thrusts [N] (zero at t = 0).
+        thrusts: (k, 7) commanded thrusts [N] (zero at t = 0); a wrapper that changes the
+            action (the residual wrapper) reports the applied one in ``info["applied_action"]``.
+        rewards: (k,) reward of the step that led to each sample (zero at t = 0).
         thruster_energy, joint_energy: (k,) cumulative energy [J].
         joint_limit_saturations: cumulative count at the end.
         diverged: whether the simulation diverged.
@@ -42,6 +44,7 @@ class Rollout:
     joint_positions: np.ndarray
     base_quat: np.ndarray
     thrusts: np.ndarray
+    rewards: np.ndarray
     thruster_energy: np.ndarray
     joint_energy: np.ndarray
     joint_limit_saturations: int
@@ -79,7 +82,7 @@ def rollout(
         policy.reset()
     structure = unwrapped.observation_structure
     max_thrust = unwrapped.robot.max_thrust
-    records, thrusts = [info], [np.zeros_like(max_thrust)]
+    records, thrusts, rewards = [info], [np.zeros_like(max_thrust)], [0.0]
     joints = [observation[structure["joint_pos"]]]
     pending = sorted(frame_times)
     frames = []
@@ -93,9 +96,11 @@ def rollout(
     for _ in range(horizon):
         action, _ = policy.predict(observation, episode_start=np.array([episode_start]))
         episode_start = False
-        observation, _, terminated, truncated, info = env.step(action)
+        observation, reward, terminated, truncated, info = env.step(action)
         records.append(info)
-        thrusts.append(np.clip(action[-len(max_thrust) :], -1.0, 1.0) * max_thrust)
+        rewards.append(float(reward))
+        applied = info.get("applied_action", action)
+        thrusts.append(np.clip(applied[-len(max_thrust) :], -1.0, 1.0) * max_thrust)
         joints.append(observation[structure["joint_pos"]])
         capture(info["time"])
         if terminated or truncated:
@@ -113,6 +118,7 @@ def rollout(
         joint_positions=np.array(joints, dtype=np.float64),
         base_quat=stack("base_quat"),
         thrusts=np.array(thrusts),
+        rewards=np.array(rewards),
         thruster_energy=stack("thruster_energy"),
         joint_energy=stack("joint_energy"),
         joint_limit_saturations=int(records[-1]["joint_limit_saturations"]),
@@ -129,6 +135,7 @@ def tracking_metrics(record: Rollout) -> dict[str, float]:
     * ``max_velocity_error``: largest velocity error of any axis at any time [m/s] (Case 4).
     * ``max_thrust``: largest commanded thrust magnitude [N] (Case 0).
     * ``thruster_energy``, ``joint_energy``: energy drawn over the episode [J].
+    * ``return``: the sum of the rewards.
     * ``joint_limit_saturations``: servo setpoints clipped at a joint limit (count).
     """
     error_norm = np.linalg.norm(record.position_error, axis=1)
@@ -139,6 +146,7 @@ def tracking_metrics(record: Rollout) -> dict[str, float]:
         "max_thrust": float(np.abs(record.thrusts).max()),
         "thruster_energy": float(record.thruster_energy[-1]),
         "joint_energy": float(record.joint_energy[-1]),
+        "return": float(record.rewards.sum()),
         "joint_limit_saturations": float(record.joint_limit_saturations),
         "diverged": float(record.diverged),
     }

@@ -62,7 +62,7 @@ def main() -> None:
     actions = rng.uniform(-0.2, 0.2, (args.steps, 15)).astype(np.float32)
     header = ("environment", "env steps/s", "env steps/s (gym.make)", "bare steps/s", "ratio")
     print("| " + " | ".join(header) + " |\n|" + " --- |" * len(header))
-    for env_id in ENVIRONMENTS:
+    for env_id in (env_id for env_id in ENVIRONMENTS if "Residual" not in env_id):
         wrapped = gym.make(env_id)
         env = wrapped.unwrapped
         runs = [

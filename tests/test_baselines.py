@@ -356,6 +356,7 @@ def synthetic_rollout(error: np.ndarray, velocity_error: np.ndarray) -> Rollout:
         joint_positions=np.zeros((k, 8)),
         base_quat=np.tile([1.0, 0, 0, 0], (k, 1)),
         thrusts=np.zeros((k, 7)),
+        rewards=np.arange(k, dtype=float),
         thruster_energy=np.linspace(0, 5, k),
         joint_energy=np.linspace(0, 2, k),
         joint_limit_saturations=3,
@@ -375,6 +376,7 @@ def test_tracking_metrics_on_synthetic_trajectories():
     assert metrics["max_velocity_error"] == pytest.approx(0.7)
     assert metrics["thruster_energy"] == 5.0 and metrics["joint_energy"] == 2.0
     assert metrics["joint_limit_saturations"] == 3.0
+    assert metrics["return"] == 0.0 + 1.0 + 2.0 + 3.0
 
 
 def test_evaluate_averages_seeded_episodes():

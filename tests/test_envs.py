@@ -13,6 +13,7 @@ from usm_gym.registration import ENVIRONMENTS
 from usm_gym.spatial import quat_to_matrix
 
 ENV_IDS = sorted(ENVIRONMENTS)
+BASE_ENV_IDS = [env_id for env_id in ENV_IDS if "Residual" not in env_id]
 
 
 def rotation_about_x(angle):
@@ -29,7 +30,7 @@ def test_gymnasium_and_sb3_env_checkers_pass(env_id):
     env.close()
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", BASE_ENV_IDS)
 def test_observation_structure_tiles_the_observation(env_id):
     env = gym.make(env_id).unwrapped
     observation, info = env.reset(seed=1)

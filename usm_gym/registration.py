@@ -10,6 +10,8 @@ ENVIRONMENTS = {
     "usm_gym/Track-v0": "usm_gym.envs.registered:TrackEnv",
     "usm_gym/Reach-v0": "usm_gym.envs.registered:ReachEnv",
     "usm_gym/PoseTrack-v0": "usm_gym.envs.registered:PoseTrackEnv",
+    # the residual-RL env lives a layer up (agents); its string entry point imports it lazily
+    "usm_gym/TrackResidual-v0": "agents.residual:make_track_residual",
 }
 
 

@@ -44,6 +44,17 @@ RESET_OPTIONS = ("joint_pos", "base_quat", "servo_target")
 
 PhysicsStepHook = Callable[[mujoco.MjModel, mujoco.MjData], None]
 
+TASK_KWARGS = (
+    "trajectory",
+    "episode_seconds",
+    "tracking_weight",
+    "orientation_weight",
+    "energy_weight",
+    "action_rate_weight",
+    "divergence_penalty",
+)
+"""The constructor kwargs that go to the task (:class:`~usm_gym.envs.tasks.Task`)."""
+
 
 class USMEnv(MujocoEnv, EzPickle):
     """End-effector tracking with the free-floating USM under water.
@@ -162,39 +173,12 @@ class USMEnv(MujocoEnv, EzPickle):
         height: int = 480,
         camera_name: str = "track",
     ) -> None:
-        EzPickle.__init__(
-            self,
-            trajectory=trajectory,
-            hydrostatics=hydrostatics,
-            hydrodynamics=hydrodynamics,
-            current=current,
-            max_current_speed=max_current_speed,
-            sensor_noise=sensor_noise,
-            control_dt=control_dt,
-            episode_seconds=episode_seconds,
-            tracking_weight=tracking_weight,
-            orientation_weight=orientation_weight,
-            energy_weight=energy_weight,
-            action_rate_weight=action_rate_weight,
-            divergence_penalty=divergence_penalty,
-            energy_model=energy_model,
-            render_mode=render_mode,
-            width=width,
-            height=height,
-            camera_name=camera_name,
-        )
+        arguments = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
+        EzPickle.__init__(self, **arguments)  # pickles and copies rebuild from these
         self.hydrostatics = as_bool(hydrostatics, "hydrostatics")
         self.hydrodynamics = as_bool(hydrodynamics, "hydrodynamics")
         self.robot = load_robot(restoring=self.hydrostatics)
-        self.task = self.task_class(
-            trajectory=trajectory,
-            episode_seconds=episode_seconds,
-            tracking_weight=tracking_weight,
-            orientation_weight=orientation_weight,
-            energy_weight=energy_weight,
-            action_rate_weight=action_rate_weight,
-            divergence_penalty=divergence_penalty,
-        )
+        self.task = self.task_class(**{name: arguments[name] for name in TASK_KWARGS})
         self._current_setting = _check_current(current, self.hydrodynamics)
         self.max_current_speed = as_finite_number(
             max_current_speed, "max_current_speed", minimum=0.0, maximum=MAX_CURRENT_SPEED

@@ -1,0 +1,150 @@
+"""Policies side by side on held-out episodes: ``usm-gym evaluate`` and the README comparison.
+
+Every policy runs the same seeded episodes of the same condition (a usm-gym env id and its
+kwargs): the classical policies on that env, a trained agent on the env it was trained on
+(``usm_gym/TrackResidual-v0`` wraps Track-v0 with the same kwargs, so the trajectory, noise and
+current of each seed are the same).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from agents.pretrained import Agent, load_agent
+from agents.residual import TRACK_RESIDUAL_DEFAULTS
+from agents.training import HELD_OUT_SEED, PERIODIC_EVAL_SEEDS
+from baselines import ReferencePolicy, TraditionalPolicy
+from baselines.evaluation import Rollout, rollout, tracking_metrics
+
+CLASSICAL_POLICIES = {"reference": ReferencePolicy, "traditional": TraditionalPolicy}
+BASE_ENVS = ("usm_gym/Track-v0", "usm_gym/Reach-v0", "usm_gym/PoseTrack-v0")
+METRICS = (
+    ("rms_position_error", "RMS error [cm]", 100.0),
+    ("final_position_error", "final error [cm]", 100.0),
+    ("thruster_energy", "thruster energy [J]", 1.0),
+    ("joint_energy", "joint energy [J]", 1.0),
+    ("return", "return", 1.0),
+)
+
+
+@dataclasses.dataclass
+class PolicyResult:
+    """One policy's episodes: per-episode metrics and the first episode's record."""
+
+    label: str
+    episodes: list[dict[str, float]]
+    first: Rollout
+
+    def mean(self, key: str) -> float:
+        return float(np.mean([episode[key] for episode in self.episodes]))
+
+
+def condition_kwargs(kwargs: dict) -> dict:
+    """A Track-v0 condition with every kwarg that TrackResidual-v0 sets otherwise made explicit,
+    so that an agent's env runs exactly the condition the classical policies run."""
+    from usm_gym.envs import USMEnv
+
+    defaults = inspect.signature(USMEnv.__init__).parameters
+    full = {key: defaults[key].default for key in TRACK_RESIDUAL_DEFAULTS}
+    return {**full, **kwargs}
+
+
+def check_seeds(seed: int, episodes: int, agents: Sequence[Agent]) -> None:
+    """Held-out seeds must avoid the periodic-evaluation seeds and every agent's training seeds."""
+    held_out = set(range(seed, seed + episodes))
+    clashes = held_out & set(PERIODIC_EVAL_SEEDS)
+    for agent in agents:
+        clashes |= held_out & set(agent.training_seeds)
+    if clashes:
+        raise ValueError(
+            f"evaluation seeds {sorted(clashes)} are training or periodic-evaluation seeds; "
+            f"held-out episodes start at {HELD_OUT_SEED} by default"
+        )
+
+
+def compare(
+    policies: Sequence[str],
+    agents: Sequence[str],
+    env_id: str,
+    kwargs: dict,
+    episodes: int,
+    seed: int = HELD_OUT_SEED,
+    progress: Callable | None = None,
+) -> list[PolicyResult]:
+    """Run each classical policy (:data:`CLASSICAL_POLICIES`) and each agent (a run folder or a
+    shipped name) on ``episodes`` seeded episodes (seeds ``seed``, ``seed + 1``, ...)."""
+    unknown = [name for name in policies if name not in CLASSICAL_POLICIES]
+    if unknown:
+        raise ValueError(f"unknown policy {unknown}; valid: {list(CLASSICAL_POLICIES)}")
+    if env_id not in BASE_ENVS:
+        raise ValueError(f"unknown env {env_id!r}; valid: {list(BASE_ENVS)}")
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+    loaded = [(name, load_agent(name)) for name in agents]
+    check_seeds(seed, episodes, [agent for _, agent in loaded])
+    entries: list[tuple[str, Any, gym.Env]] = []
+    for name in policies:
+        env = gym.make(env_id, **kwargs)
+        entries.append((name, CLASSICAL_POLICIES[name](env), env))
+    for name, agent in loaded:
+        label = Path(name).name
+        entries.append((label, agent, agent.make_env(**condition_kwargs(kwargs))))
+    results = []
+    iterator = progress(entries) if progress is not None else entries
+    for label, policy, env in iterator:
+        records = [rollout(policy, env, seed=seed + k) for k in range(episodes)]
+        episodes_metrics = [tracking_metrics(record) for record in records]
+        results.append(PolicyResult(label, episodes_metrics, records[0]))
+        env.close()
+    return results
+
+
+def results_table(results: Sequence[PolicyResult]) -> str:
+    """Markdown: one row per policy, the mean of each metric over the episodes."""
+    header = ["policy", "episodes"] + [title for _, title, _ in METRICS]
+    rows = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    for result in results:
+        values = [f"{result.mean(key) * scale:.2f}" for key, _, scale in METRICS]
+        rows.append(f"| {result.label} | {len(result.episodes)} | " + " | ".join(values) + " |")
+    return "\n".join(rows)
+
+
+def write_figures(results: Sequence[PolicyResult], out: Path, title: str = "") -> list[Path]:
+    """``error.png`` (position error over time, first episode of each policy) and ``rms.png``
+    (RMS error per episode and its mean, per policy)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    figure, axis = plt.subplots(figsize=(7, 3.2))
+    for result in results:
+        error = np.linalg.norm(result.first.position_error, axis=1) * 100
+        axis.plot(result.first.times, error, label=result.label)
+    axis.set(xlabel="time [s]", ylabel="|e_p| [cm]", title=title or "first held-out episode")
+    axis.legend()
+    figure.tight_layout()
+    error_path = out / "error.png"
+    figure.savefig(error_path, dpi=110)
+    plt.close(figure)
+
+    figure, axis = plt.subplots(figsize=(7, 3.2))
+    for index, result in enumerate(results):
+        values = [episode["rms_position_error"] * 100 for episode in result.episodes]
+        axis.bar(index, np.mean(values), color="0.8", edgecolor="0.3")
+        axis.plot(np.full(len(values), index), values, "k.", alpha=0.6)
+    axis.set_xticks(range(len(results)), [result.label for result in results])
+    axis.set(ylabel="RMS |e_p| [cm]", title=title or "held-out episodes")
+    figure.tight_layout()
+    rms_path = out / "rms.png"
+    figure.savefig(rms_path, dpi=110)
+    plt.close(figure)
+    return [error_path, rms_path]

@@ -1,0 +1,18 @@
+# rl-zoo3 hyperparameters for usm-gym, also read by `usm-gym train --algo td3`.
+# python -m rl_zoo3.train --algo td3 --env usm_gym/TrackResidual-v0 --gym-packages usm_gym \
+#   --conf-file agents/hyperparams/td3.yml
+usm_gym/TrackResidual-v0:
+  n_envs: 1
+  n_timesteps: !!float 2e5
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': False, 'clip_obs': 10.0}"
+  learning_starts: 5000
+  buffer_size: 200000
+  batch_size: 256
+  gamma: 0.99
+  learning_rate: !!float 3e-4
+  train_freq: 4
+  gradient_steps: 1
+  noise_type: 'normal'
+  noise_std: 0.05
+  policy_kwargs: "dict(net_arch=[128, 128])"

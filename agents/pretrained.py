@@ -1,0 +1,106 @@
+"""Trained agents as policies: :func:`load_agent` (a run folder) and :func:`load_pretrained`
+(the agents shipped in ``agents/pretrained``), each with SB3's ``predict`` on the raw
+observations of the env it was trained on (the observation statistics travel inside)."""
+
+from __future__ import annotations
+
+import json
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.residual import RESIDUAL_DEFAULTS
+
+PRETRAINED = ("track-residual", "track-scratch")
+"""Names of the shipped agents (folders in ``agents/pretrained``)."""
+
+
+class Agent:
+    """A trained SB3 agent with its observation normalisation and training configuration.
+
+    Args:
+        folder: a run folder of ``usm-gym train`` (``config.json``, ``model.zip`` and, if the
+            run normalised observations, ``normalization.npz``).
+    """
+
+    def __init__(self, folder: Path) -> None:
+        from agents.training import algorithm_class
+
+        folder = Path(folder)
+        for name in ("config.json", "model.zip"):
+            if not (folder / name).is_file():
+                raise ValueError(f"{folder} is not a trained agent: it has no {name}")
+        self.folder = folder
+        self.config: dict[str, Any] = json.loads((folder / "config.json").read_text())
+        self.model = algorithm_class(self.config["algo"]).load(folder / "model.zip", device="cpu")
+        self._normalization = None
+        if (folder / "normalization.npz").is_file():
+            with np.load(folder / "normalization.npz") as arrays:
+                self._normalization = {key: arrays[key] for key in arrays.files}
+
+    @property
+    def env_id(self) -> str:
+        """The env it was trained on (its observations are what :meth:`predict` takes)."""
+        return self.config["env_id"]
+
+    @property
+    def training_seeds(self) -> range:
+        """The seeds its training workers were reset with."""
+        return range(self.config["seed"], self.config["seed"] + self.config["n_envs"])
+
+    def make_env(self, **condition: Any):
+        """``gym.make`` of its env with the residual kwargs it was trained with and the given
+        Track-v0 kwargs (the evaluation condition)."""
+        import gymnasium as gym
+
+        trained = self.config["env_kwargs"]
+        kept = {k: v for k, v in trained.items() if k in RESIDUAL_DEFAULTS}
+        return gym.make(self.env_id, **{**kept, **condition})
+
+    def normalize(self, observation: np.ndarray) -> np.ndarray:
+        """The observation as the network saw it in training."""
+        if self._normalization is None:
+            return np.asarray(observation, dtype=np.float32)
+        stats = self._normalization
+        scaled = (observation - stats["mean"]) / np.sqrt(stats["var"] + stats["epsilon"])
+        return np.clip(scaled, -stats["clip_obs"], stats["clip_obs"]).astype(np.float32)
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        """SB3's ``predict`` on raw observations, (obs_dim,) or (n_envs, obs_dim)."""
+        return self.model.predict(
+            self.normalize(observation),
+            state=state,
+            episode_start=episode_start,
+            deterministic=deterministic,
+        )
+
+    def reset(self) -> None:
+        """Nothing to forget: the networks are feed-forward."""
+
+
+def load_agent(path_or_name: str | Path) -> Agent:
+    """A shipped agent by name (:data:`PRETRAINED`) or a run folder of ``usm-gym train``."""
+    if str(path_or_name) in PRETRAINED:
+        return load_pretrained(str(path_or_name))
+    folder = Path(path_or_name)
+    if not folder.is_dir():
+        raise ValueError(
+            f"no agent {str(path_or_name)!r}: not a run folder, and the shipped agents are "
+            f"{list(PRETRAINED)}"
+        )
+    return Agent(folder)
+
+
+def load_pretrained(name: str) -> Agent:
+    """One of the agents shipped with usm-gym; see ``agents/pretrained/<name>/README.md``."""
+    if name not in PRETRAINED:
+        raise ValueError(f"unknown pretrained agent {name!r}; valid: {list(PRETRAINED)}")
+    return Agent(Path(str(resources.files("agents").joinpath("pretrained", name))))
