@@ -65,11 +65,14 @@ def thrusters_figure(result: CaseResult, path: Path) -> None:
 
 def rms_figure(results: Sequence[CaseResult], path: Path) -> None:
     """RMS of the position error norm, usm-gym against the thesis (the thesis's Figure 5.1)."""
-    labels = [f"Case {r.case.key}\n{r.case.title.replace(' + ', chr(10) + '+ ')}" for r in results]
+    labels = [
+        f"Case {r.case.key}\n{r.case.title.replace(' + ', chr(10) + '+ ').replace(', ', chr(10))}"
+        for r in results
+    ]
     ours = [100 * r.metrics["rms_position_error"] for r in results]
     thesis = [100 * (r.case.thesis_value or np.nan) for r in results]
     positions = np.arange(len(results))
-    figure, axes = plt.subplots(figsize=(8, 4))
+    figure, axes = plt.subplots(figsize=(10, 4.2))
     axes.bar(positions - 0.2, ours, 0.4, label="usm-gym (MuJoCo)")
     axes.bar(positions + 0.2, thesis, 0.4, label="thesis (Vortex)")
     axes.set_xticks(positions, labels, fontsize="small")

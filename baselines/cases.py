@@ -31,7 +31,8 @@ class Case:
     """One simulation case of the thesis.
 
     Attributes:
-        key: "0" to "8", "4-slow" and "4-fast".
+        key: "0" to "8", "4-slow" and "4-fast"; "7-stable" and "8-stable" go beyond the
+            thesis (the same settings with ``ReferencePolicy(stabilize=True)``).
         title: what the case tests.
         policy: "traditional" (Case 0) or "reference" (the GJM controller).
         feedback: "none", "velocity" or "position".
@@ -39,6 +40,7 @@ class Case:
         seconds: horizon [s].
         attitude_damping: thruster damping toward the predicted equilibrium after t = 7 s.
         speed_scale, size_scale: the maneuver's time compression and size (Case 4).
+        stabilize: the arm also damps the base's rotation (not in the thesis).
         metric: the :func:`~baselines.evaluation.tracking_metrics` key the thesis reports.
         thesis_value: the thesis's value of ``metric`` (SI units), or None if only described.
         thesis_text: the thesis's result in words.
@@ -56,6 +58,7 @@ class Case:
     attitude_damping: bool = False
     speed_scale: float = 1.0
     size_scale: float = 1.0
+    stabilize: bool = False
 
     @property
     def setting(self) -> str:
@@ -71,6 +74,8 @@ class Case:
             }[self.feedback]
         if self.attitude_damping:
             control += " + attitude damping"
+        if self.stabilize:
+            control += " + base-rate damping (stabilize=True)"
         return f"{control}, {model}, {self.seconds:g} s"
 
 
@@ -188,6 +193,31 @@ CASES: tuple[Case, ...] = (
         "RMS of the position error norm 0.4 cm",
         attitude_damping=True,
     ),
+    Case(
+        "7-stable",
+        "position feedback, stabilised",
+        "reference",
+        "position",
+        True,
+        16.0,
+        "rms_position_error",
+        0.011,
+        "(Case 7) RMS of the position error norm 1.1 cm",
+        stabilize=True,
+    ),
+    Case(
+        "8-stable",
+        "position feedback + attitude damping, stabilised",
+        "reference",
+        "position",
+        True,
+        16.0,
+        "rms_position_error",
+        0.004,
+        "(Case 8) RMS of the position error norm 0.4 cm",
+        attitude_damping=True,
+        stabilize=True,
+    ),
 )
 CASE_KEYS = tuple(case.key for case in CASES)
 
@@ -256,7 +286,12 @@ def make_policy(case: Case, env: TrackEnv) -> ReferencePolicy | TraditionalPolic
     """The controller of a case."""
     if case.policy == "traditional":
         return TraditionalPolicy(env, feedback=case.feedback)
-    return ReferencePolicy(env, feedback=case.feedback, attitude_damping=case.attitude_damping)
+    return ReferencePolicy(
+        env,
+        feedback=case.feedback,
+        attitude_damping=case.attitude_damping,
+        stabilize=case.stabilize,
+    )
 
 
 @dataclasses.dataclass(frozen=True)

@@ -239,6 +239,9 @@ class ReferencePolicy(_EnvPolicy):
         limit_alpha: float = DEFAULT_ALPHA,
         servo_compensation: bool = False,
         kinematics: str = "mujoco",
+        stabilize: bool = False,
+        stabilize_weight: float = 0.1,
+        stabilize_gain: float = 1.0,
     ) -> None:
         super().__init__(
             env,
@@ -252,6 +255,9 @@ class ReferencePolicy(_EnvPolicy):
             kinematics,
         )
         _check_choice("ik", ik, IK_METHODS)
+        self.stabilize = stabilize
+        self.stabilize_weight = stabilize_weight
+        self.stabilize_gain = stabilize_gain
         self.ik = ik
         self.attitude_damping = attitude_damping
         self.attitude_kp = attitude_kp
@@ -265,6 +271,8 @@ class ReferencePolicy(_EnvPolicy):
         q, R_I0 = self._configuration(observation)
         J = self.design.generalized_jacobian(R_I0)[: self.task_dof]
         t_dot = self._task_velocity(observation)
+        if self.stabilize:
+            J, t_dot = self._with_base_damping(J, t_dot, observation, R_I0)
         action = np.zeros(self.action_size)
         action[: robot.n_joints] = self._joint_action(self._solve(J, t_dot, q, state), q, state)
         if self.attitude_damping and (
@@ -273,6 +281,28 @@ class ReferencePolicy(_EnvPolicy):
             state.attitude_damping = True
             action[robot.n_joints :] = self._attitude_thrust(observation, R_I0)
         return action
+
+    def _with_base_damping(
+        self, J: np.ndarray, t_dot: np.ndarray, observation: np.ndarray, R_I0: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """The stabilising secondary task (not in the thesis): also ask the arm to damp the
+        base's rotation through the reaction, omega_0 = J_b qdot -> -k omega_0.
+
+        J_b (3, 8) is the angular part of the free-floating base Jacobian (section 3.1.1): how
+        joint rates turn the base at zero momentum. Stacked as a soft task with weight w,
+
+            [J*; w J_b] qdot = [t_c; -w k omega_0],
+
+        one weighted DLS solve trades end-effector tracking against a base angular velocity
+        that decays at rate k. The restoring moment turns the base whenever the arm shifts the
+        COM under the COB; with CLIK alone that base rotation moves the end-effector, the arm
+        corrects, and the loop has a growing oscillation (the hydrostatic roll pendulum). The
+        secondary task feeds the base's rate back through the arm, which damps that mode.
+        """
+        J_b = self.design.base_angular_jacobian(R_I0)
+        omega = R_I0 @ self._get(observation, "base_ang_vel")  # in F_I
+        w, k = self.stabilize_weight, self.stabilize_gain
+        return np.vstack([J, w * J_b]), np.concatenate([t_dot, -w * k * omega])
 
     def _solve(self, J: np.ndarray, t_dot: np.ndarray, q: np.ndarray, state: _EpisodeState):
         robot = self.robot

@@ -27,9 +27,12 @@ def test_case_list_parsing():
 
 def test_case_definitions_follow_the_thesis():
     by_key = {case.key: case for case in CASES}
-    assert CASE_KEYS == ("0", "1", "2", "3", "4-slow", "4-fast", "5", "6", "7", "8")
+    assert CASE_KEYS[:10] == ("0", "1", "2", "3", "4-slow", "4-fast", "5", "6", "7", "8")
+    assert CASE_KEYS[10:] == ("7-stable", "8-stable")
     assert all(not by_key[k].hydrostatics and by_key[k].seconds == 8.0 for k in CASE_KEYS[:6])
     assert all(by_key[k].hydrostatics and by_key[k].seconds == 16.0 for k in CASE_KEYS[6:])
+    assert not any(by_key[k].stabilize for k in CASE_KEYS[:10])
+    assert by_key["8-stable"].attitude_damping and by_key["7-stable"].stabilize
     assert by_key["8"].attitude_damping and not by_key["7"].attitude_damping
     slow = trajectories.thesis_maneuver(by_key["4-slow"].speed_scale, by_key["4-slow"].size_scale)
     axis_speed = np.abs(slow.sample(np.linspace(0, 8, 801))[:, 3:6]).max()

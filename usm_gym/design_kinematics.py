@@ -87,6 +87,14 @@ class DesignKinematics:
         J[3:] = R_I0 @ self._gjm_0[3:]
         return J
 
+    def base_angular_jacobian(self, R_I0: np.ndarray) -> np.ndarray:
+        """Base angular velocity in F_I per joint rate at zero momentum, shape (3, 8): the
+        angular rows of :func:`usm_gym.kinematics.free_floating_base_jacobian`,
+        -R_I0 [M_bb^-1 M_bq]_angular (section 3.1.1)."""
+        if self._gjm_0 is None:
+            self._gjm_0 = self._generalized_jacobian_in_base_frame()
+        return -R_I0 @ self._base_motion[3:]
+
     def base_jacobian(self) -> np.ndarray:
         """J_g^0(q) in F_0, shape (6, 8): as :func:`usm_gym.kinematics.base_jacobian` (eq. 2.11),
         the joint columns of MuJoCo's end-effector Jacobian with the base held."""
@@ -132,8 +140,8 @@ class DesignKinematics:
         mujoco.mj_jacSite(model, data, jacobian[:3], jacobian[3:], self._ee_site)
         base, joints = self._base_dofs, self._joint_dofs
         M = self._mass_matrix
-        base_motion = np.linalg.solve(M[base, base], M[base, joints])
-        return jacobian[:, joints] - jacobian[:, base] @ base_motion
+        self._base_motion = np.linalg.solve(M[base, base], M[base, joints])
+        return jacobian[:, joints] - jacobian[:, base] @ self._base_motion
 
 
 class ReferenceKinematics:
@@ -151,6 +159,10 @@ class ReferenceKinematics:
     def generalized_jacobian(self, R_I0: np.ndarray) -> np.ndarray:
         """J*(q, ^IR_0) in F_I, shape (6, 8) (eq. 3.1-3.12)."""
         return kinematics.generalized_jacobian(self.robot, self._q, R_I0)
+
+    def base_angular_jacobian(self, R_I0: np.ndarray) -> np.ndarray:
+        """Base angular velocity in F_I per joint rate at zero momentum, shape (3, 8)."""
+        return kinematics.free_floating_base_jacobian(self.robot, self._q, R_I0)[3:]
 
     def base_jacobian(self) -> np.ndarray:
         """J_g^0(q) in F_0, shape (6, 8) (eq. 2.11)."""

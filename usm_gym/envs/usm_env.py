@@ -239,6 +239,27 @@ class USMEnv(MujocoEnv, EzPickle):
             raise ValueError(f"a physics step hook must be callable, got {hook!r}")
         self._physics_step_hooks.append(hook)
 
+    def physics_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The full simulation state: MuJoCo's ``qpos`` and ``qvel`` and the servo setpoints
+        (8,) [rad] (copies); :meth:`set_physics_state` restores it."""
+        return self.data.qpos.copy(), self.data.qvel.copy(), self._servo_target.copy()
+
+    def set_physics_state(
+        self, qpos: np.ndarray, qvel: np.ndarray, servo_target: np.ndarray
+    ) -> np.ndarray:
+        """Put the simulation in a given state within the current episode (for analysis such
+        as linearising the closed loop) and return its observation. The reference, time and
+        energy counters carry on."""
+        if not self._ready:
+            raise ResetNeeded("call reset() before set_physics_state()")
+        self.data.qpos[:] = as_finite_array(qpos, (self.model.nq,), "qpos")
+        self.data.qvel[:] = as_finite_array(qvel, (self.model.nv,), "qvel")
+        self._servo_target = as_finite_array(servo_target, (mjcf.N_JOINTS,), "servo_target")
+        self.physics.set_servo_targets(self._servo_target)
+        mujoco.mj_forward(self.model, self.data)
+        self._observation = self._observe(self._step_index)
+        return self._observation.copy()
+
     # --- MujocoEnv hooks -------------------------------------------------------------------
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         spec = mjcf.load_spec(

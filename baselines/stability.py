@@ -1,0 +1,125 @@
+"""Closed-loop stability of a controller holding the USM still (linearisation of physics plus
+policy about a hold configuration).
+
+The closed loop is the map x_{k+1} = F(x_k) of one env step with the policy's action computed
+from the observation of x_k. Its state (36 for the USM) is MuJoCo's position in tangent
+coordinates (base position, base rotation vector, 8 joints: 14), its velocity (14) and the
+servo setpoints (8). :func:`linearize` takes the Jacobian A = dF/dx by central differences
+about a hold (the robot at rest in configuration q, the base at its predicted hydrostatic
+equilibrium, eq. 3.24, the reference held at the end-effector), and :func:`modes` turns A's
+eigenvalues lambda into continuous-time rates s = ln(lambda) / dt: a mode grows when Re(s) > 0.
+
+Quadratic drag has zero slope at rest, so the water does not damp small motions here; it only
+caps how far a growing mode gets. The policy is linearised as a memoryless map: its joint-limit
+history is reset before each evaluation (every joint counts as approaching its limit).
+
+A free-floating redundant robot has neutral modes (s = 0): its position, its heading (every yaw
+is a hydrostatic equilibrium) and the arm's null space. The differences (step 1e-4 in every
+state, observations in float32) resolve rates to about +-0.01/s, so "stable" below means no
+rate above :data:`NEUTRAL_TOLERANCE`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+
+import mujoco
+import numpy as np
+
+from baselines.hydrostatics import equilibrium_orientation
+from usm_gym import trajectories
+from usm_gym.envs import TrackEnv
+from usm_gym.spatial import matrix_to_quat
+
+STATE_NAMES = (
+    *(f"base_pos_{a}" for a in "xyz"),
+    *(f"base_rot_{a}" for a in "xyz"),
+    *(f"q{i}" for i in range(1, 9)),
+    *(f"base_vel_{a}" for a in "xyz"),
+    *(f"base_rate_{a}" for a in "xyz"),
+    *(f"qdot{i}" for i in range(1, 9)),
+    *(f"servo{i}" for i in range(1, 9)),
+)
+"""Names of the 36 closed-loop states (MuJoCo's world axes for the base)."""
+
+NEUTRAL_TOLERANCE = 0.01
+"""Rates within +-0.01/s are neutral modes as far as the finite differences resolve them."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Mode:
+    """One closed-loop mode.
+
+    Attributes:
+        growth_rate: Re(s) [1/s]; > 0 grows.
+        period: 2 pi / |Im(s)| [s] (inf for a real mode).
+        shape: the states that dominate the eigenvector, largest first (name, weight).
+    """
+
+    growth_rate: float
+    period: float
+    shape: tuple[tuple[str, float], ...]
+
+
+def hold_env(hydrostatics: bool = True, **kwargs) -> TrackEnv:
+    """A Track env whose reference holds the end-effector where it starts (phase 1 from t = 0,
+    so attitude damping, if on, acts at once); ideal sensors, no current."""
+    hold = trajectories.FunctionTrajectory(lambda t: (np.zeros(3), np.zeros(3)), 0.0, 0.0)
+    return TrackEnv(trajectory=hold, hydrostatics=hydrostatics, episode_seconds=100.0, **kwargs)
+
+
+def linearize(
+    env: TrackEnv, policy, q: np.ndarray, epsilon: float = 1e-4
+) -> tuple[np.ndarray, float]:
+    """A = dF/dx (36, 36) about the hold at ``q``, and |F(x0) - x0| (how close to a fixed
+    point the hold is: the servos sag a little under the links' weight)."""
+    R_eq = equilibrium_orientation(env.robot, q, np.eye(3))
+    env.reset(seed=0, options={"joint_pos": q, "base_quat": matrix_to_quat(R_eq)})
+    qpos0, qvel0, servo0 = env.unwrapped.physics_state()
+    closed_loop = _closed_loop_map(env, policy, qpos0, qvel0, servo0)
+    size = len(STATE_NAMES)
+    jacobian = np.empty((size, size))
+    for i in range(size):
+        step = np.zeros(size)
+        step[i] = epsilon
+        jacobian[:, i] = (closed_loop(step) - closed_loop(-step)) / (2 * epsilon)
+    return jacobian, float(np.linalg.norm(closed_loop(np.zeros(size))))
+
+
+def modes(jacobian: np.ndarray, dt: float, top: int = 4) -> list[Mode]:
+    """The closed-loop modes, fastest-growing first."""
+    eigenvalues, vectors = np.linalg.eig(jacobian)
+    rates = np.log(eigenvalues.astype(complex)) / dt
+    result = []
+    for index in np.argsort(-rates.real):
+        weights = np.abs(vectors[:, index])
+        weights = weights / weights.sum()
+        order = np.argsort(-weights)[:top]
+        shape = tuple((STATE_NAMES[j], float(weights[j])) for j in order)
+        frequency = abs(rates[index].imag)
+        period = 2 * np.pi / frequency if frequency > 1e-9 else np.inf
+        result.append(Mode(float(rates[index].real), float(period), shape))
+    return result
+
+
+def _closed_loop_map(env, policy, qpos0, qvel0, servo0) -> Callable[[np.ndarray], np.ndarray]:
+    unwrapped = env.unwrapped
+    model = unwrapped.model
+    nv = model.nv
+
+    def closed_loop(dx: np.ndarray) -> np.ndarray:
+        qpos = qpos0.copy()
+        mujoco.mj_integratePos(model, qpos, dx[:nv], 1.0)
+        observation = unwrapped.set_physics_state(
+            qpos, qvel0 + dx[nv : 2 * nv], servo0 + dx[2 * nv :]
+        )
+        policy.reset()
+        action, _ = policy.predict(observation)
+        unwrapped.step(action)
+        qpos1, qvel1, servo1 = unwrapped.physics_state()
+        tangent = np.empty(nv)
+        mujoco.mj_differentiatePos(model, tangent, 1.0, qpos0, qpos1)
+        return np.concatenate([tangent, qvel1 - qvel0, servo1 - servo0])
+
+    return closed_loop

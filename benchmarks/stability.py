@@ -1,0 +1,163 @@
+"""Closed-loop stability of the thesis controller and of ``ReferencePolicy(stabilize=True)``.
+
+Run: ``python benchmarks/stability.py [--random 20] [--out docs/stability]`` (about a minute).
+Linearises physics plus controller (36 states, :mod:`baselines.stability`) about hold
+configurations with restoring forces: q0 (eq. 4.3), the end configurations of the thesis
+maneuver at half and full size (run with position feedback in the model without restoring
+forces, Cases 3), and ``--random`` random configurations (seeded). Prints, per configuration and
+controller, the largest growth rate, its period and its dominant states; then the largest
+growth rate against the CLIK gain K; writes ``eigenvalues.png`` and ``gain.png``; then both
+controllers on ``--episodes`` random reachable trajectories.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from baselines import ReferencePolicy, evaluate, rollout
+from baselines.stability import NEUTRAL_TOLERANCE, hold_env, linearize, modes
+from usm_gym import mjcf, trajectories
+from usm_gym.envs import TrackEnv
+
+VARIANTS = {
+    "thesis (CLIK K = 3)": {},
+    "thesis + attitude damping": {"attitude_damping": True},
+    "stabilize=True": {"stabilize": True},
+}
+
+
+def maneuver_end(size_scale: float) -> np.ndarray:
+    """Joint positions at the end of the thesis maneuver (position feedback, no restoring
+    forces, 8 s)."""
+    maneuver = trajectories.thesis_maneuver(size_scale=size_scale)
+    env = TrackEnv(trajectory=maneuver, hydrostatics=False, episode_seconds=8.0)
+    record = rollout(ReferencePolicy(env, attitude_damping=False), env, seed=0)
+    return record.joint_positions[-1]
+
+
+def configurations(count: int) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(0)
+    named = {
+        "q0 (eq. 4.3)": np.array(mjcf.keyframe_joint_positions("twitch")),
+        "end of half-size maneuver": maneuver_end(0.5),
+        "end of thesis maneuver": maneuver_end(1.0),
+    }
+    named.update({f"random {k}": rng.uniform(-0.4, 0.4, 8) for k in range(count)})
+    return named
+
+
+def largest(env, q, **policy_kwargs):
+    policy = ReferencePolicy(env, **{"attitude_damping": False, **policy_kwargs})
+    jacobian, _ = linearize(env, policy, q)
+    return modes(jacobian, env.dt)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--random", type=int, default=20, help="random hold configurations")
+    parser.add_argument("--out", default="docs/stability", help="folder for the figures")
+    parser.add_argument("--episodes", type=int, default=12, help="random-trajectory episodes")
+    args = parser.parse_args()
+    env = hold_env(hydrostatics=True)
+    configs = configurations(args.random)
+    print(
+        "| configuration | controller | largest growth rate [1/s] | period [s] | dominant states |"
+    )
+    print("| --- | --- | --- | --- | --- |")
+    worst = {name: -np.inf for name in VARIANTS}
+    spectra = {}
+    for config_name, q in configs.items():
+        for variant, kwargs in VARIANTS.items():
+            result = largest(env, q, **kwargs)
+            top = result[0]
+            worst[variant] = max(worst[variant], top.growth_rate)
+            if config_name == "end of half-size maneuver":
+                spectra[variant] = result
+            if config_name.startswith("random") and config_name != "random 0":
+                continue
+            states = ", ".join(name for name, _ in top.shape[:3])
+            print(
+                f"| {config_name} | {variant} | {top.growth_rate:+.3f} | {top.period:.2f} | "
+                f"{states} |"
+            )
+    print(f"\nLargest growth rate over all {len(configs)} configurations (neutral: within")
+    print(f"+-{NEUTRAL_TOLERANCE}/s):")
+    for variant, rate in worst.items():
+        print(f"- {variant}: {rate:+.3f}/s")
+    gains = (0.3, 1.0, 3.0, 10.0)
+    half = configs["end of half-size maneuver"]
+    print("\n| K [1/s] | thesis | stabilize=True |\n| --- | --- | --- |")
+    by_gain = {}
+    for gain in gains:
+        thesis = largest(env, half, position_gain=gain)[0].growth_rate
+        stable = largest(env, half, position_gain=gain, stabilize=True)[0].growth_rate
+        by_gain[gain] = (thesis, stable)
+        print(f"| {gain:g} | {thesis:+.3f} | {stable:+.3f} |")
+    write_figures(Path(args.out), spectra, by_gain)
+    random_trajectories(args.episodes)
+
+
+def random_trajectories(episodes: int) -> None:
+    """The default controller against stabilize=True on random reachable trajectories with
+    restoring forces and realistic sensor noise (seeds 100, 101, ...)."""
+    env = TrackEnv(trajectory="random", sensor_noise="realistic")
+    print(f"\nRandom trajectories, restoring forces, realistic noise, {episodes} episodes:")
+    print("| controller | mean RMS [cm] | max RMS [cm] | thruster energy [J] | joint energy [J] |")
+    print("| --- | --- | --- | --- | --- |")
+    for name, kwargs in (("default", {}), ("stabilize=True", {"stabilize": True})):
+        result = evaluate(ReferencePolicy(env, **kwargs), env, episodes=episodes, seed=100)
+        worst = max(episode["rms_position_error"] for episode in result["episodes"])
+        print(
+            f"| {name} | {result['rms_position_error'] * 100:.2f} | {worst * 100:.2f} | "
+            f"{result['thruster_energy']:.0f} | {result['joint_energy']:.1f} |"
+        )
+
+
+def write_figures(out: Path, spectra: dict, by_gain: dict) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    figure, axis = plt.subplots(figsize=(6, 4))
+    for (variant, result), marker in zip(spectra.items(), "ox+", strict=False):
+        rates = np.array([mode.growth_rate for mode in result])
+        frequencies = np.array(
+            [2 * np.pi / mode.period if np.isfinite(mode.period) else 0.0 for mode in result]
+        )
+        keep = rates > -5.0
+        axis.plot(rates[keep], frequencies[keep], marker, label=variant, alpha=0.8)
+        axis.plot(
+            rates[keep], -frequencies[keep], marker, alpha=0.8, color=axis.lines[-1].get_color()
+        )
+    axis.axvline(0.0, color="k", lw=0.8)
+    axis.set(
+        xlabel="growth rate Re(s) [1/s]",
+        ylabel="Im(s) [rad/s]",
+        title="closed-loop eigenvalues, hold at the end of the half-size maneuver",
+    )
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(out / "eigenvalues.png", dpi=110)
+    plt.close(figure)
+
+    figure, axis = plt.subplots(figsize=(6, 3.5))
+    gains = list(by_gain)
+    axis.plot(gains, [by_gain[g][0] for g in gains], "o-", label="thesis")
+    axis.plot(gains, [by_gain[g][1] for g in gains], "s-", label="stabilize=True")
+    axis.axhline(0.0, color="k", lw=0.8)
+    axis.set_xscale("log")
+    axis.set(xlabel="CLIK gain K [1/s]", ylabel="largest growth rate [1/s]")
+    axis.legend()
+    figure.tight_layout()
+    figure.savefig(out / "gain.png", dpi=110)
+    plt.close(figure)
+    print(f"\nwrote {out / 'eigenvalues.png'}, {out / 'gain.png'}")
+
+
+if __name__ == "__main__":
+    main()

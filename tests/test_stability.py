@@ -1,0 +1,78 @@
+"""Closed-loop stability: the linearisation, the thesis controller's growing roll mode, and the
+stabilised controller (thesis section 4.6.3; beyond the thesis)."""
+
+import numpy as np
+import pytest
+
+from baselines import ReferencePolicy, rollout, tracking_metrics
+from baselines.cases import CASES, make_environment
+from baselines.stability import NEUTRAL_TOLERANCE, hold_env, linearize, modes
+from usm_gym import mjcf
+
+Q0 = np.array(mjcf.keyframe_joint_positions("twitch"))
+
+
+def fastest(env, q, **kwargs):
+    policy = ReferencePolicy(env, attitude_damping=False, **kwargs)
+    jacobian, residual = linearize(env, policy, q)
+    return modes(jacobian, env.dt), residual
+
+
+def test_without_restoring_forces_no_mode_grows():
+    result, residual = fastest(hold_env(hydrostatics=False), Q0)
+    assert residual < 1e-12  # an exact fixed point: nothing pulls on the still robot
+    assert result[0].growth_rate < NEUTRAL_TOLERANCE
+
+
+def test_the_thesis_controller_has_a_growing_roll_oscillation_at_q0():
+    """The hydrostatic roll pendulum: a complex pair, base roll rate dominant, period near the
+    0.81 s of the uncontrolled roll (tests/test_envs.py), growing at about 0.07/s."""
+    result, _ = fastest(hold_env(hydrostatics=True), Q0)
+    roll = [mode for mode in result if mode.shape[0][0] == "base_rate_x"]
+    assert roll and 0.03 < roll[0].growth_rate < 0.2
+    assert 0.7 < roll[0].period < 1.0
+
+
+def test_stabilize_removes_the_growing_modes_at_q0():
+    result, _ = fastest(hold_env(hydrostatics=True), Q0, stabilize=True)
+    assert result[0].growth_rate < NEUTRAL_TOLERANCE
+    assert not any(mode.shape[0][0].startswith("base_rate") for mode in result[:6])
+
+
+def test_linearisation_predicts_the_simulated_growth():
+    """The thesis controller kicked at q0: the roll oscillation's envelope grows at the rate the
+    linearisation gives (within 30 %)."""
+    env = hold_env(hydrostatics=True, hydrodynamics=False)
+    result, _ = fastest(env, Q0)
+    rate = next(mode for mode in result if mode.shape[0][0] == "base_rate_x").growth_rate
+    qpos, qvel, servo = env.unwrapped.physics_state()
+    qvel[3] += 1e-4  # a roll-rate kick
+    observation = env.unwrapped.set_physics_state(qpos, qvel, servo)
+    policy = ReferencePolicy(env, attitude_damping=False)
+    rolls = []
+    for _ in range(round(12.0 / env.dt)):
+        action, _ = policy.predict(observation)
+        observation, *_ = env.step(action)
+        rolls.append(observation[env.observation_structure["base_ang_vel"]][0])
+    rolls = np.abs(np.array(rolls))
+    window = round(2.0 / env.dt)  # envelopes over 2 s windows centred at t = 3 s and 11 s
+    early, late = rolls[window : 2 * window].max(), rolls[-window:].max()
+    measured = np.log(late / early) / 8.0
+    assert measured == pytest.approx(rate, rel=0.3)
+
+
+@pytest.mark.parametrize("key", ["7", "8"])
+def test_stabilised_cases_halve_the_thesis_controller_error(key):
+    case = next(c for c in CASES if c.key == key)
+    env = make_environment(case)
+    errors = [
+        tracking_metrics(
+            rollout(
+                ReferencePolicy(env, attitude_damping=case.attitude_damping, stabilize=stable),
+                env,
+                seed=0,
+            )
+        )["rms_position_error"]
+        for stable in (False, True)
+    ]
+    assert errors[1] < 0.5 * errors[0]
