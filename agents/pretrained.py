@@ -23,21 +23,28 @@ class Agent:
     Args:
         folder: a run folder of ``usm-gym train`` (``config.json``, ``model.zip`` and, if the
             run normalised observations, ``normalization.npz``).
+        which: "final" (``model.zip``) or "best" (``best_model.zip``, the best periodic
+            evaluation).
     """
 
-    def __init__(self, folder: Path) -> None:
+    def __init__(self, folder: Path, which: str = "final") -> None:
         from agents.training import algorithm_class
 
+        if which not in ("final", "best"):
+            raise ValueError(f"which must be 'final' or 'best', got {which!r}")
         folder = Path(folder)
-        for name in ("config.json", "model.zip"):
+        prefix = "best_" if which == "best" else ""
+        model_name = f"{prefix}model.zip"
+        for name in ("config.json", model_name):
             if not (folder / name).is_file():
                 raise ValueError(f"{folder} is not a trained agent: it has no {name}")
         self.folder = folder
         self.config: dict[str, Any] = json.loads((folder / "config.json").read_text())
-        self.model = algorithm_class(self.config["algo"]).load(folder / "model.zip", device="cpu")
+        self.model = algorithm_class(self.config["algo"]).load(folder / model_name, device="cpu")
         self._normalization = None
-        if (folder / "normalization.npz").is_file():
-            with np.load(folder / "normalization.npz") as arrays:
+        statistics = folder / f"{prefix}normalization.npz"
+        if statistics.is_file():
+            with np.load(statistics) as arrays:
                 self._normalization = {key: arrays[key] for key in arrays.files}
 
     @property

@@ -1,7 +1,8 @@
 """Residual policies: a learned correction on top of a classical controller (a Gymnasium wrapper).
 
-The agent's action is a residual r in [-1, 1]^15; the environment receives
-``clip(base + residual_scale * r, -1, 1)``, with ``base`` the base policy's action for the raw
+The agent's action is a residual r in [-1, 1]^k on k of the 15 action components (by default
+the 7 thrusters); the environment receives ``clip(base + residual_scale * r, -1, 1)`` there and
+the base action elsewhere, with ``base`` the base policy's action for the raw
 observation of the wrapped environment. So observation normalisation applied *outside* this
 wrapper (VecNormalize, NormalizeObservation) never reaches the base policy, and a zero residual
 reproduces the base policy bit for bit.
@@ -19,10 +20,14 @@ from gymnasium import spaces
 from baselines import ReferencePolicy
 from usm_gym.validation import as_bool, as_finite_number
 
+RESIDUAL_ACTIONS = {"all": slice(0, 15), "thrusters": slice(8, 15), "joints": slice(0, 8)}
+"""Which components of the action the residual changes."""
+
 RESIDUAL_DEFAULTS = {
     "residual_scale": 0.5,
     "residual_weight": 0.02,
     "observe_base_action": True,
+    "residual_actions": "thrusters",
 }
 """Residual kwargs of :func:`make_track_residual` and their defaults."""
 
@@ -49,6 +54,8 @@ class ResidualWrapper(gym.Wrapper):
         residual_weight: the reward gets ``-residual_weight * |r|^2`` (term ``"residual"`` in
             ``info["reward_terms"]``), so that the agent leaves alone what needs no fixing.
         observe_base_action: append the base action (15,) to the observation.
+        residual_actions: "thrusters" (the residual's 7 components change the thrusts only),
+            "joints" (8) or "all" (15): what the residual may change.
 
     ``info`` gains ``base_action``, ``residual_action`` (the agent's r, clipped to [-1, 1]) and
     ``applied_action`` (what the environment received).
@@ -61,8 +68,15 @@ class ResidualWrapper(gym.Wrapper):
         residual_scale: float = RESIDUAL_DEFAULTS["residual_scale"],
         residual_weight: float = RESIDUAL_DEFAULTS["residual_weight"],
         observe_base_action: bool = RESIDUAL_DEFAULTS["observe_base_action"],
+        residual_actions: str = RESIDUAL_DEFAULTS["residual_actions"],
     ) -> None:
         super().__init__(env)
+        if residual_actions not in RESIDUAL_ACTIONS:
+            raise ValueError(
+                f"unknown residual_actions {residual_actions!r}; valid: {list(RESIDUAL_ACTIONS)}"
+            )
+        self.residual_actions = residual_actions
+        self._residual_part = RESIDUAL_ACTIONS[residual_actions]
         self.base_policy = ReferencePolicy(env) if base_policy is None else base_policy
         self.residual_scale = as_finite_number(
             residual_scale, "residual_scale", minimum=0.0, maximum=2.0
@@ -70,7 +84,8 @@ class ResidualWrapper(gym.Wrapper):
         self.residual_weight = as_finite_number(residual_weight, "residual_weight", minimum=0.0)
         self.observe_base_action = as_bool(observe_base_action, "observe_base_action")
         inner = env.action_space
-        self.action_space = spaces.Box(-1.0, 1.0, inner.shape, np.float32)
+        part = self._residual_part
+        self.action_space = spaces.Box(-1.0, 1.0, (part.stop - part.start,), np.float32)
         if self.observe_base_action:
             low = np.concatenate([env.observation_space.low, inner.low])
             high = np.concatenate([env.observation_space.high, inner.high])
@@ -92,7 +107,9 @@ class ResidualWrapper(gym.Wrapper):
             )
         residual = np.clip(residual, -1.0, 1.0)
         base = self._base_action
-        action = np.clip(base + np.float32(self.residual_scale) * residual, -1.0, 1.0)
+        action = base.copy()
+        part = self._residual_part
+        action[part] = np.clip(base[part] + np.float32(self.residual_scale) * residual, -1.0, 1.0)
         observation, reward, terminated, truncated, info = self.env.step(action)
         penalty = -self.residual_weight * float(residual @ residual)
         info = {

@@ -8,6 +8,7 @@ A run lives in one folder:
 | ``checkpoint.zip``, ``checkpoint_vecnormalize.pkl`` | the latest checkpoint, written atomically |
 | ``model.zip``, ``normalization.npz`` | the final agent and its observation statistics |
 | ``evaluations.json`` | periodic evaluation on fixed seeds (:data:`PERIODIC_EVAL_SEEDS`) |
+| ``best_model.zip``, ``best_normalization.npz`` | the agent with the best periodic evaluation |
 | ``tb/`` | TensorBoard logs |
 
 Seeds: training worker k resets once with ``seed + k`` and then draws every episode from its own
@@ -324,6 +325,7 @@ def _callbacks(config: TrainConfig, out: Path, venv):
             self.next = config.eval_every
             path = out / "evaluations.json"
             self.records = json.loads(path.read_text()) if path.exists() else []
+            self.best = max((r["mean_return"] for r in self.records), default=-np.inf)
 
         def _on_step(self) -> bool:
             if config.eval_every and self.num_timesteps >= self.next:
@@ -335,6 +337,10 @@ def _callbacks(config: TrainConfig, out: Path, venv):
                 _atomic_write_text(
                     out / "evaluations.json", json.dumps(self.records, indent=2) + "\n"
                 )
+                if record["mean_return"] > self.best:  # the validation seeds' best so far
+                    self.best = record["mean_return"]
+                    _atomic_save_model(self.model, out / "best_model.zip")
+                    save_normalization(venv, out / "best_normalization.npz")
             return True
 
     return CallbackList([Checkpoint(), PeriodicEvaluation()])

@@ -42,7 +42,8 @@ def test_zero_residual_reproduces_the_base_policy_bit_for_bit():
         action, _ = policy.predict(observation, episode_start=np.array([start]))
         start = False
         observation, reward, *_ = plain.step(action)
-        wrapped_observation, wrapped_reward, _, _, info = residual_env.step(np.zeros(15))
+        zero = np.zeros(residual_env.action_space.shape)
+        wrapped_observation, wrapped_reward, _, _, info = residual_env.step(zero)
         np.testing.assert_array_equal(info["applied_action"], action)
         np.testing.assert_array_equal(wrapped_observation[:49], observation)
         assert wrapped_reward == reward  # residual penalty is zero for a zero residual
@@ -50,22 +51,27 @@ def test_zero_residual_reproduces_the_base_policy_bit_for_bit():
 
 
 def test_spaces_and_the_appended_base_action():
-    env = gym.make("usm_gym/TrackResidual-v0")
-    assert env.action_space == gym.spaces.Box(-1, 1, (15,), np.float32)
+    env = gym.make("usm_gym/TrackResidual-v0")  # by default the residual acts on the thrusters
+    assert env.action_space == gym.spaces.Box(-1, 1, (7,), np.float32)
     assert env.observation_space.shape == (49 + 15,)
     observation, _ = env.reset(seed=0)
-    residual = np.full(15, 0.5, dtype=np.float32)
-    next_observation, _, _, _, info = env.step(residual)
+    residual = np.full(7, 0.5, dtype=np.float32)
+    _, _, _, _, info = env.step(residual)
     np.testing.assert_array_equal(observation[49:], info["base_action"])
     scale = RESIDUAL_DEFAULTS["residual_scale"]
-    expected = np.clip(info["base_action"] + scale * residual, -1, 1)
+    expected = info["base_action"].copy()
+    expected[8:] = np.clip(expected[8:] + scale * residual, -1, 1)
     np.testing.assert_allclose(info["applied_action"], expected, atol=1e-7)
     weight = RESIDUAL_DEFAULTS["residual_weight"]
-    assert info["reward_terms"]["residual"] == pytest.approx(-weight * 15 * 0.25)
+    assert info["reward_terms"]["residual"] == pytest.approx(-weight * 7 * 0.25)
+    everything = gym.make("usm_gym/TrackResidual-v0", residual_actions="all")
+    assert everything.action_space.shape == (15,)
     bare = gym.make("usm_gym/TrackResidual-v0", observe_base_action=False)
     assert bare.observation_space.shape == (49,)
     with pytest.raises(ValueError, match="residual_scale"):
         gym.make("usm_gym/TrackResidual-v0", residual_scale=-1.0)
+    with pytest.raises(ValueError, match="valid: \\['all', 'thrusters', 'joints'\\]"):
+        gym.make("usm_gym/TrackResidual-v0", residual_actions="fins")
 
 
 def test_the_base_policy_sees_raw_observations_under_normalize_observation():
@@ -74,8 +80,8 @@ def test_the_base_policy_sees_raw_observations_under_normalize_observation():
     normalized.reset(seed=3)
     plain.reset(seed=3)
     for _ in range(30):
-        observation, _, _, _, info = normalized.step(np.zeros(15))
-        _, _, _, _, expected = plain.step(np.zeros(15))
+        observation, _, _, _, info = normalized.step(np.zeros(7))
+        _, _, _, _, expected = plain.step(np.zeros(7))
         np.testing.assert_array_equal(info["base_action"], expected["base_action"])
     assert np.abs(observation).max() < 20  # the agent does see normalised observations
 
@@ -175,7 +181,10 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     config = json.loads((out / "config.json").read_text())
     assert config["env_kwargs"] == {"episode_seconds": 1.0} and config["n_envs"] == 1
     assert config["hyperparameters"]["n_steps"] == 64
-    assert len(json.loads((out / "evaluations.json").read_text())) >= 1
+    evaluations = json.loads((out / "evaluations.json").read_text())
+    assert len(evaluations) >= 1
+    best = Agent(out, which="best")  # the best periodic evaluation's agent is kept
+    assert best.model.num_timesteps <= Agent(out).model.num_timesteps
     assert list((out / "tb").rglob("events.out.tfevents*"))
     capsys.readouterr()
 

@@ -17,4 +17,4 @@ usm_gym/TrackResidual-v0:
   target_kl: 0.02
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[128, 128], vf=[128, 128]))"
+  policy_kwargs: "dict(log_std_init=-1.5, net_arch=dict(pi=[128, 128], vf=[128, 128]))"
