@@ -25,7 +25,7 @@ RESIDUAL_ACTIONS = {"all": slice(0, 15), "thrusters": slice(8, 15), "joints": sl
 
 RESIDUAL_DEFAULTS = {
     "residual_scale": 0.5,
-    "residual_weight": 0.02,
+    "residual_weight": 0.05,
     "observe_base_action": True,
     "residual_actions": "thrusters",
 }
@@ -37,10 +37,11 @@ TRACK_RESIDUAL_DEFAULTS = {
     "sensor_noise": "realistic",
     "current": "random",
     "max_current_speed": 0.2,
+    "still_water_probability": 0.3,
 }
 """Track-v0 kwargs that ``usm_gym/TrackResidual-v0`` sets differently: the training conditions
-(random reachable trajectories, restoring forces, realistic sensor noise, a horizontal current of
-0-0.2 m/s drawn per episode, so weak currents and nearly still water are part of the mix)."""
+(random reachable trajectories, restoring forces, realistic sensor noise, and in 70 % of the
+episodes a horizontal current of 0-0.2 m/s, in 30 % still water)."""
 
 
 class ResidualWrapper(gym.Wrapper):

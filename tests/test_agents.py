@@ -18,7 +18,12 @@ from baselines import ReferencePolicy
 from usm_gym.cli import main
 from usm_gym.envs import TrackEnv
 
-KWARGS = {"trajectory": "random", "sensor_noise": "realistic", "current": "random"}
+KWARGS = {
+    "trajectory": "random",
+    "sensor_noise": "realistic",
+    "current": "random",
+    "still_water_probability": 0.3,
+}
 TINY_PPO = {
     "n_envs": 1,
     "policy": "MlpPolicy",
@@ -220,7 +225,7 @@ def test_the_shipped_agent_acts_on_track_residual():
     observation, _ = env.reset(seed=20_000)
     for _ in range(20):
         action, _ = agent.predict(observation)
-        assert action.shape == (15,) and np.isfinite(action).all()
+        assert action.shape == env.action_space.shape and np.isfinite(action).all()
         observation, *_ = env.step(action)
     with pytest.raises(ValueError, match="valid: \\['track-residual'\\]"):
         load_pretrained("track-champion")

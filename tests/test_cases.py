@@ -13,7 +13,8 @@ from usm_gym import trajectories
 
 
 def test_case_list_parsing():
-    assert [c.key for c in select_cases("0,3,5-8")] == ["0", "3", "5", "6", "7", "8"]
+    assert [c.key for c in select_cases("0,3,5-6")] == ["0", "3", "5", "6"]
+    assert [c.key for c in select_cases("7-8")] == ["7", "8", "7-stable", "8-stable"]
     assert [c.key for c in select_cases("4")] == ["4-slow", "4-fast"]
     assert select_cases(None) == CASES
     with pytest.raises(ValueError, match="valid cases"):

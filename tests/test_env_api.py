@@ -222,3 +222,17 @@ def test_physics_step_hook_applies_an_external_force_every_physics_step():
     assert np.abs(moved[1:]).max() < 1e-6
     with pytest.raises(ValueError, match="callable"):
         env.add_physics_step_hook("push")
+
+
+def test_still_water_probability_mixes_calm_episodes_into_random_currents():
+    calm = TrackEnv(current="random", still_water_probability=1.0)
+    calm.reset(seed=0)
+    np.testing.assert_array_equal(calm.current, 0.0)
+    speeds = []
+    mixed = TrackEnv(current="random", still_water_probability=0.5)
+    for seed in range(40):
+        mixed.reset(seed=seed)
+        speeds.append(np.linalg.norm(mixed.current))
+    assert 10 <= sum(speed == 0.0 for speed in speeds) <= 30
+    with pytest.raises(ValueError, match="still_water_probability"):
+        TrackEnv(current="random", still_water_probability=1.5)

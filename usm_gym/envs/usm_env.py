@@ -112,6 +112,7 @@ class USMEnv(MujocoEnv, EzPickle):
     | hydrodynamics | True | MuJoCo's fluid forces (drag, lift) on or off |
     | current | None | constant water velocity (3,) in F_I [m/s], at most 3 m/s, or ``"random"`` (horizontal, up to ``max_current_speed``, drawn per episode); needs hydrodynamics |
     | max_current_speed | 0.2 | [m/s], for ``current="random"``; 0-3 |
+    | still_water_probability | 0.0 | for ``current="random"``: the chance that an episode has no current (training mixes) |
     | sensor_noise | "ideal" | ``"ideal"``, ``"realistic"`` or ``{group: std}`` (see :mod:`usm_gym.sensors`) |
     | control_dt | 0.02 | [s], a multiple of the 2 ms physics step |
     | episode_seconds | task's | episode length [s]; the env truncates after it |
@@ -159,6 +160,7 @@ class USMEnv(MujocoEnv, EzPickle):
         hydrodynamics: bool = True,
         current: Sequence[float] | str | None = None,
         max_current_speed: float = 0.2,
+        still_water_probability: float = 0.0,
         sensor_noise: str | Mapping[str, float] = "ideal",
         control_dt: float = 0.02,
         episode_seconds: float | None = None,
@@ -182,6 +184,9 @@ class USMEnv(MujocoEnv, EzPickle):
         self._current_setting = _check_current(current, self.hydrodynamics)
         self.max_current_speed = as_finite_number(
             max_current_speed, "max_current_speed", minimum=0.0, maximum=MAX_CURRENT_SPEED
+        )
+        self.still_water_probability = as_finite_number(
+            still_water_probability, "still_water_probability", minimum=0.0, maximum=1.0
         )
         self.sensor_noise = resolve_sensor_noise(sensor_noise)
         self.energy_model = EnergyModel() if energy_model is None else energy_model
@@ -421,6 +426,12 @@ class USMEnv(MujocoEnv, EzPickle):
         if isinstance(current, str):  # "random": horizontal, uniform direction and speed
             heading = self.np_random.uniform(-np.pi, np.pi)
             speed = self.np_random.uniform(0.0, self.max_current_speed)
+            # drawn only when used, so that seeded episodes without the mix stay as they were
+            if (
+                self.still_water_probability
+                and self.np_random.uniform() < self.still_water_probability
+            ):
+                speed = 0.0
             current = speed * np.array([np.cos(heading), np.sin(heading), 0.0])
         self.current = np.zeros(3) if current is None else np.asarray(current, dtype=np.float64)
         self.model.opt.wind[:] = frames.inertial_vector_to_world(self.current)
