@@ -227,7 +227,7 @@ def test_the_shipped_agent_acts_on_track_residual():
         action, _ = agent.predict(observation)
         assert action.shape == env.action_space.shape and np.isfinite(action).all()
         observation, *_ = env.step(action)
-    with pytest.raises(ValueError, match="valid: \\['track-residual'\\]"):
+    with pytest.raises(ValueError, match="valid: \\['track-residual', 'track-scratch'\\]"):
         load_pretrained("track-champion")
 
 
