@@ -193,32 +193,21 @@ CASES: tuple[Case, ...] = (
         "RMS of the position error norm 0.4 cm",
         attitude_damping=True,
     ),
-    Case(
-        "7-stable",
-        "position feedback, stabilised",
-        "reference",
-        "position",
-        True,
-        16.0,
-        "rms_position_error",
-        0.011,
-        "(Case 7) RMS of the position error norm 1.1 cm",
-        stabilize=True,
-    ),
-    Case(
-        "8-stable",
-        "position feedback + attitude damping, stabilised",
-        "reference",
-        "position",
-        True,
-        16.0,
-        "rms_position_error",
-        0.004,
-        "(Case 8) RMS of the position error norm 0.4 cm",
-        attitude_damping=True,
-        stabilize=True,
-    ),
 )
+
+
+def _stabilised(case: Case) -> Case:
+    """The same case with ``ReferencePolicy(stabilize=True)`` (beyond the thesis)."""
+    return dataclasses.replace(
+        case,
+        key=f"{case.key}-stable",
+        title=f"{case.title}, stabilised",
+        thesis_text=f"(Case {case.key}) {case.thesis_text}",
+        stabilize=True,
+    )
+
+
+CASES += tuple(_stabilised(case) for case in CASES if case.key in ("7", "8"))
 CASE_KEYS = tuple(case.key for case in CASES)
 
 
