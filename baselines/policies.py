@@ -32,6 +32,19 @@ IK_METHODS = (
 )
 
 
+SHARED_SETTINGS = (
+    "task_dof",
+    "feedback",
+    "position_gain",
+    "orientation_gain",
+    "epsilon",
+    "lambda_max",
+    "servo_compensation",
+    "kinematics",
+)
+"""The constructor arguments both policies pass to their shared base."""
+
+
 @dataclasses.dataclass
 class _EpisodeState:
     """What a policy remembers within one episode."""
@@ -48,6 +61,7 @@ class _EnvPolicy:
     def __init__(
         self,
         env: gym.Env,
+        *,
         task_dof: int | None,
         feedback: str,
         position_gain: float,
@@ -243,17 +257,8 @@ class ReferencePolicy(_EnvPolicy):
         stabilize_weight: float = 0.1,
         stabilize_gain: float = 1.0,
     ) -> None:
-        super().__init__(
-            env,
-            task_dof,
-            feedback,
-            position_gain,
-            orientation_gain,
-            epsilon,
-            lambda_max,
-            servo_compensation,
-            kinematics,
-        )
+        arguments = locals()
+        super().__init__(env, **{name: arguments[name] for name in SHARED_SETTINGS})
         _check_choice("ik", ik, IK_METHODS)
         self.stabilize = stabilize
         self.stabilize_weight = stabilize_weight
@@ -367,17 +372,8 @@ class TraditionalPolicy(_EnvPolicy):
         servo_compensation: bool = False,
         kinematics: str = "mujoco",
     ) -> None:
-        super().__init__(
-            env,
-            task_dof,
-            feedback,
-            position_gain,
-            orientation_gain,
-            epsilon,
-            lambda_max,
-            servo_compensation,
-            kinematics,
-        )
+        arguments = locals()
+        super().__init__(env, **{name: arguments[name] for name in SHARED_SETTINGS})
         self.kp, self.ko, self.kd = kp, ko, kd
 
     def _act(self, observation: np.ndarray, state: _EpisodeState) -> np.ndarray:
