@@ -27,8 +27,8 @@ class Rollout:
         ee_velocity, reference_velocity: (k, 3) [m/s].
         joint_positions: (k, 8) [rad].
         base_quat: (k, 4) true base orientation (w, x, y, z) in F_I.
-        thrusts: (k, 7) commanded thrusts [N] (zero at t = 0); a wrapper that changes the
-            action (the residual wrapper) reports the applied one in ``info["applied_action"]``.
+        thrusts: (k, 7) commanded thrusts [N] (``info["thrusts"]``, so whatever wrapper
+            changed the policy's action, zero at t = 0).
         rewards: (k,) reward of the step that led to each sample (zero at t = 0).
         thruster_energy, joint_energy: (k,) cumulative energy [J].
         joint_limit_saturations: cumulative count at the end.
@@ -81,8 +81,7 @@ def rollout(
     if hasattr(policy, "reset"):
         policy.reset()
     structure = unwrapped.observation_structure
-    max_thrust = unwrapped.robot.max_thrust
-    records, thrusts, rewards = [info], [np.zeros_like(max_thrust)], [0.0]
+    records, rewards = [info], [0.0]
     joints = [observation[structure["joint_pos"]]]
     pending = sorted(frame_times)
     frames = []
@@ -99,8 +98,6 @@ def rollout(
         observation, reward, terminated, truncated, info = env.step(action)
         records.append(info)
         rewards.append(float(reward))
-        applied = info.get("applied_action", action)
-        thrusts.append(np.clip(applied[-len(max_thrust) :], -1.0, 1.0) * max_thrust)
         joints.append(observation[structure["joint_pos"]])
         capture(info["time"])
         if terminated or truncated:
@@ -117,7 +114,7 @@ def rollout(
         reference_velocity=stack("reference_velocity"),
         joint_positions=np.array(joints, dtype=np.float64),
         base_quat=stack("base_quat"),
-        thrusts=np.array(thrusts),
+        thrusts=stack("thrusts"),
         rewards=np.array(rewards),
         thruster_energy=stack("thruster_energy"),
         joint_energy=stack("joint_energy"),

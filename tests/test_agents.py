@@ -50,6 +50,7 @@ def test_zero_residual_reproduces_the_base_policy_bit_for_bit():
         zero = np.zeros(residual_env.action_space.shape)
         wrapped_observation, wrapped_reward, _, _, info = residual_env.step(zero)
         np.testing.assert_array_equal(info["applied_action"], action)
+        np.testing.assert_allclose(info["thrusts"], action[8:] * 50.0, rtol=1e-6)
         np.testing.assert_array_equal(wrapped_observation[:49], observation)
         assert wrapped_reward == reward  # residual penalty is zero for a zero residual
     assert info["reward_terms"]["residual"] == 0.0

@@ -139,6 +139,7 @@ class USMEnv(MujocoEnv, EzPickle):
     | orientation_error | (3,) rad, F_I | rotation vector of ^IR_d ^IR_E^T (6-DOF tasks only) |
     | end_effector_position, end_effector_velocity | (3,) m, m/s, F_I | true end-effector state |
     | base_position, base_quat | (3,) m, (4,) | true base pose in F_I |
+    | thrusts | (7,) N | the thrusts commanded in this step (zero at reset) |
     | thruster_energy, joint_energy | J | cumulative since reset |
     | joint_limit_saturations | count | cumulative servo setpoints clipped at a joint limit |
     | diverged | bool | the simulation diverged on this step |
@@ -305,9 +306,9 @@ class USMEnv(MujocoEnv, EzPickle):
         clipped = np.minimum(np.maximum(target, robot.joint_lower), robot.joint_upper)
         self._saturations += int(np.count_nonzero(clipped != target))
         self._servo_target = clipped
-        thrusts = action[mjcf.N_JOINTS :] * robot.max_thrust
+        self._thrusts = action[mjcf.N_JOINTS :] * robot.max_thrust
         self.physics.set_servo_targets(clipped)
-        self.physics.set_thrusts(thrusts)
+        self.physics.set_thrusts(self._thrusts)
         self._simulate()
         self._step_index += 1
 
@@ -401,6 +402,7 @@ class USMEnv(MujocoEnv, EzPickle):
         self._servo_target = servo_target.copy()
         self._previous_action = np.zeros(self.action_space.shape, dtype=np.float64)
         self._step_index = 0
+        self._thrusts = np.zeros(mjcf.N_THRUSTERS)
         self._thruster_energy = 0.0
         self._joint_energy = 0.0
         self._saturations = 0
@@ -516,6 +518,7 @@ class USMEnv(MujocoEnv, EzPickle):
             "end_effector_velocity": true[structure["ee_twist"]][:3],
             "base_position": true[structure["base_pos"]],
             "base_quat": true[structure["base_quat"]],
+            "thrusts": self._thrusts,
             "thruster_energy": self._thruster_energy,
             "joint_energy": self._joint_energy,
             "joint_limit_saturations": self._saturations,
