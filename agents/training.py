@@ -20,8 +20,10 @@ from __future__ import annotations
 
 import ast
 import dataclasses
+import io
 import json
 import os
+import pickle
 import zipfile
 from collections.abc import Callable
 from importlib import resources
@@ -155,7 +157,8 @@ def save_checkpoint(model, venv, out: Path) -> None:
     """Write ``checkpoint.zip`` (and the normalisation statistics) atomically."""
     _atomic_save_model(model, out / "checkpoint.zip")
     if hasattr(venv, "obs_rms"):
-        _atomic_write_bytes(out / "checkpoint_vecnormalize.pkl", _pickled_normalization(venv))
+        # VecNormalize drops its workers when pickled (VecNormalize.load reads this back)
+        _atomic_write_bytes(out / "checkpoint_vecnormalize.pkl", pickle.dumps(venv))
 
 
 def save_normalization(venv, path: Path) -> None:
@@ -168,10 +171,9 @@ def save_normalization(venv, path: Path) -> None:
         "clip_obs": np.array(venv.clip_obs),
         "epsilon": np.array(venv.epsilon),
     }
-    temporary = path.with_name(path.name + ".tmp")
-    with open(temporary, "wb") as handle:
-        np.savez(handle, **arrays)
-    os.replace(temporary, path)
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    _atomic_write_bytes(path, buffer.getvalue())
 
 
 def make_env_factory(env_id: str, env_kwargs: dict, seed: int) -> Callable:
@@ -377,12 +379,6 @@ def _atomic_save_model(model, path: Path) -> None:
         handle.flush()
         os.fsync(handle.fileno())
     os.replace(temporary, path)
-
-
-def _pickled_normalization(venv) -> bytes:
-    import pickle
-
-    return pickle.dumps(venv)  # VecNormalize drops its workers when pickled
 
 
 def _atomic_write_bytes(path: Path, data: bytes) -> None:
