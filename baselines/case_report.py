@@ -14,7 +14,11 @@ README_FIGURES = ("rms_cases_5_8.png", "case8_tracking.png", "energy.png")
 
 
 def write_report(
-    results: Sequence[CaseResult], out: Path, plots: bool, hydrodynamics: bool
+    results: Sequence[CaseResult],
+    out: Path,
+    plots: bool,
+    hydrodynamics: bool,
+    added_mass: bool,
 ) -> list[Path]:
     """Write ``cases.json``, ``cases.md`` and (with ``plots``) the figures into ``out``.
 
@@ -23,11 +27,16 @@ def write_report(
     """
     out.mkdir(parents=True, exist_ok=True)
     written = [out / "cases.json", out / "cases.md"]
-    written[0].write_text(json.dumps(results_json(results, hydrodynamics), indent=2) + "\n")
-    model = "on" if hydrodynamics else "off"
+    summary = results_json(results, hydrodynamics, added_mass)
+    written[0].write_text(json.dumps(summary, indent=2) + "\n")
+    if not hydrodynamics:
+        water, flags = "Water forces off", " --hydrodynamics off"
+    elif not added_mass:
+        water, flags = "Drag and lift on, added mass off", " --added-mass off"
+    else:
+        water, flags = "Drag, lift and added mass on (usm_gym.water)", ""
     written[1].write_text(
-        f"MuJoCo fluid forces {model}. Command: `usm-gym cases"
-        f"{'' if hydrodynamics else ' --hydrodynamics off'}`.\n\n{results_table(results)}\n"
+        f"{water}. Command: `usm-gym cases{flags}`.\n\n{results_table(results)}\n"
     )
     if plots:
         written += _write_figures(results, out)

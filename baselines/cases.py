@@ -4,7 +4,10 @@ Each case is a controller setting on the Track environment following the thesis 
 (:func:`usm_gym.trajectories.thesis_maneuver`: from rest at the twitch configuration, end-effector
 back-left-up by 0.566 m summed over the axes, motion from t = 1 s to t = 7 s). Cases 0-4 use the
 model without restoring forces and last 8 s; cases 5-8 use the full model and last 16 s. The
-hydrodynamics (MuJoCo's fluid model) stand in for Vortex's.
+water (:mod:`usm_gym.water`: MuJoCo's fluid model plus implicit added mass) stands in for
+Vortex's. Beyond the thesis: "7-stable" and "8-stable" add the base-rate damping task, and
+"1-hydro", "5-hydro" and "7-hydro" use the hydrodynamic GJM (zero momentum of the robot plus
+the water it entrains).
 """
 
 from __future__ import annotations
@@ -31,8 +34,9 @@ class Case:
     """One simulation case of the thesis.
 
     Attributes:
-        key: "0" to "8", "4-slow" and "4-fast"; "7-stable" and "8-stable" go beyond the
-            thesis (the same settings with ``ReferencePolicy(stabilize=True)``).
+        key: "0" to "8", "4-slow" and "4-fast"; "7-stable", "8-stable" (the same settings with
+            ``ReferencePolicy(stabilize=True)``) and "1-hydro", "5-hydro", "7-hydro" (with
+            ``gjm="hydrodynamic"``) go beyond the thesis.
         title: what the case tests.
         policy: "traditional" (Case 0) or "reference" (the GJM controller).
         feedback: "none", "velocity" or "position".
@@ -41,6 +45,7 @@ class Case:
         attitude_damping: thruster damping toward the predicted equilibrium after t = 7 s.
         speed_scale, size_scale: the maneuver's time compression and size (Case 4).
         stabilize: the arm also damps the base's rotation (not in the thesis).
+        gjm: "rigid" (the thesis's GJM) or "hydrodynamic" (:data:`~baselines.policies.GJM_MODELS`).
         metric: the :func:`~baselines.evaluation.tracking_metrics` key the thesis reports.
         thesis_value: the thesis's value of ``metric`` (SI units), or None if only described.
         thesis_text: the thesis's result in words.
@@ -59,6 +64,7 @@ class Case:
     speed_scale: float = 1.0
     size_scale: float = 1.0
     stabilize: bool = False
+    gjm: str = "rigid"
 
     @property
     def setting(self) -> str:
@@ -74,6 +80,8 @@ class Case:
             }[self.feedback]
         if self.attitude_damping:
             control += " + attitude damping"
+        if self.gjm == "hydrodynamic":
+            control = control.replace("GJM", "hydrodynamic GJM")
         if self.stabilize:
             control += " + base-rate damping (stabilize=True)"
         return f"{control}, {model}, {self.seconds:g} s"
@@ -207,7 +215,19 @@ def _stabilised(case: Case) -> Case:
     )
 
 
+def _hydrodynamic(case: Case) -> Case:
+    """The same case with ``ReferencePolicy(gjm="hydrodynamic")`` (beyond the thesis)."""
+    return dataclasses.replace(
+        case,
+        key=f"{case.key}-hydro",
+        title=f"{case.title}, hydrodynamic GJM",
+        thesis_text=f"(Case {case.key}) {case.thesis_text}",
+        gjm="hydrodynamic",
+    )
+
+
 CASES += tuple(_stabilised(case) for case in CASES if case.key in ("7", "8"))
+CASES += tuple(_hydrodynamic(case) for case in CASES if case.key in ("1", "5", "7"))
 CASE_KEYS = tuple(case.key for case in CASES)
 
 
@@ -255,14 +275,17 @@ def make_environment(
     hydrodynamics: bool = True,
     render: bool = False,
     trajectory: trajectories.Trajectory | None = None,
+    added_mass: bool | None = None,
 ) -> TrackEnv:
     """The Track environment of a case (fixed side camera when rendering snapshots); the case's
-    maneuver unless ``trajectory`` is given."""
+    maneuver unless ``trajectory`` is given; ``added_mass`` as :class:`~usm_gym.envs.TrackEnv`'s
+    (None: on with hydrodynamics)."""
     maneuver = trajectories.thesis_maneuver(case.speed_scale, case.size_scale)
     return TrackEnv(
         trajectory=maneuver if trajectory is None else trajectory,
         hydrostatics=case.hydrostatics,
         hydrodynamics=hydrodynamics,
+        added_mass=added_mass,
         episode_seconds=case.seconds,
         render_mode="rgb_array" if render else None,
         camera_name="side",
@@ -280,6 +303,7 @@ def make_policy(case: Case, env: TrackEnv) -> ReferencePolicy | TraditionalPolic
         feedback=case.feedback,
         attitude_damping=case.attitude_damping,
         stabilize=case.stabilize,
+        gjm=case.gjm,
     )
 
 
@@ -297,9 +321,14 @@ class CaseResult:
         return self.metrics[self.case.metric]
 
 
-def run_case(case: Case, hydrodynamics: bool = True, snapshots: bool = False) -> CaseResult:
+def run_case(
+    case: Case,
+    hydrodynamics: bool = True,
+    snapshots: bool = False,
+    added_mass: bool | None = None,
+) -> CaseResult:
     """Simulate one case (seed 0); with ``snapshots``, render frames every 2 s."""
-    env = make_environment(case, hydrodynamics, render=snapshots)
+    env = make_environment(case, hydrodynamics, render=snapshots, added_mass=added_mass)
     frame_times = np.arange(0.0, case.seconds + 1e-9, 2.0) if snapshots else ()
     record = rollout(make_policy(case, env), env, seed=0, frame_times=frame_times)
     env.close()
@@ -307,12 +336,16 @@ def run_case(case: Case, hydrodynamics: bool = True, snapshots: bool = False) ->
 
 
 def run_cases(
-    cases: Iterable[Case], hydrodynamics: bool = True, snapshots: bool = False, progress=None
+    cases: Iterable[Case],
+    hydrodynamics: bool = True,
+    snapshots: bool = False,
+    progress=None,
+    added_mass: bool | None = None,
 ) -> list[CaseResult]:
     """Run cases in order; ``progress`` wraps the iterable (e.g. ``tqdm``) when given."""
     cases = list(cases)
     iterator = progress(cases) if progress is not None else cases
-    return [run_case(case, hydrodynamics, snapshots) for case in iterator]
+    return [run_case(case, hydrodynamics, snapshots, added_mass) for case in iterator]
 
 
 METRIC_UNITS = {
@@ -348,10 +381,13 @@ def results_table(results: Iterable[CaseResult]) -> str:
     return "\n".join(rows)
 
 
-def results_json(results: Iterable[CaseResult], hydrodynamics: bool) -> dict:
+def results_json(
+    results: Iterable[CaseResult], hydrodynamics: bool, added_mass: bool
+) -> dict:
     """Every metric of every case, with the case definitions and the thesis values (SI units)."""
     return {
         "hydrodynamics": hydrodynamics,
+        "added_mass": added_mass,
         "cases": [
             {
                 **dataclasses.asdict(result.case),

@@ -21,8 +21,11 @@ from baselines.hydrostatics import equilibrium_from_centers
 from baselines.joint_limits import DEFAULT_ALPHA, joint_limit_weights
 from usm_gym.design_kinematics import KINEMATICS_BACKENDS
 from usm_gym.spatial import quat_to_matrix, rotation_vector
+from usm_gym.water import DEFAULT_ADDED_MASS_COEFFICIENT
 
 FEEDBACK_MODES = ("none", "velocity", "position")
+GJM_MODELS = ("rigid", "hydrodynamic")
+"""The momentum the GJM keeps zero: the rigid body's (the thesis's) or body plus entrained water."""
 IK_METHODS = (
     "pseudoinverse",
     "weighted_pseudoinverse",
@@ -70,6 +73,7 @@ class _EnvPolicy:
         lambda_max: float,
         servo_compensation: bool,
         kinematics: str,
+        design_added_mass: float | None = None,
     ) -> None:
         _check_choice("feedback", feedback, FEEDBACK_MODES)
         _check_choice("kinematics", kinematics, tuple(KINEMATICS_BACKENDS))
@@ -82,7 +86,7 @@ class _EnvPolicy:
         env = _raw_observation_env(env).unwrapped
         self.robot = env.robot
         self.kinematics = kinematics
-        self.design = KINEMATICS_BACKENDS[kinematics](self.robot)
+        self.design = KINEMATICS_BACKENDS[kinematics](self.robot, design_added_mass)
         self.control_dt = env.dt
         self.structure = dict(env.observation_structure)
         self.task_dof = env.task_dof if task_dof is None else task_dof
@@ -233,6 +237,11 @@ class ReferencePolicy(_EnvPolicy):
         kinematics: "mujoco" (:class:`~usm_gym.design_kinematics.DesignKinematics`, a private
             MuJoCo copy of the design model) or "numpy" (the reference implementation); they
             agree to rounding.
+        gjm: "rigid" (the thesis: zero momentum of the robot) or "hydrodynamic" (zero momentum
+            of the robot plus the water it entrains, strip-theory added mass with C_a = 1:
+            :mod:`usm_gym.water`). Not in the thesis.
+        stabilize: add the base-damping secondary task (:meth:`_with_base_damping`).
+        stabilize_weight, stabilize_gain: its weight w and rate k [1/s].
     """
 
     def __init__(
@@ -253,13 +262,21 @@ class ReferencePolicy(_EnvPolicy):
         limit_alpha: float = DEFAULT_ALPHA,
         servo_compensation: bool = False,
         kinematics: str = "mujoco",
+        gjm: str = "rigid",
         stabilize: bool = False,
         stabilize_weight: float = 0.1,
         stabilize_gain: float = 1.0,
     ) -> None:
         arguments = locals()
-        super().__init__(env, **{name: arguments[name] for name in SHARED_SETTINGS})
+        _check_choice("gjm", gjm, GJM_MODELS)
+        design_added_mass = DEFAULT_ADDED_MASS_COEFFICIENT if gjm == "hydrodynamic" else None
+        super().__init__(
+            env,
+            **{name: arguments[name] for name in SHARED_SETTINGS},
+            design_added_mass=design_added_mass,
+        )
         _check_choice("ik", ik, IK_METHODS)
+        self.gjm = gjm
         self.stabilize = stabilize
         self.stabilize_weight = stabilize_weight
         self.stabilize_gain = stabilize_gain

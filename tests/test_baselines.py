@@ -265,7 +265,9 @@ def test_gjm_beats_the_fixed_base_jacobian_on_a_free_floating_robot():
 
 
 def test_with_hydrostatics_feedback_and_attitude_damping_help():
-    env = TrackEnv()
+    """In the thesis's water (no added mass); with added mass the hold-phase oscillation that
+    attitude damping is meant to calm grows instead (docs/cases, Cases 7 and 8)."""
+    env = TrackEnv(added_mass=False)
     open_loop = rollout(ReferencePolicy(env, feedback="none", attitude_damping=False), env, 0)
     position = rollout(ReferencePolicy(env, feedback="position", attitude_damping=False), env, 0)
     damped = rollout(ReferencePolicy(env, feedback="position", attitude_damping=True), env, 0)

@@ -13,15 +13,16 @@ from usm_gym import trajectories
 
 
 def test_case_list_parsing():
-    assert [c.key for c in select_cases("0,3,5-6")] == ["0", "3", "5", "6"]
-    assert [c.key for c in select_cases("7-8")] == ["7", "8", "7-stable", "8-stable"]
+    assert [c.key for c in select_cases("0,3,5-6")] == ["0", "3", "5", "6", "5-hydro"]
+    assert [c.key for c in select_cases("7-8")] == ["7", "8", "7-stable", "8-stable", "7-hydro"]
+    assert [c.key for c in select_cases("1")] == ["1"]  # a key: that case alone
     assert [c.key for c in select_cases("4")] == ["4-slow", "4-fast"]
     assert select_cases(None) == CASES
     with pytest.raises(ValueError, match="valid cases"):
         select_cases("9")
     with pytest.raises(ValueError, match="bad case list"):
         select_cases("one")
-    assert [c.key for c in select_cases("4-fast,1")] == ["1", "4-fast"]
+    assert [c.key for c in select_cases("4-fast,1-hydro")] == ["4-fast", "1-hydro"]
     with pytest.raises(ValueError, match="descending range"):
         select_cases("5-3")
 
@@ -29,10 +30,16 @@ def test_case_list_parsing():
 def test_case_definitions_follow_the_thesis():
     by_key = {case.key: case for case in CASES}
     assert CASE_KEYS[:10] == ("0", "1", "2", "3", "4-slow", "4-fast", "5", "6", "7", "8")
-    assert CASE_KEYS[10:] == ("7-stable", "8-stable")
+    assert CASE_KEYS[10:] == ("7-stable", "8-stable", "1-hydro", "5-hydro", "7-hydro")
     assert all(not by_key[k].hydrostatics and by_key[k].seconds == 8.0 for k in CASE_KEYS[:6])
-    assert all(by_key[k].hydrostatics and by_key[k].seconds == 16.0 for k in CASE_KEYS[6:])
-    assert not any(by_key[k].stabilize for k in CASE_KEYS[:10])
+    assert all(by_key[k].hydrostatics and by_key[k].seconds == 16.0 for k in CASE_KEYS[6:12])
+    assert not any(by_key[k].stabilize or by_key[k].gjm != "rigid" for k in CASE_KEYS[:10])
+    for key in ("1", "5", "7"):  # the same settings with the other GJM
+        hydro = by_key[f"{key}-hydro"]
+        assert hydro.gjm == "hydrodynamic"
+        assert dataclasses.replace(hydro, key=key, gjm="rigid", title="", thesis_text="") == (
+            dataclasses.replace(by_key[key], title="", thesis_text="")
+        )
     assert by_key["8-stable"].attitude_damping and by_key["7-stable"].stabilize
     assert by_key["8"].attitude_damping and not by_key["7"].attitude_damping
     slow = trajectories.thesis_maneuver(by_key["4-slow"].speed_scale, by_key["4-slow"].size_scale)
@@ -50,10 +57,12 @@ def short_results():
 
 
 def test_every_case_runs_and_writes_a_well_formed_report(short_results, tmp_path):
-    written = write_report(short_results, tmp_path, plots=False, hydrodynamics=True)
+    written = write_report(
+        short_results, tmp_path, plots=False, hydrodynamics=True, added_mass=True
+    )
     assert written == [tmp_path / "cases.json", tmp_path / "cases.md"]
     report = json.loads((tmp_path / "cases.json").read_text())
-    assert report["hydrodynamics"] is True
+    assert report["hydrodynamics"] is True and report["added_mass"] is True
     assert [entry["key"] for entry in report["cases"]] == list(CASE_KEYS)
     for entry, result in zip(report["cases"], short_results, strict=True):
         assert entry["value"] == result.metrics[entry["metric"]]
@@ -67,7 +76,7 @@ def test_the_report_figures_are_written(tmp_path):
     """The one figure test: a traditional and a restoring-force case, with snapshots."""
     cases = [dataclasses.replace(case, seconds=2.2) for case in select_cases("0,8")]
     results = run_cases(cases, snapshots=True)
-    written = write_report(results, tmp_path, plots=True, hydrodynamics=True)
+    written = write_report(results, tmp_path, plots=True, hydrodynamics=True, added_mass=True)
     for name in (
         "case0_tracking.png",
         "case0_snapshots.png",
@@ -103,7 +112,7 @@ def test_case0_traditional_control_keeps_thrusts_small_and_metrics_match_the_rec
 
 def test_readme_block_is_rewritten_between_the_markers(short_results, tmp_path):
     out = tmp_path / "docs" / "cases"
-    write_report(short_results, out, plots=False, hydrodynamics=True)
+    write_report(short_results, out, plots=False, hydrodynamics=True, added_mass=True)
     (out / "rms_cases_5_8.png").write_bytes(b"")  # a figure that exists is linked
     readme = tmp_path / "README.md"
     readme.write_text(f"intro\n{README_START}\nold table\n{README_END}\noutro\n")

@@ -12,10 +12,11 @@ from usm_gym.envs import TrackEnv
 from usm_gym.robot import load_robot
 
 
-@pytest.mark.parametrize("restoring", [True, False])
-def test_design_kinematics_equal_the_numpy_reference(restoring, rng):
+@pytest.mark.parametrize("restoring, added_mass", [(True, None), (False, None), (True, 1.0)])
+def test_design_kinematics_equal_the_numpy_reference(restoring, added_mass, rng):
     robot = load_robot(restoring)
-    fast, reference = DesignKinematics(robot), ReferenceKinematics(robot)
+    fast = DesignKinematics(robot, added_mass)
+    reference = ReferenceKinematics(robot, added_mass)
     for _ in range(40):
         q, R_I0 = random_configuration(robot, rng), random_rotation(rng)
         fast.set_configuration(q)
@@ -25,6 +26,9 @@ def test_design_kinematics_equal_the_numpy_reference(restoring, rng):
             np.testing.assert_allclose(
                 getattr(fast, name)(R_I0), getattr(reference, name)(R_I0), atol=1e-10 * scale
             )
+        np.testing.assert_allclose(
+            fast.base_angular_jacobian(R_I0), reference.base_angular_jacobian(R_I0), atol=1e-10
+        )
         for name in ("base_jacobian", "thrust_configuration_matrix"):
             np.testing.assert_allclose(
                 getattr(fast, name)(), getattr(reference, name)(), atol=1e-10

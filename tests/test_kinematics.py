@@ -8,6 +8,7 @@ from conftest import random_configuration, random_rotation
 from usm_gym import frames, kinematics, mjcf
 from usm_gym.physics import USMPhysics
 from usm_gym.spatial import skew
+from usm_gym.water import AddedMass
 
 
 def place_randomly(physics, robot, rng):
@@ -114,11 +115,14 @@ def test_base_and_end_effector_jacobians_equal_mj_jac_site(robot, vacuum, rng):
         )
 
 
-def momentum_oracle(physics):
-    """GJM from MuJoCo's mass matrix: zero momentum gives base twist = -M_bb^-1 M_bq qdot."""
+def momentum_oracle(physics, added_mass: AddedMass | None = None):
+    """GJM from MuJoCo's mass matrix (plus the water's, with ``added_mass``): zero momentum
+    gives base twist = -M_bb^-1 M_bq qdot."""
     model, data = physics.model, physics.data
     mass_matrix = np.zeros((model.nv, model.nv))
     mujoco.mj_fullM(model, data, mass_matrix)
+    if added_mass is not None:
+        mass_matrix += added_mass.matrix(data)
     base, joints = physics.base_dofs, physics.joint_dofs
     jacobian = physics.site_jacobian(physics.ee_site)
     coupling = np.linalg.solve(mass_matrix[base, base], mass_matrix[base][:, joints])
@@ -133,6 +137,25 @@ def test_generalized_jacobian_equals_momentum_conservation_oracle(robot, vacuum,
         gjm = kinematics.generalized_jacobian(robot, q, R_I0)
         worst = max(worst, np.abs(gjm - oracle).max() / np.abs(oracle).max())
     assert worst < 1e-6
+
+
+def test_hydrodynamic_generalized_jacobian_equals_the_body_plus_water_momentum_oracle(
+    robot, vacuum, rng
+):
+    """The hydrodynamic GJM keeps the momentum of body plus entrained water zero: the oracle is
+    MuJoCo's mass matrix plus the simulation's added mass (usm_gym.water.AddedMass), an
+    implementation independent of the numpy reference's."""
+    added_mass = AddedMass(vacuum.model, 1.0, robot.water_density)
+    worst, rigid_gap = 0.0, 0.0
+    for _ in range(30):
+        q, R_I0, _ = place_randomly(vacuum, robot, rng)
+        oracle = momentum_oracle(vacuum, added_mass)
+        gjm = kinematics.generalized_jacobian(robot, q, R_I0, added_mass_coefficient=1.0)
+        worst = max(worst, np.abs(gjm - oracle).max() / np.abs(oracle).max())
+        rigid = kinematics.generalized_jacobian(robot, q, R_I0)
+        rigid_gap = max(rigid_gap, np.abs(rigid - oracle).max() / np.abs(oracle).max())
+    assert worst < 1e-10
+    assert rigid_gap > 0.01  # the water matters: the rigid GJM misses it
 
 
 def test_generalized_jacobian_differs_from_the_fixed_base_jacobian(robot):

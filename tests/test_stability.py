@@ -19,9 +19,20 @@ def fastest(env, q, **kwargs):
 
 
 def test_without_restoring_forces_no_mode_grows():
-    result, residual = fastest(hold_env(hydrostatics=False), Q0)
+    """In water without inertia (the thesis's rigid-body model) nothing grows at all."""
+    result, residual = fastest(hold_env(hydrostatics=False, added_mass=False), Q0)
     assert residual < 1e-12  # an exact fixed point: nothing pulls on the still robot
     assert result[0].growth_rate < NEUTRAL_TOLERANCE
+
+
+@pytest.mark.parametrize("gjm", ["rigid", "hydrodynamic"])
+def test_without_restoring_forces_nothing_turns_the_base_in_water_with_added_mass(gjm):
+    """With added mass a slow joint drift in the arm's null space remains (joints 8 and 6,
+    about 0.012/s with either GJM), but no mode of the base grows."""
+    result, residual = fastest(hold_env(hydrostatics=False), Q0, gjm=gjm)
+    assert residual < 1e-12
+    growing = [mode for mode in result if mode.growth_rate > NEUTRAL_TOLERANCE]
+    assert all(mode.shape[0][0].startswith(("servo", "q")) for mode in growing)
 
 
 def test_the_thesis_controller_has_a_growing_roll_oscillation_at_q0():

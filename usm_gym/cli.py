@@ -49,7 +49,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--hydrodynamics",
         choices=("on", "off"),
         default="on",
-        help="MuJoCo's fluid forces, our stand-in for Vortex (default: on)",
+        help="the water's forces, our stand-in for Vortex (default: on)",
+    )
+    cases.add_argument(
+        "--added-mass",
+        choices=("on", "off"),
+        default="on",
+        help="the water's inertia (usm_gym.water); off: the thesis's rigid-body water "
+        "(default: on; off without hydrodynamics)",
     )
     cases.add_argument("--readme", default=None, help="README whose case block to rewrite")
     cases.set_defaults(handler=_cases)
@@ -170,13 +177,16 @@ def _cases(args: argparse.Namespace) -> int:
         print(f"usm-gym cases: {error}", file=sys.stderr)
         return 2
     hydrodynamics = args.hydrodynamics == "on"
+    added_mass = hydrodynamics and args.added_mass == "on"
     plots = not args.no_plots
 
     def progress(items):
         return tqdm(items, desc="cases", unit="case")
 
-    results = run_cases(selected, hydrodynamics, snapshots=plots, progress=progress)
-    written = write_report(results, out, plots, hydrodynamics)
+    results = run_cases(
+        selected, hydrodynamics, snapshots=plots, progress=progress, added_mass=added_mass
+    )
+    written = write_report(results, out, plots, hydrodynamics, added_mass)
     if readme is not None:
         update_readme(readme, out, results)
         written.append(readme)

@@ -21,6 +21,7 @@ from usm_gym import kinematics, mjcf
 from usm_gym.linalg import cross3
 from usm_gym.robot import RobotModel, load_robot
 from usm_gym.spatial import cross
+from usm_gym.water import AddedMass
 
 
 class DesignKinematics:
@@ -32,13 +33,21 @@ class DesignKinematics:
     Args:
         robot: the design model whose variant (with or without restoring forces) to compile;
             :func:`~usm_gym.robot.load_robot`'s default when None.
+        added_mass_coefficient: C_a of the water the GJM accounts for (the hydrodynamic GJM,
+            zero momentum of body plus entrained water, :class:`usm_gym.water.AddedMass`);
+            None: the rigid body's GJM of the thesis.
     """
 
-    def __init__(self, robot: RobotModel | None = None) -> None:
+    def __init__(
+        self, robot: RobotModel | None = None, added_mass_coefficient: float | None = None
+    ) -> None:
         self.robot = load_robot() if robot is None else robot
         self.model = mjcf.load_model(restoring=self.robot.restoring)
         self.data = mujoco.MjData(self.model)
         model = self.model
+        self._added_mass = None
+        if added_mass_coefficient is not None:
+            self._added_mass = AddedMass(model, added_mass_coefficient, self.robot.water_density)
         root = model.joint(mjcf.ROOT_JOINT)
         self._root_qpos = int(root.qposadr[0])
         base_dof = int(root.dofadr[0])
@@ -75,10 +84,10 @@ class DesignKinematics:
     def generalized_jacobian(self, R_I0: np.ndarray) -> np.ndarray:
         """J*(q, ^IR_0) in F_I, shape (6, 8): as :func:`usm_gym.kinematics.generalized_jacobian`.
 
-        From MuJoCo's mass matrix M and the end-effector Jacobian J = [J_b, J_q] (base and joint
-        columns): zero base momentum, M_bb nu_b + M_bq qdot = 0, gives the base motion
-        nu_b = -M_bb^-1 M_bq qdot and J* = J_q - J_b M_bb^-1 M_bq (eq. 3.5), in F_0; then
-        rotated into F_I.
+        From MuJoCo's mass matrix M (plus the added mass M_A for the hydrodynamic GJM) and the
+        end-effector Jacobian J = [J_b, J_q] (base and joint columns): zero base momentum,
+        M_bb nu_b + M_bq qdot = 0, gives the base motion nu_b = -M_bb^-1 M_bq qdot and
+        J* = J_q - J_b M_bb^-1 M_bq (eq. 3.5), in F_0; then rotated into F_I.
         """
         if self._gjm_0 is None:
             self._gjm_0 = self._generalized_jacobian_in_base_frame()
@@ -140,6 +149,8 @@ class DesignKinematics:
         mujoco.mj_jacSite(model, data, jacobian[:3], jacobian[3:], self._ee_site)
         base, joints = self._base_dofs, self._joint_dofs
         M = self._mass_matrix
+        if self._added_mass is not None:
+            M = M + self._added_mass.matrix(data)
         self._base_motion = np.linalg.solve(M[base, base], M[base, joints])
         return jacobian[:, joints] - jacobian[:, base] @ self._base_motion
 
@@ -148,8 +159,11 @@ class ReferenceKinematics:
     """The same queries as :class:`DesignKinematics` from the pure-numpy reference
     implementation (:mod:`usm_gym.kinematics`): slower, and the documented equations."""
 
-    def __init__(self, robot: RobotModel | None = None) -> None:
+    def __init__(
+        self, robot: RobotModel | None = None, added_mass_coefficient: float | None = None
+    ) -> None:
         self.robot = load_robot() if robot is None else robot
+        self.added_mass_coefficient = added_mass_coefficient
         self._q = np.zeros(self.robot.n_joints)
 
     def set_configuration(self, q: np.ndarray) -> None:
@@ -158,11 +172,15 @@ class ReferenceKinematics:
 
     def generalized_jacobian(self, R_I0: np.ndarray) -> np.ndarray:
         """J*(q, ^IR_0) in F_I, shape (6, 8) (eq. 3.1-3.12)."""
-        return kinematics.generalized_jacobian(self.robot, self._q, R_I0)
+        return kinematics.generalized_jacobian(
+            self.robot, self._q, R_I0, self.added_mass_coefficient
+        )
 
     def base_angular_jacobian(self, R_I0: np.ndarray) -> np.ndarray:
         """Base angular velocity in F_I per joint rate at zero momentum, shape (3, 8)."""
-        return kinematics.free_floating_base_jacobian(self.robot, self._q, R_I0)[3:]
+        return kinematics.free_floating_base_jacobian(
+            self.robot, self._q, R_I0, self.added_mass_coefficient
+        )[3:]
 
     def base_jacobian(self) -> np.ndarray:
         """J_g^0(q) in F_0, shape (6, 8) (eq. 2.11)."""

@@ -16,6 +16,7 @@ import numpy as np
 from usm_gym.robot import RobotModel
 from usm_gym.spatial import cross, inverse_3x3, rotate, skew
 from usm_gym.validation import as_finite_array, as_rotation_matrix
+from usm_gym.water import strip_theory_added_inertia
 
 _IDENTITY = np.eye(3)
 
@@ -94,11 +95,18 @@ def end_effector_jacobian(robot: RobotModel, q: np.ndarray) -> np.ndarray:
     return np.vstack([R_E0 @ jacobian[:3], R_E0 @ jacobian[3:]])
 
 
-def generalized_jacobian(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> np.ndarray:
+def generalized_jacobian(
+    robot: RobotModel,
+    q: np.ndarray,
+    R_I0: np.ndarray,
+    added_mass_coefficient: float | None = None,
+) -> np.ndarray:
     """Generalized Jacobian J*(q, ^IR_0), shape (6, n) (eq. 3.1-3.12).
 
     Maps joint rates to the end-effector twist (^Iv_E, ^Iomega_E) in F_I of the free-floating robot
-    with zero linear and angular momentum: the base moves so that momentum stays zero.
+    with zero linear and angular momentum: the base moves so that momentum stays zero. With
+    ``added_mass_coefficient`` (C_a), the hydrodynamic GJM: zero momentum of the body plus the
+    water it entrains (strip-theory added mass, :func:`hydrodynamic_base_motion`).
 
     J* = J^_m - J^_s I_s^-1 I_m (3.5): the fixed-base J_m (3.2) plus J_s (3.3) times the base motion
     that zero momentum forces (see :func:`_zero_momentum_base_motion`). All vectors are taken about
@@ -107,7 +115,8 @@ def generalized_jacobian(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> 
     """
     R_I0 = as_rotation_matrix(R_I0, "R_I0")
     frames = _forward_kinematics(robot, joint_positions(robot, q))
-    axes, joints, base_com, base_velocity, base_rate = _zero_momentum_base_motion(robot, frames)
+    motion = _zero_momentum_base_motion(robot, frames, added_mass_coefficient)
+    axes, joints, base_com, base_velocity, base_rate = motion
     ee = frames.ee_position - base_com  # p_0r
     jacobian = np.empty((6, robot.n_joints))
     # J* = J_m + J_s (v_0, omega_0), with J_m's columns (k_j x (p_r - p_j), k_j)
@@ -116,16 +125,24 @@ def generalized_jacobian(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> 
     return jacobian
 
 
-def free_floating_base_jacobian(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> np.ndarray:
+def free_floating_base_jacobian(
+    robot: RobotModel,
+    q: np.ndarray,
+    R_I0: np.ndarray,
+    added_mass_coefficient: float | None = None,
+) -> np.ndarray:
     """Base twist per joint rate at zero momentum, shape (6, n) (section 3.1.1).
 
     Maps qdot to the velocity of F_0's origin and the base's angular velocity, both in F_I: the
     reaction motion the GJM compensates for. omega_0 = -I_s^-1 I_m qdot, and the base COM moves at
-    v_0 = S(r_0g) omega_0 - J_Tw qdot / m_tot (from zero linear momentum).
+    v_0 = S(r_0g) omega_0 - J_Tw qdot / m_tot (from zero linear momentum). With
+    ``added_mass_coefficient``, the momentum includes the entrained water's (as
+    :func:`generalized_jacobian`).
     """
     R_I0 = as_rotation_matrix(R_I0, "R_I0")
     frames = _forward_kinematics(robot, joint_positions(robot, q))
-    _, _, _, base_velocity, base_rate = _zero_momentum_base_motion(robot, frames)
+    motion = _zero_momentum_base_motion(robot, frames, added_mass_coefficient)
+    base_velocity, base_rate = motion[3], motion[4]
     jacobian = np.empty((6, robot.n_joints))
     # the origin sits at -c_0 from the base COM: v_origin = v_0 + omega_0 x (-c_0)
     jacobian[:3] = R_I0 @ (base_velocity + skew(robot.coms[0]) @ base_rate)
@@ -133,7 +150,9 @@ def free_floating_base_jacobian(robot: RobotModel, q: np.ndarray, R_I0: np.ndarr
     return jacobian
 
 
-def _zero_momentum_base_motion(robot: RobotModel, frames: LinkFrames) -> tuple[np.ndarray, ...]:
+def _zero_momentum_base_motion(
+    robot: RobotModel, frames: LinkFrames, added_mass_coefficient: float | None = None
+) -> tuple[np.ndarray, ...]:
     """Base motion per joint rate that keeps linear and angular momentum zero (eq. 3.4-3.12).
 
     With origin at the base COM r_0 and everything in F_0: omega_0 = -I_s^-1 I_m qdot, with
@@ -175,11 +194,61 @@ def _zero_momentum_base_motion(robot: RobotModel, frames: LinkFrames) -> tuple[n
         + joints * (h * axes).sum(axis=1, keepdims=True)
     ).T
     S_g = skew(r_g)
+    if added_mass_coefficient is not None:
+        # momentum (linear; angular about r_0) per (v_0, omega_0, qdot): the rigid body's, whose
+        # elimination of v_0 gives (3.6)-(3.7), plus the entrained water's
+        momentum = np.zeros((6, 6 + robot.n_joints))
+        momentum[:3, :3] = m_tot * _IDENTITY
+        momentum[:3, 3:6] = -m_tot * S_g
+        momentum[3:, :3] = m_tot * S_g
+        momentum[3:, 3:6] = subtree_inertia[0]
+        momentum[:3, 6:], momentum[3:, 6:] = J_Tw, I_phi
+        momentum += _fluid_momentum(robot, frames, base_com, axes, added_mass_coefficient)
+        motion = -np.linalg.solve(momentum[:, :6], momentum[:, 6:])
+        return axes, joints, base_com, motion[:3], motion[3:]
     I_s = subtree_inertia[0] + m_tot * (S_g @ S_g)  # (3.6), (3.8)
     I_m = I_phi - S_g @ J_Tw  # (3.7)
     base_rate = -inverse_3x3(I_s) @ I_m
     base_velocity = S_g @ base_rate - J_Tw / m_tot
     return axes, joints, base_com, base_velocity, base_rate
+
+
+def _fluid_momentum(
+    robot: RobotModel,
+    frames: LinkFrames,
+    base_com: np.ndarray,
+    axes: np.ndarray,
+    coefficient: float,
+) -> np.ndarray:
+    """Momentum of the water each link entrains, (6, 6 + n): linear, then angular about r_0,
+    per (v_0, omega_0, qdot), all in F_0.
+
+    Strip theory (:func:`usm_gym.water.strip_theory_added_inertia`): link i's hull, centred at
+    c_i with axis a_i (its x), carries m_A,i P_i v(c_i) and I_A,i P_i omega_i with the lateral
+    projector P_i = I - a_i a_i^T. Its centre moves at v(c_i) = v_0 + omega_0 x d_i + sum over
+    joints j <= i of qdot_j k_j x (c_i - p_j), with d_i = c_i - r_0.
+    """
+    n = robot.n_joints
+    mass, inertia = strip_theory_added_inertia(
+        robot.hull_radii, robot.hull_lengths, coefficient, robot.water_density
+    )
+    centers = frames.positions + rotate(frames.rotations, robot.hull_centers) - base_com
+    hull_axes = frames.rotations[:, :, 0]
+    lateral = _IDENTITY - hull_axes[:, :, None] * hull_axes[:, None, :]  # (n + 1, 3, 3)
+    moves = np.tri(n + 1, n, -1, dtype=bool)  # joint j (0-based) moves links j + 1..n
+    joint_points = frames.positions[1:] - base_com
+    velocity = np.zeros((n + 1, 3, 6 + n))  # v(c_i) per (v_0, omega_0, qdot)
+    velocity[:, :, :3] = _IDENTITY
+    velocity[:, :, 3:6] = -skew(centers)
+    lever = centers[:, None, :] - joint_points[None, :, :]  # c_i - p_j, (n + 1, n, 3)
+    moving_axes = axes[None, :, :] * moves[..., None]  # k_j where joint j moves link i
+    velocity[:, :, 6:] = cross(moving_axes, lever).transpose(0, 2, 1)
+    rate = np.zeros((n + 1, 3, 6 + n))  # omega_i per (v_0, omega_0, qdot)
+    rate[:, :, 3:6] = _IDENTITY
+    rate[:, :, 6:] = moving_axes.transpose(0, 2, 1)
+    linear = mass[:, None, None] * (lateral @ velocity)
+    angular = inertia[:, None, None] * (lateral @ rate) + skew(centers) @ linear
+    return np.concatenate([linear.sum(axis=0), angular.sum(axis=0)])
 
 
 def center_of_mass(robot: RobotModel, q: np.ndarray) -> np.ndarray:

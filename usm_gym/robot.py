@@ -35,6 +35,10 @@ class RobotModel:
         coms: (n + 1, 3) centre of mass of each link in F_i [m] (Table A.1).
         cobs: (n + 1, 3) centre of buoyancy of each link in F_i [m] (Table A.1).
         volumes: (n + 1,) displaced volume of each link [m^3].
+        hull_centers: (n + 1, 3) centre of each link's cylindrical hull in F_i [m]; the hull's
+            axis is F_i's x.
+        hull_radii: (n + 1,) hull radius [m].
+        hull_lengths: (n + 1,) hull length [m].
         thruster_links: (n_t,) index of the link each thruster is fixed to (Table A.3).
         thruster_positions: (n_t, 3) thruster origin in its link's frame [m].
         thruster_rotations: (n_t, 3, 3) thruster orientation in its link's frame; thrust along +x.
@@ -58,6 +62,9 @@ class RobotModel:
     coms: np.ndarray
     cobs: np.ndarray
     volumes: np.ndarray
+    hull_centers: np.ndarray
+    hull_radii: np.ndarray
+    hull_lengths: np.ndarray
     thruster_links: np.ndarray
     thruster_positions: np.ndarray
     thruster_rotations: np.ndarray
@@ -125,6 +132,11 @@ def robot_from_model(model: mujoco.MjModel, restoring: bool) -> RobotModel:
     link_index = {body_id: i for i, body_id in enumerate(link_ids)}
     dof_ids = model.jnt_dofadr[joint_ids]
     servo_kp = model.actuator_gainprm[servo_ids, 0]
+    hull_ids = [_id(model, mujoco.mjtObj.mjOBJ_GEOM, name) for name in mjcf.LINK_NAMES]
+    for hull_id, link_id in zip(hull_ids, link_ids, strict=True):
+        axis = quat_to_matrix(model.geom_quat[hull_id])[:, 2]
+        if model.geom_bodyid[hull_id] != link_id or not np.allclose(np.abs(axis), [1, 0, 0]):
+            raise ValueError("each link<i> geom must be a cylinder along body link<i>'s x axis")
     return RobotModel(
         joint_offsets=model.body_pos[link_ids[1:]].copy(),
         joint_rotations=np.array([quat_to_matrix(model.body_quat[i]) for i in link_ids[1:]]),
@@ -136,6 +148,9 @@ def robot_from_model(model: mujoco.MjModel, restoring: bool) -> RobotModel:
         coms=model.body_ipos[link_ids].copy(),
         cobs=model.site_pos[cob_ids].copy(),
         volumes=mjcf.link_volumes(model),
+        hull_centers=model.geom_pos[hull_ids].copy(),
+        hull_radii=model.geom_size[hull_ids, 0].copy(),
+        hull_lengths=2.0 * model.geom_size[hull_ids, 1],
         thruster_links=np.array([link_index[model.site_bodyid[i]] for i in thruster_site_ids]),
         thruster_positions=model.site_pos[thruster_site_ids].copy(),
         thruster_rotations=np.array(

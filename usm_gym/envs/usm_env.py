@@ -25,6 +25,13 @@ from usm_gym.robot import load_robot
 from usm_gym.sensors import resolve_sensor_noise
 from usm_gym.spatial import matrix_to_quat, quat_multiply, quat_to_matrix
 from usm_gym.validation import as_bool, as_finite_array, as_finite_number
+from usm_gym.water import (
+    DEFAULT_ADDED_MASS_COEFFICIENT,
+    DEFAULT_DRAG_COEFFICIENT,
+    AddedMass,
+    WaterModel,
+    apply_water_model,
+)
 
 DIVERGED_SPEED = 100.0
 """A generalized velocity above this [m/s or rad/s] counts as a diverged simulation."""
@@ -61,7 +68,8 @@ class USMEnv(MujocoEnv, EzPickle):
 
     The robot floats in water with reaction forces (MuJoCo's rigid-body dynamics), hydrostatic
     forces (buoyancy at each link's centre of buoyancy, inside MuJoCo's step) and hydrodynamic
-    forces (MuJoCo's ellipsoid fluid model). Every episode starts at rest in the twitch
+    forces (MuJoCo's ellipsoid fluid model for drag and lift, and strip-theory added mass applied
+    implicitly in every physics step: :mod:`usm_gym.water`). Every episode starts at rest in the twitch
     configuration (thesis eq. 4.3, the MJCF's ``twitch`` keyframe) with the base level, unless
     ``reset(options=...)`` says otherwise. The task (``task_class``) chooses the reference.
 
@@ -109,7 +117,10 @@ class USMEnv(MujocoEnv, EzPickle):
     | --- | --- | --- |
     | trajectory | task's | ``"thesis"``, ``"random"``, a :class:`~usm_gym.trajectories.Trajectory`, a callable ``t -> (position, velocity)`` (offsets in F_I from the start pose), or sampled arrays ``(times, positions[, velocities])`` or a dict of :class:`~usm_gym.trajectories.SampledTrajectory`'s arguments |
     | hydrostatics | True | False: the thesis's model without restoring forces (every COM z = 0) |
-    | hydrodynamics | True | MuJoCo's fluid forces (drag, lift) on or off |
+    | hydrodynamics | True | the water's forces (drag, lift, added mass) on or off |
+    | added_mass | None | strip-theory added mass (:mod:`usm_gym.water`); None: on with hydrodynamics; False: the fluid has no inertia |
+    | added_mass_coefficient | 1.0 | C_a, lateral added mass C_a rho pi r^2 L per link (0-2) |
+    | drag_coefficient | 1.2 | cross-flow C_D of each link as a circular cylinder (0-3) |
     | current | None | constant water velocity (3,) in F_I [m/s], at most 3 m/s, or ``"random"`` (horizontal, up to ``max_current_speed``, drawn per episode); needs hydrodynamics |
     | max_current_speed | 0.2 | [m/s], for ``current="random"``; 0-3 |
     | still_water_probability | 0.0 | for ``current="random"``: the chance that an episode has no current (training mixes) |
@@ -159,6 +170,9 @@ class USMEnv(MujocoEnv, EzPickle):
         trajectory: TrajectorySetting | None = None,
         hydrostatics: bool = True,
         hydrodynamics: bool = True,
+        added_mass: bool | None = None,
+        added_mass_coefficient: float = DEFAULT_ADDED_MASS_COEFFICIENT,
+        drag_coefficient: float = DEFAULT_DRAG_COEFFICIENT,
         current: Sequence[float] | str | None = None,
         max_current_speed: float = 0.2,
         still_water_probability: float = 0.0,
@@ -180,6 +194,9 @@ class USMEnv(MujocoEnv, EzPickle):
         EzPickle.__init__(self, **arguments)  # pickles and copies rebuild from these
         self.hydrostatics = as_bool(hydrostatics, "hydrostatics")
         self.hydrodynamics = as_bool(hydrodynamics, "hydrodynamics")
+        self.water = _water_model(
+            self.hydrodynamics, added_mass, added_mass_coefficient, drag_coefficient
+        )
         self.robot = load_robot(restoring=self.hydrostatics)
         self.task = self.task_class(**{name: arguments[name] for name in TASK_KWARGS})
         self._current_setting = _check_current(current, self.hydrodynamics)
@@ -213,6 +230,12 @@ class USMEnv(MujocoEnv, EzPickle):
         self.control_dt = self.dt  # a plain float: MujocoEnv.dt is a property
         self.task.bind(self.observation_structure)
         self._physics_step_hooks: list[PhysicsStepHook] = []
+        self._added_mass_step = None
+        if self.water is not None and self.water.added_mass:
+            added_mass = AddedMass(
+                self.model, self.water.added_mass_coefficient, self.model.opt.density
+            )
+            self._added_mass_step = added_mass.compiled_apply(self.data)
         self._max_joint_step = self.robot.max_joint_speed * self.control_dt
         self._servo_forces = compact_index(self.model.actuator(n).id for n in mjcf.SERVO_NAMES)
         self._joint_damping = self.model.dof_damping[self.physics.joint_dofs].copy()
@@ -275,6 +298,8 @@ class USMEnv(MujocoEnv, EzPickle):
         spec.visual.global_.offwidth = max(spec.visual.global_.offwidth, self.width)
         spec.visual.global_.offheight = max(spec.visual.global_.offheight, self.height)
         model = spec.compile()
+        if self.water is not None:
+            apply_water_model(model, self.water)
         return model, mujoco.MjData(model)
 
     def _set_action_space(self) -> spaces.Box:
@@ -344,14 +369,18 @@ class USMEnv(MujocoEnv, EzPickle):
         ``mj_step2`` finishes the step that the previous ``mj_step1`` began (with the new
         controls), ``mj_step`` runs the middle ones and a last ``mj_step1`` computes positions,
         velocities and sensors of the final state: ``frame_skip`` steps of physics in all,
-        equivalent to ``mj_step`` under the Euler integrator. With physics step hooks, each
-        step is ``hooks; mj_step2; mj_step1``.
+        equivalent to ``mj_step`` under the Euler integrator. With added mass or physics step
+        hooks, each step is ``hooks; added mass; mj_step2; mj_step1``: the added mass enters the
+        mass matrix that ``mj_step1`` computed (:meth:`usm_gym.water.AddedMass.apply`).
         """
         model, data = self.model, self.data
-        if self._physics_step_hooks:
+        added_mass = self._added_mass_step
+        if self._physics_step_hooks or added_mass is not None:
             for _ in range(self.frame_skip):
                 for hook in self._physics_step_hooks:
                     hook(model, data)
+                if added_mass is not None:
+                    added_mass()
                 mujoco.mj_step2(model, data)
                 mujoco.mj_step1(model, data)
             return
@@ -602,6 +631,21 @@ def _add_reference_marker(spec: mujoco.MjSpec) -> None:
             group=0,
             density=0,
         )
+
+
+def _water_model(
+    hydrodynamics: bool,
+    added_mass: bool | None,
+    added_mass_coefficient: float,
+    drag_coefficient: float,
+) -> WaterModel | None:
+    """The water model, or None without hydrodynamics (then asking for added mass is an error)."""
+    if not hydrodynamics:
+        if added_mass is not None and as_bool(added_mass, "added_mass"):
+            raise ValueError("added mass is part of the fluid model: it needs hydrodynamics=True")
+        return None
+    added_mass = True if added_mass is None else added_mass
+    return WaterModel(added_mass, added_mass_coefficient, drag_coefficient)
 
 
 def _check_current(current: Sequence[float] | str | None, hydrodynamics: bool):

@@ -1,0 +1,308 @@
+"""The water around the USM: strip-theory added mass applied implicitly, and cross-flow drag.
+
+MuJoCo's ellipsoid fluid model (on every link's ``fluidshape="ellipsoid"`` geom) applies drag,
+lift and the velocity-dependent part of the added-mass force (Kirchhoff's equations, Fossen 2011,
+"Handbook of Marine Craft Hydrodynamics and Motion Control", section 6.3), but not the part
+proportional to acceleration, -M_A nu_dot: a body pushed from rest accelerates at F/m. This module
+supplies the missing term so that the motion satisfies
+
+    (M(q) + M_A(q)) qacc = forces - sum_i J_i^T M_A,i (Jdot_i qvel)
+
+within every physics step: :class:`AddedMass` adds M_A(q) = sum_i J_i^T M_A,i J_i into MuJoCo's
+mass matrix between ``mj_step1`` and ``mj_step2`` and refactors it, so that the Euler step
+(with its implicit joint damping) integrates with the full inertia; the acceleration bias
+J_dot qvel goes into ``qfrc_passive`` with the fluid's other forces. Nothing lags a step,
+which keeps it stable although M_A is about as large as the links' own masses.
+
+Strip theory per link (Newman 1977, "Marine Hydrodynamics", section 4.13; a circular section
+of radius r entrains rho pi r^2 per unit length), in the link's geom frame (z along the link):
+lateral (x, y) added mass C_a rho pi r^2 L, pitch and yaw about the link's centre
+C_a rho pi r^2 L^3 / 12, axial and roll zero. The same numbers replace the ellipsoid model's own
+virtual mass and inertia (``geom_fluid[6:12]``), so the velocity-dependent and the
+acceleration-dependent parts describe one fluid and body-plus-fluid kinetic energy is conserved.
+
+Cross-flow drag: a circular cylinder of diameter D and length L across a flow U feels
+1/2 rho C_D D L U^2; for the hull's Reynolds numbers (0.17 m at 0.1-1 m/s, Re about 2e4-2e5)
+published values are C_D = 1.0-1.2 (White, "Fluid Mechanics", Fig. 7.16). The ellipsoid model's
+cross-flow force on a cylinder's equivalent ellipsoid is rho C_blunt (pi r L / 2) U^2, so
+C_blunt = 2 C_D / pi (MuJoCo's default C_blunt 0.5 amounts to C_D = 0.79).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+
+import mujoco
+import numba
+import numpy as np
+
+from usm_gym import mjcf
+from usm_gym.spatial import cross, skew
+from usm_gym.validation import as_bool, as_finite_number
+
+DEFAULT_ADDED_MASS_COEFFICIENT = 1.0
+"""C_a of a circular cylinder in potential flow (Newman 1977, section 4.13)."""
+DEFAULT_DRAG_COEFFICIENT = 1.2
+"""Cross-flow C_D of a circular cylinder at subcritical Reynolds numbers (White, Fig. 7.16)."""
+_BLUNT = 0  # index of the blunt drag coefficient in fluidcoef / geom_fluid[1:6]
+_FLUID_VIRTUAL = slice(6, 12)  # geom_fluid's virtual mass (3) and inertia (3) per unit density
+
+
+@dataclasses.dataclass(frozen=True)
+class WaterModel:
+    """The water's inertia and drag (see the module docstring for the sources).
+
+    Attributes:
+        added_mass: strip-theory added mass, applied implicitly (:class:`AddedMass`); False
+            removes the fluid's inertia entirely (velocity terms included).
+        added_mass_coefficient: C_a, scaling the lateral added mass rho pi r^2 L (0-2).
+        drag_coefficient: cross-flow C_D of each link as a circular cylinder (0-3).
+    """
+
+    added_mass: bool = True
+    added_mass_coefficient: float = DEFAULT_ADDED_MASS_COEFFICIENT
+    drag_coefficient: float = DEFAULT_DRAG_COEFFICIENT
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "added_mass", as_bool(self.added_mass, "added_mass"))
+        for name, top in (("added_mass_coefficient", 2.0), ("drag_coefficient", 3.0)):
+            value = as_finite_number(getattr(self, name), name, minimum=0.0, maximum=top)
+            object.__setattr__(self, name, value)
+
+
+def strip_theory_added_inertia(
+    radius: np.ndarray, length: np.ndarray, coefficient: float, density: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Lateral added mass C_a rho pi r^2 L [kg] and pitch/yaw added inertia about the centre
+    m_A L^2 / 12 [kg m^2] of circular cylinders (Newman 1977, section 4.13), elementwise."""
+    mass = coefficient * density * math.pi * np.asarray(radius) ** 2 * np.asarray(length)
+    return mass, mass * np.asarray(length) ** 2 / 12.0
+
+
+def link_added_inertia(
+    model: mujoco.MjModel,
+    coefficient: float,
+    density: float,
+    geom_names: Sequence[str] = mjcf.LINK_NAMES,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Strip-theory lateral added mass [kg] and pitch/yaw added inertia about each link's centre
+    [kg m^2], one per geom (the USM's nine links by default), from each cylinder's radius and
+    length."""
+    geoms = [model.geom(name).id for name in geom_names]
+    if np.any(model.geom_type[geoms] != mujoco.mjtGeom.mjGEOM_CYLINDER):
+        raise ValueError("every link's fluid geom must be a cylinder")
+    radius, length = model.geom_size[geoms, 0], 2.0 * model.geom_size[geoms, 1]
+    return strip_theory_added_inertia(radius, length, coefficient, density)
+
+
+def blunt_coefficient(drag_coefficient: float) -> float:
+    """The ellipsoid model's blunt drag coefficient that gives a cylinder the cross-flow drag
+    1/2 rho C_D D L U^2: C_blunt = 2 C_D / pi (module docstring)."""
+    return 2.0 * drag_coefficient / math.pi
+
+
+def apply_water_model(model: mujoco.MjModel, water: WaterModel) -> None:
+    """Write the water model into a compiled USM model's ellipsoid fluid coefficients: the
+    blunt drag from C_D and the virtual mass and inertia from strip theory (zero without added
+    mass), each in the geom frame with z along the link."""
+    geoms = [model.geom(name).id for name in mjcf.LINK_NAMES]
+    model.geom_fluid[geoms, 1 + _BLUNT] = blunt_coefficient(water.drag_coefficient)
+    virtual = np.zeros((len(geoms), 6))
+    if water.added_mass and model.opt.density > 0.0:
+        # per unit density, as MuJoCo stores it
+        mass, inertia = link_added_inertia(model, water.added_mass_coefficient, 1.0)
+        virtual[:, [0, 1]] = mass[:, None]
+        virtual[:, [3, 4]] = inertia[:, None]
+    model.geom_fluid[geoms, _FLUID_VIRTUAL] = virtual
+
+
+class AddedMass:
+    """M_A(q) of the USM's links and its implicit application to a MuJoCo step.
+
+    For link i with geom frame axes (e_x, e_y, e_z = the link's axis) at its centre c_i, the
+    rows of J_i that the added mass weighs are the lateral velocities e_x . v(c_i), e_y . v(c_i)
+    and the angular rates e_x . omega_i, e_y . omega_i. Each is a row of MuJoCo's ``cdof``
+    (com-based motion (omega, v) of every dof) dotted with a fixed 6-vector, masked to the dofs
+    that move link i; the same rows of ``cdof_dot`` give J_dot qvel.
+
+    Args:
+        model: a compiled USM model (the plant's or a design model).
+        coefficient: C_a.
+        density: rho [kg/m^3].
+        geom_names: the cylinder geoms that entrain water, one per link (the USM's by default).
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        coefficient: float,
+        density: float,
+        geom_names: Sequence[str] = mjcf.LINK_NAMES,
+    ) -> None:
+        self.model = model
+        self._geoms = np.array([model.geom(name).id for name in geom_names])
+        bodies = model.geom_bodyid[self._geoms]
+        mass, inertia = link_added_inertia(model, coefficient, density, geom_names)
+        self.masses, self.inertias = mass, inertia
+        root_weights = np.sqrt(np.stack([mass, mass, inertia, inertia], axis=1))  # (9, 4)
+        self._moves = _dofs_moving_bodies(model, bodies)  # (9, nv)
+        self._row_weights = (root_weights[:, :, None] * self._moves[:, None, :]).reshape(
+            -1, model.nv
+        )
+        self._bias_weights = root_weights
+        self._bodies = bodies
+        self._root = int(model.body_rootid[bodies[0]])
+        self._stored = _stored_entries(model)
+        self._rows = np.zeros((len(bodies), 4, 6))
+
+    def weighted_rows(self, data: mujoco.MjData) -> np.ndarray:
+        """sqrt(M_A,i) J_i stacked over links, shape (36, nv); needs ``cdof`` and geom poses
+        (``mj_kinematics`` and ``mj_comPos``)."""
+        return (self._directions(data).reshape(-1, 6) @ data.cdof.T) * self._row_weights
+
+    def matrix(self, data: mujoco.MjData) -> np.ndarray:
+        """M_A(q) = sum_i J_i^T M_A,i J_i in MuJoCo's generalized coordinates, (nv, nv)."""
+        rows = self.weighted_rows(data)
+        return rows.T @ rows
+
+    def apply(self, data: mujoco.MjData) -> None:
+        """Between ``mj_step1`` and ``mj_step2``: add M_A(q) into ``data.M`` and refactor, and add
+        the fluid's share of the acceleration bias, -sum_i J_i^T M_A,i (J_dot_i qvel +
+        omega_i x v_current), to ``qfrc_passive``. The current term makes the acceleration
+        relative to the (constant) water velocity."""
+        directions = self._directions(data)
+        rows = (directions.reshape(-1, 6) @ data.cdof.T) * self._row_weights
+        # each link's acceleration at zero qacc, sum over the dofs that move it of cdof_dot qvel
+        link_bias = self._moves @ (data.cdof_dot * data.qvel[:, None])  # (9, 6)
+        bias = (directions @ link_bias[:, :, None])[:, :, 0]  # (9, 4)
+        wind = self.model.opt.wind
+        if wind.any():
+            omega = data.cvel[self._bodies, :3]
+            bias[:, :2] += (directions[:, :2, 3:] @ cross(omega, wind)[:, :, None])[:, :, 0]
+        bias *= self._bias_weights
+        data.M += (rows.T @ rows).ravel()[self._stored]
+        mujoco.mj_factorM(self.model, data)
+        data.qfrc_passive -= rows.T @ bias.ravel()
+
+    def compiled_apply(self, data: mujoco.MjData) -> Callable[[], None]:
+        """A zero-argument function that does what :meth:`apply` does on ``data``, compiled with
+        numba (``tests/test_water.py`` holds the two equal): about 5 us instead of 30 us, which
+        keeps an env step within 1.5 times its cost without added mass."""
+        model = self.model
+        arrays = (
+            data.geom_xmat, data.geom_xpos, data.subtree_com[self._root], data.cdof,
+            data.cdof_dot, data.qvel, data.cvel, model.opt.wind, self._geoms, self._bodies,
+            self._bias_weights, self._moves.astype(np.bool_), self._stored, data.M,
+            data.qfrc_passive,
+        )  # views into MjData's buffers: they stay current
+
+        def apply() -> None:
+            _apply_added_mass(*arrays)
+            mujoco.mj_factorM(model, data)
+
+        return apply
+
+    def _directions(self, data: mujoco.MjData) -> np.ndarray:
+        """(9, 4, 6) row vectors g with J_i row = g . cdof: lateral velocity at the centre
+        ((c_i - c) x e, e) for e = e_x, e_y, then angular rate (e, 0)."""
+        axes = data.geom_xmat[self._geoms].reshape(-1, 3, 3)[:, :, :2]  # columns e_x, e_y
+        skews = skew(data.geom_xpos[self._geoms] - data.subtree_com[self._root])
+        lateral = axes.transpose(0, 2, 1)
+        rows = self._rows
+        rows[:, :2, :3] = (skews @ axes).transpose(0, 2, 1)
+        rows[:, :2, 3:] = lateral
+        rows[:, 2:, :3] = lateral
+        return rows
+
+
+@numba.njit(cache=True)
+def _apply_added_mass(
+    geom_xmat, geom_xpos, com, cdof, cdof_dot, qvel, cvel, wind, geoms, bodies, weights, moves,
+    stored, mass_matrix, qfrc_passive,
+):  # pragma: no cover - compiled; AddedMass.apply is the reference it is tested against
+    """AddedMass.apply's arithmetic in loops (see there), without the refactorization."""
+    n_links, nv = geoms.shape[0], cdof.shape[0]
+    rows = np.zeros((4 * n_links, nv))
+    bias = np.zeros(4 * n_links)
+    g = np.zeros((4, 6))
+    r = np.zeros(3)
+    acceleration = np.zeros(6)
+    current = np.zeros(3)
+    for link in range(n_links):
+        geom, body = geoms[link], bodies[link]
+        for c in range(3):
+            r[c] = geom_xpos[geom, c] - com[c]
+        for k in range(2):  # geom axes x and y: the link's lateral directions
+            e0, e1, e2 = geom_xmat[geom, k], geom_xmat[geom, 3 + k], geom_xmat[geom, 6 + k]
+            g[k, 0] = r[1] * e2 - r[2] * e1
+            g[k, 1] = r[2] * e0 - r[0] * e2
+            g[k, 2] = r[0] * e1 - r[1] * e0
+            g[k, 3], g[k, 4], g[k, 5] = e0, e1, e2
+            g[2 + k, 0], g[2 + k, 1], g[2 + k, 2] = e0, e1, e2
+        for c in range(6):
+            acceleration[c] = 0.0
+        for j in range(nv):
+            if moves[link, j]:
+                for c in range(6):
+                    acceleration[c] += cdof_dot[j, c] * qvel[j]
+        w0, w1, w2 = cvel[body, 0], cvel[body, 1], cvel[body, 2]
+        current[0] = w1 * wind[2] - w2 * wind[1]
+        current[1] = w2 * wind[0] - w0 * wind[2]
+        current[2] = w0 * wind[1] - w1 * wind[0]
+        for k in range(4):
+            row = 4 * link + k
+            value = 0.0
+            for c in range(6):
+                value += g[k, c] * acceleration[c]
+            if k < 2:
+                for c in range(3):
+                    value += g[k, 3 + c] * current[c]
+            bias[row] = weights[link, k] * value
+            for j in range(nv):
+                if moves[link, j]:
+                    value = 0.0
+                    for c in range(6):
+                        value += g[k, c] * cdof[j, c]
+                    rows[row, j] = weights[link, k] * value
+    for entry in range(stored.shape[0]):
+        i, j = stored[entry] // nv, stored[entry] % nv
+        value = 0.0
+        for row in range(4 * n_links):
+            value += rows[row, i] * rows[row, j]
+        mass_matrix[entry] += value
+    for j in range(nv):
+        value = 0.0
+        for row in range(4 * n_links):
+            value += rows[row, j] * bias[row]
+        qfrc_passive[j] -= value
+
+
+def _dofs_moving_bodies(model: mujoco.MjModel, bodies: np.ndarray) -> np.ndarray:
+    """(len(bodies), nv) 1 where dof j moves body b (dof j's body is b or an ancestor)."""
+    moves = np.zeros((len(bodies), model.nv))
+    for row, body in enumerate(bodies):
+        chain = set()
+        while body > 0:
+            chain.add(int(body))
+            body = model.body_parentid[body]
+        moves[row] = [model.dof_bodyid[j] in chain for j in range(model.nv)]
+    return moves
+
+
+def _stored_entries(model: mujoco.MjModel) -> np.ndarray:
+    """For each entry of ``data.M`` (MuJoCo's sparse lower triangle), its index in the
+    row-major dense (nv, nv) matrix."""
+    probe = mujoco.MjData(model)
+    probe.M[:] = np.arange(1, len(probe.M) + 1)
+    dense = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, probe, dense)
+    rows, cols = np.tril_indices(model.nv)
+    order = dense[rows, cols].astype(np.int64) - 1
+    stored = order >= 0
+    flat = np.full(len(probe.M), -1, dtype=np.int64)
+    flat[order[stored]] = rows[stored] * model.nv + cols[stored]
+    if np.any(flat < 0):
+        raise ValueError("unexpected layout of MuJoCo's sparse mass matrix")
+    return flat
