@@ -4,8 +4,11 @@ For each registered environment, in interleaved rounds (medians, so that both si
 same machine state): env steps per second of the unwrapped env and of the ``gym.make`` one
 (Gymnasium's checker wrappers on), "bare steps": groups of ``frame_skip`` ``mj_step`` calls per
 second on the same model from a copy of the same state, and the ratio of one unwrapped
-``env.step`` to one such group (the speed issue's goal: at most 1.25). Episode resets are not
-timed. Then the time of one ``rgb_array`` frame at the default size (goal: well under 50 ms).
+``env.step`` to one such group (the speed issue's goal: at most 1.25; bare ``mj_step`` has no
+added mass, which the env applies in Python between MuJoCo's stages). Episode resets are not
+timed. Then the cost of the water's inertia: a Track ``env.step`` with the default water over
+one with ``added_mass=False`` (the added-mass issue's goal: at most 1.5), and the time of one
+``rgb_array`` frame at the default size (goal: well under 50 ms).
 """
 
 from __future__ import annotations
@@ -78,6 +81,14 @@ def main() -> None:
         print(
             f"| {env_id} | {1 / unwrapped:,.0f} | {1 / made:,.0f} | {1 / bare:,.0f} | {ratio:.2f} |"
         )
+    water = [
+        seconds_per_step(gym.make("usm_gym/Track-v0").unwrapped, actions)
+        / seconds_per_step(gym.make("usm_gym/Track-v0", added_mass=False).unwrapped, actions)
+        for _ in range(args.rounds)
+    ]
+    print(
+        f"\nTrack-v0 env.step with added mass over without (goal <= 1.5): {np.median(water):.2f}"
+    )
     frame = seconds_per_frame("usm_gym/Track-v0")
     print(f"\none rgb_array frame, 640x480, Track-v0 camera 'track': {frame * 1e3:.1f} ms")
 

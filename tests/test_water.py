@@ -9,7 +9,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from usm_gym import mjcf
+from baselines import ReferencePolicy, rollout, tracking_metrics
+from usm_gym import mjcf, trajectories
+from usm_gym.envs import TrackEnv
 from usm_gym.water import (
     AddedMass,
     WaterModel,
@@ -258,3 +260,33 @@ def test_random_actions_for_a_minute_stay_finite_and_seeded_runs_match():
     first = run()
     assert np.isfinite(first).all()
     np.testing.assert_array_equal(first, run())
+
+
+def test_an_ideal_fluid_has_no_drag_or_lift():
+    env = gym.make("usm_gym/Track-v0", drag_and_lift=False, current=[0.0, 0.5, 0.0]).unwrapped
+    env.reset(seed=0)
+    mujoco.mj_forward(env.model, env.data)
+    assert np.abs(env.data.qfrc_fluid).max() < 1e-9  # a steady current pushes nothing
+    env.close()
+
+
+def _open_loop_final_error(gjm: str, **water) -> float:
+    """Case 1's setting (GJM open loop, no restoring forces, the thesis maneuver, 8 s)."""
+    env = TrackEnv(
+        trajectory=trajectories.thesis_maneuver(),
+        hydrostatics=False,
+        episode_seconds=8.0,
+        **water,
+    )
+    policy = ReferencePolicy(env, feedback="none", attitude_damping=False, gjm=gjm)
+    return tracking_metrics(rollout(policy, env, seed=0))["final_position_error"]
+
+
+def test_the_hydrodynamic_gjm_removes_the_added_mass_error_of_the_open_loop():
+    """In an ideal fluid (the water's inertia alone, which the hydrodynamic GJM models and the
+    rigid one does not), the open-loop error at t = 8 s is at most half the rigid GJM's
+    (2.61 cm against 0.47 cm; in vacuum the rigid GJM reaches 0.31 cm)."""
+    rigid = _open_loop_final_error("rigid", drag_and_lift=False)
+    hydrodynamic = _open_loop_final_error("hydrodynamic", drag_and_lift=False)
+    assert hydrodynamic < 0.5 * rigid
+    assert rigid > 0.02

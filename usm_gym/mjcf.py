@@ -99,7 +99,11 @@ def add_buoyancy_bodies(spec: mujoco.MjSpec) -> None:
 
     ``gravcomp`` applies an upward force of ``gravcomp * m * g`` at the body's COM. With
     ``gravcomp = rho * V_i / m + 1`` on a body of mass ``m``, the net force on it is rho * g * V_i
-    upward at the COB: its own weight is cancelled, so only its (tiny) inertia is added.
+    upward at the COB: its own weight is cancelled, so only its (tiny) inertia is added. Each
+    carries a 1 mm sphere in MuJoCo's ellipsoid fluid model with every coefficient zero, so
+    that no fluid force acts on it, its 2 mg virtual mass aside (a body without such a geom
+    would get the inertia-box model's drag, about 0.1 N in all at 0.5 m/s, on a point that is
+    not in the water).
     """
     volumes = link_volumes(spec)
     density = spec.option.density
@@ -111,3 +115,13 @@ def add_buoyancy_bodies(spec: mujoco.MjSpec) -> None:
         body.explicitinertial = True
         body.inertia = [1e-8, 1e-8, 1e-8]
         body.gravcomp = density * volume / BUOYANCY_BODY_MASS + 1.0
+        body.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[1e-3, 0.0, 0.0],
+            density=0.0,
+            contype=0,
+            conaffinity=0,
+            group=5,
+            fluid_ellipsoid=1,
+            fluid_coefs=[0.0] * 5,
+        )

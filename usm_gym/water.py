@@ -59,14 +59,18 @@ class WaterModel:
             removes the fluid's inertia entirely (velocity terms included).
         added_mass_coefficient: C_a, scaling the lateral added mass rho pi r^2 L (0-2).
         drag_coefficient: cross-flow C_D of each link as a circular cylinder (0-3).
+        drag_and_lift: False leaves only the water's inertia (an ideal fluid: no drag, lift or
+            viscous resistance), which isolates what the added mass does.
     """
 
     added_mass: bool = True
     added_mass_coefficient: float = DEFAULT_ADDED_MASS_COEFFICIENT
     drag_coefficient: float = DEFAULT_DRAG_COEFFICIENT
+    drag_and_lift: bool = True
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "added_mass", as_bool(self.added_mass, "added_mass"))
+        for name in ("added_mass", "drag_and_lift"):
+            object.__setattr__(self, name, as_bool(getattr(self, name), name))
         for name, top in (("added_mass_coefficient", 2.0), ("drag_coefficient", 3.0)):
             value = as_finite_number(getattr(self, name), name, minimum=0.0, maximum=top)
             object.__setattr__(self, name, value)
@@ -105,10 +109,14 @@ def blunt_coefficient(drag_coefficient: float) -> float:
 
 def apply_water_model(model: mujoco.MjModel, water: WaterModel) -> None:
     """Write the water model into a compiled USM model's ellipsoid fluid coefficients: the
-    blunt drag from C_D and the virtual mass and inertia from strip theory (zero without added
-    mass), each in the geom frame with z along the link."""
+    blunt drag from C_D (every drag and lift coefficient and the viscosity zero without drag
+    and lift) and the virtual mass and inertia from strip theory (zero without added mass),
+    each in the geom frame with z along the link."""
     geoms = [model.geom(name).id for name in mjcf.LINK_NAMES]
     model.geom_fluid[geoms, 1 + _BLUNT] = blunt_coefficient(water.drag_coefficient)
+    if not water.drag_and_lift:
+        model.geom_fluid[geoms, 1:6] = 0.0
+        model.opt.viscosity = 0.0
     virtual = np.zeros((len(geoms), 6))
     if water.added_mass and model.opt.density > 0.0:
         # per unit density, as MuJoCo stores it

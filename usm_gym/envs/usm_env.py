@@ -121,6 +121,7 @@ class USMEnv(MujocoEnv, EzPickle):
     | added_mass | None | strip-theory added mass (:mod:`usm_gym.water`); None: on with hydrodynamics; False: the fluid has no inertia |
     | added_mass_coefficient | 1.0 | C_a, lateral added mass C_a rho pi r^2 L per link (0-2) |
     | drag_coefficient | 1.2 | cross-flow C_D of each link as a circular cylinder (0-3) |
+    | drag_and_lift | True | False: an ideal fluid, only the water's inertia acts (no drag, lift or viscous resistance) |
     | current | None | constant water velocity (3,) in F_I [m/s], at most 3 m/s, or ``"random"`` (horizontal, up to ``max_current_speed``, drawn per episode); needs hydrodynamics |
     | max_current_speed | 0.2 | [m/s], for ``current="random"``; 0-3 |
     | still_water_probability | 0.0 | for ``current="random"``: the chance that an episode has no current (training mixes) |
@@ -173,6 +174,7 @@ class USMEnv(MujocoEnv, EzPickle):
         added_mass: bool | None = None,
         added_mass_coefficient: float = DEFAULT_ADDED_MASS_COEFFICIENT,
         drag_coefficient: float = DEFAULT_DRAG_COEFFICIENT,
+        drag_and_lift: bool = True,
         current: Sequence[float] | str | None = None,
         max_current_speed: float = 0.2,
         still_water_probability: float = 0.0,
@@ -195,7 +197,7 @@ class USMEnv(MujocoEnv, EzPickle):
         self.hydrostatics = as_bool(hydrostatics, "hydrostatics")
         self.hydrodynamics = as_bool(hydrodynamics, "hydrodynamics")
         self.water = _water_model(
-            self.hydrodynamics, added_mass, added_mass_coefficient, drag_coefficient
+            self.hydrodynamics, added_mass, added_mass_coefficient, drag_coefficient, drag_and_lift
         )
         self.robot = load_robot(restoring=self.hydrostatics)
         self.task = self.task_class(**{name: arguments[name] for name in TASK_KWARGS})
@@ -638,6 +640,7 @@ def _water_model(
     added_mass: bool | None,
     added_mass_coefficient: float,
     drag_coefficient: float,
+    drag_and_lift: bool,
 ) -> WaterModel | None:
     """The water model, or None without hydrodynamics (then asking for added mass is an error)."""
     if not hydrodynamics:
@@ -645,7 +648,7 @@ def _water_model(
             raise ValueError("added mass is part of the fluid model: it needs hydrodynamics=True")
         return None
     added_mass = True if added_mass is None else added_mass
-    return WaterModel(added_mass, added_mass_coefficient, drag_coefficient)
+    return WaterModel(added_mass, added_mass_coefficient, drag_coefficient, drag_and_lift)
 
 
 def _check_current(current: Sequence[float] | str | None, hydrodynamics: bool):
