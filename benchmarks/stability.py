@@ -1,6 +1,7 @@
 """Closed-loop stability of the thesis controller and of ``ReferencePolicy(stabilize=True)``.
 
-Run: ``python benchmarks/stability.py [--random 20] [--out docs/stability]`` (about a minute).
+Run: ``python benchmarks/stability.py [--random 20] [--out docs/stability]`` (a few minutes;
+``> docs/stability/stability.md`` keeps the output). The default water (added mass included).
 Linearises physics plus controller (36 states, :mod:`baselines.stability`) about hold
 configurations with restoring forces: q0 (eq. 4.3), the end configurations of the thesis
 maneuver at half and full size (run with position feedback in the model without restoring
@@ -26,6 +27,7 @@ VARIANTS = {
     "thesis (CLIK K = 3)": {},
     "thesis + attitude damping": {"attitude_damping": True},
     "stabilize=True": {"stabilize": True},
+    "hydrodynamic GJM (CLIK K = 3)": {"gjm": "hydrodynamic"},
 }
 
 

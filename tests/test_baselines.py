@@ -338,6 +338,7 @@ def test_predict_handles_batches_and_episode_starts():
         ({"feedback": "integral"}, "valid: \\['none', 'velocity', 'position'\\]"),
         ({"ik": "jacobian_transpose"}, "unknown ik"),
         ({"task_dof": 4}, "task_dof"),
+        ({"gjm": "potential"}, "valid: \\['rigid', 'hydrodynamic'\\]"),
     ],
 )
 def test_bad_policy_options_raise_value_error(kwargs, match):

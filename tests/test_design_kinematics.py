@@ -53,12 +53,16 @@ def test_design_kinematics_recompute_after_a_new_configuration(robot, rng):
         fast.set_configuration(np.full(8, np.nan))
 
 
-@pytest.mark.parametrize("policy_class", [ReferencePolicy, TraditionalPolicy])
-def test_policies_act_the_same_with_either_kinematics(policy_class):
+@pytest.mark.parametrize(
+    "policy_class, kwargs",
+    [(ReferencePolicy, {}), (ReferencePolicy, {"gjm": "hydrodynamic"}), (TraditionalPolicy, {})],
+)
+def test_policies_act_the_same_with_either_kinematics(policy_class, kwargs):
     """Twenty steps of a random-trajectory episode with hydrostatics: the actions from the MuJoCo
     design model and from the numpy reference agree to rounding."""
     env = TrackEnv(trajectory="random", sensor_noise="realistic")
-    fast, reference = policy_class(env), policy_class(env, kinematics="numpy")
+    fast = policy_class(env, **kwargs)
+    reference = policy_class(env, kinematics="numpy", **kwargs)
     observation, _ = env.reset(seed=2)
     observation[env.observation_structure["phase"]] = 1.0  # attitude damping on as well
     for _ in range(20):
