@@ -11,7 +11,6 @@ import argparse
 import dataclasses
 from pathlib import Path
 
-import mujoco
 import numpy as np
 
 from baselines.cases import CASES, make_environment, make_policy
@@ -52,21 +51,6 @@ def maneuver_from_the_twitch_pose(case) -> trajectories.Trajectory:
         return point._replace(position=point.position + shift)
 
     return trajectories.FunctionTrajectory(shifted, maneuver.start, maneuver.end)
-
-
-def with_added_inertia(case, factor: float):
-    """The case with every link's mass and inertia times ``1 + factor`` in the simulation
-    (weight kept by gravity compensation of the extra mass): a crude isotropic stand-in for the
-    added mass MuJoCo's fluid model omits. The controller's design model is unchanged, and the
-    GJM does not change under a uniform mass scaling."""
-    env = make_environment(case)
-    model = env.model
-    links = [model.body(f"link{i}").id for i in range(9)]
-    model.body_mass[links] *= 1.0 + factor
-    model.body_inertia[links] *= 1.0 + factor
-    model.body_gravcomp[links] = factor / (1.0 + factor)
-    mujoco.mj_setConst(model, env.data)
-    return env
 
 
 def with_fluid(case, drag_scale: float = 1.0, lift: bool = True):
@@ -123,18 +107,16 @@ def main() -> None:
             metric(case, start_at_home=True),
         )
         add(key, "fluid lift off (drag only)", metric(case, with_fluid(case, lift=False)))
+        add(key, "added mass off", metric(case, make_environment(case, added_mass=False)))
     for key in ("7", "8"):
         case = CASE[key]
         add(key, "as run by usm-gym cases", metric(case))
         add(key, "hydrodynamics off", metric(case, make_environment(case, hydrodynamics=False)))
         for scale in (3.0, 10.0):
             add(key, f"fluid drag coefficients x {scale:g}", metric(case, with_fluid(case, scale)))
-        for factor in (0.5, 1.0):
-            add(
-                key,
-                f"simulated link mass and inertia x {1 + factor:g} (added-mass stand-in)",
-                metric(case, with_added_inertia(case, factor)),
-            )
+        add(key, "added mass off", metric(case, make_environment(case, added_mass=False)))
+        hydrodynamic = dataclasses.replace(case, gjm="hydrodynamic")
+        add(key, "hydrodynamic GJM", metric(hydrodynamic))
         env = make_environment(case)
         add(
             key,
