@@ -290,3 +290,38 @@ def test_the_hydrodynamic_gjm_removes_the_added_mass_error_of_the_open_loop():
     hydrodynamic = _open_loop_final_error("hydrodynamic", drag_and_lift=False)
     assert hydrodynamic < 0.5 * rigid
     assert rigid > 0.02
+
+
+def test_motion_relative_to_a_uniform_current_is_the_motion_in_still_water():
+    """Galilean invariance: the robot drifting with a current moves relative to the water as it
+    moves in still water (MuJoCo's fluid model takes the velocity relative to the water; the
+    added mass needs the relative acceleration, the omega x v_current term of AddedMass)."""
+    current = np.array([0.3, -0.2, 0.05])  # world frame [m/s]
+
+    def run(with_current: bool, current_term: bool = True) -> np.ndarray:
+        model = mjcf.load_model(buoyancy=True)
+        apply_water_model(model, WaterModel())
+        data = mujoco.MjData(model)
+        mujoco.mj_resetDataKeyframe(model, data, model.key("twitch").id)
+        rng = np.random.default_rng(5)
+        data.qvel[:] = rng.normal(0.0, 0.3, model.nv)
+        if with_current:
+            model.opt.wind[:] = current
+            data.qvel[:3] += current
+        added = AddedMass(model, 1.0, model.opt.density)
+        data.ctrl[:] = rng.uniform(-0.3, 0.3, model.nu)
+        for _ in range(500):  # 1 s
+            mujoco.mj_step1(model, data)
+            wind = model.opt.wind.copy()
+            if not current_term:
+                model.opt.wind[:] = 0.0  # AddedMass reads the current from here
+            added.apply(data)
+            model.opt.wind[:] = wind
+            mujoco.mj_step2(model, data)
+        relative = data.qpos.copy()
+        relative[:3] -= current * data.time if with_current else 0.0
+        return relative
+
+    still = run(False)
+    np.testing.assert_allclose(run(True), still, atol=1e-8)
+    assert np.abs(run(True, current_term=False) - still).max() > 1e-4

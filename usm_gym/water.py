@@ -154,12 +154,12 @@ class AddedMass:
         bodies = model.geom_bodyid[self._geoms]
         mass, inertia = link_added_inertia(model, coefficient, density, geom_names)
         self.masses, self.inertias = mass, inertia
-        root_weights = np.sqrt(np.stack([mass, mass, inertia, inertia], axis=1))  # (9, 4)
+        sqrt_weights = np.sqrt(np.stack([mass, mass, inertia, inertia], axis=1))  # (9, 4)
         self._moves = _dofs_moving_bodies(model, bodies)  # (9, nv)
-        self._row_weights = (root_weights[:, :, None] * self._moves[:, None, :]).reshape(
+        self._row_weights = (sqrt_weights[:, :, None] * self._moves[:, None, :]).reshape(
             -1, model.nv
         )
-        self._bias_weights = root_weights
+        self._bias_weights = sqrt_weights
         self._bodies = bodies
         self._root = int(model.body_rootid[bodies[0]])
         self._stored = _stored_entries(model)
