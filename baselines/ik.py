@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from usm_gym.linalg import smallest_singular_value, solve_spd
+from usm_gym.linalg import is_positive_definite, smallest_singular_value, solve_spd
 
 EPSILON = 0.02
 """Singular-value threshold below which the adaptive damping of eq. 3.43 acts."""
@@ -104,9 +104,14 @@ def numerical_filtering(
 
     q_dot = J^T (J J^T + lambda_d^2 I + lambda_n^2 sum_{sigma_i < epsilon} u_i u_i^T)^-1 t_dot,
     with u_i the output singular vectors of J = U Sigma V^T; lambda_d is a small fallback damping.
-    The u_i and sigma_i^2 are the eigenvectors and eigenvalues of J J^T.
+    The u_i and sigma_i^2 are the eigenvectors and eigenvalues of J J^T. When every sigma_i is
+    at least epsilon (J J^T - epsilon^2 I positive definite, one Cholesky test) the sum is empty
+    and the eigendecomposition is skipped.
     """
     normal = J @ J.T
+    if is_positive_definite(normal - epsilon**2 * np.eye(J.shape[0])):
+        normal.flat[:: J.shape[0] + 1] += lambda_d**2
+        return J.T @ solve_spd(normal, t_dot)
     squared_singular, U = np.linalg.eigh(normal)
     poorly_conditioned = U[:, squared_singular < epsilon**2]
     damping = lambda_n**2 * poorly_conditioned @ poorly_conditioned.T

@@ -61,6 +61,17 @@ def test_numerical_filtering_damps_only_the_ill_conditioned_direction(rng):
     assert np.linalg.norm(uniform - ik.pseudoinverse(J, good)) > 0.05
 
 
+def test_numerical_filtering_of_a_well_conditioned_jacobian_is_eq_3_46_without_filter(rng):
+    """Every singular value above epsilon: the Cholesky test skips the eigendecomposition, and
+    the result is J^T (J J^T + lambda_d^2 I)^-1 t_dot, as the sum over no directions gives."""
+    for sizes in ([1.0, 0.6, 0.2], [2.0, 1.0, 0.5, 0.3, 0.2, 0.06]):
+        J, _ = jacobian_with_singular_values(rng, sizes)
+        t_dot = rng.normal(size=len(sizes))
+        expected = J.T @ np.linalg.solve(J @ J.T + 1e-4 * np.eye(len(sizes)), t_dot)
+        actual = ik.numerical_filtering(J, t_dot, epsilon=0.05, lambda_n=0.3, lambda_d=1e-2)
+        np.testing.assert_allclose(actual, expected, rtol=1e-10, atol=1e-12)
+
+
 def test_weighted_pseudoinverse_solves_eq_3_38(rng):
     J, _ = jacobian_with_singular_values(rng, [1.0, 0.5, 0.2])
     t_dot = rng.normal(size=3)

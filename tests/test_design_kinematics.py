@@ -75,6 +75,12 @@ def test_policies_act_the_same_with_either_kinematics(policy_class, kwargs):
 
 
 def test_small_linear_algebra_matches_numpy(rng):
+    for _ in range(50):
+        A = rng.normal(size=(6, 6))
+        A = A @ A.T
+        smallest = np.linalg.eigvalsh(A)[0]
+        assert linalg.is_positive_definite(A - 0.5 * smallest * np.eye(6))
+        assert not linalg.is_positive_definite(A - 1.5 * smallest * np.eye(6))
     for _ in range(200):
         a, b = rng.normal(size=3), rng.normal(size=3)
         np.testing.assert_allclose(linalg.cross3(a, b), np.cross(a, b), atol=1e-15)
