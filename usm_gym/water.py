@@ -277,13 +277,17 @@ def _apply_added_mass(
     for entry in range(stored.shape[0]):
         i, j = stored[entry] // nv, stored[entry] % nv
         value = 0.0
-        for row in range(4 * n_links):
-            value += rows[row, i] * rows[row, j]
+        for link in range(n_links):  # only links that both dofs move contribute
+            if moves[link, i] and moves[link, j]:
+                for row in range(4 * link, 4 * link + 4):
+                    value += rows[row, i] * rows[row, j]
         mass_matrix[entry] += value
     for j in range(nv):
         value = 0.0
-        for row in range(4 * n_links):
-            value += rows[row, j] * bias[row]
+        for link in range(n_links):
+            if moves[link, j]:
+                for row in range(4 * link, 4 * link + 4):
+                    value += rows[row, j] * bias[row]
         qfrc_passive[j] -= value
 
 
