@@ -20,6 +20,7 @@ def test_info_prints_the_model_summary(capsys):
     out = capsys.readouterr().out
     assert "total mass      81.300 kg" in out and "length          3.300 m" in out
     assert "generalized Jacobian" in out
+    assert "added mass      74.9 kg lateral" in out
 
 
 def test_cases_runs_a_selection_and_writes_its_table(tmp_path, capsys):

@@ -126,8 +126,12 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _info(args: argparse.Namespace) -> int:
     from usm_gym import kinematics, mjcf
     from usm_gym.robot import load_robot
+    from usm_gym.water import DEFAULT_ADDED_MASS_COEFFICIENT, strip_theory_added_inertia
 
     robot = load_robot(restoring=not args.no_restoring)
+    added_mass, _ = strip_theory_added_inertia(
+        robot.hull_radii, robot.hull_lengths, DEFAULT_ADDED_MASS_COEFFICIENT, robot.water_density
+    )
     q = mjcf.keyframe_joint_positions("twitch")
     twitch_deg = tuple(round(float(angle), 6) for angle in np.rad2deg(q))
     R_I0 = np.eye(3)
@@ -139,6 +143,10 @@ def _info(args: argparse.Namespace) -> int:
     print(
         f"  volume          {robot.volumes.sum() * 1e3:.1f} dm^3, "
         f"rho = {robot.water_density} kg/m^3"
+    )
+    print(
+        f"  added mass      {added_mass.sum():.1f} kg lateral (strip theory, "
+        f"C_a = {DEFAULT_ADDED_MASS_COEFFICIENT:g}; usm_gym.water)"
     )
     print(
         f"  joint limits    +-{np.rad2deg(robot.joint_upper.max()):.0f} deg, "
