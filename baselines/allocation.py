@@ -6,13 +6,18 @@ import numpy as np
 
 from baselines.ik import numerical_filtering
 
+ALLOCATION_EPSILON = 0.05
+"""Singular value of B(q) below which the allocation damps a direction."""
+ALLOCATION_LAMBDA_N = 0.05
+"""Damping of those directions (eq. 3.46)."""
+
 
 def allocate_thrust(
     B: np.ndarray,
     wrench: np.ndarray,
     max_thrust: np.ndarray,
-    epsilon: float = 0.05,
-    lambda_n: float = 0.05,
+    epsilon: float = ALLOCATION_EPSILON,
+    lambda_n: float = ALLOCATION_LAMBDA_N,
 ) -> np.ndarray:
     """Thruster forces u [N] for the wrench tau = B u (eq. 3.59-3.61).
 

@@ -14,8 +14,9 @@ import gymnasium as gym
 import numpy as np
 
 from baselines import ik
-from baselines.allocation import allocate_thrust
+from baselines.allocation import ALLOCATION_EPSILON, ALLOCATION_LAMBDA_N, allocate_thrust
 from baselines.attitude import attitude_pd, stationkeeping_pd
+from baselines.compiled_attitude import attitude_thrust_actions
 from baselines.feedback import position_feedback, velocity_feedback
 from baselines.hydrostatics import equilibrium_from_centers
 from baselines.joint_limits import DEFAULT_ALPHA, joint_limit_weights
@@ -350,7 +351,25 @@ class ReferencePolicy(_EnvPolicy):
         return ik.weighted_pseudoinverse(J, t_dot, weights)
 
     def _attitude_thrust(self, observation: np.ndarray, R_I0: np.ndarray):
-        """Thrusts that turn the base toward its predicted equilibrium (eq. 3.24, 3.33)."""
+        """Thrusts that turn the base toward its predicted equilibrium (eq. 3.24, 3.33); with
+        the MuJoCo design model in one compiled call (:mod:`baselines.compiled_attitude`)."""
+        if self.kinematics == "mujoco":
+            robot, design = self.robot, self.design
+            return attitude_thrust_actions(
+                R_I0,
+                self._get(observation, "base_ang_vel"),
+                *design.mass_and_buoyancy_centers(),
+                design.data.site_xmat,
+                design.data.site_xpos,
+                design.thruster_sites,
+                robot.max_thrust,
+                self.attitude_kp,
+                self.attitude_kd,
+                robot.gravity * robot.total_mass,
+                robot.water_density * robot.gravity * robot.volumes.sum(),
+                ALLOCATION_EPSILON,
+                ALLOCATION_LAMBDA_N,
+            )
         setpoint = equilibrium_from_centers(*self.design.mass_and_buoyancy_centers(), R_I0)
         restoring = self.design.restoring_forces(R_I0)[3:]
         moment = attitude_pd(

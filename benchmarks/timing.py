@@ -3,7 +3,8 @@
 Run: ``python benchmarks/timing.py [--rounds N]``. Absolute times swing by 2x on a shared VM,
 so every figure is timed in interleaved rounds next to its anchor (one bare ``mj_step`` of the
 Track model, or one Track ``env.step``) and the medians of the per-round ratios are printed
-next to the goals of the speed issue.
+next to the goals of the speed issue. The default water's added mass makes an env step dearer,
+so the last column also gives the ratio to an env step with ``added_mass=False``.
 """
 
 from __future__ import annotations
@@ -32,6 +33,8 @@ def main() -> None:
     args = parser.parse_args()
     env = TrackEnv()
     observation, _ = env.reset(seed=0)
+    rigid_water = TrackEnv(added_mass=False)
+    rigid_water.reset(seed=0)
     robot, q, R_I0 = env.robot, mjcf.keyframe_joint_positions("twitch"), np.eye(3)
     damping = observation.copy()
     damping[env.observation_structure["phase"]] = 1.0  # attitude damping on
@@ -45,14 +48,18 @@ def main() -> None:
         design.set_configuration(q)
         return design.generalized_jacobian(R_I0)
 
-    def env_step():
-        env.step(np.zeros(15, dtype=np.float32))
-        if env._step_index >= 700:
-            env.reset(seed=0)
+    def stepper(environment):
+        def env_step():
+            environment.step(np.zeros(15, dtype=np.float32))
+            if environment._step_index >= 700:
+                environment.reset(seed=0)
+
+        return env_step
 
     anchors = {
         "mj_step": lambda: mujoco.mj_step(env.model, data),
-        "env.step": env_step,
+        "env.step": stepper(env),
+        "env.step, no added mass": stepper(rigid_water),
     }
     calls = {
         "generalized_jacobian, numpy": (lambda: kinematics.generalized_jacobian(robot, q, R_I0)),
@@ -67,21 +74,24 @@ def main() -> None:
         "generalized_jacobian, MuJoCo design model": ("mj_step", 2.5),
         "ReferencePolicy.predict, attitude damping on": ("env.step", 0.4),
     }
-    rows: dict[str, list[tuple[float, float, float]]] = {name: [] for name in calls}
+    rows: dict[str, list[tuple[float, ...]]] = {name: [] for name in calls}
     for _ in range(args.rounds):
         anchor_times = {name: microseconds(call, 300) for name, call in anchors.items()}
         for name, call in calls.items():
             time = microseconds(call, 300) / per_env.get(name, 1)
-            rows[name].append(
-                (time, time / anchor_times["mj_step"], time / anchor_times["env.step"])
-            )
-    print("| function | median time [us] | x one mj_step | x one Track env.step | goal |")
-    print("| --- | --- | --- | --- | --- |")
+            rows[name].append((time, *(time / anchor_times[anchor] for anchor in anchors)))
+    print(
+        "| function | median time [us] | x one mj_step | x one Track env.step | "
+        "x one env.step without added mass | goal |"
+    )
+    print("| --- | --- | --- | --- | --- | --- |")
     for name, values in rows.items():
-        time, to_step, to_env = np.median(values, axis=0)
+        time, to_step, to_env, to_rigid = np.median(values, axis=0)
         anchor, limit = goals.get(name, (None, None))
         goal = "" if anchor is None else f"<= {limit} x one {anchor}"
-        print(f"| `{name}` | {time:.1f} | {to_step:.2f} | {to_env:.2f} | {goal} |")
+        print(
+            f"| `{name}` | {time:.1f} | {to_step:.2f} | {to_env:.2f} | {to_rigid:.2f} | {goal} |"
+        )
 
 
 if __name__ == "__main__":

@@ -99,3 +99,30 @@ def test_small_linear_algebra_matches_numpy(rng):
     assert linalg.smallest_singular_value(rng.normal(size=(9, 8))) == 0.0
     with pytest.raises(np.linalg.LinAlgError, match="positive definite"):
         linalg.solve_spd(np.diag([1.0, -1.0]), np.ones(2))
+
+
+def test_compiled_attitude_step_equals_the_numpy_modules(robot, rng):
+    """baselines.compiled_attitude against the equilibrium, restoring-moment, PD and allocation
+    modules it compiles, over random states; the straight robot (q = 0, whose roll the
+    thrusters cannot reach) exercises the allocation's filtered direction."""
+    env = TrackEnv()
+    fast, reference = ReferencePolicy(env), ReferencePolicy(env, kinematics="numpy")
+    observation, _ = env.reset(seed=0)
+    structure = env.observation_structure
+    filtered = 0
+    for trial in range(30):
+        q = np.zeros(8) if trial == 0 else random_configuration(robot, rng)
+        R_I0 = random_rotation(rng)
+        state = observation.astype(np.float64)
+        state[structure["base_ang_vel"]] = rng.normal(0.0, 0.3, 3)
+        fast.design.set_configuration(q)
+        reference.design.set_configuration(q)
+        B = reference.design.thrust_configuration_matrix()
+        filtered += np.linalg.svd(B, compute_uv=False)[-1] < 0.05
+        np.testing.assert_allclose(
+            fast._attitude_thrust(state, R_I0),
+            reference._attitude_thrust(state, R_I0),
+            rtol=0,
+            atol=1e-10,
+        )
+    assert filtered >= 1

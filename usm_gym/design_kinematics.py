@@ -69,6 +69,11 @@ class DesignKinematics:
         self._centers: tuple[np.ndarray, np.ndarray] | None = None
         self._thrust_matrix: np.ndarray | None = None
 
+    @property
+    def thruster_sites(self) -> np.ndarray:
+        """Site ids of the thrusters in the design model (their poses in ``data`` are in F_0)."""
+        return self._thruster_sites
+
     def set_configuration(self, q: np.ndarray) -> None:
         """Joint positions q [rad], shape (8,); runs MuJoCo's forward kinematics once."""
         if q.shape != (self.robot.n_joints,) or not np.isfinite(q).all():
