@@ -288,6 +288,11 @@ class ReferencePolicy(_EnvPolicy):
         self.lambda_w = lambda_w
         self.lambda_min = lambda_min
         self.limit_alpha = limit_alpha
+        robot = self.robot  # weight g m_tot and buoyancy rho g V_tot [N]
+        self._hydrostatic_forces = (
+            robot.gravity * robot.total_mass,
+            robot.water_density * robot.gravity * float(robot.volumes.sum()),
+        )
 
     def _act(self, observation: np.ndarray, state: _EpisodeState) -> np.ndarray:
         robot = self.robot
@@ -354,7 +359,7 @@ class ReferencePolicy(_EnvPolicy):
         """Thrusts that turn the base toward its predicted equilibrium (eq. 3.24, 3.33); with
         the MuJoCo design model in one compiled call (:mod:`baselines.compiled_attitude`)."""
         if self.kinematics == "mujoco":
-            robot, design = self.robot, self.design
+            design = self.design
             return attitude_thrust_actions(
                 R_I0,
                 self._get(observation, "base_ang_vel"),
@@ -362,11 +367,10 @@ class ReferencePolicy(_EnvPolicy):
                 design.data.site_xmat,
                 design.data.site_xpos,
                 design.thruster_sites,
-                robot.max_thrust,
+                self.robot.max_thrust,
                 self.attitude_kp,
                 self.attitude_kd,
-                robot.gravity * robot.total_mass,
-                robot.water_density * robot.gravity * robot.volumes.sum(),
+                *self._hydrostatic_forces,
                 ALLOCATION_EPSILON,
                 ALLOCATION_LAMBDA_N,
             )

@@ -6,9 +6,11 @@ same machine state): env steps per second of the unwrapped env and of the ``gym.
 second on the same model from a copy of the same state, and the ratio of one unwrapped
 ``env.step`` to one such group (the speed issue's goal: at most 1.25; bare ``mj_step`` has no
 added mass, which the env applies in Python between MuJoCo's stages). Episode resets are not
-timed. Then the cost of the water's inertia: a Track ``env.step`` with the default water over
-one with ``added_mass=False`` (the added-mass issue's goal: at most 1.5), and the time of one
-``rgb_array`` frame at the default size (goal: well under 50 ms).
+timed. Then one Track ``env.step`` over the same physics without the env around it (its
+loop of ``mj_step2``, added mass, ``mj_step1``); the cost of the water's inertia, a Track
+``env.step`` with the default water over one with ``added_mass=False`` (the added-mass issue's
+goal: at most 1.5); and the time of one ``rgb_array`` frame at the default size (goal: well
+under 50 ms).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import numpy as np
 
 import usm_gym  # noqa: F401  (registers the environments)
 from usm_gym.registration import ENVIRONMENTS
+from usm_gym.water import AddedMass
 
 
 def seconds_per_step(env: gym.Env, actions: np.ndarray) -> float:
@@ -41,6 +44,23 @@ def seconds_per_bare_step(env, steps: int) -> float:
     start = time.perf_counter()
     for _ in range(steps):
         mujoco.mj_step(model, data, nstep=frame_skip)
+    return (time.perf_counter() - start) / steps
+
+
+def seconds_per_physics_loop(env, steps: int) -> float:
+    """``frame_skip`` physics steps of the env's own loop (``mj_step2``, added mass,
+    ``mj_step1``) without the rest of ``env.step``, from a copy of the env's state: the anchor
+    for the default water, whose added mass bare ``mj_step`` does not have."""
+    model, frame_skip = env.model, env.frame_skip
+    data = copy.copy(env.data)
+    added_mass = AddedMass(model, env.water.added_mass_coefficient, model.opt.density)
+    apply = added_mass.compiled_apply(data)
+    start = time.perf_counter()
+    for _ in range(steps):
+        for _ in range(frame_skip):
+            apply()
+            mujoco.mj_step2(model, data)
+            mujoco.mj_step1(model, data)
     return (time.perf_counter() - start) / steps
 
 
@@ -81,6 +101,15 @@ def main() -> None:
         print(
             f"| {env_id} | {1 / unwrapped:,.0f} | {1 / made:,.0f} | {1 / bare:,.0f} | {ratio:.2f} |"
         )
+    env = gym.make("usm_gym/Track-v0").unwrapped
+    loop = [
+        seconds_per_step(env, actions) / seconds_per_physics_loop(env, len(actions))
+        for _ in range(args.rounds)
+    ]
+    print(
+        "\nTrack-v0 env.step over its own physics loop (10 x mj_step2, added mass, mj_step1): "
+        f"{np.median(loop):.2f}"
+    )
     water = [
         seconds_per_step(gym.make("usm_gym/Track-v0").unwrapped, actions)
         / seconds_per_step(gym.make("usm_gym/Track-v0", added_mass=False).unwrapped, actions)
