@@ -204,30 +204,28 @@ CASES: tuple[Case, ...] = (
 )
 
 
-def _stabilised(case: Case) -> Case:
-    """The same case with ``ReferencePolicy(stabilize=True)`` (beyond the thesis)."""
+def _variant(case: Case, suffix: str, title: str, **changes) -> Case:
+    """The same case with other controller settings (beyond the thesis), keyed
+    ``<key>-<suffix>`` and compared with the thesis's value of the original case."""
     return dataclasses.replace(
         case,
-        key=f"{case.key}-stable",
-        title=f"{case.title}, stabilised",
+        key=f"{case.key}-{suffix}",
+        title=f"{case.title}, {title}",
         thesis_text=f"(Case {case.key}) {case.thesis_text}",
-        stabilize=True,
+        **changes,
     )
 
 
-def _hydrodynamic(case: Case) -> Case:
-    """The same case with ``ReferencePolicy(gjm="hydrodynamic")`` (beyond the thesis)."""
-    return dataclasses.replace(
-        case,
-        key=f"{case.key}-hydro",
-        title=f"{case.title}, hydrodynamic GJM",
-        thesis_text=f"(Case {case.key}) {case.thesis_text}",
-        gjm="hydrodynamic",
-    )
-
-
-CASES += tuple(_stabilised(case) for case in CASES if case.key in ("7", "8"))
-CASES += tuple(_hydrodynamic(case) for case in CASES if case.key in ("1", "5", "7"))
+CASES += tuple(
+    _variant(case, "stable", "stabilised", stabilize=True)
+    for case in CASES
+    if case.key in ("7", "8")
+)
+CASES += tuple(
+    _variant(case, "hydro", "hydrodynamic GJM", gjm="hydrodynamic")
+    for case in CASES
+    if case.key in ("1", "5", "7")
+)
 CASE_KEYS = tuple(case.key for case in CASES)
 
 
