@@ -45,6 +45,17 @@ ORIENTATION_REFERENCE_GROUPS = (
 )
 PHASE_GROUP = ObservationGroup("phase", 1, "-", "-", "fraction of the reference motion done, 0..1")
 
+TRACKING_WEIGHT = 10.0
+"""Default reward weight per metre of position error [1/m]."""
+ORIENTATION_WEIGHT = 1.0
+"""Default reward weight per radian of orientation error, 6-DOF tasks [1/rad]."""
+ENERGY_WEIGHT = 1e-3
+"""Default reward weight per joule drawn [1/J]."""
+ACTION_RATE_WEIGHT = 1e-2
+"""Default reward weight per squared action change."""
+DIVERGENCE_PENALTY = 100.0
+"""Default penalty, once, on the step the simulation diverges."""
+
 
 @dataclasses.dataclass(frozen=True)
 class EpisodeStart:
@@ -119,11 +130,11 @@ class Task:
         self,
         trajectory: TrajectorySetting | None = None,
         episode_seconds: float | None = None,
-        tracking_weight: float = 10.0,
-        orientation_weight: float = 1.0,
-        energy_weight: float = 1e-3,
-        action_rate_weight: float = 1e-2,
-        divergence_penalty: float = 100.0,
+        tracking_weight: float = TRACKING_WEIGHT,
+        orientation_weight: float = ORIENTATION_WEIGHT,
+        energy_weight: float = ENERGY_WEIGHT,
+        action_rate_weight: float = ACTION_RATE_WEIGHT,
+        divergence_penalty: float = DIVERGENCE_PENALTY,
     ) -> None:
         self.trajectory_setting = self.default_trajectory if trajectory is None else trajectory
         _check_trajectory_setting(self.trajectory_setting)

@@ -19,7 +19,18 @@ from gymnasium.utils import EzPickle
 from usm_gym import frames, mjcf
 from usm_gym.energy import EnergyModel
 from usm_gym.envs.observations import MEASURED_GROUPS, layout
-from usm_gym.envs.tasks import EpisodeStart, StepOutcome, Task, TrackingTask, TrajectorySetting
+from usm_gym.envs.tasks import (
+    ACTION_RATE_WEIGHT,
+    DIVERGENCE_PENALTY,
+    ENERGY_WEIGHT,
+    ORIENTATION_WEIGHT,
+    TRACKING_WEIGHT,
+    EpisodeStart,
+    StepOutcome,
+    Task,
+    TrackingTask,
+    TrajectorySetting,
+)
 from usm_gym.physics import USMPhysics, compact_index
 from usm_gym.robot import load_robot
 from usm_gym.sensors import resolve_sensor_noise
@@ -181,11 +192,11 @@ class USMEnv(MujocoEnv, EzPickle):
         sensor_noise: str | Mapping[str, float] = "ideal",
         control_dt: float = 0.02,
         episode_seconds: float | None = None,
-        tracking_weight: float = 10.0,
-        orientation_weight: float = 1.0,
-        energy_weight: float = 1e-3,
-        action_rate_weight: float = 1e-2,
-        divergence_penalty: float = 100.0,
+        tracking_weight: float = TRACKING_WEIGHT,
+        orientation_weight: float = ORIENTATION_WEIGHT,
+        energy_weight: float = ENERGY_WEIGHT,
+        action_rate_weight: float = ACTION_RATE_WEIGHT,
+        divergence_penalty: float = DIVERGENCE_PENALTY,
         energy_model: EnergyModel | None = None,
         render_mode: str | None = None,
         width: int = 640,
