@@ -168,7 +168,7 @@ class AddedMass:
     def weighted_rows(self, data: mujoco.MjData) -> np.ndarray:
         """sqrt(M_A,i) J_i stacked over links, shape (36, nv); needs ``cdof`` and geom poses
         (``mj_kinematics`` and ``mj_comPos``)."""
-        return (self._directions(data).reshape(-1, 6) @ data.cdof.T) * self._row_weights
+        return self._weighted_rows(self._directions(data), data)
 
     def matrix(self, data: mujoco.MjData) -> np.ndarray:
         """M_A(q) = sum_i J_i^T M_A,i J_i in MuJoCo's generalized coordinates, (nv, nv)."""
@@ -181,7 +181,7 @@ class AddedMass:
         omega_i x v_current), to ``qfrc_passive``. The current term makes the acceleration
         relative to the (constant) water velocity."""
         directions = self._directions(data)
-        rows = (directions.reshape(-1, 6) @ data.cdof.T) * self._row_weights
+        rows = self._weighted_rows(directions, data)
         # each link's acceleration at zero qacc, sum over the dofs that move it of cdof_dot qvel
         link_bias = self._moves @ (data.cdof_dot * data.qvel[:, None])  # (9, 6)
         bias = (directions @ link_bias[:, :, None])[:, :, 0]  # (9, 4)
@@ -211,6 +211,9 @@ class AddedMass:
             mujoco.mj_factorM(model, data)
 
         return apply
+
+    def _weighted_rows(self, directions: np.ndarray, data: mujoco.MjData) -> np.ndarray:
+        return (directions.reshape(-1, 6) @ data.cdof.T) * self._row_weights
 
     def _directions(self, data: mujoco.MjData) -> np.ndarray:
         """(9, 4, 6) row vectors g with J_i row = g . cdof: lateral velocity at the centre
