@@ -38,9 +38,8 @@ ROD = f"""
 
 def _rod() -> tuple[mujoco.MjModel, mujoco.MjData, AddedMass]:
     model = mujoco.MjModel.from_xml_string(ROD)
+    apply_water_model(model, WaterModel(drag_coefficient=0.0), geom_names=("hull",))
     added = AddedMass(model, 1.0, 1000.0, geom_names=("hull",))
-    model.geom_fluid[0, 6:12] = [added.masses[0] / 1000, added.masses[0] / 1000, 0,
-                                 added.inertias[0] / 1000, added.inertias[0] / 1000, 0]
     return model, mujoco.MjData(model), added
 
 
@@ -222,7 +221,7 @@ def test_drag_coefficient_sets_the_blunt_coefficient():
 def test_cross_flow_drag_force_matches_the_cylinder_formula(drag_coefficient):
     """A rod held still across a 0.5 m/s current feels 1/2 rho C_D D L U^2."""
     model, data, _ = _rod()
-    model.geom_fluid[0, 1] = blunt_coefficient(drag_coefficient)
+    apply_water_model(model, WaterModel(drag_coefficient=drag_coefficient), geom_names=("hull",))
     model.opt.wind[:] = [0.0, 0.5, 0.0]
     mujoco.mj_forward(model, data)
     expected = 0.5 * 1000 * drag_coefficient * (2 * RADIUS) * (2 * HALF_LENGTH) * 0.5**2

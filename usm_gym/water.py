@@ -107,12 +107,14 @@ def blunt_coefficient(drag_coefficient: float) -> float:
     return 2.0 * drag_coefficient / math.pi
 
 
-def apply_water_model(model: mujoco.MjModel, water: WaterModel) -> None:
-    """Write the water model into a compiled USM model's ellipsoid fluid coefficients: the
-    blunt drag from C_D (every drag and lift coefficient and the viscosity zero without drag
-    and lift) and the virtual mass and inertia from strip theory (zero without added mass),
-    each in the geom frame with z along the link."""
-    geoms = [model.geom(name).id for name in mjcf.LINK_NAMES]
+def apply_water_model(
+    model: mujoco.MjModel, water: WaterModel, geom_names: Sequence[str] = mjcf.LINK_NAMES
+) -> None:
+    """Write the water model into a compiled model's ellipsoid fluid coefficients of the hull
+    cylinders (the USM's nine by default): the blunt drag from C_D (every drag and lift
+    coefficient and the viscosity zero without drag and lift) and the virtual mass and inertia
+    from strip theory (zero without added mass), each in the geom frame with z along the link."""
+    geoms = [model.geom(name).id for name in geom_names]
     model.geom_fluid[geoms, 1 + _BLUNT] = blunt_coefficient(water.drag_coefficient)
     if not water.drag_and_lift:
         model.geom_fluid[geoms, 1:6] = 0.0
@@ -120,7 +122,7 @@ def apply_water_model(model: mujoco.MjModel, water: WaterModel) -> None:
     virtual = np.zeros((len(geoms), 6))
     if water.added_mass and model.opt.density > 0.0:
         # per unit density, as MuJoCo stores it
-        mass, inertia = link_added_inertia(model, water.added_mass_coefficient, 1.0)
+        mass, inertia = link_added_inertia(model, water.added_mass_coefficient, 1.0, geom_names)
         virtual[:, [0, 1]] = mass[:, None]
         virtual[:, [3, 4]] = inertia[:, None]
     model.geom_fluid[geoms, _FLUID_VIRTUAL] = virtual
