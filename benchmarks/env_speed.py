@@ -2,12 +2,13 @@
 
 For each registered environment, in interleaved rounds (medians, so that both sides see the
 same machine state): env steps per second of the unwrapped env and of the ``gym.make`` one
-(Gymnasium's checker wrappers on), "bare steps": groups of ``frame_skip`` ``mj_step`` calls per
-second on the same model from a copy of the same state, and the ratio of one unwrapped
-``env.step`` to one such group (the speed issue's goal: at most 1.25; bare ``mj_step`` has no
-added mass, which the env applies in Python between MuJoCo's stages). Episode resets are not
-timed. Then one Track ``env.step`` over the same physics without the env around it (its
-loop of ``mj_step2``, added mass, ``mj_step1``); the cost of the water's inertia, a Track
+(Gymnasium's checker wrappers on), and one unwrapped ``env.step`` over ``frame_skip`` bare
+``mj_step`` calls on the same model from a copy of the same state, and over the env's own
+physics without the env around it (``frame_skip`` steps of added mass, ``mj_step2``,
+``mj_step1`` in one compiled call; bare ``mj_step`` has no added mass). The speed issue's goal:
+at most 1.25, ahead of every Gymnasium v5 MuJoCo env. Track-v0 with ``added_mass=False`` is the
+row whose physics is bare MuJoCo. Episode resets are not timed. Then the cost of the water's
+inertia, a Track
 ``env.step`` with the default water over one with ``added_mass=False`` (the added-mass issue's
 goal: at most 1.5); and the time of one ``rgb_array`` frame at the default size (goal: well
 under 50 ms).
@@ -48,19 +49,16 @@ def seconds_per_bare_step(env, steps: int) -> float:
 
 
 def seconds_per_physics_loop(env, steps: int) -> float:
-    """``frame_skip`` physics steps of the env's own loop (``mj_step2``, added mass,
-    ``mj_step1``) without the rest of ``env.step``, from a copy of the env's state: the anchor
-    for the default water, whose added mass bare ``mj_step`` does not have."""
+    """``frame_skip`` physics steps of the env's own loop (added mass, ``mj_step2``,
+    ``mj_step1``, one compiled call) without the rest of ``env.step``, from a copy of the env's
+    state: MuJoCo plus the water's inertia, which bare ``mj_step`` does not have."""
     model, frame_skip = env.model, env.frame_skip
     data = copy.copy(env.data)
     added_mass = AddedMass(model, env.water.added_mass_coefficient, model.opt.density)
-    apply = added_mass.compiled_apply(data)
+    physics_steps = added_mass.compiled_steps(data)
     start = time.perf_counter()
     for _ in range(steps):
-        for _ in range(frame_skip):
-            apply()
-            mujoco.mj_step2(model, data)
-            mujoco.mj_step1(model, data)
+        physics_steps(frame_skip)
     return (time.perf_counter() - start) / steps
 
 
@@ -83,33 +81,34 @@ def main() -> None:
     args = parser.parse_args()
     rng = np.random.default_rng(0)
     actions = rng.uniform(-0.2, 0.2, (args.steps, 15)).astype(np.float32)
-    header = ("environment", "env steps/s", "env steps/s (gym.make)", "bare steps/s", "ratio")
+    header = (
+        "environment", "env steps/s", "env steps/s (gym.make)", "over bare mj_steps",
+        "over its own physics (goal <= 1.25)",
+    )
     print("| " + " | ".join(header) + " |\n|" + " --- |" * len(header))
-    for env_id in (env_id for env_id in ENVIRONMENTS if "Residual" not in env_id):
-        wrapped = gym.make(env_id)
+    variants = [(env_id, {}) for env_id in ENVIRONMENTS if "Residual" not in env_id]
+    variants.append(("usm_gym/Track-v0", {"added_mass": False}))
+    for env_id, kwargs in variants:
+        wrapped = gym.make(env_id, **kwargs)
         env = wrapped.unwrapped
-        runs = [
+        physics = seconds_per_physics_loop if env.water.added_mass else seconds_per_bare_step
+        runs = np.array([
             (
                 seconds_per_step(env, actions),
                 seconds_per_bare_step(env, len(actions)),
+                physics(env, len(actions)),
                 seconds_per_step(wrapped, actions),
             )
             for _ in range(args.rounds)
-        ]
-        unwrapped, bare, made = np.median(runs, axis=0)
-        ratio = float(np.median([run[0] / run[1] for run in runs]))
+        ])
+        unwrapped, made = np.median(runs[:, 0]), np.median(runs[:, 3])
+        over_bare = np.median(runs[:, 0] / runs[:, 1])
+        over_physics = np.median(runs[:, 0] / runs[:, 2])
+        name = env_id + "".join(f" {key}={value}" for key, value in kwargs.items())
         print(
-            f"| {env_id} | {1 / unwrapped:,.0f} | {1 / made:,.0f} | {1 / bare:,.0f} | {ratio:.2f} |"
+            f"| {name} | {1 / unwrapped:,.0f} | {1 / made:,.0f} | {over_bare:.2f} "
+            f"| {over_physics:.2f} |"
         )
-    env = gym.make("usm_gym/Track-v0").unwrapped
-    loop = [
-        seconds_per_step(env, actions) / seconds_per_physics_loop(env, len(actions))
-        for _ in range(args.rounds)
-    ]
-    print(
-        "\nTrack-v0 env.step over its own physics loop (10 x mj_step2, added mass, mj_step1): "
-        f"{np.median(loop):.2f}"
-    )
     water = [
         seconds_per_step(gym.make("usm_gym/Track-v0").unwrapped, actions)
         / seconds_per_step(gym.make("usm_gym/Track-v0", added_mass=False).unwrapped, actions)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from baselines import ReferencePolicy, rollout, tracking_metrics
-from usm_gym import mjcf, trajectories
+from usm_gym import mjcf, mujoco_c, trajectories
 from usm_gym.envs import TrackEnv
 from usm_gym.water import (
     AddedMass,
@@ -165,28 +165,54 @@ def test_zero_momentum_of_body_plus_fluid_is_kept():
     assert _momentum_drift(0.002, False) > 20 * coarse
 
 
-def test_compiled_added_mass_equals_the_numpy_reference():
+@pytest.mark.parametrize("c_library", [True, False], ids=["mujoco-c", "python-loop"])
+def test_compiled_added_mass_steps_equal_the_numpy_reference(c_library, monkeypatch):
+    """One compiled step (composite inertias, C or Python loop) against ``AddedMass.apply``
+    (explicit rows) followed by mj_step2, mj_step1: the accelerations, which solve
+    (M + M_A) qacc = forces - bias, and the next state agree to rounding."""
+    if not c_library:
+        monkeypatch.setattr(mujoco_c, "step_functions", lambda: None)
     model = mjcf.load_model(buoyancy=True)
     apply_water_model(model, WaterModel())
     model.opt.wind[:] = [0.15, -0.1, 0.02]
-    data = mujoco.MjData(model)
+    data, reference = mujoco.MjData(model), mujoco.MjData(model)
     rng = np.random.default_rng(0)
     added = AddedMass(model, 1.0, model.opt.density)
-    compiled = added.compiled_apply(data)
+    steps = added.compiled_steps(data)
     for _ in range(5):
         data.qpos[7:] = rng.uniform(-0.8, 0.8, 8)
         data.qpos[3:7] = rng.normal(size=4)
         data.qpos[3:7] /= np.linalg.norm(data.qpos[3:7])
         data.qvel[:] = rng.normal(0, 0.5, model.nv)
         mujoco.mj_step1(model, data)
-        mass, passive = data.M.copy(), data.qfrc_passive.copy()
-        added.apply(data)
-        reference = data.M.copy(), data.qfrc_passive.copy()
-        data.M[:], data.qfrc_passive[:] = mass, passive
-        compiled()
-        np.testing.assert_allclose(data.M, reference[0], rtol=0, atol=1e-10)
-        np.testing.assert_allclose(data.qfrc_passive, reference[1], rtol=0, atol=1e-10)
-        assert np.abs(data.qfrc_passive - passive).max() > 1e-3  # the bias is not nothing
+        mujoco.mj_copyData(reference, model, data)
+        added.apply(reference)
+        mujoco.mj_step2(model, reference)
+        without = mujoco.MjData(model)
+        mujoco.mj_copyData(without, model, data)
+        mujoco.mj_step2(model, without)
+        mujoco.mj_step1(model, reference)
+        steps(1)
+        np.testing.assert_allclose(data.qacc, reference.qacc, rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(data.qvel, reference.qvel, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(data.qpos, reference.qpos, rtol=0, atol=1e-12)
+        assert np.abs(without.qacc - reference.qacc).max() > 1e-2  # the added mass acts
+
+
+def test_the_mujoco_c_library_is_found_here():
+    """The compiled loop calls MuJoCo from the library the bindings loaded, not a copy."""
+    functions = mujoco_c.step_functions()
+    assert functions is not None
+    model = mujoco.MjModel.from_xml_string(ROD)
+    data = mujoco.MjData(model)
+    data.qvel[0] = 1.0
+    expected = mujoco.MjData(model)
+    mujoco.mj_copyData(expected, model, data)
+    mujoco.mj_step(model, expected)
+    added = AddedMass(model, 0.0, 1000.0, geom_names=("hull",))  # C_a = 0: plain MuJoCo steps
+    mujoco.mj_step1(model, data)
+    added.compiled_steps(data)(1)
+    np.testing.assert_array_equal(data.qpos, expected.qpos)
 
 
 def test_added_mass_matrix_matches_mujoco_geom_jacobians():

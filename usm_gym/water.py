@@ -38,7 +38,7 @@ import mujoco
 import numba
 import numpy as np
 
-from usm_gym import mjcf
+from usm_gym import mjcf, mujoco_c
 from usm_gym.spatial import cross, skew
 from usm_gym.validation import as_bool, as_finite_number
 
@@ -164,6 +164,7 @@ class AddedMass:
         self._bias_weights = sqrt_weights
         self._bodies = bodies
         self._root = int(model.body_rootid[bodies[0]])
+        self._link_parent, self._dof_link = _link_tree(model, bodies)
         self._stored = _stored_entries(model)
         self._rows = np.zeros((len(bodies), 4, 6))
 
@@ -196,23 +197,46 @@ class AddedMass:
         mujoco.mj_factorM(self.model, data)
         data.qfrc_passive -= rows.T @ bias.ravel()
 
-    def compiled_apply(self, data: mujoco.MjData) -> Callable[[], None]:
-        """A zero-argument function that does what :meth:`apply` does on ``data``, compiled with
-        numba (``tests/test_water.py`` holds the two equal): about 5 us instead of 30 us, which
-        keeps an env step within 1.5 times its cost without added mass."""
+    def compiled_steps(self, data: mujoco.MjData) -> Callable[[int], None]:
+        """A function ``steps(n)`` that advances ``data`` by n physics steps, each ``added mass
+        (:meth:`apply`); mj_step2; mj_step1``, in one compiled call.
+
+        The compiled added mass computes M_A(q) the way MuJoCo's composite-rigid-body algorithm
+        computes M (Featherstone 2008, "Rigid Body Dynamics Algorithms", section 6.2): each
+        link's spatial added inertia S_i = G_i^T diag(m_A, m_A, I_A, I_A) G_i in the com-based
+        frame of ``cdof`` (G_i: the (4, 6) rows of :meth:`_directions`), summed from the tips
+        to the base into composites S^c, and M_A[a, b] = cdof_a . S^c_body(a) cdof_b for every
+        dof b on the path from dof a to the root; the bias forces are composed the same way.
+        The loop calls MuJoCo's C functions (:mod:`usm_gym.mujoco_c`), so ten physics steps
+        cross from Python once; where that library is not found the same compiled added mass
+        runs from a Python loop. ``tests/test_water.py`` holds both equal to :meth:`apply`.
+        """
         model = self.model
         arrays = (
             data.geom_xmat, data.geom_xpos, data.subtree_com[self._root], data.cdof,
             data.cdof_dot, data.qvel, data.cvel, model.opt.wind, self._geoms, self._bodies,
-            self._bias_weights, self._moves.astype(np.bool_), self._stored, data.M,
-            data.qfrc_passive,
+            self._bias_weights**2, self._link_parent, self._dof_link, model.dof_parentid,
+            self._stored, data.M, data.qfrc_passive,
         )  # views into MjData's buffers: they stay current
+        functions = mujoco_c.step_functions()
+        if functions is None:
 
-        def apply() -> None:
-            _apply_added_mass(*arrays)
-            mujoco.mj_factorM(model, data)
+            def steps(n: int) -> None:
+                for _ in range(n):
+                    _composite_added_mass(*arrays)
+                    mujoco.mj_factorM(model, data)
+                    mujoco.mj_step2(model, data)
+                    mujoco.mj_step1(model, data)
 
-        return apply
+            return steps
+        addresses = (model._address, data._address)
+
+        def compiled_steps(n: int) -> None:
+            _added_mass_steps(n, functions.factor_m, functions.step2, functions.step1,
+                              *addresses, *arrays)
+
+        compiled_steps.keep = (model, data)  # the addresses stay valid while this lives
+        return compiled_steps
 
     def _weighted_rows(self, directions: np.ndarray, data: mujoco.MjData) -> np.ndarray:
         return (directions.reshape(-1, 6) @ data.cdof.T) * self._row_weights
@@ -231,20 +255,42 @@ class AddedMass:
 
 
 @numba.njit(cache=True)
-def _apply_added_mass(
-    geom_xmat, geom_xpos, com, cdof, cdof_dot, qvel, cvel, wind, geoms, bodies, weights, moves,
-    stored, mass_matrix, qfrc_passive,
+def _added_mass_steps(
+    n, factor_m, step2, step1, model_address, data_address, *arrays
 ):  # pragma: no cover - compiled; AddedMass.apply is the reference it is tested against
-    """AddedMass.apply's arithmetic in loops (see there), without the refactorization."""
+    """n physics steps: the added mass, ``mj_factorM``, ``mj_step2``, ``mj_step1``."""
+    for _ in range(n):
+        _composite_added_mass(*arrays)
+        factor_m(model_address, data_address)
+        step2(model_address, data_address)
+        step1(model_address, data_address)
+
+
+@numba.njit(cache=True)
+def _composite_added_mass(
+    geom_xmat, geom_xpos, com, cdof, cdof_dot, qvel, cvel, wind, geoms, bodies, weights,
+    link_parent, dof_link, dof_parentid, stored, mass_matrix, qfrc_passive,
+):  # pragma: no cover - compiled; AddedMass.apply is the reference it is tested against
+    """M_A into ``mass_matrix`` and the bias into ``qfrc_passive`` by composite inertias (see
+    :meth:`AddedMass.compiled_steps`), without the refactorization. Links are ordered parent
+    first; ``link_parent`` is -1 at the root; every dof sits on a link (``dof_link``)."""
     n_links, nv = geoms.shape[0], cdof.shape[0]
-    rows = np.zeros((4 * n_links, nv))
-    bias = np.zeros(4 * n_links)
+    inertia = np.zeros((n_links, 6, 6))
+    force = np.zeros((n_links, 6))
+    acceleration = np.zeros((n_links, 6))  # each link's acceleration at zero qacc
+    for j in range(nv):
+        for c in range(6):
+            acceleration[dof_link[j], c] += cdof_dot[j, c] * qvel[j]
+    for link in range(n_links):
+        parent = link_parent[link]
+        if parent >= 0:
+            for c in range(6):
+                acceleration[link, c] += acceleration[parent, c]
     g = np.zeros((4, 6))
     r = np.zeros(3)
-    acceleration = np.zeros(6)
     current = np.zeros(3)
     for link in range(n_links):
-        geom, body = geoms[link], bodies[link]
+        geom = geoms[link]
         for c in range(3):
             r[c] = geom_xpos[geom, c] - com[c]
         for k in range(2):  # geom axes x and y: the link's lateral directions
@@ -254,46 +300,51 @@ def _apply_added_mass(
             g[k, 2] = r[0] * e1 - r[1] * e0
             g[k, 3], g[k, 4], g[k, 5] = e0, e1, e2
             g[2 + k, 0], g[2 + k, 1], g[2 + k, 2] = e0, e1, e2
-        for c in range(6):
-            acceleration[c] = 0.0
-        for j in range(nv):
-            if moves[link, j]:
-                for c in range(6):
-                    acceleration[c] += cdof_dot[j, c] * qvel[j]
-        w0, w1, w2 = cvel[body, 0], cvel[body, 1], cvel[body, 2]
+        w0, w1, w2 = cvel[bodies[link], 0], cvel[bodies[link], 1], cvel[bodies[link], 2]
         current[0] = w1 * wind[2] - w2 * wind[1]
         current[1] = w2 * wind[0] - w0 * wind[2]
         current[2] = w0 * wind[1] - w1 * wind[0]
         for k in range(4):
-            row = 4 * link + k
             value = 0.0
             for c in range(6):
-                value += g[k, c] * acceleration[c]
+                value += g[k, c] * acceleration[link, c]
             if k < 2:
                 for c in range(3):
                     value += g[k, 3 + c] * current[c]
-            bias[row] = weights[link, k] * value
-            for j in range(nv):
-                if moves[link, j]:
-                    value = 0.0
-                    for c in range(6):
-                        value += g[k, c] * cdof[j, c]
-                    rows[row, j] = weights[link, k] * value
+            value *= weights[link, k]
+            for a in range(6):
+                force[link, a] += g[k, a] * value
+                weighted = weights[link, k] * g[k, a]
+                for c in range(6):
+                    inertia[link, a, c] += weighted * g[k, c]
+    for link in range(n_links - 1, 0, -1):  # composites: children into parents
+        parent = link_parent[link]
+        if parent >= 0:
+            for a in range(6):
+                force[parent, a] += force[link, a]
+                for c in range(6):
+                    inertia[parent, a, c] += inertia[link, a, c]
+    dense = np.zeros(nv * nv)
+    column = np.zeros(6)
+    for i in range(nv):
+        link = dof_link[i]
+        value = 0.0
+        for a in range(6):
+            s = 0.0
+            for c in range(6):
+                s += inertia[link, a, c] * cdof[i, c]
+            column[a] = s
+            value += cdof[i, a] * force[link, a]
+        qfrc_passive[i] -= value
+        j = i
+        while j >= 0:  # dof i and its ancestors: the stored entries of row i
+            s = 0.0
+            for a in range(6):
+                s += cdof[j, a] * column[a]
+            dense[i * nv + j] = s
+            j = dof_parentid[j]
     for entry in range(stored.shape[0]):
-        i, j = stored[entry] // nv, stored[entry] % nv
-        value = 0.0
-        for link in range(n_links):  # only links that both dofs move contribute
-            if moves[link, i] and moves[link, j]:
-                for row in range(4 * link, 4 * link + 4):
-                    value += rows[row, i] * rows[row, j]
-        mass_matrix[entry] += value
-    for j in range(nv):
-        value = 0.0
-        for link in range(n_links):
-            if moves[link, j]:
-                for row in range(4 * link, 4 * link + 4):
-                    value += rows[row, j] * bias[row]
-        qfrc_passive[j] -= value
+        mass_matrix[entry] += dense[stored[entry]]
 
 
 def _dofs_moving_bodies(model: mujoco.MjModel, bodies: np.ndarray) -> np.ndarray:
@@ -306,6 +357,22 @@ def _dofs_moving_bodies(model: mujoco.MjModel, bodies: np.ndarray) -> np.ndarray
             body = model.body_parentid[body]
         moves[row] = [model.dof_bodyid[j] in chain for j in range(model.nv)]
     return moves
+
+
+def _link_tree(model: mujoco.MjModel, bodies: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For the compiled added mass: each link's parent link (-1 at the root) and each dof's link,
+    checked to be what the composite recursion needs (links parent first, dofs on links)."""
+    index = {int(body): link for link, body in enumerate(bodies)}
+    parents = np.full(len(bodies), -1, dtype=np.int64)
+    for link, body in enumerate(bodies):
+        body = int(model.body_parentid[body])
+        while body > 0 and body not in index:
+            body = int(model.body_parentid[body])
+        parents[link] = index.get(body, -1)
+    dof_link = np.array([index.get(int(body), -1) for body in model.dof_bodyid], dtype=np.int64)
+    if np.any(parents >= np.arange(len(bodies))) or np.any(dof_link < 0):
+        raise ValueError("the added mass needs its links parent first and every dof on a link")
+    return parents, dof_link
 
 
 def _stored_entries(model: mujoco.MjModel) -> np.ndarray:

@@ -243,12 +243,12 @@ class USMEnv(MujocoEnv, EzPickle):
         self.control_dt = self.dt  # a plain float: MujocoEnv.dt is a property
         self.task.bind(self.observation_structure)
         self._physics_step_hooks: list[PhysicsStepHook] = []
-        self._added_mass_step = None
+        self._added_mass_steps = None
         if self.water is not None and self.water.added_mass:
             added_mass = AddedMass(
                 self.model, self.water.added_mass_coefficient, self.model.opt.density
             )
-            self._added_mass_step = added_mass.compiled_apply(self.data)
+            self._added_mass_steps = added_mass.compiled_steps(self.data)
         self._max_joint_step = self.robot.max_joint_speed * self.control_dt
         self._servo_forces = compact_index(self.model.actuator(n).id for n in mjcf.SERVO_NAMES)
         self._joint_damping = self.model.dof_damping[self.physics.joint_dofs].copy()
@@ -382,25 +382,29 @@ class USMEnv(MujocoEnv, EzPickle):
         ``mj_step2`` finishes the step that the previous ``mj_step1`` began (with the new
         controls), ``mj_step`` runs the middle ones and a last ``mj_step1`` computes positions,
         velocities and sensors of the final state: ``frame_skip`` steps of physics in all,
-        equivalent to ``mj_step`` under the Euler integrator. With added mass or physics step
-        hooks, each step is ``hooks; added mass; mj_step2; mj_step1``: the added mass enters the
-        mass matrix that ``mj_step1`` computed (:meth:`usm_gym.water.AddedMass.apply`).
+        equivalent to ``mj_step`` under the Euler integrator. With added mass each step is
+        ``added mass; mj_step2; mj_step1`` (the added mass enters the mass matrix that
+        ``mj_step1`` computed, :meth:`usm_gym.water.AddedMass.compiled_steps`), all
+        ``frame_skip`` of them in one compiled call; physics step hooks run before each step.
         """
         model, data = self.model, self.data
-        added_mass = self._added_mass_step
-        if self._physics_step_hooks or added_mass is not None:
+        added_mass_steps = self._added_mass_steps
+        if self._physics_step_hooks:
             for _ in range(self.frame_skip):
                 for hook in self._physics_step_hooks:
                     hook(model, data)
-                if added_mass is not None:
-                    added_mass()
-                mujoco.mj_step2(model, data)
-                mujoco.mj_step1(model, data)
-            return
-        mujoco.mj_step2(model, data)
-        if self.frame_skip > 1:
-            mujoco.mj_step(model, data, nstep=self.frame_skip - 1)
-        mujoco.mj_step1(model, data)
+                if added_mass_steps is not None:
+                    added_mass_steps(1)
+                else:
+                    mujoco.mj_step2(model, data)
+                    mujoco.mj_step1(model, data)
+        elif added_mass_steps is not None:
+            added_mass_steps(self.frame_skip)
+        else:
+            mujoco.mj_step2(model, data)
+            if self.frame_skip > 1:
+                mujoco.mj_step(model, data, nstep=self.frame_skip - 1)
+            mujoco.mj_step1(model, data)
 
     # --- pieces of a reset -----------------------------------------------------------------
     def _start_from_options(
