@@ -17,6 +17,7 @@ from baselines import ik
 from baselines.allocation import ALLOCATION_EPSILON, ALLOCATION_LAMBDA_N, allocate_thrust
 from baselines.attitude import attitude_pd, stationkeeping_pd
 from baselines.compiled_attitude import attitude_thrust_actions
+from baselines.compiled_reference import CompiledReferenceStep, is_compilable
 from baselines.feedback import position_feedback, velocity_feedback
 from baselines.hydrostatics import equilibrium_from_centers
 from baselines.joint_limits import DEFAULT_ALPHA, joint_limit_weights
@@ -123,14 +124,20 @@ class _EnvPolicy:
                 f"observation must have shape ({self.structure['phase'].stop},) or "
                 f"(n_envs, {self.structure['phase'].stop}), got {observation.shape}"
             )
+        starts = None
+        if episode_start is not None:
+            starts = np.flatnonzero(np.asarray(episode_start, dtype=bool).reshape(-1))
+        actions = self._batch_actions(batch, starts).astype(np.float32)
+        return (actions[0] if single else actions), None
+
+    def _batch_actions(self, batch: np.ndarray, starts: np.ndarray | None) -> np.ndarray:
+        """Actions (n, action_size) for observations (n, obs_dim); the environments ``starts``
+        begin a new episode."""
         while len(self._states) < len(batch):
             self._states.append(_EpisodeState())
-        if episode_start is not None:
-            for index in np.flatnonzero(np.asarray(episode_start, dtype=bool).reshape(-1)):
-                self._states[index] = _EpisodeState()
-        actions = np.array([self._act(obs, self._states[i]) for i, obs in enumerate(batch)])
-        actions = actions.astype(np.float32)
-        return (actions[0] if single else actions), None
+        for index in [] if starts is None else starts:
+            self._states[index] = _EpisodeState()
+        return np.array([self._act(obs, self._states[i]) for i, obs in enumerate(batch)])
 
     def _act(self, observation: np.ndarray, state: _EpisodeState) -> np.ndarray:
         raise NotImplementedError
@@ -243,6 +250,10 @@ class ReferencePolicy(_EnvPolicy):
             :mod:`usm_gym.water`). Not in the thesis.
         stabilize: add the base-damping secondary task (:meth:`_with_base_damping`).
         stabilize_weight, stabilize_gain: its weight w and rate k [1/s].
+        compiled: run the whole step as one compiled call per ``predict``, for a batch too
+            (:mod:`baselines.compiled_reference`), where it covers the settings (see
+            :attr:`is_compiled`); False always runs the numpy path, the reference it is tested
+            against.
     """
 
     def __init__(
@@ -267,6 +278,7 @@ class ReferencePolicy(_EnvPolicy):
         stabilize: bool = False,
         stabilize_weight: float = 0.1,
         stabilize_gain: float = 1.0,
+        compiled: bool = True,
     ) -> None:
         arguments = locals()
         _check_choice("gjm", gjm, GJM_MODELS)
@@ -293,6 +305,28 @@ class ReferencePolicy(_EnvPolicy):
             robot.gravity * robot.total_mass,
             robot.water_density * robot.gravity * float(robot.volumes.sum()),
         )
+        self._compiled = None
+        if compiled and is_compilable(self):
+            self._compiled = CompiledReferenceStep(self)
+
+    @property
+    def is_compiled(self) -> bool:
+        """Whether ``predict`` runs the compiled step (the settings of
+        :data:`baselines.compiled_reference.COMPILED_SETTINGS`, ``lambda_min`` > 0, and MuJoCo's
+        library found) rather than the numpy path."""
+        return self._compiled is not None
+
+    def reset(self) -> None:
+        super().reset()
+        if self._compiled is not None:
+            self._compiled.reset()
+
+    def _batch_actions(self, batch: np.ndarray, starts: np.ndarray | None) -> np.ndarray:
+        if self._compiled is None:
+            return super()._batch_actions(batch, starts)
+        if starts is not None:
+            self._compiled.reset(starts)
+        return self._compiled(batch)
 
     def _act(self, observation: np.ndarray, state: _EpisodeState) -> np.ndarray:
         robot = self.robot

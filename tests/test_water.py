@@ -171,7 +171,7 @@ def test_compiled_added_mass_steps_equal_the_numpy_reference(c_library, monkeypa
     (explicit rows) followed by mj_step2, mj_step1: the accelerations, which solve
     (M + M_A) qacc = forces - bias, and the next state agree to rounding."""
     if not c_library:
-        monkeypatch.setattr(mujoco_c, "step_functions", lambda: None)
+        monkeypatch.setattr(mujoco_c, "c_functions", lambda: None)
     model = mjcf.load_model(buoyancy=True)
     apply_water_model(model, WaterModel())
     model.opt.wind[:] = [0.15, -0.1, 0.02]
@@ -201,7 +201,7 @@ def test_compiled_added_mass_steps_equal_the_numpy_reference(c_library, monkeypa
 
 def test_the_mujoco_c_library_is_found_here():
     """The compiled loop calls MuJoCo from the library the bindings loaded, not a copy."""
-    functions = mujoco_c.step_functions()
+    functions = mujoco_c.c_functions()
     assert functions is not None
     model = mujoco.MjModel.from_xml_string(ROD)
     data = mujoco.MjData(model)

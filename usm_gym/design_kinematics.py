@@ -45,6 +45,7 @@ class DesignKinematics:
         self.model = mjcf.load_model(restoring=self.robot.restoring)
         self.data = mujoco.MjData(self.model)
         model = self.model
+        self.added_mass_coefficient = added_mass_coefficient
         self._added_mass = None
         if added_mass_coefficient is not None:
             self._added_mass = AddedMass(model, added_mass_coefficient, self.robot.water_density)

@@ -212,18 +212,13 @@ class AddedMass:
         runs from a Python loop. ``tests/test_water.py`` holds both equal to :meth:`apply`.
         """
         model = self.model
-        arrays = (
-            data.geom_xmat, data.geom_xpos, data.subtree_com[self._root], data.cdof,
-            data.cdof_dot, data.qvel, data.cvel, model.opt.wind, self._geoms, self._bodies,
-            self._bias_weights**2, self._link_parent, self._dof_link, model.dof_parentid,
-            self._stored, data.M, data.qfrc_passive,
-        )  # views into MjData's buffers: they stay current
-        functions = mujoco_c.step_functions()
+        arrays = self.kernel_arguments(data, data.M, data.qfrc_passive)
+        functions = mujoco_c.c_functions()
         if functions is None:
 
             def steps(n: int) -> None:
                 for _ in range(n):
-                    _composite_added_mass(*arrays)
+                    composite_added_mass(*arrays)
                     mujoco.mj_factorM(model, data)
                     mujoco.mj_step2(model, data)
                     mujoco.mj_step1(model, data)
@@ -232,11 +227,24 @@ class AddedMass:
         addresses = (model._address, data._address)
 
         def compiled_steps(n: int) -> None:
-            _added_mass_steps(n, functions.factor_m, functions.step2, functions.step1,
+            _added_mass_steps(n, functions.factorM, functions.step2, functions.step1,
                               *addresses, *arrays)
 
         compiled_steps.keep = (model, data)  # the addresses stay valid while this lives
         return compiled_steps
+
+    def kernel_arguments(
+        self, data: mujoco.MjData, mass_matrix: np.ndarray, qfrc_passive: np.ndarray
+    ) -> tuple:
+        """The arguments of the compiled added mass (:meth:`compiled_steps`) on ``data``, adding
+        into ``mass_matrix`` (laid out as ``data.M``) and ``qfrc_passive``: views into MjData's
+        buffers, so they stay current, for compiled code that calls the kernel itself."""
+        return (
+            data.geom_xmat, data.geom_xpos, data.subtree_com[self._root], data.cdof,
+            data.cdof_dot, data.qvel, data.cvel, self.model.opt.wind, self._geoms, self._bodies,
+            self._bias_weights**2, self._link_parent, self._dof_link, self.model.dof_parentid,
+            self._stored, mass_matrix, qfrc_passive,
+        )
 
     def _weighted_rows(self, directions: np.ndarray, data: mujoco.MjData) -> np.ndarray:
         return (directions.reshape(-1, 6) @ data.cdof.T) * self._row_weights
@@ -258,16 +266,17 @@ class AddedMass:
 def _added_mass_steps(
     n, factor_m, step2, step1, model_address, data_address, *arrays
 ):  # pragma: no cover - compiled; AddedMass.apply is the reference it is tested against
-    """n physics steps: the added mass, ``mj_factorM``, ``mj_step2``, ``mj_step1``."""
+    """n physics steps: the added mass, ``mj_factorM``, ``mj_step2``, ``mj_step1`` (the last
+    three by their addresses)."""
     for _ in range(n):
-        _composite_added_mass(*arrays)
-        factor_m(model_address, data_address)
-        step2(model_address, data_address)
-        step1(model_address, data_address)
+        composite_added_mass(*arrays)
+        mujoco_c.call_model_data(factor_m, model_address, data_address)
+        mujoco_c.call_model_data(step2, model_address, data_address)
+        mujoco_c.call_model_data(step1, model_address, data_address)
 
 
 @numba.njit(cache=True)
-def _composite_added_mass(
+def composite_added_mass(
     geom_xmat, geom_xpos, com, cdof, cdof_dot, qvel, cvel, wind, geoms, bodies, weights,
     link_parent, dof_link, dof_parentid, stored, mass_matrix, qfrc_passive,
 ):  # pragma: no cover - compiled; AddedMass.apply is the reference it is tested against
