@@ -6,7 +6,6 @@ What an episode asks (reference, reward, the task's ``info``) lives in a
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping, Sequence
 
 import mujoco
@@ -18,6 +17,7 @@ from gymnasium.utils import EzPickle
 
 from usm_gym import frames, mjcf
 from usm_gym.energy import EnergyModel
+from usm_gym.envs import step_kernels
 from usm_gym.envs.observations import MEASURED_GROUPS, layout
 from usm_gym.envs.tasks import (
     ACTION_RATE_WEIGHT,
@@ -31,7 +31,7 @@ from usm_gym.envs.tasks import (
     TrackingTask,
     TrajectorySetting,
 )
-from usm_gym.physics import USMPhysics, compact_index
+from usm_gym.physics import USMPhysics
 from usm_gym.robot import load_robot
 from usm_gym.sensors import resolve_sensor_noise
 from usm_gym.spatial import matrix_to_quat, quat_multiply, quat_to_matrix
@@ -221,6 +221,7 @@ class USMEnv(MujocoEnv, EzPickle):
         )
         self.sensor_noise = resolve_sensor_noise(sensor_noise)
         self.energy_model = EnergyModel() if energy_model is None else energy_model
+        self._energy_parameters = tuple(float(x) for x in self.energy_model.parameters)
         frame_skip = _frame_skip(control_dt, mjcf.load_spec().option.timestep)
         _check_render_size(width, height)
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / control_dt)}
@@ -250,13 +251,14 @@ class USMEnv(MujocoEnv, EzPickle):
             )
             self._added_mass_steps = added_mass.compiled_steps(self.data)
         self._max_joint_step = self.robot.max_joint_speed * self.control_dt
-        self._servo_forces = compact_index(self.model.actuator(n).id for n in mjcf.SERVO_NAMES)
+        self._servos = np.array([self.model.actuator(n).id for n in mjcf.SERVO_NAMES])
+        self._thrusters = np.array([self.model.actuator(n).id for n in mjcf.THRUSTER_NAMES])
         self._joint_damping = self.model.dof_damping[self.physics.joint_dofs].copy()
         self._marker = self.model.body("reference").mocapid[0]
         self._sensor_index, self._sensor_sign = _measurement_map(self.model)
         self._measured = len(self._sensor_index)
         structure = self.observation_structure
-        self._quat_starts = [structure[name].start for name in ("base_quat", "ee_quat")]
+        self._quat_starts = np.array([structure[name].start for name in ("base_quat", "ee_quat")])
         self._joint_vel = structure["joint_vel"]
         self._ready = False
 
@@ -340,13 +342,12 @@ class USMEnv(MujocoEnv, EzPickle):
             raise ResetNeeded("call reset() before step()")
         action = self._check_action(action)
         robot = self.robot
-        target = self._servo_target + action[: mjcf.N_JOINTS] * self._max_joint_step
-        clipped = np.minimum(np.maximum(target, robot.joint_lower), robot.joint_upper)
-        self._saturations += int(np.count_nonzero(clipped != target))
-        self._servo_target = clipped
-        self._thrusts = action[mjcf.N_JOINTS :] * robot.max_thrust
-        self.physics.set_servo_targets(clipped)
-        self.physics.set_thrusts(self._thrusts)
+        self._thrusts = np.empty(mjcf.N_THRUSTERS)  # a new array: info["thrusts"] keeps it
+        self._saturations += step_kernels.command(
+            action, self._servo_target, self._max_joint_step, robot.joint_lower,
+            robot.joint_upper, robot.max_thrust, self.data.ctrl, self._servos, self._thrusters,
+            self._thrusts,
+        )
         self._simulate()
         self._step_index += 1
 
@@ -354,7 +355,7 @@ class USMEnv(MujocoEnv, EzPickle):
         step_energy = 0.0
         if not diverged:
             self._observation = self._observe(self._step_index)
-            step_energy = self._account_energy(np.abs(action[mjcf.N_JOINTS :]))
+            step_energy = self._account_energy(action[mjcf.N_JOINTS :])
         outcome = StepOutcome(action, self._previous_action, step_energy, diverged)
         terms = self.task.reward_terms(outcome)
         self._previous_action = action
@@ -495,10 +496,10 @@ class USMEnv(MujocoEnv, EzPickle):
             raise ValueError(f"action must be a numeric array, got dtype {array.dtype}")
         if array.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {array.shape}")
-        array = array.astype(np.float64)
-        if not math.isfinite(array.sum()):  # NaN or inf anywhere makes the sum non-finite
+        clipped = np.empty(array.shape)
+        if not step_kernels.clip_to_unit(array, clipped):
             raise ValueError(f"action must be finite, got {array}")
-        return np.minimum(np.maximum(array, -1.0), 1.0)
+        return clipped
 
     def _diverged(self) -> bool:
         """Whether MuJoCo reset a diverged state during the step, or a speed is beyond bounds.
@@ -510,17 +511,16 @@ class USMEnv(MujocoEnv, EzPickle):
         data = self.data
         expected = self._step_index * self.control_dt
         reset_by_mujoco = data.time < expected - 0.5 * self.model.opt.timestep
-        # NaN fails every comparison, so "not <=" also catches a non-finite state
-        return bool(reset_by_mujoco or not np.abs(data.qvel).max() <= DIVERGED_SPEED)
+        return reset_by_mujoco or not step_kernels.speeds_within(data.qvel, DIVERGED_SPEED)
 
-    def _account_energy(self, thruster_load: np.ndarray) -> float:
-        """Add this step's thruster and joint energy [J] at ``thruster_load`` = |thrust| / max
+    def _account_energy(self, thruster_actions: np.ndarray) -> float:
+        """Add this step's thruster and joint energy [J] at ``thruster_actions`` = thrust / max
         thrust (7,); return their sum. Reads the joint velocities that _observe measured."""
-        joint_velocity = self._true[self._joint_vel]  # the encoders' reading, noise-free
-        # the torque reaching the links: servo force plus the servo's own damping
-        torque = self.data.actuator_force[self._servo_forces] - self._joint_damping * joint_velocity
-        thruster = self.energy_model.thruster_power(thruster_load).sum() * self.control_dt
-        joint = self.energy_model.joint_power(torque, joint_velocity).sum() * self.control_dt
+        thruster, joint = step_kernels.step_energy(
+            thruster_actions, self.data.actuator_force, self._servos, self._joint_damping,
+            self._true[self._joint_vel],  # the encoders' reading, noise-free
+            self._energy_parameters, self.control_dt,
+        )
         self._thruster_energy += thruster
         self._joint_energy += joint
         return thruster + joint
@@ -528,12 +528,10 @@ class USMEnv(MujocoEnv, EzPickle):
     def _observe(self, step: int) -> np.ndarray:
         """The observation after a step; the task measures its errors on the noise-free one."""
         true = np.empty(self.observation_space.shape)
-        measured = self._measured
-        true[:measured] = self._sensor_sign * self.data.sensordata[self._sensor_index]
-        for start in self._quat_starts:  # one sign convention for quaternions: w >= 0
-            if true[start] < 0.0:
-                true[start : start + 4] *= -1.0
-        true[measured:] = self.task.reference(step)
+        step_kernels.read_sensors(  # in F_I, one sign convention for quaternions: w >= 0
+            self.data.sensordata, self._sensor_index, self._sensor_sign, self._quat_starts, true
+        )
+        true[self._measured :] = self.task.reference(step)
         self._true = true
         self.task.measure(true)
         observation = true
