@@ -1,11 +1,11 @@
 """The array work of one env step around the physics, compiled with numba.
 
 :meth:`usm_gym.envs.USMEnv.step` spends its time outside MuJoCo in many small numpy operations
-on 7- and 8-vectors (about 1 us each, twice that in a step, where MuJoCo's own work has pushed
-Python's out of the caches). Compiled calls do that work: :func:`clip_to_unit` (the action),
-:func:`command` (servo setpoints and thrusts into ``ctrl``), :func:`speeds_within` (the
-divergence bound), :func:`read_sensors` (the noise-free readings in F_I) and
-:func:`step_energy` (the formulas of :mod:`usm_gym.energy`). The env's tests
+on 7- and 8-vectors (about 1 us each, several times that in a step, where MuJoCo's own work has
+pushed Python's out of the caches; so does each call into compiled code). Two compiled calls
+do that work: :func:`command` before the physics (the action clipped, servo setpoints and
+thrusts into ``ctrl``) and :func:`measure` after it (the divergence bound, the noise-free
+readings in F_I, the energy with the formulas of :mod:`usm_gym.energy`). The env's tests
 (``tests/test_envs.py``, ``tests/test_env_api.py``) check what they compute.
 """
 
@@ -20,47 +20,60 @@ from usm_gym.energy import joint_power, thruster_power
 
 
 @numba.njit(cache=True)
-def clip_to_unit(action, clipped):  # pragma: no cover - compiled
-    """``action`` clipped to [-1, 1] into ``clipped`` (float64); False if any entry is not
-    finite."""
-    for i in range(action.shape[0]):
-        value = float(action[i])
-        if not math.isfinite(value):
-            return False
-        clipped[i] = min(max(value, -1.0), 1.0)
-    return True
-
-
-@numba.njit(cache=True)
 def command(
-    action, servo_target, max_joint_step, lower, upper, max_thrust, ctrl, servos, thrusters,
-    thrusts,
+    action, clipped, servo_target, max_joint_step, lower, upper, max_thrust, ctrl, servos,
+    thrusters, thrusts,
 ):  # pragma: no cover - compiled
-    """Servo setpoints s <- clip(s + a_q max_joint_step, lower, upper) in place and thrusts
+    """The action (n_q + n_t,) clipped to [-1, 1] into ``clipped`` (float64); the servo
+    setpoints s <- clip(s + a_q max_joint_step, lower, upper) in place and the thrusts
     a_t max_thrust [N] into ``thrusts``, both written to ``ctrl`` (actuator ids ``servos`` and
-    ``thrusters``); ``action`` (n_q + n_t,) is already within [-1, 1]. Returns how many
-    setpoints a joint limit clipped."""
+    ``thrusters``). Returns how many setpoints a joint limit clipped, or -1 (and changes
+    nothing) if an entry of ``action`` is not finite."""
+    for i in range(action.shape[0]):
+        if not math.isfinite(action[i]):
+            return -1
+        clipped[i] = min(max(float(action[i]), -1.0), 1.0)
     n_joints = servo_target.shape[0]
-    clipped = 0
+    saturations = 0
     for i in range(n_joints):
-        target = servo_target[i] + action[i] * max_joint_step
+        target = servo_target[i] + clipped[i] * max_joint_step
         setpoint = min(max(target, lower[i]), upper[i])
-        clipped += setpoint != target
+        saturations += setpoint != target
         servo_target[i] = setpoint
         ctrl[servos[i]] = setpoint
     for i in range(thrusts.shape[0]):
-        thrusts[i] = action[n_joints + i] * max_thrust[i]
+        thrusts[i] = clipped[n_joints + i] * max_thrust[i]
         ctrl[thrusters[i]] = thrusts[i]
-    return clipped
+    return saturations
 
 
 @numba.njit(cache=True)
-def speeds_within(qvel, bound):  # pragma: no cover - compiled
-    """Whether every |qvel| is within ``bound`` (False for NaN, which fails every comparison)."""
-    for value in qvel:  # noqa: SIM110  (a loop that numba compiles)
-        if not abs(value) <= bound:
-            return False
-    return True
+def measure(
+    qvel, diverged_speed, sensordata, sensor_index, sensor_sign, quat_starts, true,
+    joint_velocity_start, action, actuator_force, servos, joint_damping, energy_parameters,
+    control_dt,
+):  # pragma: no cover - compiled
+    """After the physics: (bounded, thruster energy [J], joint energy [J]).
+
+    ``bounded``: every |qvel| within ``diverged_speed`` (False for NaN, which fails every
+    comparison; then nothing else is computed). Otherwise the noise-free readings into
+    ``true`` (:func:`read_sensors`) and the step's energy: thruster power at the load |a_t| =
+    |thrust| / max thrust, joint power at the torque reaching the links (servo force minus the
+    servo's own damping) times the encoders' joint velocity, both held over ``control_dt``
+    (:mod:`usm_gym.energy`; ``energy_parameters`` are the fields of its ``EnergyModel``).
+    """
+    for value in qvel:
+        if not abs(value) <= diverged_speed:
+            return False, 0.0, 0.0
+    read_sensors(sensordata, sensor_index, sensor_sign, quat_starts, true)
+    max_power, exponent, efficiency, joint_max_power = energy_parameters
+    n_joints = servos.shape[0]
+    load = np.abs(action[n_joints:])
+    velocity = true[joint_velocity_start : joint_velocity_start + n_joints]
+    torque = actuator_force[servos] - joint_damping * velocity
+    thruster = thruster_power(load, max_power, exponent).sum() * control_dt
+    joint = joint_power(torque, velocity, efficiency, joint_max_power).sum() * control_dt
+    return True, thruster, joint
 
 
 @numba.njit(cache=True)
@@ -73,19 +86,3 @@ def read_sensors(sensordata, index, sign, quat_starts, true):  # pragma: no cove
         if true[start] < 0.0:
             for i in range(start, start + 4):
                 true[i] = -true[i]
-
-
-@numba.njit(cache=True)
-def step_energy(
-    thruster_actions, actuator_force, servo_forces, joint_damping, joint_velocity, parameters,
-    control_dt,
-):  # pragma: no cover - compiled
-    """Thruster and joint energy [J] of one control step: power at the thruster load |thrust| /
-    max thrust = |a_t|, and at the torque reaching the links (servo force minus the servo's own
-    damping) times the joint velocity, held over ``control_dt``. ``parameters``: the fields of
-    :class:`usm_gym.energy.EnergyModel` in order."""
-    max_power, exponent, efficiency, joint_max_power = parameters
-    thruster = thruster_power(np.abs(thruster_actions), max_power, exponent).sum() * control_dt
-    torque = actuator_force[servo_forces] - joint_damping * joint_velocity
-    joint = joint_power(torque, joint_velocity, efficiency, joint_max_power).sum() * control_dt
-    return thruster, joint

@@ -340,22 +340,24 @@ class USMEnv(MujocoEnv, EzPickle):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         if not self._ready:
             raise ResetNeeded("call reset() before step()")
-        action = self._check_action(action)
-        robot = self.robot
-        self._thrusts = np.empty(mjcf.N_THRUSTERS)  # a new array: info["thrusts"] keeps it
-        self._saturations += step_kernels.command(
-            action, self._servo_target, self._max_joint_step, robot.joint_lower,
-            robot.joint_upper, robot.max_thrust, self.data.ctrl, self._servos, self._thrusters,
-            self._thrusts,
-        )
+        action = self._command(action)
         self._simulate()
         self._step_index += 1
 
-        diverged = self._diverged()
+        true = np.empty(self.observation_space.shape)
+        bounded, thruster_energy, joint_energy = step_kernels.measure(
+            self.data.qvel, DIVERGED_SPEED, self.data.sensordata, self._sensor_index,
+            self._sensor_sign, self._quat_starts, true, self._joint_vel.start, action,
+            self.data.actuator_force, self._servos, self._joint_damping,
+            self._energy_parameters, self.control_dt,
+        )
+        diverged = self._reset_by_mujoco() or not bounded
         step_energy = 0.0
         if not diverged:
-            self._observation = self._observe(self._step_index)
-            step_energy = self._account_energy(action[mjcf.N_JOINTS :])
+            self._observation = self._observe(self._step_index, true)
+            self._thruster_energy += thruster_energy
+            self._joint_energy += joint_energy
+            step_energy = thruster_energy + joint_energy
         outcome = StepOutcome(action, self._previous_action, step_energy, diverged)
         terms = self.task.reward_terms(outcome)
         self._previous_action = action
@@ -490,47 +492,45 @@ class USMEnv(MujocoEnv, EzPickle):
     def _horizon_steps(self) -> int:
         return round(self.episode_seconds / self.control_dt)
 
-    def _check_action(self, action: np.ndarray) -> np.ndarray:
+    def _command(self, action: np.ndarray) -> np.ndarray:
+        """Check the action, clip it to [-1, 1] and send it (servo setpoints, thrusts) to
+        ``ctrl``; returns the clipped action (float64)."""
         array = np.asarray(action)
         if array.dtype.kind not in "iuf":
             raise ValueError(f"action must be a numeric array, got dtype {array.dtype}")
         if array.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {array.shape}")
+        robot = self.robot
         clipped = np.empty(array.shape)
-        if not step_kernels.clip_to_unit(array, clipped):
+        self._thrusts = np.empty(mjcf.N_THRUSTERS)  # a new array: info["thrusts"] keeps it
+        saturations = step_kernels.command(
+            array, clipped, self._servo_target, self._max_joint_step, robot.joint_lower,
+            robot.joint_upper, robot.max_thrust, self.data.ctrl, self._servos, self._thrusters,
+            self._thrusts,
+        )
+        if saturations < 0:
             raise ValueError(f"action must be finite, got {array}")
+        self._saturations += saturations
         return clipped
 
-    def _diverged(self) -> bool:
-        """Whether MuJoCo reset a diverged state during the step, or a speed is beyond bounds.
-
-        Each of MuJoCo's divergence resets (the warnings in :data:`DIVERGENCE_WARNINGS`) restarts
-        ``data.time`` at zero, so the simulated time falling short of the steps taken shows one
-        with a single comparison.
-        """
-        data = self.data
+    def _reset_by_mujoco(self) -> bool:
+        """Whether MuJoCo reset a diverged state during the step. Each of its divergence resets
+        (the warnings in :data:`DIVERGENCE_WARNINGS`) restarts ``data.time`` at zero, so the
+        simulated time falling short of the steps taken shows one with a single comparison;
+        :func:`~usm_gym.envs.step_kernels.measure` bounds the speeds."""
         expected = self._step_index * self.control_dt
-        reset_by_mujoco = data.time < expected - 0.5 * self.model.opt.timestep
-        return reset_by_mujoco or not step_kernels.speeds_within(data.qvel, DIVERGED_SPEED)
+        return self.data.time < expected - 0.5 * self.model.opt.timestep
 
-    def _account_energy(self, thruster_actions: np.ndarray) -> float:
-        """Add this step's thruster and joint energy [J] at ``thruster_actions`` = thrust / max
-        thrust (7,); return their sum. Reads the joint velocities that _observe measured."""
-        thruster, joint = step_kernels.step_energy(
-            thruster_actions, self.data.actuator_force, self._servos, self._joint_damping,
-            self._true[self._joint_vel],  # the encoders' reading, noise-free
-            self._energy_parameters, self.control_dt,
-        )
-        self._thruster_energy += thruster
-        self._joint_energy += joint
-        return thruster + joint
-
-    def _observe(self, step: int) -> np.ndarray:
-        """The observation after a step; the task measures its errors on the noise-free one."""
-        true = np.empty(self.observation_space.shape)
-        step_kernels.read_sensors(  # in F_I, one sign convention for quaternions: w >= 0
-            self.data.sensordata, self._sensor_index, self._sensor_sign, self._quat_starts, true
-        )
+    def _observe(self, step: int, true: np.ndarray | None = None) -> np.ndarray:
+        """The observation at env step ``step`` from ``true``, whose measured part holds the
+        noise-free sensor readings (read now when None); the task measures its errors on the
+        noise-free observation."""
+        if true is None:
+            true = np.empty(self.observation_space.shape)
+            step_kernels.read_sensors(
+                self.data.sensordata, self._sensor_index, self._sensor_sign, self._quat_starts,
+                true,
+            )
         true[self._measured :] = self.task.reference(step)
         self._true = true
         self.task.measure(true)
