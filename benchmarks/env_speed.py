@@ -8,10 +8,10 @@ physics without the env around it (``frame_skip`` steps of added mass, ``mj_step
 ``mj_step1`` in one compiled call; bare ``mj_step`` has no added mass). The speed issue's goal:
 at most 1.25, ahead of every Gymnasium v5 MuJoCo env. Track-v0 with ``added_mass=False`` is the
 row whose physics is bare MuJoCo. Episode resets are not timed. Then the cost of the water's
-inertia, a Track
-``env.step`` with the default water over one with ``added_mass=False`` (the added-mass issue's
-goal: at most 1.5); and the time of one ``rgb_array`` frame at the default size (goal: well
-under 50 ms).
+inertia, a Track ``env.step`` with the default water over one with ``added_mass=False`` (the
+added-mass issue's goal: at most 1.5); the steps per second of the residual env, which runs
+the reference policy in every step; and the time of one ``rgb_array`` frame at the default size
+(goal: well under 50 ms).
 """
 
 from __future__ import annotations
@@ -117,6 +117,10 @@ def main() -> None:
     print(
         f"\nTrack-v0 env.step with added mass over without (goal <= 1.5): {np.median(water):.2f}"
     )
+    residual = gym.make("usm_gym/TrackResidual-v0")
+    residual_actions = np.zeros((args.steps, *residual.action_space.shape), dtype=np.float32)
+    seconds = np.median([seconds_per_step(residual, residual_actions) for _ in range(args.rounds)])
+    print(f"\nTrackResidual-v0 (the reference policy in every step): {1 / seconds:,.0f} steps/s")
     frame = seconds_per_frame("usm_gym/Track-v0")
     print(f"\none rgb_array frame, 640x480, Track-v0 camera 'track': {frame * 1e3:.1f} ms")
 

@@ -3,8 +3,9 @@
 Run: ``python benchmarks/timing.py [--rounds N]``. Absolute times swing by 2x on a shared VM,
 so every figure is timed in interleaved rounds next to its anchor (one bare ``mj_step`` of the
 Track model, or one Track ``env.step``) and the medians of the per-round ratios are printed
-next to the goals of the speed issue. The default water's added mass makes an env step dearer,
-so the last column also gives the ratio to an env step with ``added_mass=False``.
+next to the goals of the speed issue (the batched ``predict`` against single calls with the same
+observation). The default water's added mass makes an env step dearer, so the last column also
+gives the ratio to an env step with ``added_mass=False``.
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ def main() -> None:
     damping[env.observation_structure["phase"]] = 1.0  # attitude damping on
     batch = np.tile(damping, (8, 1))
     tracking, reference, batched = (ReferencePolicy(env) for _ in range(3))
+    numpy_path = ReferencePolicy(env, compiled=False)
     traditional = TraditionalPolicy(env)
     design = DesignKinematics(robot)
     data = copy.copy(env.data)
@@ -66,6 +68,9 @@ def main() -> None:
         "generalized_jacobian, MuJoCo design model": design_gjm,
         "ReferencePolicy.predict, tracking": lambda: tracking.predict(observation),
         "ReferencePolicy.predict, attitude damping on": lambda: reference.predict(damping),
+        "ReferencePolicy.predict, attitude damping on, numpy path (compiled=False)": (
+            lambda: numpy_path.predict(damping)
+        ),
         "ReferencePolicy.predict, 8 envs batched, per env": lambda: batched.predict(batch),
         "TraditionalPolicy.predict": lambda: traditional.predict(observation),
     }
@@ -74,6 +79,7 @@ def main() -> None:
         "generalized_jacobian, MuJoCo design model": ("mj_step", 2.5),
         "ReferencePolicy.predict, attitude damping on": ("env.step", 0.4),
     }
+    single = "ReferencePolicy.predict, attitude damping on"
     rows: dict[str, list[tuple[float, ...]]] = {name: [] for name in calls}
     for _ in range(args.rounds):
         anchor_times = {name: microseconds(call, 300) for name, call in anchors.items()}
@@ -89,6 +95,9 @@ def main() -> None:
         time, to_step, to_env, to_rigid = np.median(values, axis=0)
         anchor, limit = goals.get(name, (None, None))
         goal = "" if anchor is None else f"<= {limit} x one {anchor}"
+        if name in per_env:
+            ratio = np.median([a[0] / b[0] for a, b in zip(values, rows[single], strict=True)])
+            goal = f"< one single call: {ratio:.2f} x"
         print(
             f"| `{name}` | {time:.1f} | {to_step:.2f} | {to_env:.2f} | {to_rigid:.2f} | {goal} |"
         )

@@ -27,7 +27,10 @@ ROD = f"""
   <worldbody>
     <body name="rod">
       <freejoint/>
-      <inertial pos="0 0 0" mass="{MASS}" diaginertia="0.05 0.4 0.4"/>
+      <!-- turned about the axis, whose two other moments are equal: the same inertia, but
+           MuJoCo then stores the free body's mass matrix in full, as the added mass needs -->
+      <inertial pos="0 0 0" quat="0.7071068 0.7071068 0 0" mass="{MASS}"
+                diaginertia="0.05 0.4 0.4"/>
       <geom name="hull" type="cylinder" size="{RADIUS} {HALF_LENGTH}" zaxis="1 0 0"
             fluidshape="ellipsoid" fluidcoef="0 0 0 0 0" density="0" contype="0" conaffinity="0"/>
     </body>
@@ -197,6 +200,17 @@ def test_compiled_added_mass_steps_equal_the_numpy_reference(c_library, monkeypa
         np.testing.assert_allclose(data.qvel, reference.qvel, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(data.qpos, reference.qpos, rtol=0, atol=1e-12)
         assert np.abs(without.qacc - reference.qacc).max() > 1e-2  # the added mass acts
+
+
+def test_a_body_whose_mass_matrix_mujoco_keeps_diagonal_is_refused():
+    """A lone free body with its inertial frame along the body frame is 'simple' to MuJoCo: its
+    sparse mass matrix has no room for the added mass's couplings (lateral mass only, in world
+    axes once the body turns), so AddedMass refuses it instead of dropping them."""
+    simple = ROD.replace('quat="0.7071068 0.7071068 0 0" ', "")
+    model = mujoco.MjModel.from_xml_string(simple)
+    assert len(mujoco.MjData(model).M) == model.nv  # diagonal
+    with pytest.raises(ValueError, match="body 'rod' as a diagonal"):
+        AddedMass(model, 1.0, 1000.0, geom_names=("hull",))
 
 
 def test_the_mujoco_c_library_is_found_here():

@@ -166,6 +166,7 @@ class AddedMass:
         self._root = int(model.body_rootid[bodies[0]])
         self._link_parent, self._dof_link = _link_tree(model, bodies)
         self._stored = _stored_entries(model)
+        self._entry_of = _entry_indices(model, self._stored)
         self._rows = np.zeros((len(bodies), 4, 6))
 
     def weighted_rows(self, data: mujoco.MjData) -> np.ndarray:
@@ -243,7 +244,7 @@ class AddedMass:
             data.geom_xmat, data.geom_xpos, data.subtree_com[self._root], data.cdof,
             data.cdof_dot, data.qvel, data.cvel, self.model.opt.wind, self._geoms, self._bodies,
             self._bias_weights**2, self._link_parent, self._dof_link, self.model.dof_parentid,
-            self._stored, mass_matrix, qfrc_passive,
+            self._entry_of, mass_matrix, qfrc_passive,
         )
 
     def _weighted_rows(self, directions: np.ndarray, data: mujoco.MjData) -> np.ndarray:
@@ -278,13 +279,14 @@ def _added_mass_steps(
 @numba.njit(cache=True)
 def composite_added_mass(
     geom_xmat, geom_xpos, com, cdof, cdof_dot, qvel, cvel, wind, geoms, bodies, weights,
-    link_parent, dof_link, dof_parentid, stored, mass_matrix, qfrc_passive,
+    link_parent, dof_link, dof_parentid, entry_of, mass_matrix, qfrc_passive,
 ):  # pragma: no cover - compiled; AddedMass.apply is the reference it is tested against
     """M_A into ``mass_matrix`` and the bias into ``qfrc_passive`` by composite inertias (see
     :meth:`AddedMass.compiled_steps`), without the refactorization. Links are ordered parent
-    first; ``link_parent`` is -1 at the root; every dof sits on a link (``dof_link``)."""
+    first; ``link_parent`` is -1 at the root; every dof sits on a link (``dof_link``);
+    ``entry_of[i * nv + j]`` is the index of M[i, j] in MuJoCo's sparse ``mass_matrix``."""
     n_links, nv = geoms.shape[0], cdof.shape[0]
-    inertia = np.zeros((n_links, 6, 6))
+    inertia = np.zeros((n_links, 6, 6))  # upper triangles until the composites are summed
     force = np.zeros((n_links, 6))
     acceleration = np.zeros((n_links, 6))  # each link's acceleration at zero qacc
     for j in range(nv):
@@ -295,45 +297,45 @@ def composite_added_mass(
         if parent >= 0:
             for c in range(6):
                 acceleration[link, c] += acceleration[parent, c]
-    g = np.zeros((4, 6))
-    r = np.zeros(3)
-    current = np.zeros(3)
+    g = np.zeros(6)
     for link in range(n_links):
-        geom = geoms[link]
-        for c in range(3):
-            r[c] = geom_xpos[geom, c] - com[c]
+        geom, body = geoms[link], bodies[link]
+        r0, r1, r2 = (geom_xpos[geom, 0] - com[0], geom_xpos[geom, 1] - com[1],
+                      geom_xpos[geom, 2] - com[2])
+        w0, w1, w2 = cvel[body, 0], cvel[body, 1], cvel[body, 2]
+        current = (w1 * wind[2] - w2 * wind[1], w2 * wind[0] - w0 * wind[2],
+                   w0 * wind[1] - w1 * wind[0])  # omega x v_current
+        S, F, A = inertia[link], force[link], acceleration[link]
         for k in range(2):  # geom axes x and y: the link's lateral directions
             e0, e1, e2 = geom_xmat[geom, k], geom_xmat[geom, 3 + k], geom_xmat[geom, 6 + k]
-            g[k, 0] = r[1] * e2 - r[2] * e1
-            g[k, 1] = r[2] * e0 - r[0] * e2
-            g[k, 2] = r[0] * e1 - r[1] * e0
-            g[k, 3], g[k, 4], g[k, 5] = e0, e1, e2
-            g[2 + k, 0], g[2 + k, 1], g[2 + k, 2] = e0, e1, e2
-        w0, w1, w2 = cvel[bodies[link], 0], cvel[bodies[link], 1], cvel[bodies[link], 2]
-        current[0] = w1 * wind[2] - w2 * wind[1]
-        current[1] = w2 * wind[0] - w0 * wind[2]
-        current[2] = w0 * wind[1] - w1 * wind[0]
-        for k in range(4):
-            value = 0.0
-            for c in range(6):
-                value += g[k, c] * acceleration[link, c]
-            if k < 2:
-                for c in range(3):
-                    value += g[k, 3 + c] * current[c]
-            value *= weights[link, k]
+            # the lateral velocity at the centre, g = ((c_i - c) x e, e) . cdof
+            g[0], g[1], g[2] = r1 * e2 - r2 * e1, r2 * e0 - r0 * e2, r0 * e1 - r1 * e0
+            g[3], g[4], g[5] = e0, e1, e2
+            m = weights[link, k]
+            value = m * (g[0] * A[0] + g[1] * A[1] + g[2] * A[2] + e0 * (A[3] + current[0])
+                         + e1 * (A[4] + current[1]) + e2 * (A[5] + current[2]))
             for a in range(6):
-                force[link, a] += g[k, a] * value
-                weighted = weights[link, k] * g[k, a]
-                for c in range(6):
-                    inertia[link, a, c] += weighted * g[k, c]
+                F[a] += g[a] * value
+                for c in range(a, 6):
+                    S[a, c] += m * g[a] * g[c]
+            # the angular rate about e, g = (e, 0) . cdof
+            m = weights[link, 2 + k]
+            value = m * (e0 * A[0] + e1 * A[1] + e2 * A[2])
+            for a in range(3):
+                F[a] += g[3 + a] * value
+                for c in range(a, 3):
+                    S[a, c] += m * g[3 + a] * g[3 + c]
     for link in range(n_links - 1, 0, -1):  # composites: children into parents
         parent = link_parent[link]
         if parent >= 0:
             for a in range(6):
                 force[parent, a] += force[link, a]
-                for c in range(6):
+                for c in range(a, 6):
                     inertia[parent, a, c] += inertia[link, a, c]
-    dense = np.zeros(nv * nv)
+    for link in range(n_links):
+        for a in range(6):
+            for c in range(a):
+                inertia[link, a, c] = inertia[link, c, a]
     column = np.zeros(6)
     for i in range(nv):
         link = dof_link[i]
@@ -350,10 +352,8 @@ def composite_added_mass(
             s = 0.0
             for a in range(6):
                 s += cdof[j, a] * column[a]
-            dense[i * nv + j] = s
+            mass_matrix[entry_of[i * nv + j]] += s
             j = dof_parentid[j]
-    for entry in range(stored.shape[0]):
-        mass_matrix[entry] += dense[stored[entry]]
 
 
 def _dofs_moving_bodies(model: mujoco.MjModel, bodies: np.ndarray) -> np.ndarray:
@@ -382,6 +382,25 @@ def _link_tree(model: mujoco.MjModel, bodies: np.ndarray) -> tuple[np.ndarray, n
     if np.any(parents >= np.arange(len(bodies))) or np.any(dof_link < 0):
         raise ValueError("the added mass needs its links parent first and every dof on a link")
     return parents, dof_link
+
+
+def _entry_indices(model: mujoco.MjModel, stored: np.ndarray) -> np.ndarray:
+    """For the compiled added mass: the index in ``data.M`` of M[i, j] at i * nv + j, checked
+    to exist for every dof j on the path from dof i to the root (what the kernel writes)."""
+    entry_of = np.full(model.nv * model.nv, -1, dtype=np.int64)
+    entry_of[stored] = np.arange(len(stored))
+    for i in range(model.nv):
+        j = i
+        while j >= 0:
+            if entry_of[i * model.nv + j] < 0:
+                body = model.body(model.dof_bodyid[i]).name
+                raise ValueError(
+                    f"MuJoCo stores the mass matrix of body {body!r} as a diagonal (a 'simple' "
+                    "body), which cannot hold the couplings of its added mass; a rotated "
+                    "inertial frame (quat) or a child body makes MuJoCo store it in full"
+                )
+            j = int(model.dof_parentid[j])
+    return entry_of
 
 
 def _stored_entries(model: mujoco.MjModel) -> np.ndarray:
