@@ -242,6 +242,7 @@ class USMEnv(MujocoEnv, EzPickle):
         _check_camera(self.model, camera_name)
         self.physics = USMPhysics(self.model, self.data)
         self.control_dt = self.dt  # a plain float: MujocoEnv.dt is a property
+        self._time_tolerance = 0.5 * self.model.opt.timestep
         self.task.bind(self.observation_structure)
         self._physics_step_hooks: list[PhysicsStepHook] = []
         self._added_mass_steps = None
@@ -495,7 +496,7 @@ class USMEnv(MujocoEnv, EzPickle):
     def _command(self, action: np.ndarray) -> np.ndarray:
         """Check the action, clip it to [-1, 1] and send it (servo setpoints, thrusts) to
         ``ctrl``; returns the clipped action (float64)."""
-        array = np.asarray(action)
+        array = action if type(action) is np.ndarray else np.asarray(action)
         if array.dtype.kind not in "iuf":
             raise ValueError(f"action must be a numeric array, got dtype {array.dtype}")
         if array.shape != self.action_space.shape:
@@ -518,8 +519,7 @@ class USMEnv(MujocoEnv, EzPickle):
         (the warnings in :data:`DIVERGENCE_WARNINGS`) restarts ``data.time`` at zero, so the
         simulated time falling short of the steps taken shows one with a single comparison;
         :func:`~usm_gym.envs.step_kernels.measure` bounds the speeds."""
-        expected = self._step_index * self.control_dt
-        return self.data.time < expected - 0.5 * self.model.opt.timestep
+        return self.data.time < self._step_index * self.control_dt - self._time_tolerance
 
     def _observe(self, step: int, true: np.ndarray | None = None) -> np.ndarray:
         """The observation at env step ``step`` from ``true``, whose measured part holds the
