@@ -171,7 +171,8 @@ class USMEnv(MujocoEnv, EzPickle):
     ## Extra forces
     :meth:`add_physics_step_hook` registers ``hook(model, data)``, called before every physics
     step with positions, velocities and sensors current; it may write ``qfrc_applied`` or
-    ``xfrc_applied``. Hooks are not pickled.
+    ``xfrc_applied``. Hooks are not pickled. Without hooks a control step's physics steps run
+    in one compiled call; with one they run from Python, a few microseconds dearer each.
     """
 
     metadata = {"render_modes": ["human", "rgb_array", "depth_array"]}
