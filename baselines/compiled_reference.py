@@ -91,7 +91,7 @@ class CompiledReferenceStep:
                 policy.position_gain, policy.orientation_gain, policy.epsilon,
                 policy.lambda_max, policy.lambda_w, policy.lambda_min, policy.limit_alpha,
                 robot.max_joint_speed, policy.attitude_kp, policy.attitude_kd,
-                *policy._hydrostatic_forces, ALLOCATION_EPSILON, ALLOCATION_LAMBDA_N,
+                *policy.hydrostatic_forces, ALLOCATION_EPSILON, ALLOCATION_LAMBDA_N,
             ]),
             np.array([structure[name].start if name in structure else -1
                       for name in OBSERVATION_FIELDS]),
@@ -122,6 +122,21 @@ class CompiledReferenceStep:
         indices = indices[indices < len(self._attitude_on)]
         self._attitude_on[indices] = False
         self._limit_known[indices] = False
+
+    def episode_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Copies of the per-environment state: attitude-damping switches (n,), last joint-limit
+        gradient magnitudes (n, 8) and whether each is known (n,)."""
+        return self._attitude_on.copy(), self._limit_magnitude.copy(), self._limit_known.copy()
+
+    def restore(self, state: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        """Continue from an :meth:`episode_state`."""
+        self._attitude_on, self._limit_magnitude, self._limit_known = (x.copy() for x in state)
+
+    def __reduce__(self):
+        raise TypeError(
+            "a CompiledReferenceStep holds addresses into its own MjData and cannot be copied; "
+            "copy or pickle the ReferencePolicy, which rebuilds it"
+        )
 
     def __call__(self, batch: np.ndarray) -> np.ndarray:
         """Actions (n, action_size) for observations (n, obs_dim), float64."""

@@ -300,14 +300,30 @@ class ReferencePolicy(_EnvPolicy):
         self.lambda_w = lambda_w
         self.lambda_min = lambda_min
         self.limit_alpha = limit_alpha
-        robot = self.robot  # weight g m_tot and buoyancy rho g V_tot [N]
-        self._hydrostatic_forces = (
+        robot = self.robot  # the attitude step's weight g m_tot and buoyancy rho g V_tot [N]
+        self.hydrostatic_forces = (
             robot.gravity * robot.total_mass,
             robot.water_density * robot.gravity * float(robot.volumes.sum()),
         )
         self._compiled = None
         if compiled and is_compilable(self):
             self._compiled = CompiledReferenceStep(self)
+
+    def __getstate__(self) -> dict:
+        """Pickling and copying leave out the compiled step (it holds addresses into its own
+        MjData) and keep its episode state; :meth:`__setstate__` rebuilds it."""
+        state = self.__dict__.copy()
+        compiled = state.pop("_compiled")
+        state["_compiled_episodes"] = None if compiled is None else compiled.episode_state()
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        episodes = state.pop("_compiled_episodes")
+        self.__dict__.update(state)
+        self._compiled = None
+        if episodes is not None:
+            self._compiled = CompiledReferenceStep(self)
+            self._compiled.restore(episodes)
 
     @property
     def is_compiled(self) -> bool:
@@ -404,7 +420,7 @@ class ReferencePolicy(_EnvPolicy):
                 self.robot.max_thrust,
                 self.attitude_kp,
                 self.attitude_kd,
-                *self._hydrostatic_forces,
+                *self.hydrostatic_forces,
                 ALLOCATION_EPSILON,
                 ALLOCATION_LAMBDA_N,
             )

@@ -1,10 +1,14 @@
 """The compiled reference step (baselines.compiled_reference) against the policy's numpy path."""
 
+import copy
+import pickle
+
 import numpy as np
 import pytest
 from conftest import random_configuration
 
 from baselines import ReferencePolicy
+from baselines.compiled_reference import CompiledReferenceStep
 from usm_gym import mujoco_c
 from usm_gym.envs import PoseTrackEnv, TrackEnv
 from usm_gym.spatial import matrix_to_quat, rotation_from_vector
@@ -111,3 +115,28 @@ def test_settings_the_compiled_step_does_not_cover_run_the_numpy_path(kwargs):
 def test_without_mujoco_s_library_the_policy_runs_the_numpy_path(monkeypatch):
     monkeypatch.setattr(mujoco_c, "c_functions", lambda: None)
     assert not ReferencePolicy(TrackEnv()).is_compiled
+
+
+@pytest.mark.parametrize("clone", ["deepcopy", "pickle"])
+def test_a_copied_policy_rebuilds_its_compiled_step_and_keeps_its_episode_state(clone, rng):
+    """The compiled step holds addresses into its own MjData, so a copy must build its own: the
+    copy acts like the original from the copied episode state on, and neither disturbs the
+    other."""
+    env = TrackEnv()
+    original = ReferencePolicy(env)
+    batch = _observations(env, rng, 3)
+    batch[:, env.observation_structure["phase"]] = 1.0  # attitude damping switched on
+    original.predict(batch)
+    if clone == "deepcopy":
+        copied = copy.deepcopy(original)
+    else:
+        copied = pickle.loads(pickle.dumps(original))
+    assert copied.is_compiled
+    batch[:, env.observation_structure["phase"]] = 0.3  # the switch stays on in both
+    for _ in range(5):
+        batch[:, env.observation_structure["joint_pos"]] += rng.normal(0, 0.01, (3, 8))
+        expected, _ = original.predict(batch)
+        np.testing.assert_array_equal(copied.predict(batch)[0], expected)
+        assert np.abs(expected[:, 8:]).max() > 0.0
+    with pytest.raises(TypeError, match="copy or pickle the ReferencePolicy"):
+        copy.deepcopy(CompiledReferenceStep(original))
