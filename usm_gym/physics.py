@@ -1,8 +1,10 @@
 """Named queries on a MuJoCo USM simulation, in the controller's frame F_I.
 
-Kept apart from task logic (as dm_control does): this is the only module that indexes MuJoCo's
-``qpos``/``qvel``/``ctrl`` arrays for the robot, and it maps every pose and velocity through
-:mod:`usm_gym.frames`.
+Kept apart from task logic (as dm_control does): this is the only module that finds the robot's
+entries in MuJoCo's ``qpos``/``qvel``/``ctrl`` arrays, and it maps every pose and velocity
+through :mod:`usm_gym.frames`. (The env's compiled step, :mod:`usm_gym.envs.step_kernels`,
+writes ``ctrl`` at the actuator ids :attr:`USMPhysics.servo_actuators` and
+:attr:`USMPhysics.thruster_actuators` give it.)
 """
 
 from __future__ import annotations
@@ -50,6 +52,16 @@ class USMPhysics:
     def base_dofs(self) -> slice:
         """The free joint's 6 dofs in ``qvel``: world-frame linear, then body-frame angular."""
         return slice(self._root_dof, self._root_dof + 6)
+
+    @property
+    def servo_actuators(self) -> np.ndarray:
+        """Actuator ids (indices into ``ctrl``) of the eight joint servos, in joint order."""
+        return np.arange(self.model.nu)[self._servos]
+
+    @property
+    def thruster_actuators(self) -> np.ndarray:
+        """Actuator ids (indices into ``ctrl``) of the seven thrusters, in Table A.3's order."""
+        return np.arange(self.model.nu)[self._thrusters]
 
     @property
     def joint_dofs(self) -> np.ndarray:

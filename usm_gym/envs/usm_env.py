@@ -253,8 +253,8 @@ class USMEnv(MujocoEnv, EzPickle):
             )
             self._added_mass_steps = added_mass.compiled_steps(self.data)
         self._max_joint_step = self.robot.max_joint_speed * self.control_dt
-        self._servos = np.array([self.model.actuator(n).id for n in mjcf.SERVO_NAMES])
-        self._thrusters = np.array([self.model.actuator(n).id for n in mjcf.THRUSTER_NAMES])
+        self._servos = self.physics.servo_actuators
+        self._thrusters = self.physics.thruster_actuators
         self._joint_damping = self.model.dof_damping[self.physics.joint_dofs].copy()
         self._marker = self.model.body("reference").mocapid[0]
         self._sensor_index, self._sensor_sign = _measurement_map(self.model)
