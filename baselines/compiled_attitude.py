@@ -186,6 +186,12 @@ def _symmetric_eigen(matrix):  # pragma: no cover - compiled
 @numba.njit(cache=True)
 def _cholesky_solve(matrix, rhs):  # pragma: no cover - compiled
     """x with A x = b for a symmetric positive definite A."""
+    return _cholesky_substitute(_cholesky_factor(matrix), rhs)
+
+
+@numba.njit(cache=True)
+def _cholesky_factor(matrix):  # pragma: no cover - compiled
+    """The lower-triangular L with L L^T = A, A symmetric positive definite."""
     n = matrix.shape[0]
     L = np.zeros((n, n))
     for i in range(n):
@@ -194,6 +200,13 @@ def _cholesky_solve(matrix, rhs):  # pragma: no cover - compiled
             for k in range(j):
                 total -= L[i, k] * L[j, k]
             L[i, j] = math.sqrt(total) if i == j else total / L[j, j]
+    return L
+
+
+@numba.njit(cache=True)
+def _cholesky_substitute(L, rhs):  # pragma: no cover - compiled
+    """x with L L^T x = b, by forward and back substitution."""
+    n = L.shape[0]
     y = np.empty(n)
     for i in range(n):
         total = rhs[i]

@@ -25,7 +25,9 @@ import numpy as np
 
 from baselines.allocation import ALLOCATION_EPSILON, ALLOCATION_LAMBDA_N
 from baselines.compiled_attitude import (
+    _cholesky_factor,
     _cholesky_solve,
+    _cholesky_substitute,
     _matmul,
     _quaternion,
     _symmetric_eigen,
@@ -232,12 +234,12 @@ def _generalized_jacobian(
 ):  # pragma: no cover - compiled
     """J* = J_q - J_b M_bb^-1 M_bq (eq. 3.5) in F_0, rotated into F_I; its first task_dof rows."""
     n_joints = joint_dofs.shape[0]
-    M_bb = full[base_dof : base_dof + 6, base_dof : base_dof + 6].copy()
+    factor = _cholesky_factor(full[base_dof : base_dof + 6, base_dof : base_dof + 6])
     J0 = np.empty((6, n_joints))
     jacobian = np.empty((6, full.shape[0]))
     jacobian[:3], jacobian[3:] = jacp, jacr
-    for j in range(n_joints):
-        column = _cholesky_solve(M_bb, full[base_dof : base_dof + 6, joint_dofs[j]].copy())
+    for j in range(n_joints):  # M_bb factored once, solved for each column of M_bq
+        column = _cholesky_substitute(factor, full[base_dof : base_dof + 6, joint_dofs[j]])
         for r in range(6):
             value = jacobian[r, joint_dofs[j]]
             for b in range(6):
