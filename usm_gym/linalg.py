@@ -36,13 +36,13 @@ def solve_spd(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     return result
 
 
+_SMALLEST_PIVOT = 1e-300  # a zero pivot counts as singular
+
+
 def is_positive_definite(matrix: np.ndarray) -> bool:
     """Whether a symmetric matrix (n, n) is positive definite: every Cholesky pivot positive."""
     factor = np.array(matrix, dtype=np.float64, order="C")
     return mujoco.mju_cholFactor(factor, _SMALLEST_PIVOT) == matrix.shape[0]
-
-
-_SMALLEST_PIVOT = 1e-300  # a zero pivot counts as singular
 
 
 def smallest_singular_value(J: np.ndarray) -> float:

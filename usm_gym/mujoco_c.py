@@ -74,7 +74,7 @@ def _address(library: ctypes.CDLL, name: str) -> int:
     return ctypes.cast(getattr(library, name), ctypes.c_void_p).value
 
 
-def _pointer_call(typingctx, arguments, parameter_types):
+def _pointer_call(arguments, parameter_types):
     """Typing and code of a call through a function address: every argument an integer
     (addresses, ``array.ctypes.data``), each parameter of the C function 64 or 32 bits."""
     if not all(isinstance(argument, types.Integer) for argument in arguments):
@@ -104,18 +104,18 @@ def _resize(builder: ir.IRBuilder, value: ir.Value, kind: ir.IntType) -> ir.Valu
 @intrinsic
 def call_model_data(typingctx, function, model, data):
     """``f(m, d)`` for ``void f(const mjModel* m, mjData* d)`` at address ``function``."""
-    return _pointer_call(typingctx, (function, model, data), (64, 64))
+    return _pointer_call((function, model, data), (64, 64))
 
 
 @intrinsic
 def call_full_m(typingctx, function, model, data, destination):
     """``void mj_fullM(const mjModel* m, const mjData* d, mjtNum* dst)``: ``d->M`` as a dense
     (nv, nv) matrix at ``destination`` (``array.ctypes.data``)."""
-    return _pointer_call(typingctx, (function, model, data, destination), (64, 64, 64))
+    return _pointer_call((function, model, data, destination), (64, 64, 64))
 
 
 @intrinsic
 def call_jac_site(typingctx, function, model, data, jacp, jacr, site):
     """``void mj_jacSite(const mjModel* m, const mjData* d, mjtNum* jacp, mjtNum* jacr,
     int site)``: the (3, nv) Jacobians at ``jacp`` and ``jacr``."""
-    return _pointer_call(typingctx, (function, model, data, jacp, jacr, site), (64,) * 4 + (32,))
+    return _pointer_call((function, model, data, jacp, jacr, site), (64,) * 4 + (32,))

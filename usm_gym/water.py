@@ -156,15 +156,15 @@ class AddedMass:
         bodies = model.geom_bodyid[self._geoms]
         mass, inertia = link_added_inertia(model, coefficient, density, geom_names)
         self.masses, self.inertias = mass, inertia
-        sqrt_weights = np.sqrt(np.stack([mass, mass, inertia, inertia], axis=1))  # (9, 4)
-        self._moves = _dofs_moving_bodies(model, bodies)  # (9, nv)
-        self._row_weights = (sqrt_weights[:, :, None] * self._moves[:, None, :]).reshape(
-            -1, model.nv
-        )
-        self._bias_weights = sqrt_weights
+        self._weights = np.stack([mass, mass, inertia, inertia], axis=1)  # (9, 4)
+        self._bias_weights = np.sqrt(self._weights)
         self._bodies = bodies
         self._root = int(model.body_rootid[bodies[0]])
         self._link_parent, self._dof_link = _link_tree(model, bodies)
+        self._moves = _moved_links(self._link_parent)[:, self._dof_link]  # (9, nv): dof moves link
+        self._row_weights = (self._bias_weights[:, :, None] * self._moves[:, None, :]).reshape(
+            -1, model.nv
+        )
         self._stored = _stored_entries(model)
         self._entry_of = _entry_indices(model, self._stored)
         self._rows = np.zeros((len(bodies), 4, 6))
@@ -243,7 +243,7 @@ class AddedMass:
         return (
             data.geom_xmat, data.geom_xpos, data.subtree_com[self._root], data.cdof,
             data.cdof_dot, data.qvel, data.cvel, self.model.opt.wind, self._geoms, self._bodies,
-            self._bias_weights**2, self._link_parent, self._dof_link, self.model.dof_parentid,
+            self._weights, self._link_parent, self._dof_link, self.model.dof_parentid,
             self._entry_of, mass_matrix, qfrc_passive,
         )
 
@@ -356,21 +356,18 @@ def composite_added_mass(
             j = dof_parentid[j]
 
 
-def _dofs_moving_bodies(model: mujoco.MjModel, bodies: np.ndarray) -> np.ndarray:
-    """(len(bodies), nv) 1 where dof j moves body b (dof j's body is b or an ancestor)."""
-    moves = np.zeros((len(bodies), model.nv))
-    for row, body in enumerate(bodies):
-        chain = set()
-        while body > 0:
-            chain.add(int(body))
-            body = model.body_parentid[body]
-        moves[row] = [model.dof_bodyid[j] in chain for j in range(model.nv)]
-    return moves
+def _moved_links(link_parent: np.ndarray) -> np.ndarray:
+    """(n, n) 1 where link j is link i or one of its ancestors, so that j's dofs move link i."""
+    moved = np.eye(len(link_parent))
+    for link, parent in enumerate(link_parent):  # parents come first
+        if parent >= 0:
+            moved[link] += moved[parent]
+    return moved
 
 
 def _link_tree(model: mujoco.MjModel, bodies: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """For the compiled added mass: each link's parent link (-1 at the root) and each dof's link,
-    checked to be what the composite recursion needs (links parent first, dofs on links)."""
+    """Each link's parent link (-1 at the root) and each dof's link, checked to be what the
+    composite recursion needs (links parent first, dofs on links)."""
     index = {int(body): link for link, body in enumerate(bodies)}
     parents = np.full(len(bodies), -1, dtype=np.int64)
     for link, body in enumerate(bodies):
