@@ -8,6 +8,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import usm_gym  # noqa: F401  (registers the environments)
 from usm_gym import kinematics
+from usm_gym.energy import EnergyModel
 from usm_gym.envs import PoseTrackEnv, ReachEnv, TrackEnv
 from usm_gym.registration import ENVIRONMENTS
 from usm_gym.spatial import quat_to_matrix
@@ -144,6 +145,18 @@ def test_full_thrust_draws_rated_power():
     assert info["thruster_energy"] == pytest.approx(350.0 * 1.0, rel=1e-9)  # 350 W for 1 s
 
 
+def test_the_energy_model_s_fields_set_the_power():
+    """Half thrust on one thruster for 1 s with P = P_max load^exponent: 200 W * 0.5^2."""
+    model = EnergyModel(thruster_max_power=200, thrust_exponent=2)
+    env = TrackEnv(hydrostatics=False, hydrodynamics=False, energy_model=model)
+    env.reset(seed=0)
+    action = np.zeros(15)
+    action[8] = -0.5
+    for _ in range(50):
+        _, _, _, _, info = env.step(action)
+    assert info["thruster_energy"] == pytest.approx(200.0 * 0.25, rel=1e-9)
+
+
 def test_joint_motion_costs_energy_within_the_motor_cap():
     env = TrackEnv(hydrostatics=False)
     env.reset(seed=0)
@@ -210,6 +223,13 @@ def test_bad_actions_raise_value_error(action, match):
         env.step(action)
 
 
+class _CubicThrusters(EnergyModel):
+    """A power law the compiled env step would not evaluate."""
+
+    def thruster_power(self, load):
+        return self.thruster_max_power * np.asarray(load) ** 3
+
+
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
@@ -240,6 +260,8 @@ def test_bad_actions_raise_value_error(action, match):
         ({"width": 0}, "width must be a positive integer"),
         ({"height": 2.5}, "height must be a positive integer"),
         ({"camera_name": "drone"}, "unknown camera_name 'drone'; valid: \\["),
+        ({"energy_model": "eelume"}, "energy_model must be an EnergyModel"),
+        ({"energy_model": _CubicThrusters()}, "with its own formulas"),
     ],
 )
 def test_bad_kwargs_raise_value_error(kwargs, match):

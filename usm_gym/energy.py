@@ -33,12 +33,12 @@ class EnergyModel:
 
     @property
     def parameters(self) -> tuple[float, float, float, float]:
-        """The fields in order, as the compiled env step takes them."""
+        """The fields in order as floats, as the compiled env step takes them."""
         return (
-            self.thruster_max_power,
-            self.thrust_exponent,
-            self.joint_efficiency,
-            self.joint_max_power,
+            float(self.thruster_max_power),
+            float(self.thrust_exponent),
+            float(self.joint_efficiency),
+            float(self.joint_max_power),
         )
 
     def thruster_power(self, load: np.ndarray) -> np.ndarray:

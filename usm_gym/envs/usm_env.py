@@ -6,6 +6,7 @@ What an episode asks (reference, reward, the task's ``info``) lives in a
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping, Sequence
 
 import mujoco
@@ -144,7 +145,7 @@ class USMEnv(MujocoEnv, EzPickle):
     | energy_weight | 1e-3 | per joule |
     | action_rate_weight | 1e-2 | per squared action change |
     | divergence_penalty | 100.0 | once, when the simulation diverges |
-    | energy_model | EnergyModel() | thruster and joint power model (:mod:`usm_gym.energy`) |
+    | energy_model | EnergyModel() | thruster and joint power model (:mod:`usm_gym.energy`); the env evaluates its formulas, compiled, at its fields |
     | render_mode, width, height, camera_name | None, 640, 480, "track" | Gymnasium rendering; ``"track"`` follows the robot, ``"side"`` and ``"top"`` are fixed |
 
     ## Reset options
@@ -221,8 +222,8 @@ class USMEnv(MujocoEnv, EzPickle):
             still_water_probability, "still_water_probability", minimum=0.0, maximum=1.0
         )
         self.sensor_noise = resolve_sensor_noise(sensor_noise)
-        self.energy_model = EnergyModel() if energy_model is None else energy_model
-        self._energy_parameters = tuple(float(x) for x in self.energy_model.parameters)
+        self.energy_model = _check_energy_model(energy_model)
+        self._energy_parameters = self.energy_model.parameters
         frame_skip = _frame_skip(control_dt, mjcf.load_spec().option.timestep)
         _check_render_size(width, height)
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / control_dt)}
@@ -581,6 +582,22 @@ def _frame_skip(control_dt: float, timestep: float) -> int:
             f"got {control_dt}"
         )
     return frame_skip
+
+
+def _check_energy_model(energy_model: EnergyModel | None) -> EnergyModel:
+    """The model (default when None); the compiled step evaluates EnergyModel's own formulas,
+    so a subclass that overrides them is refused rather than ignored."""
+    if energy_model is None:
+        return EnergyModel()
+    formulas = ("thruster_power", "joint_power")
+    if not isinstance(energy_model, EnergyModel) or any(
+        getattr(type(energy_model), name) is not getattr(EnergyModel, name) for name in formulas
+    ):
+        raise ValueError(
+            "energy_model must be an EnergyModel with its own formulas (set its fields: "
+            f"{[f.name for f in dataclasses.fields(EnergyModel)]}), got {energy_model!r}"
+        )
+    return energy_model
 
 
 def _check_render_size(width: int, height: int) -> None:
