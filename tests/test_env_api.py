@@ -150,6 +150,9 @@ def test_random_trajectories_from_a_rotated_start_stay_reachable():
         ({"joint_pos": np.full(8, 2.0)}, "within the joint limits"),
         ({"base_quat": [2.0, 0, 0, 0]}, "unit quaternion"),
         ({"servo_target": np.full(8, np.nan)}, "finite"),
+        ({"joint_pos": ["0.1"] * 8}, "joint_pos'\\] must hold real numbers"),
+        ({"base_quat": ["1", "0", "0", "0"]}, "base_quat'\\] must hold real numbers"),
+        ({"base_quat": [True, False, False, False]}, "must hold real numbers"),
     ],
 )
 def test_bad_reset_options_are_refused_before_anything_moves(options, match):
@@ -236,3 +239,25 @@ def test_still_water_probability_mixes_calm_episodes_into_random_currents():
     assert 10 <= sum(speed == 0.0 for speed in speeds) <= 30
     with pytest.raises(ValueError, match="still_water_probability"):
         TrackEnv(current="random", still_water_probability=1.5)
+
+
+@pytest.mark.parametrize("dtype", ["float16", ">f8", ">f4", "int8", "uint8"])
+def test_actions_of_every_numeric_dtype_act_as_their_float64_values(dtype):
+    """float16 and big-endian arrays are converted, not handed to the compiled step."""
+    action = np.arange(-7.0, 8.0) / 8.0  # exact in every float dtype
+    if dtype in ("int8", "uint8"):
+        action = np.zeros(15) if dtype == "uint8" else np.sign(action)
+    converted, reference = TrackEnv(), TrackEnv()
+    converted.reset(seed=0)
+    reference.reset(seed=0)
+    observed, *_ = converted.step(action.astype(dtype))
+    expected, *_ = reference.step(action.astype(np.float64))
+    np.testing.assert_array_equal(observed, expected)
+
+
+def test_human_rendering_without_a_display_is_refused_up_front(monkeypatch):
+    monkeypatch.setattr("sys.platform", "linux")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(ValueError, match="needs a display .*use 'rgb_array'"):
+        TrackEnv(render_mode="human")

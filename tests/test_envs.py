@@ -157,6 +157,25 @@ def test_the_energy_model_s_fields_set_the_power():
     assert info["thruster_energy"] == pytest.approx(200.0 * 0.25, rel=1e-9)
 
 
+@pytest.mark.parametrize(
+    ("fields", "match"),
+    [
+        ({"thrust_exponent": -1}, "thrust_exponent must be finite and > 0.0"),
+        ({"thrust_exponent": 0}, "thrust_exponent must be finite and > 0.0"),
+        ({"thruster_max_power": np.nan}, "thruster_max_power must be finite"),
+        ({"joint_max_power": -5}, "joint_max_power must be finite and >= 0.0"),
+        ({"joint_efficiency": 0}, "joint_efficiency must be finite and > 0.0 and <= 1.0"),
+        ({"joint_efficiency": 1.5}, "joint_efficiency must be finite and > 0.0 and <= 1.0"),
+        ({"joint_efficiency": "0.7"}, "joint_efficiency must be a real number"),
+        ({"thruster_max_power": True}, "thruster_max_power must be a real number"),
+    ],
+)
+def test_energy_model_fields_are_checked(fields, match):
+    """Each of these gave an infinite, NaN or negative energy (a reward bonus) before."""
+    with pytest.raises(ValueError, match=match):
+        EnergyModel(**fields)
+
+
 def test_joint_motion_costs_energy_within_the_motor_cap():
     env = TrackEnv(hydrostatics=False)
     env.reset(seed=0)
@@ -257,8 +276,19 @@ class _CubicThrusters(EnergyModel):
         ({"max_current_speed": -0.1}, "max_current_speed"),
         ({"control_dt": np.nan}, "control_dt must be finite"),
         ({"control_dt": 0.0}, "control_dt"),
-        ({"width": 0}, "width must be a positive integer"),
-        ({"height": 2.5}, "height must be a positive integer"),
+        ({"width": 0}, "width must be an integer number of pixels in \\[1, 8192\\]"),
+        ({"height": 2.5}, "height must be an integer number of pixels"),
+        ({"width": 100_000, "height": 100_000}, "width must be an integer number of pixels"),
+        ({"render_mode": 5}, "unknown render_mode 5; valid: \\['human', 'rgb_array'"),
+        ({"render_mode": "rgb"}, "unknown render_mode 'rgb'"),
+        ({"current": [True, False, False]}, "current must hold real numbers"),
+        ({"current": ["0.1", "0", "0"]}, "current must hold real numbers"),
+        ({"control_dt": 40}, "control_dt must be finite and > 0.0 and <= 1.0"),
+        ({"control_dt": 10}, "control_dt must be finite and > 0.0 and <= 1.0"),
+        ({"control_dt": 1e9}, "control_dt must be finite and > 0.0 and <= 1.0"),
+        ({"episode_seconds": 1e9}, "episode_seconds must be finite and > 0.0 and <= 3600"),
+        ({"episode_seconds": 0.5, "control_dt": 1.0}, "must hold at least one control step"),
+        ({"sensor_noise": {"joint_pos": 1e300}}, "sensor_noise\\['joint_pos'\\] .* <= 10.0"),
         ({"camera_name": "drone"}, "unknown camera_name 'drone'; valid: \\["),
         ({"energy_model": "eelume"}, "energy_model must be an EnergyModel"),
         ({"energy_model": _CubicThrusters()}, "with its own formulas"),

@@ -14,10 +14,23 @@ import dataclasses
 import numba
 import numpy as np
 
+from usm_gym.validation import as_finite_number
+
+FIELD_BOUNDS = {
+    "thruster_max_power": (0.0, False, np.inf),
+    "thrust_exponent": (0.0, True, 4.0),
+    "joint_efficiency": (0.0, True, 1.0),
+    "joint_max_power": (0.0, False, np.inf),
+}
+"""(minimum, minimum excluded, maximum) of each field: powers are not negative, the exponent
+is positive (a load of 0 draws nothing; 4 is far above propeller theory's 1.5) and an
+efficiency lies in (0, 1]."""
+
 
 @dataclasses.dataclass(frozen=True)
 class EnergyModel:
-    """Power model; every field in SI units.
+    """Power model; every field in SI units, checked on construction (``ValueError`` for a
+    non-number, a non-finite value or one outside :data:`FIELD_BOUNDS`).
 
     Attributes:
         thruster_max_power: power of one thruster at its maximum thrust [W] (Eelume: 350 W).
@@ -31,14 +44,22 @@ class EnergyModel:
     joint_efficiency: float = 0.7
     joint_max_power: float = 70.0
 
+    def __post_init__(self) -> None:
+        """Check every field (:data:`FIELD_BOUNDS`) and store it as a float."""
+        for name, (minimum, strict, maximum) in FIELD_BOUNDS.items():
+            number = as_finite_number(
+                getattr(self, name), name, minimum=minimum, strict=strict, maximum=maximum
+            )
+            object.__setattr__(self, name, number)
+
     @property
     def parameters(self) -> tuple[float, float, float, float]:
         """The fields in order as floats, as the compiled env step takes them."""
         return (
-            float(self.thruster_max_power),
-            float(self.thrust_exponent),
-            float(self.joint_efficiency),
-            float(self.joint_max_power),
+            self.thruster_max_power,
+            self.thrust_exponent,
+            self.joint_efficiency,
+            self.joint_max_power,
         )
 
     def thruster_power(self, load: np.ndarray) -> np.ndarray:

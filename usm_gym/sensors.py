@@ -24,6 +24,10 @@ NOISY_GROUPS = (
     "ee_twist",  # m/s and rad/s
 )
 
+MAX_NOISE_STD = 10.0
+"""Largest standard deviation accepted, in each group's unit (10 m, 10 rad, 10 m/s): far beyond
+any sensor, and small enough that a noisy observation stays finite in float32."""
+
 PRESETS: dict[str, dict[str, float]] = {
     "ideal": {},
     "realistic": {
@@ -45,7 +49,7 @@ def resolve_sensor_noise(setting: str | Mapping[str, float]) -> dict[str, float]
 
     Raises:
         ValueError: for an unknown preset or group name, or a standard deviation that is
-            negative, infinite or not a number.
+            negative, above :data:`MAX_NOISE_STD`, infinite or not a number.
     """
     if isinstance(setting, str):
         if setting not in PRESETS:
@@ -57,5 +61,7 @@ def resolve_sensor_noise(setting: str | Mapping[str, float]) -> dict[str, float]
     for name, std in setting.items():
         if name not in NOISY_GROUPS:
             raise ValueError(f"unknown sensor_noise group {name!r}; valid: {list(NOISY_GROUPS)}")
-        noise[name] = as_finite_number(std, f"sensor_noise[{name!r}]", minimum=0.0)
+        noise[name] = as_finite_number(
+            std, f"sensor_noise[{name!r}]", minimum=0.0, maximum=MAX_NOISE_STD
+        )
     return noise

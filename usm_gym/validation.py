@@ -12,16 +12,32 @@ def as_finite_array(value: object, shape: tuple[int, ...], name: str) -> np.ndar
     """Return ``value`` as a float64 array of ``shape``, or raise ``ValueError``.
 
     Args:
-        value: anything ``np.asarray`` accepts.
+        value: real numbers (a sequence or an array of ints or floats); booleans, strings and
+            other objects are refused rather than coerced (``True`` is not 1 m/s).
         shape: the required shape.
         name: the argument's name, used in the error message.
     """
-    array = np.asarray(value, dtype=np.float64)
+    array = as_real_array(value, name)
     if array.shape != shape:
         raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
     if not np.isfinite(array).all():
         raise ValueError(f"{name} must be finite, got {array}")
     return array
+
+
+def as_real_array(value: object, name: str) -> np.ndarray:
+    """``value`` as a float64 array if its entries are real numbers (ints or floats, of any
+    width and byte order), else raise ``ValueError``: booleans, strings, objects and complex
+    numbers are not coerced."""
+    try:
+        array = np.asarray(value)
+    except (ValueError, TypeError) as error:  # ragged sequences
+        raise ValueError(f"{name} must be an array of real numbers, got {value!r}") from error
+    if array.dtype.kind not in "iuf":
+        raise ValueError(
+            f"{name} must hold real numbers (ints or floats), got dtype {array.dtype}: {value!r}"
+        )
+    return array.astype(np.float64)
 
 
 def as_finite_number(
@@ -50,6 +66,24 @@ def as_finite_number(
         limits = bound if maximum == np.inf else f"{bound} and <= {maximum}"
         raise ValueError(f"{name} must be finite and {limits}, got {value!r}")
     return number
+
+
+def as_integer(value: object, name: str, *, minimum: int | None = None) -> int:
+    """Return ``value`` as an int if it is a Python or numpy integer (not a bool) at least
+    ``minimum``, else raise ``ValueError``."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    if minimum is not None and value < minimum:
+        raise ValueError(f"{name} must be >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def as_choice(value: object, name: str, valid: tuple[str, ...] | list[str]) -> str:
+    """Return ``value`` if it is one of the ``valid`` names, else raise ``ValueError`` listing
+    them (also for an unhashable or non-string value)."""
+    if not isinstance(value, str) or value not in valid:
+        raise ValueError(f"unknown {name} {value!r}; valid: {list(valid)}")
+    return value
 
 
 def as_bool(value: object, name: str) -> bool:

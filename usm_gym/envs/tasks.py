@@ -45,6 +45,10 @@ ORIENTATION_REFERENCE_GROUPS = (
 )
 PHASE_GROUP = ObservationGroup("phase", 1, "-", "-", "fraction of the reference motion done, 0..1")
 
+MAX_EPISODE_SECONDS = 3600.0
+"""Longest episode accepted [s]: an hour, 180,000 steps at the default 20 ms (the reference is
+tabulated per step at reset)."""
+
 TRACKING_WEIGHT = 10.0
 """Default reward weight per metre of position error [1/m]."""
 ORIENTATION_WEIGHT = 1.0
@@ -114,7 +118,8 @@ class Task:
             arrays ``(times, positions[, velocities])``, or a dict of
             :class:`~usm_gym.trajectories.SampledTrajectory`'s arguments; the task's default
             when None.
-        episode_seconds: horizon [s]; the task's default when None.
+        episode_seconds: horizon [s], at most :data:`MAX_EPISODE_SECONDS`; the task's default
+            when None.
         tracking_weight: per metre of position error [1/m].
         orientation_weight: per radian of orientation error (6-DOF tasks) [1/rad].
         energy_weight: per joule [1/J].
@@ -140,7 +145,7 @@ class Task:
         _check_trajectory_setting(self.trajectory_setting)
         seconds = self.default_episode_seconds if episode_seconds is None else episode_seconds
         self.episode_seconds = as_finite_number(
-            seconds, "episode_seconds", minimum=0.0, strict=True
+            seconds, "episode_seconds", minimum=0.0, strict=True, maximum=MAX_EPISODE_SECONDS
         )
         self.tracking_weight = as_finite_number(tracking_weight, "tracking_weight", minimum=0.0)
         self.orientation_weight = as_finite_number(

@@ -7,6 +7,8 @@ What an episode asks (reference, reward, the task's ``info``) lives in a
 from __future__ import annotations
 
 import dataclasses
+import os
+import sys
 from collections.abc import Callable, Mapping, Sequence
 
 import mujoco
@@ -36,7 +38,13 @@ from usm_gym.physics import USMPhysics
 from usm_gym.robot import load_robot
 from usm_gym.sensors import resolve_sensor_noise
 from usm_gym.spatial import matrix_to_quat, quat_multiply, quat_to_matrix
-from usm_gym.validation import as_bool, as_finite_array, as_finite_number
+from usm_gym.validation import (
+    as_bool,
+    as_choice,
+    as_finite_array,
+    as_finite_number,
+    as_real_array,
+)
 from usm_gym.water import (
     DEFAULT_ADDED_MASS_COEFFICIENT,
     DEFAULT_DRAG_COEFFICIENT,
@@ -51,6 +59,12 @@ DIVERGED_SPEED = 100.0
 MAX_CURRENT_SPEED = 3.0
 """Largest water current accepted [m/s]: above the strongest tidal streams (about 2.5-3 m/s)."""
 
+MAX_CONTROL_DT = 1.0
+"""Longest control step accepted [s] (500 physics steps; rendering needs at least 1 frame/s)."""
+
+MAX_RENDER_SIZE = 8192
+"""Largest render width or height accepted [pixels] (within OpenGL's framebuffer limits)."""
+
 DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
     mujoco.mjtWarning.mjWARN_BADQPOS,
@@ -62,6 +76,28 @@ RESET_OPTIONS = ("joint_pos", "base_quat", "servo_target")
 """Keys ``reset(options=...)`` accepts."""
 
 PhysicsStepHook = Callable[[mujoco.MjModel, mujoco.MjData], None]
+
+EPISODE_PHYSICS_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
+"""MuJoCo's state that a copy of an env carries (time, qpos, qvel, act, warm start, ctrl,
+applied forces, mocap, user data); everything else MuJoCo derives from it in ``mj_step1``."""
+
+EPISODE_ATTRIBUTES = (
+    "_servo_target",
+    "_previous_action",
+    "_step_index",
+    "_thrusts",
+    "_thruster_energy",
+    "_joint_energy",
+    "_saturations",
+    "_observation",
+    "_true",
+    "current",
+    "task",
+    "_np_random",
+    "_np_random_seed",
+)
+"""The env's own episode state beside MuJoCo's (servos, counters, the task with its reference,
+the RNG), which copies and pickles carry."""
 
 TASK_KWARGS = (
     "trajectory",
@@ -87,7 +123,8 @@ class USMEnv(MujocoEnv, EzPickle):
 
     ## Action space
     ``Box(-1, 1, (15,), float32)``; values outside [-1, 1] are clipped; a wrong shape, a
-    non-numeric dtype (bool, string, object) or a non-finite value raises ``ValueError``.
+    non-numeric dtype (bool, string, object) or a non-finite value raises ``ValueError``; every
+    integer and float dtype is accepted (float16 and big-endian arrays are converted).
 
     | index | action | unit after scaling |
     | --- | --- | --- |
@@ -138,15 +175,15 @@ class USMEnv(MujocoEnv, EzPickle):
     | max_current_speed | 0.2 | [m/s], for ``current="random"``; 0-3 |
     | still_water_probability | 0.0 | for ``current="random"``: the chance that an episode has no current (training mixes) |
     | sensor_noise | "ideal" | ``"ideal"``, ``"realistic"`` or ``{group: std}`` (see :mod:`usm_gym.sensors`) |
-    | control_dt | 0.02 | [s], a multiple of the 2 ms physics step |
-    | episode_seconds | task's | episode length [s]; the env truncates after it |
+    | control_dt | 0.02 | [s], a multiple of the 2 ms physics step, at most 1 s |
+    | episode_seconds | task's | episode length [s], at least one control step and at most 3600 s; the env truncates after it |
     | tracking_weight | 10.0 | per metre of position error |
     | orientation_weight | 1.0 | per radian of orientation error (PoseTrack) |
     | energy_weight | 1e-3 | per joule |
     | action_rate_weight | 1e-2 | per squared action change |
     | divergence_penalty | 100.0 | once, when the simulation diverges |
     | energy_model | EnergyModel() | thruster and joint power model (:mod:`usm_gym.energy`); the env evaluates its formulas, compiled, at its fields |
-    | render_mode, width, height, camera_name | None, 640, 480, "track" | Gymnasium rendering; ``"track"`` follows the robot, ``"side"`` and ``"top"`` are fixed |
+    | render_mode, width, height, camera_name | None, 640, 480, "track" | Gymnasium rendering (``"human"``, ``"rgb_array"`` or ``"depth_array"``; width and height 1-8192 pixels); ``"track"`` follows the robot, ``"side"`` and ``"top"`` are fixed |
 
     ## Reset options
     ``reset(seed=..., options={...})`` with any of ``joint_pos`` (8,) [rad] within the joint
@@ -224,8 +261,19 @@ class USMEnv(MujocoEnv, EzPickle):
         self.sensor_noise = resolve_sensor_noise(sensor_noise)
         self.energy_model = _check_energy_model(energy_model)
         self._energy_parameters = self.energy_model.parameters
-        frame_skip = _frame_skip(control_dt, mjcf.load_spec().option.timestep)
+        timestep = mjcf.load_spec().option.timestep
+        frame_skip = _frame_skip(control_dt, timestep)
+        _check_horizon(self.task.episode_seconds, frame_skip * timestep)
         _check_render_size(width, height)
+        if render_mode is not None:
+            as_choice(render_mode, "render_mode", self.metadata["render_modes"])
+        if render_mode == "human" and not _has_display():
+            raise ValueError(
+                "render_mode='human' opens a window and needs a display (DISPLAY or "
+                "WAYLAND_DISPLAY); without one use 'rgb_array', rendered offscreen"
+            )
+        if camera_name is not None and not isinstance(camera_name, str):
+            raise ValueError(f"camera_name must be a camera's name or None, got {camera_name!r}")
         self.metadata = {**type(self).metadata, "render_fps": round(1.0 / control_dt)}
         groups = MEASURED_GROUPS + self.task.observation_groups
         self.observation_groups = groups
@@ -306,6 +354,33 @@ class USMEnv(MujocoEnv, EzPickle):
         mujoco.mj_forward(self.model, self.data)
         self._observation = self._observe(self._step_index)
         return self._observation.copy()
+
+    # --- copies and pickles ----------------------------------------------------------------
+    def __getstate__(self) -> dict:
+        """EzPickle's constructor arguments and, within an episode, the episode itself
+        (MuJoCo's :data:`EPISODE_PHYSICS_STATE`, :data:`EPISODE_ATTRIBUTES`): a copy or an
+        unpickled env continues the episode bit for bit. Physics step hooks are not carried."""
+        state = EzPickle.__getstate__(self)
+        if self._ready:
+            physics = np.empty(mujoco.mj_stateSize(self.model, EPISODE_PHYSICS_STATE))
+            mujoco.mj_getState(self.model, self.data, physics, EPISODE_PHYSICS_STATE)
+            episode = {name: getattr(self, name) for name in EPISODE_ATTRIBUTES}
+            state["episode"] = {"physics": physics, **episode}
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        """Rebuild from the constructor arguments, then restore the episode if there was one."""
+        state = dict(state)
+        episode = state.pop("episode", None)
+        EzPickle.__setstate__(self, state)
+        if episode is None:
+            return
+        for name in EPISODE_ATTRIBUTES:
+            setattr(self, name, episode[name])
+        self.model.opt.wind[:] = frames.inertial_vector_to_world(self.current)
+        mujoco.mj_setState(self.model, self.data, episode["physics"], EPISODE_PHYSICS_STATE)
+        mujoco.mj_step1(self.model, self.data)  # what the last step left derived
+        self._ready = True
 
     # --- MujocoEnv hooks -------------------------------------------------------------------
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -501,6 +576,8 @@ class USMEnv(MujocoEnv, EzPickle):
         array = action if type(action) is np.ndarray else np.asarray(action)
         if array.dtype.kind not in "iuf":
             raise ValueError(f"action must be a numeric array, got dtype {array.dtype}")
+        if array.dtype not in _COMPILED_ACTION_DTYPES:  # float16, big-endian, ...
+            array = array.astype(np.float64)
         if array.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {array.shape}")
         robot = self.robot
@@ -573,8 +650,17 @@ class USMEnv(MujocoEnv, EzPickle):
         }
 
 
+_COMPILED_ACTION_DTYPES = tuple(
+    np.dtype(name) for name in ("float64", "float32", "int64", "int32")
+)
+"""Action dtypes (native byte order) the compiled command takes as they are; others are
+converted to float64 first."""
+
+
 def _frame_skip(control_dt: float, timestep: float) -> int:
-    control_dt = as_finite_number(control_dt, "control_dt", minimum=0.0, strict=True)
+    control_dt = as_finite_number(
+        control_dt, "control_dt", minimum=0.0, strict=True, maximum=MAX_CONTROL_DT
+    )
     frame_skip = round(control_dt / timestep)
     if frame_skip < 1 or abs(frame_skip * timestep - control_dt) > 1e-9:
         raise ValueError(
@@ -600,10 +686,33 @@ def _check_energy_model(energy_model: EnergyModel | None) -> EnergyModel:
     return energy_model
 
 
+def _has_display() -> bool:
+    """False on Linux without an X or Wayland display (other systems always have one)."""
+    if not sys.platform.startswith("linux"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def _check_horizon(episode_seconds: float, control_dt: float) -> None:
+    """Raise unless an episode holds at least one control step."""
+    if round(episode_seconds / control_dt) < 1:
+        raise ValueError(
+            f"episode_seconds ({episode_seconds:g} s) must hold at least one control step "
+            f"(control_dt = {control_dt:g} s)"
+        )
+
+
 def _check_render_size(width: int, height: int) -> None:
     for name, value in (("width", width), ("height", height)):
-        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
-            raise ValueError(f"{name} must be a positive integer number of pixels, got {value!r}")
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int | np.integer)
+            or not 1 <= value <= MAX_RENDER_SIZE
+        ):
+            raise ValueError(
+                f"{name} must be an integer number of pixels in [1, {MAX_RENDER_SIZE}], "
+                f"got {value!r}"
+            )
 
 
 def _check_camera(model: mujoco.MjModel, camera_name: str | None) -> None:
@@ -689,7 +798,7 @@ def _check_current(current: Sequence[float] | str | None, hydrodynamics: bool):
         if current != "random":
             raise ValueError(f"current must be None, a 3-vector or 'random', got {current!r}")
     else:
-        current = np.asarray(current, dtype=np.float64)
+        current = as_real_array(current, "current")
         if current.shape != (3,) or not np.isfinite(current).all():
             raise ValueError(f"current must be a finite 3-vector in F_I [m/s], got {current}")
         if np.linalg.norm(current) > MAX_CURRENT_SPEED:
