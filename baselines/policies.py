@@ -23,6 +23,7 @@ from baselines.hydrostatics import equilibrium_from_centers
 from baselines.joint_limits import DEFAULT_ALPHA, joint_limit_weights
 from usm_gym.design_kinematics import KINEMATICS_BACKENDS
 from usm_gym.spatial import quat_to_matrix, rotation_vector
+from usm_gym.validation import as_bool, as_choice, as_finite_number, as_integer
 from usm_gym.water import DEFAULT_ADDED_MASS_COEFFICIENT
 
 FEEDBACK_MODES = ("none", "velocity", "position")
@@ -77,21 +78,20 @@ class _EnvPolicy:
         kinematics: str,
         design_added_mass: float | None = None,
     ) -> None:
-        _check_choice("feedback", feedback, FEEDBACK_MODES)
-        _check_choice("kinematics", kinematics, tuple(KINEMATICS_BACKENDS))
-        self.feedback = feedback
-        self.position_gain = position_gain
-        self.orientation_gain = orientation_gain
-        self.epsilon = epsilon
-        self.lambda_max = lambda_max
-        self.servo_compensation = servo_compensation
+        self.feedback = as_choice(feedback, "feedback", FEEDBACK_MODES)
+        kinematics = as_choice(kinematics, "kinematics", tuple(KINEMATICS_BACKENDS))
+        self.position_gain = _gain(position_gain, "position_gain")
+        self.orientation_gain = _gain(orientation_gain, "orientation_gain")
+        self.epsilon = as_finite_number(epsilon, "epsilon", minimum=0.0, strict=True)
+        self.lambda_max = _gain(lambda_max, "lambda_max")
+        self.servo_compensation = as_bool(servo_compensation, "servo_compensation")
         env = _raw_observation_env(env).unwrapped
         self.robot = env.robot
         self.kinematics = kinematics
         self.design = KINEMATICS_BACKENDS[kinematics](self.robot, design_added_mass)
         self.control_dt = env.dt
         self.structure = dict(env.observation_structure)
-        self.task_dof = env.task_dof if task_dof is None else task_dof
+        self.task_dof = env.task_dof if task_dof is None else as_integer(task_dof, "task_dof")
         if self.task_dof not in (3, 6):
             raise ValueError(f"task_dof must be 3 or 6, got {task_dof}")
         if self.task_dof == 6 and "ref_quat" not in self.structure:
@@ -281,25 +281,25 @@ class ReferencePolicy(_EnvPolicy):
         compiled: bool = True,
     ) -> None:
         arguments = locals()
-        _check_choice("gjm", gjm, GJM_MODELS)
+        gjm = as_choice(gjm, "gjm", GJM_MODELS)
         design_added_mass = DEFAULT_ADDED_MASS_COEFFICIENT if gjm == "hydrodynamic" else None
         super().__init__(
             env,
             **{name: arguments[name] for name in SHARED_SETTINGS},
             design_added_mass=design_added_mass,
         )
-        _check_choice("ik", ik, IK_METHODS)
+        self.ik = as_choice(ik, "ik", IK_METHODS)
         self.gjm = gjm
-        self.stabilize = stabilize
-        self.stabilize_weight = stabilize_weight
-        self.stabilize_gain = stabilize_gain
-        self.ik = ik
-        self.attitude_damping = attitude_damping
-        self.attitude_kp = attitude_kp
-        self.attitude_kd = attitude_kd
-        self.lambda_w = lambda_w
-        self.lambda_min = lambda_min
-        self.limit_alpha = limit_alpha
+        self.stabilize = as_bool(stabilize, "stabilize")
+        self.stabilize_weight = _gain(stabilize_weight, "stabilize_weight")
+        self.stabilize_gain = _gain(stabilize_gain, "stabilize_gain")
+        self.attitude_damping = as_bool(attitude_damping, "attitude_damping")
+        self.attitude_kp = _gain(attitude_kp, "attitude_kp")
+        self.attitude_kd = _gain(attitude_kd, "attitude_kd")
+        self.lambda_w = _gain(lambda_w, "lambda_w")
+        self.lambda_min = _gain(lambda_min, "lambda_min")
+        self.limit_alpha = as_finite_number(limit_alpha, "limit_alpha", minimum=0.0, strict=True)
+        compiled = as_bool(compiled, "compiled")
         robot = self.robot  # the attitude step's weight g m_tot and buoyancy rho g V_tot [N]
         self.hydrostatic_forces = (
             robot.gravity * robot.total_mass,
@@ -464,7 +464,7 @@ class TraditionalPolicy(_EnvPolicy):
     ) -> None:
         arguments = locals()
         super().__init__(env, **{name: arguments[name] for name in SHARED_SETTINGS})
-        self.kp, self.ko, self.kd = kp, ko, kd
+        self.kp, self.ko, self.kd = _gain(kp, "kp"), _gain(ko, "ko"), _gain(kd, "kd")
 
     def _act(self, observation: np.ndarray, state: _EpisodeState) -> np.ndarray:
         robot = self.robot
@@ -529,6 +529,7 @@ def _raw_observation_env(env: gym.Env) -> gym.Env:
     return env
 
 
-def _check_choice(name: str, value: str, valid: tuple[str, ...]) -> None:
-    if value not in valid:
-        raise ValueError(f"unknown {name} {value!r}; valid: {list(valid)}")
+def _gain(value: object, name: str) -> float:
+    """A gain, weight or damping factor: a finite real number >= 0 (``ValueError`` naming it
+    otherwise)."""
+    return as_finite_number(value, name, minimum=0.0)

@@ -350,11 +350,38 @@ def test_predict_handles_batches_and_episode_starts():
         ({"ik": "jacobian_transpose"}, "unknown ik"),
         ({"task_dof": 4}, "task_dof"),
         ({"gjm": "potential"}, "valid: \\['rigid', 'hydrodynamic'\\]"),
+        ({"compiled": "False"}, "compiled must be True or False, got 'False'"),
+        ({"servo_compensation": "no"}, "servo_compensation must be True or False"),
+        ({"stabilize": "yes"}, "stabilize must be True or False"),
+        ({"attitude_damping": 1}, "attitude_damping must be True or False"),
+        ({"position_gain": np.nan}, "position_gain must be finite and >= 0"),
+        ({"position_gain": "3"}, "position_gain must be a real number"),
+        ({"epsilon": -1}, "epsilon must be finite and > 0"),
+        ({"lambda_max": -0.1}, "lambda_max must be finite and >= 0"),
+        ({"limit_alpha": 0.0}, "limit_alpha must be finite and > 0"),
+        ({"attitude_kp": np.inf}, "attitude_kp must be finite"),
+        ({"stabilize_gain": None}, "stabilize_gain must be a real number"),
+        ({"task_dof": 3.0}, "task_dof must be an integer"),
+        ({"feedback": ["position"]}, "unknown feedback \\['position'\\]; valid"),
     ],
 )
 def test_bad_policy_options_raise_value_error(kwargs, match):
     with pytest.raises(ValueError, match=match):
         ReferencePolicy(TrackEnv(), **kwargs)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"kp": np.nan}, "kp must be finite"),
+        ({"kd": -50.0}, "kd must be finite and >= 0"),
+        ({"ko": "400"}, "ko must be a real number"),
+        ({"servo_compensation": "False"}, "servo_compensation must be True or False"),
+    ],
+)
+def test_bad_traditional_policy_options_raise_value_error(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        TraditionalPolicy(TrackEnv(), **kwargs)
 
 
 # --- metrics --------------------------------------------------------------------------------
