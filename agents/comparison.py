@@ -25,6 +25,9 @@ from baselines.evaluation import Rollout, rollout, tracking_metrics
 
 CLASSICAL_POLICIES = {"reference": ReferencePolicy, "traditional": TraditionalPolicy}
 BASE_ENVS = ("usm_gym/Track-v0", "usm_gym/Reach-v0", "usm_gym/PoseTrack-v0")
+AGENT_CONDITION_ENVS = {"usm_gym/TrackResidual-v0": "usm_gym/Track-v0"}
+"""The base env whose conditions an agent's env runs (an agent trained on a base env itself
+runs on that one)."""
 METRICS = (
     ("rms_position_error", "RMS error [cm]", 100.0),
     ("final_position_error", "final error [cm]", 100.0),
@@ -36,11 +39,14 @@ METRICS = (
 
 @dataclasses.dataclass
 class PolicyResult:
-    """One policy's episodes: per-episode metrics and the first episode's record."""
+    """One policy's episodes: per-episode metrics, the first episode's record, and the env
+    (id and the kwargs that differ from its defaults) they ran on."""
 
     label: str
     episodes: list[dict[str, float]]
     first: Rollout
+    env_id: str = ""
+    env_kwargs: dict = dataclasses.field(default_factory=dict)
 
     def mean(self, key: str) -> float:
         return float(np.mean([episode[key] for episode in self.episodes]))
@@ -54,6 +60,21 @@ def condition_kwargs(kwargs: dict) -> dict:
     defaults = inspect.signature(USMEnv.__init__).parameters
     full = {key: defaults[key].default for key in TRACK_RESIDUAL_DEFAULTS}
     return {**full, **kwargs}
+
+
+def condition_env(agent: Agent) -> str:
+    """The base env whose conditions ``agent`` runs (:data:`AGENT_CONDITION_ENVS`)."""
+    return AGENT_CONDITION_ENVS.get(agent.env_id, agent.env_id)
+
+
+def check_agent_condition(label: str, agent: Agent, env_id: str) -> None:
+    """Refuse an agent whose env does not run the ``env_id`` condition, with the reason."""
+    base = condition_env(agent)
+    if base != env_id:
+        raise ValueError(
+            f"agent {label!r} acts on {agent.env_id} (the {base} task), not on {env_id}: its "
+            f"observations and reward are that task's; evaluate it with --env {base}"
+        )
 
 
 def check_seeds(seed: int, episodes: int, agents: Sequence[Agent]) -> None:
@@ -87,33 +108,60 @@ def compare(
         raise ValueError(f"unknown env {env_id!r}; valid: {list(BASE_ENVS)}")
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    loaded = [(name, load_agent(name)) for name in agents]
+    loaded = [(Path(name).name, load_agent(name)) for name in agents]
+    for label, agent in loaded:
+        check_agent_condition(label, agent, env_id)
     check_seeds(seed, episodes, [agent for _, agent in loaded])
-    entries: list[tuple[str, Any, gym.Env]] = []
+    condition = condition_kwargs(kwargs)
+    entries: list[tuple[str, Any, gym.Env, str, dict]] = []
     for name in policies:
-        env = gym.make(env_id, **kwargs)
-        entries.append((name, CLASSICAL_POLICIES[name](env), env))
-    for name, agent in loaded:
-        label = Path(name).name
-        entries.append((label, agent, agent.make_env(**condition_kwargs(kwargs))))
+        env = gym.make(env_id, **condition)
+        entries.append((name, CLASSICAL_POLICIES[name](env), env, env_id, condition))
+    for label, agent in loaded:
+        agent_kwargs = agent.condition_kwargs(**condition)
+        env = gym.make(agent.env_id, **agent_kwargs)
+        entries.append((label, agent, env, agent.env_id, agent_kwargs))
     results = []
     iterator = progress(entries) if progress is not None else entries
-    for label, policy, env in iterator:
+    for label, policy, env, ran_id, ran_kwargs in iterator:
         records = [rollout(policy, env, seed=seed + k) for k in range(episodes)]
         episodes_metrics = [tracking_metrics(record) for record in records]
-        results.append(PolicyResult(label, episodes_metrics, records[0]))
+        results.append(PolicyResult(label, episodes_metrics, records[0], ran_id, ran_kwargs))
         env.close()
     return results
 
 
 def results_table(results: Sequence[PolicyResult]) -> str:
-    """Markdown: one row per policy, the mean of each metric over the episodes."""
-    header = ["policy", "episodes"] + [title for _, title, _ in METRICS]
-    rows = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    """Markdown: one row per policy, the mean of each metric over the episodes, and the env
+    each row ran on. The kwargs every row shares head the table; a row's own come with its
+    env."""
+    shared = _shared_kwargs([result.env_kwargs for result in results])
+    header = ["policy", "env", "episodes"] + [title for _, title, _ in METRICS]
+    rows = [
+        f"Condition (every row): {_format_kwargs(shared) or 'the env defaults'}",
+        "",
+        "| " + " | ".join(header) + " |",
+        "|" + " --- |" * len(header),
+    ]
     for result in results:
+        own = {k: v for k, v in result.env_kwargs.items() if k not in shared}
+        env = result.env_id.removeprefix("usm_gym/")
+        env += f" ({_format_kwargs(own)})" if own else ""
         values = [f"{result.mean(key) * scale:.2f}" for key, _, scale in METRICS]
-        rows.append(f"| {result.label} | {len(result.episodes)} | " + " | ".join(values) + " |")
+        cells = [result.label, env, str(len(result.episodes)), *values]
+        rows.append("| " + " | ".join(cells) + " |")
     return "\n".join(rows)
+
+
+def _shared_kwargs(kwargs: Sequence[dict]) -> dict:
+    """The key-value pairs that every one of ``kwargs`` holds, in the first one's order."""
+    if not kwargs:
+        return {}
+    return {k: v for k, v in kwargs[0].items() if all(k in d and d[k] == v for d in kwargs)}
+
+
+def _format_kwargs(kwargs: dict) -> str:
+    return ", ".join(f"{key}={value!r}" for key, value in kwargs.items())
 
 
 def write_figures(results: Sequence[PolicyResult], out: Path, title: str = "") -> list[Path]:

@@ -4,6 +4,7 @@ observations of the env it was trained on (the observation statistics travel ins
 
 from __future__ import annotations
 
+import importlib.util
 import json
 from importlib import resources
 from pathlib import Path
@@ -15,6 +16,25 @@ from agents.residual import RESIDUAL_DEFAULTS
 
 PRETRAINED = ("track-residual", "track-scratch")
 """Names of the shipped agents (folders in ``agents/pretrained``)."""
+
+TRAINED_KWARGS = (*RESIDUAL_DEFAULTS, "reference_policy_kwargs")
+"""An agent's env kwargs that belong to the agent (its residual and base controller) and so
+carry over to every evaluation condition."""
+
+RL_PACKAGES = ("stable_baselines3", "torch")
+"""What loading an agent needs: the ``rl`` extra."""
+
+
+def require_rl_extra(what: str = "loading an agent") -> None:
+    """Raise ``ImportError`` naming the ``rl`` extra if one of :data:`RL_PACKAGES` is missing
+    (checked without importing them, so before any slow work)."""
+    missing = [name for name in RL_PACKAGES if importlib.util.find_spec(name) is None]
+    if missing:
+        raise ImportError(
+            f"{what} needs the rl extra (missing {', '.join(missing)}): "
+            "pip install 'usm-gym[rl]'",
+            name=missing[0],
+        )
 
 
 class Agent:
@@ -28,6 +48,7 @@ class Agent:
     """
 
     def __init__(self, folder: Path, which: str = "final") -> None:
+        require_rl_extra()
         from agents.training import algorithm_class
 
         if which not in ("final", "best"):
@@ -57,14 +78,18 @@ class Agent:
         """The seeds its training workers were reset with."""
         return range(self.config["seed"], self.config["seed"] + self.config["n_envs"])
 
+    def condition_kwargs(self, **condition: Any) -> dict:
+        """The kwargs of its env for an evaluation condition: the residual kwargs it was
+        trained with and the given Track-v0 kwargs."""
+        trained = self.config["env_kwargs"]
+        kept = {k: v for k, v in trained.items() if k in TRAINED_KWARGS}
+        return {**kept, **condition}
+
     def make_env(self, **condition: Any):
-        """``gym.make`` of its env with the residual kwargs it was trained with and the given
-        Track-v0 kwargs (the evaluation condition)."""
+        """``gym.make`` of its env with :meth:`condition_kwargs`."""
         import gymnasium as gym
 
-        trained = self.config["env_kwargs"]
-        kept = {k: v for k, v in trained.items() if k in RESIDUAL_DEFAULTS}
-        return gym.make(self.env_id, **{**kept, **condition})
+        return gym.make(self.env_id, **self.condition_kwargs(**condition))
 
     def normalize(self, observation: np.ndarray) -> np.ndarray:
         """The observation as the network saw it in training."""
@@ -81,9 +106,13 @@ class Agent:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """SB3's ``predict`` on raw observations, (obs_dim,) or (n_envs, obs_dim)."""
+        """SB3's ``predict`` on raw observations, (obs_dim,) or (n_envs, obs_dim).
+
+        Raises:
+            ValueError: for another shape, a non-numeric dtype or a non-finite entry.
+        """
         return self.model.predict(
-            self.normalize(observation),
+            self.normalize(self._check_observation(observation)),
             state=state,
             episode_start=episode_start,
             deterministic=deterministic,
@@ -91,6 +120,28 @@ class Agent:
 
     def reset(self) -> None:
         """Nothing to forget: the networks are feed-forward."""
+
+    @property
+    def observation_size(self) -> int:
+        """obs_dim, the length of one observation."""
+        return int(self.model.observation_space.shape[0])
+
+    def _check_observation(self, observation: object) -> np.ndarray:
+        size = self.observation_size
+        expected = f"({size},) or (n_envs, {size})"
+        try:
+            array = np.asarray(observation)
+        except (ValueError, TypeError) as error:
+            raise ValueError(f"observation must be an array of shape {expected}") from error
+        if array.dtype.kind not in "iuf":
+            raise ValueError(
+                f"observation must be a numeric array of shape {expected}, got dtype {array.dtype}"
+            )
+        if array.ndim not in (1, 2) or array.shape[-1] != size:
+            raise ValueError(f"observation must have shape {expected}, got {array.shape}")
+        if not np.isfinite(array).all():
+            raise ValueError(f"observation of shape {expected} must be finite, got {array}")
+        return array.astype(np.float64)
 
 
 def load_agent(path_or_name: str | Path) -> Agent:
@@ -107,7 +158,13 @@ def load_agent(path_or_name: str | Path) -> Agent:
 
 
 def load_pretrained(name: str) -> Agent:
-    """One of the agents shipped with usm-gym; see ``agents/pretrained/<name>/README.md``."""
+    """One of the agents shipped with usm-gym; see ``agents/pretrained/<name>/README.md``.
+
+    Raises:
+        ValueError: for an unknown name (the valid ones are listed).
+        ImportError: without the ``rl`` extra (before anything slow runs).
+    """
+    require_rl_extra(f"load_pretrained({name!r})")
     if name not in PRETRAINED:
         raise ValueError(f"unknown pretrained agent {name!r}; valid: {list(PRETRAINED)}")
     return Agent(Path(str(resources.files("agents").joinpath("pretrained", name))))

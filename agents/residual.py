@@ -10,6 +10,7 @@ reproduces the base policy bit for bit.
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Mapping
 from typing import Any
 
@@ -18,7 +19,7 @@ import numpy as np
 from gymnasium import spaces
 
 from baselines import ReferencePolicy
-from usm_gym.validation import as_bool, as_finite_number
+from usm_gym.validation import as_bool, as_choice, as_finite_number
 
 RESIDUAL_ACTIONS = {"all": slice(0, 15), "thrusters": slice(8, 15), "joints": slice(0, 8)}
 """Which components of the action the residual changes."""
@@ -72,11 +73,9 @@ class ResidualWrapper(gym.Wrapper):
         residual_actions: str = RESIDUAL_DEFAULTS["residual_actions"],
     ) -> None:
         super().__init__(env)
-        if residual_actions not in RESIDUAL_ACTIONS:
-            raise ValueError(
-                f"unknown residual_actions {residual_actions!r}; valid: {list(RESIDUAL_ACTIONS)}"
-            )
-        self.residual_actions = residual_actions
+        self.residual_actions = as_choice(
+            residual_actions, "residual_actions", tuple(RESIDUAL_ACTIONS)
+        )
         self._residual_part = RESIDUAL_ACTIONS[residual_actions]
         self.base_policy = ReferencePolicy(env) if base_policy is None else base_policy
         self.residual_scale = as_finite_number(
@@ -138,11 +137,23 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
 
     Takes every Track-v0 kwarg (defaults: :data:`TRACK_RESIDUAL_DEFAULTS`, the training
     conditions) and the residual's (:data:`RESIDUAL_DEFAULTS`); ``reference_policy_kwargs``
-    (a dict) go to :class:`~baselines.ReferencePolicy`.
+    (a dict) go to :class:`~baselines.ReferencePolicy`. With ``hydrodynamics=False`` and no
+    ``current`` given, the default current is dropped (a current needs the water's forces).
     """
     from usm_gym.envs import TrackEnv
 
     residual = {key: kwargs.pop(key) for key in list(kwargs) if key in RESIDUAL_DEFAULTS}
-    policy_kwargs = dict(kwargs.pop("reference_policy_kwargs", None) or {})
-    env = TrackEnv(**{**TRACK_RESIDUAL_DEFAULTS, **kwargs})
+    policy_kwargs = kwargs.pop("reference_policy_kwargs", None)
+    if policy_kwargs is None:
+        policy_kwargs = {}
+    if not isinstance(policy_kwargs, Mapping):
+        raise ValueError(f"reference_policy_kwargs must be a dict, got {policy_kwargs!r}")
+    valid = [name for name in inspect.signature(ReferencePolicy).parameters if name != "env"]
+    unknown = sorted(set(policy_kwargs) - set(valid))
+    if unknown:
+        raise ValueError(f"unknown reference_policy_kwargs {unknown}; valid: {valid}")
+    defaults = dict(TRACK_RESIDUAL_DEFAULTS)
+    if kwargs.get("hydrodynamics") is False and "current" not in kwargs:
+        defaults["current"] = None
+    env = TrackEnv(**{**defaults, **kwargs})
     return ResidualWrapper(env, ReferencePolicy(env, **policy_kwargs), **residual)

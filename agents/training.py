@@ -19,11 +19,16 @@ RNG; periodic evaluation uses :data:`PERIODIC_EVAL_SEEDS`; held-out evaluation
 from __future__ import annotations
 
 import ast
+import contextlib
 import dataclasses
+import inspect
 import io
 import json
+import multiprocessing
 import os
 import pickle
+import signal
+import sys
 import zipfile
 from collections.abc import Callable
 from importlib import resources
@@ -35,6 +40,16 @@ ALGORITHMS = ("ppo", "sac", "td3")
 PERIODIC_EVAL_SEEDS = tuple(range(10_000, 10_006))
 HELD_OUT_SEED = 20_000
 """First seed of held-out evaluation episodes."""
+
+RUN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "noise_type", "noise_std")
+"""Hyperparameter keys that are not the algorithm's constructor arguments (rl-zoo3's): how many
+envs, the budget (``usm-gym train`` takes it from ``--timesteps``), the policy class, VecNormalize
+options and action noise. Every other key must be an argument of the SB3 algorithm."""
+
+NOT_CONSTRUCTOR_ARGUMENTS = ("self", "env", "seed", "device", "verbose", "tensorboard_log")
+"""Constructor arguments that ``usm-gym train`` sets itself."""
+
+NOISE_TYPES = ("normal",)
 
 
 class TrainingError(ValueError):
@@ -68,21 +83,90 @@ class TrainConfig:
     checkpoint_every: int = 50_000
 
     def resolved(self) -> TrainConfig:
-        """Check the names and fill in the hyperparameters and the number of environments."""
+        """Check every field and fill in the hyperparameters and the number of environments;
+        the budget is ``timesteps`` alone (the file's ``n_timesteps`` is dropped), and a PPO
+        ``eval_every`` shorter than one rollout is rounded up to one (:func:`rollout_steps`).
+
+        Raises:
+            TrainingError: naming the field and what it must be.
+        """
         from usm_gym.registration import ENVIRONMENTS
 
         if self.algo not in ALGORITHMS:
             raise TrainingError(f"unknown algorithm {self.algo!r}; valid: {list(ALGORITHMS)}")
         if self.env_id not in ENVIRONMENTS:
             raise TrainingError(f"unknown env {self.env_id!r}; valid: {sorted(ENVIRONMENTS)}")
-        if self.timesteps < 1:
-            raise TrainingError(f"timesteps must be >= 1, got {self.timesteps}")
-        hyperparameters = self.hyperparameters or load_hyperparameters(self.algo)
+        for name, minimum in (
+            ("timesteps", 1),
+            ("seed", 0),
+            ("n_envs", 0),
+            ("eval_every", 0),
+            ("checkpoint_every", 1),
+        ):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+                raise TrainingError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        for name in ("env_kwargs", "hyperparameters"):
+            if not isinstance(getattr(self, name), dict):
+                raise TrainingError(f"{name} must be a dict, got {getattr(self, name)!r}")
+        hyperparameters = dict(self.hyperparameters or load_hyperparameters(self.algo))
+        hyperparameters.pop("n_timesteps", None)
+        check_hyperparameters(self.algo, hyperparameters)
         n_envs = self.n_envs or int(hyperparameters.get("n_envs", 1))
-        return dataclasses.replace(self, hyperparameters=hyperparameters, n_envs=n_envs)
+        resolved = dataclasses.replace(self, hyperparameters=hyperparameters, n_envs=n_envs)
+        rollout = rollout_steps(resolved)
+        if 0 < resolved.eval_every < rollout:
+            resolved = dataclasses.replace(resolved, eval_every=rollout)
+        return resolved
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
+
+
+def rollout_steps(config: TrainConfig) -> int:
+    """Environment steps between two policy updates for PPO (n_steps x n_envs), 1 otherwise:
+    periodic evaluations closer than that would all see the same policy."""
+    if config.algo != "ppo":
+        return 1
+    from stable_baselines3 import PPO
+
+    default = inspect.signature(PPO).parameters["n_steps"].default
+    return int(config.hyperparameters.get("n_steps", default)) * config.n_envs
+
+
+def check_hyperparameters(algo: str, hyperparameters: dict) -> None:
+    """Refuse keys that are neither the algorithm's constructor arguments nor
+    :data:`RUN_KEYS` (listing the valid ones), and non-numbers where the argument is numeric.
+
+    Raises:
+        TrainingError: naming the key.
+    """
+    parameters = inspect.signature(algorithm_class(algo)).parameters
+    arguments = {k: p for k, p in parameters.items() if k not in NOT_CONSTRUCTOR_ARGUMENTS}
+    valid = sorted(set(arguments) | set(RUN_KEYS))
+    unknown = sorted(set(hyperparameters) - set(valid))
+    if unknown:
+        raise TrainingError(
+            f"unknown {algo} hyperparameters {unknown} (usm-gym train handles no rl-zoo3 "
+            f"wrappers or schedules); valid: {valid}"
+        )
+    for key, value in hyperparameters.items():
+        default = {"n_envs": 1, "noise_std": 0.1}.get(key)
+        default = arguments[key].default if key in arguments else default
+        if isinstance(default, bool) or not isinstance(default, int | float):
+            continue  # not a numeric argument (None, a class, a dict, a string)
+        if isinstance(value, tuple | list) and key == "train_freq":  # SB3's (n, "step")
+            continue
+        number = isinstance(value, int | float) and not isinstance(value, bool)
+        if isinstance(default, int) and not (number and float(value).is_integer()):
+            raise TrainingError(f"hyperparameter {key} must be an integer, got {value!r}")
+        if not (number and np.isfinite(value)):
+            raise TrainingError(f"hyperparameter {key} must be a finite number, got {value!r}")
+    if hyperparameters.get("n_envs", 1) < 1:
+        raise TrainingError(f"hyperparameter n_envs must be >= 1, got {hyperparameters['n_envs']}")
+    noise = hyperparameters.get("noise_type")
+    if noise is not None and noise not in NOISE_TYPES:
+        raise TrainingError(f"unknown noise_type {noise!r}; valid: {list(NOISE_TYPES)}")
 
 
 def load_hyperparameters(algo: str) -> dict:
@@ -116,41 +200,88 @@ def parse_env_kwargs(pairs: list[str]) -> dict:
 def train(config: TrainConfig, out: Path, resume: bool = False, progress: bool = True) -> Path:
     """Train (or continue training) and write the run folder; returns the final model's path.
 
-    An interrupt (Ctrl-C) writes a checkpoint first and then propagates.
+    Everything is checked before the run folder is created or changed: the configuration
+    (:meth:`TrainConfig.resolved`), the env kwargs (one env is built), the hyperparameters
+    (the model is built), the saved run and checkpoint on ``resume``. An interrupt (Ctrl-C)
+    writes a checkpoint, closes the workers (which ignore SIGINT themselves, so that a Ctrl-C
+    to the process group reaches only this process) and then propagates.
 
     Raises:
-        TrainingError: for bad names, an existing run without ``resume``, a ``resume`` whose
-            configuration differs from the saved one (the differences are listed), or a corrupt
-            checkpoint (which is left as it is).
+        TrainingError: for bad names or values, an ``out`` that is a file, an existing run
+            without ``resume``, a ``resume`` whose configuration differs from the saved one (the
+            differences are listed) or whose budget is below the steps already done, or a
+            corrupt checkpoint (which is left as it is).
     """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise TrainingError(f"--out {out} is a file, not a run folder")
+    original_eval_every = config.eval_every
     config = config.resolved()
-    out.mkdir(parents=True, exist_ok=True)
+    if config.eval_every != original_eval_every:
+        print(
+            f"note: eval_every {original_eval_every} is shorter than one PPO rollout "
+            f"(n_steps x n_envs = {config.eval_every} steps); evaluating every "
+            f"{config.eval_every} steps",
+            file=sys.stderr,
+        )
     saved = out / "config.json"
     if resume:
         _check_resume(config, saved)
     elif saved.exists():
         raise TrainingError(f"{out} already holds a run; pass --resume or another --out")
+    check_env_kwargs(config.env_id, config.env_kwargs)
     venv = _make_vec_env(config, out if resume else None)
-    model = _load_checkpoint(config, out, venv) if resume else _new_model(config, out, venv)
+    try:
+        model = _load_checkpoint(config, out, venv) if resume else _new_model(config, out, venv)
+        if model.num_timesteps > config.timesteps:
+            raise TrainingError(
+                f"the run in {out} has done {model.num_timesteps} steps, more than "
+                f"--timesteps {config.timesteps}; give a larger total"
+            )
+    except BaseException:
+        venv.close()
+        raise
+    out.mkdir(parents=True, exist_ok=True)
     _atomic_write_text(saved, json.dumps(config.to_json(), indent=2) + "\n")
-    callbacks = _callbacks(config, out, venv)
+    callbacks = _callbacks(config, out, venv, progress)
     try:
         model.learn(
             total_timesteps=max(config.timesteps - model.num_timesteps, 0),
             reset_num_timesteps=not resume,
-            progress_bar=progress,
             tb_log_name=config.algo,
             callback=callbacks,
         )
     except KeyboardInterrupt:
         save_checkpoint(model, venv, out)
+        close_interrupted(venv)
         raise
-    finally:
-        venv.close()
+    venv.close()
     save_checkpoint(model, venv, out)
     _atomic_save_model(model, out / "model.zip")
     save_normalization(venv, out / "normalization.npz")
     return out / "model.zip"
+
+
+def close_interrupted(venv, timeout: float = 5.0) -> None:
+    """Close the envs after an interrupt. SB3's ``SubprocVecEnv.close`` first waits for the
+    step results still pending, but an interrupt inside ``step_wait`` may have taken some of
+    them already, and then it waits forever (seen here: SIGINT to the main process alone hung).
+    So the workers are told to close without that wait, and terminated if they have not within
+    ``timeout`` seconds."""
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    inner = venv.unwrapped
+    if not isinstance(inner, SubprocVecEnv) or inner.closed:
+        venv.close()
+        return
+    for remote in inner.remotes:
+        with contextlib.suppress(OSError):  # a worker that is gone already
+            remote.send(("close", None))
+    for process in inner.processes:
+        process.join(timeout)
+        if process.is_alive():
+            process.terminate()
+    inner.waiting, inner.closed = False, True
 
 
 def save_checkpoint(model, venv, out: Path) -> None:
@@ -176,14 +307,33 @@ def save_normalization(venv, path: Path) -> None:
     _atomic_write_bytes(path, buffer.getvalue())
 
 
+def check_env_kwargs(env_id: str, env_kwargs: dict) -> None:
+    """Build the env once (and close it), so that a bad kwarg fails here, in this process,
+    with the env's own message, before any worker starts.
+
+    Raises:
+        TrainingError: for an unknown kwarg or a bad value.
+    """
+    import gymnasium as gym
+
+    try:
+        gym.make(f"usm_gym:{env_id}", **env_kwargs).close()
+    except (TypeError, ValueError) as error:
+        raise TrainingError(f"bad env kwargs for {env_id}: {error}") from None
+
+
 def make_env_factory(env_id: str, env_kwargs: dict, seed: int) -> Callable:
     """A picklable ``() -> env`` for one worker (the ``module:id`` form makes a fresh worker
-    process import usm_gym and so register its envs)."""
+    process import usm_gym and so register its envs). In a worker process it first ignores
+    SIGINT: a Ctrl-C to the process group then interrupts only the main process, which writes
+    its checkpoint and closes the workers."""
     from stable_baselines3.common.monitor import Monitor
 
     def make():
         import gymnasium as gym
 
+        if multiprocessing.parent_process() is not None:
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
         env = Monitor(gym.make(f"usm_gym:{env_id}", **env_kwargs))
         env.reset(seed=seed)
         return env
@@ -202,15 +352,22 @@ def _model_kwargs(config: TrainConfig, venv) -> dict:
     """SB3 constructor kwargs from the hyperparameter section (rl-zoo3's conventions)."""
     import torch
 
-    kwargs = {
-        key: value
-        for key, value in config.hyperparameters.items()
-        if key not in ("n_envs", "n_timesteps", "policy", "normalize", "noise_type", "noise_std")
-    }
+    parameters = inspect.signature(algorithm_class(config.algo)).parameters
+    kwargs = {}
+    for key, value in config.hyperparameters.items():
+        if key in RUN_KEYS:
+            continue
+        default = parameters[key].default
+        integer = isinstance(default, int) and not isinstance(default, bool)
+        kwargs[key] = int(value) if integer and isinstance(value, float) else value  # 2e5
     if isinstance(kwargs.get("policy_kwargs"), str):
-        kwargs["policy_kwargs"] = eval(  # our own file, rl-zoo3's format: dict(...)
-            kwargs["policy_kwargs"], {"__builtins__": {}, "dict": dict, "nn": torch.nn}
-        )
+        try:  # our own file, rl-zoo3's format: dict(...)
+            kwargs["policy_kwargs"] = eval(
+                kwargs["policy_kwargs"], {"__builtins__": {}, "dict": dict, "nn": torch.nn}
+            )
+        except Exception as error:  # a user's expression: any error is theirs
+            message = f"hyperparameter policy_kwargs does not evaluate: {error}"
+            raise TrainingError(message) from None
     if "noise_type" in config.hyperparameters:
         from stable_baselines3.common.noise import NormalActionNoise
 
@@ -231,23 +388,43 @@ def _make_vec_env(config: TrainConfig, resume_from: Path | None):
     normalize = config.hyperparameters.get("normalize")
     if not normalize:
         return venv
-    options = ast.literal_eval(normalize) if isinstance(normalize, str) else {}
-    if resume_from is not None and (resume_from / "checkpoint_vecnormalize.pkl").exists():
-        return VecNormalize.load(str(resume_from / "checkpoint_vecnormalize.pkl"), venv)
-    return VecNormalize(venv, **options)
+    try:
+        options = ast.literal_eval(normalize) if isinstance(normalize, str) else {}
+        if not isinstance(options, dict):
+            raise ValueError("not a dict")
+    except (ValueError, SyntaxError) as error:
+        venv.close()
+        raise TrainingError(f"hyperparameter normalize must be a dict literal ({error})") from None
+    statistics = None if resume_from is None else resume_from / "checkpoint_vecnormalize.pkl"
+    try:
+        if statistics is not None and statistics.exists():
+            return VecNormalize.load(str(statistics), venv)
+        return VecNormalize(venv, **options)
+    except Exception as error:  # unpickling a corrupt file raises almost anything
+        venv.close()
+        if statistics is not None and statistics.exists():
+            raise TrainingError(
+                f"{statistics} is corrupt ({type(error).__name__}: {error}); it was left as it is"
+            ) from None
+        raise TrainingError(f"hyperparameter normalize: {error}") from None
 
 
 def _new_model(config: TrainConfig, out: Path, venv):
     algorithm = algorithm_class(config.algo)
-    model = algorithm(
-        config.hyperparameters.get("policy", "MlpPolicy"),
-        venv,
-        seed=config.seed,
-        tensorboard_log=str(out / "tb"),
-        device="cpu",
-        verbose=0,
-        **_model_kwargs(config, venv),
-    )
+    kwargs = _model_kwargs(config, venv)
+    try:
+        model = algorithm(
+            config.hyperparameters.get("policy", "MlpPolicy"),
+            venv,
+            seed=config.seed,
+            tensorboard_log=str(out / "tb"),
+            device="cpu",
+            verbose=0,
+            **kwargs,
+        )
+    except (TypeError, ValueError, AssertionError, KeyError) as error:
+        message = f"the {config.algo} hyperparameters are refused by SB3: {error}"
+        raise TrainingError(message) from None
     zero_output_layer(model)
     return model
 
@@ -272,15 +449,56 @@ def zero_output_layer(model) -> None:
         policy.actor_target.load_state_dict(policy.actor.state_dict())
 
 
-def _check_resume(config: TrainConfig, saved: Path) -> None:
-    if not saved.exists():
+def read_saved_config(out: Path) -> dict:
+    """The ``config.json`` of the run in ``out``.
+
+    Raises:
+        TrainingError: if there is none, or it is not a run configuration.
+    """
+    saved = Path(out) / "config.json"
+    if not saved.is_file():
         raise TrainingError(f"nothing to resume: {saved} does not exist")
-    previous = json.loads(saved.read_text())
-    current = config.to_json()
+    try:
+        previous = json.loads(saved.read_text())
+        fields = {field.name for field in dataclasses.fields(TrainConfig)}
+        if not isinstance(previous, dict) or set(previous) != fields:
+            raise ValueError(f"its keys are not {sorted(fields)}")
+    except (ValueError, UnicodeDecodeError) as error:
+        raise TrainingError(f"{saved} is corrupt ({error}); it was left as it is") from None
+    return previous
+
+
+def resume_config(out: Path, given: dict) -> TrainConfig:
+    """The saved configuration of the run in ``out`` with the fields in ``given`` (what the
+    user passed; ``hyperparameters`` are overrides of the saved ones) applied. Only
+    ``timesteps`` may change: any other given field that differs from the saved one is
+    listed in the error.
+
+    Raises:
+        TrainingError: for a missing or corrupt ``config.json``, or changed fields.
+    """
+    previous = read_saved_config(out)
+    config = TrainConfig(**previous)
+    overrides = dict(given)
+    if "hyperparameters" in overrides:
+        overrides["hyperparameters"] = {**previous["hyperparameters"], **given["hyperparameters"]}
+    requested = dataclasses.replace(config, **overrides)
+    if "eval_every" in given:  # compared as resolved, as it was saved
+        requested = dataclasses.replace(requested, eval_every=requested.resolved().eval_every)
+    _refuse_differences(previous, requested)
+    return requested
+
+
+def _check_resume(config: TrainConfig, saved: Path) -> None:
+    _refuse_differences(read_saved_config(saved.parent), config)
+
+
+def _refuse_differences(previous: dict, config: TrainConfig) -> None:
+    """Raise, listing them, if fields other than ``timesteps`` differ from the saved ones."""
     differences = [
-        f"{key}: saved {previous.get(key)!r}, now {current[key]!r}"
-        for key in current
-        if key != "timesteps" and previous.get(key) != json.loads(json.dumps(current[key]))
+        f"{key}: saved {previous[key]!r}, now {value!r}"
+        for key, value in config.to_json().items()
+        if key != "timesteps" and json.loads(json.dumps(value)) != previous[key]
     ]
     if differences:
         raise TrainingError("--resume with another configuration: " + "; ".join(differences))
@@ -304,13 +522,18 @@ def _load_checkpoint(config: TrainConfig, out: Path, venv):
         ) from None
 
 
-def _callbacks(config: TrainConfig, out: Path, venv):
+def next_multiple(done: int, every: int) -> int:
+    """The first multiple of ``every`` after ``done`` steps: where a schedule that started at
+    step 0 goes on after a resume."""
+    return (done // every + 1) * every
+
+
+def _callbacks(config: TrainConfig, out: Path, venv, progress: bool):
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
     class Checkpoint(BaseCallback):
-        def __init__(self) -> None:
-            super().__init__()
-            self.next = config.checkpoint_every
+        def _on_training_start(self) -> None:
+            self.next = next_multiple(self.num_timesteps, config.checkpoint_every)
 
         def _on_step(self) -> bool:
             if self.num_timesteps >= self.next:
@@ -324,10 +547,13 @@ def _callbacks(config: TrainConfig, out: Path, venv):
 
         def __init__(self) -> None:
             super().__init__()
-            self.next = config.eval_every
             path = out / "evaluations.json"
             self.records = json.loads(path.read_text()) if path.exists() else []
             self.best = max((r["mean_return"] for r in self.records), default=-np.inf)
+
+        def _on_training_start(self) -> None:
+            if config.eval_every:
+                self.next = next_multiple(self.num_timesteps, config.eval_every)
 
         def _on_step(self) -> bool:
             if config.eval_every and self.num_timesteps >= self.next:
@@ -345,7 +571,36 @@ def _callbacks(config: TrainConfig, out: Path, venv):
                     save_normalization(venv, out / "best_normalization.npz")
             return True
 
-    return CallbackList([Checkpoint(), PeriodicEvaluation()])
+    class Progress(BaseCallback):
+        """A tqdm bar over the run's whole budget: the steps done so far, the rate and the
+        time left (SB3's own bar counts only this call's steps)."""
+
+        def _on_training_start(self) -> None:
+            from tqdm.auto import tqdm
+
+            self.bar = tqdm(
+                total=config.timesteps, initial=self.num_timesteps, unit="step", smoothing=0.05
+            )
+
+        def _on_step(self) -> bool:
+            self.bar.update(self.num_timesteps - self.bar.n)
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    class FinalLog(BaseCallback):
+        """Write what the logger holds when training ends (the last update's ``train/*``
+        scalars, which SB3 dumps only at the start of the next rollout)."""
+
+        def _on_step(self) -> bool:
+            return True
+
+        def _on_training_end(self) -> None:
+            self.logger.dump(self.num_timesteps)
+
+    callbacks = [Checkpoint(), PeriodicEvaluation(), FinalLog()]
+    return CallbackList(callbacks + ([Progress()] if progress else []))
 
 
 def periodic_evaluation(model, venv, config: TrainConfig) -> dict:

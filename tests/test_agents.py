@@ -199,8 +199,9 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     evaluate += ["--env-kwargs", "episode_seconds=1.0", "--episodes", "2", "--out", str(report)]
     assert main(evaluate) == 0
     table = capsys.readouterr().out
-    assert "| reference | 2 |" in table and "| traditional | 2 |" in table
-    assert "| cli-run | 2 |" in table
+    assert "| reference | Track-v0 | 2 |" in table and "| traditional | Track-v0 | 2 |" in table
+    assert "| cli-run | TrackResidual-v0 | 2 |" in table
+    assert "Condition (every row): " in table and "episode_seconds=1.0" in table
     for name in ("evaluation.md", "evaluation.json", "error.png", "rms.png"):
         assert (report / name).stat().st_size > 0
 

@@ -1,12 +1,19 @@
-"""The ``usm-gym`` command. Each subcommand imports what it needs when it runs."""
+"""The ``usm-gym`` command: ``info`` here; each higher layer owns its subcommands, which this
+module reaches by name (:data:`COMMAND_MODULES`). Each subcommand imports what it needs when it
+runs."""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from collections.abc import Sequence
 
 import numpy as np
+
+COMMAND_MODULES = ("baselines.cli", "agents.cli")
+"""Modules with ``add_commands(subparsers)``: ``cases`` (baselines); ``train``, ``evaluate`` and
+``hyperparams`` (agents)."""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -32,93 +39,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     info.set_defaults(handler=_info)
 
-    cases = commands.add_parser(
-        "cases",
-        help="rerun the thesis's simulation cases 0-8 and compare with its results",
-        description="Simulate the thesis's cases 0-8 (chapter 4) in MuJoCo and write cases.json, "
-        "cases.md (the comparison table) and figures to --out.",
-    )
-    cases.add_argument(
-        "--cases", default=None, help="keys and ranges, e.g. 0,3,4-slow,5-8 (default: all)"
-    )
-    cases.add_argument(
-        "--out", default="usm-gym-cases", help="output folder (default: %(default)s)"
-    )
-    cases.add_argument("--no-plots", action="store_true", help="skip the figures")
-    cases.add_argument(
-        "--hydrodynamics",
-        choices=("on", "off"),
-        default="on",
-        help="the water's forces, our stand-in for Vortex (default: on)",
-    )
-    cases.add_argument(
-        "--added-mass",
-        choices=("on", "off"),
-        default="on",
-        help="the water's inertia (usm_gym.water); off: the thesis's rigid-body water "
-        "(default: on; off without hydrodynamics)",
-    )
-    cases.add_argument("--readme", default=None, help="README whose case block to rewrite")
-    cases.set_defaults(handler=_cases)
-
-    train = commands.add_parser(
-        "train",
-        help="train a residual (or from-scratch) RL agent with Stable-Baselines3",
-        description="Train an agent on a usm-gym env with the hyperparameters of "
-        "agents/hyperparams/<algo>.yml (the rl-zoo3 files). Writes config.json, checkpoints "
-        "(atomically), TensorBoard logs, periodic evaluations and the final model to --out.",
-    )
-    train.add_argument("--algo", default="ppo", help="ppo, sac or td3 (default: %(default)s)")
-    train.add_argument(
-        "--env", default="usm_gym/TrackResidual-v0", help="env id (default: %(default)s)"
-    )
-    train.add_argument("--timesteps", type=int, required=True, help="total environment steps")
-    train.add_argument("--seed", type=int, default=0, help="seed (default: %(default)s)")
-    train.add_argument("--out", required=True, help="run folder")
-    train.add_argument("--resume", action="store_true", help="continue the run in --out")
-    train.add_argument(
-        "--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="gym.make kwargs"
-    )
-    train.add_argument(
-        "--n-envs", type=int, default=0, help="parallel envs (default: the hyperparameter file's)"
-    )
-    train.add_argument(
-        "--hyperparams",
-        nargs="*",
-        default=[],
-        metavar="KEY=VALUE",
-        help="override entries of agents/hyperparams/<algo>.yml",
-    )
-    train.add_argument(
-        "--eval-every", type=int, default=50_000, help="steps between periodic evaluations"
-    )
-    train.add_argument(
-        "--checkpoint-every", type=int, default=50_000, help="steps between checkpoints"
-    )
-    train.add_argument("--no-progress", action="store_true", help="no progress bar")
-    train.set_defaults(handler=_train)
-
-    evaluate = commands.add_parser(
-        "evaluate",
-        help="run policies and trained agents side by side on held-out episodes",
-        description="Run classical policies and trained agents on the same seeded episodes of "
-        "one condition; print a table (RMS and final position error, energy, return) and write "
-        "it with figures to --out.",
-    )
-    evaluate.add_argument(
-        "--agent", action="append", default=[], help="a run folder or a shipped agent's name"
-    )
-    evaluate.add_argument(
-        "--policy", nargs="*", default=["reference"], help="reference and/or traditional"
-    )
-    evaluate.add_argument("--env", default="usm_gym/Track-v0", help="env id (default: %(default)s)")
-    evaluate.add_argument(
-        "--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="the condition"
-    )
-    evaluate.add_argument("--episodes", type=int, default=12, help="default: %(default)s")
-    evaluate.add_argument("--seed", type=int, default=None, help="first seed (default: 20000)")
-    evaluate.add_argument("--out", default=None, help="folder for the table and figures")
-    evaluate.set_defaults(handler=_evaluate)
+    for module in COMMAND_MODULES:  # each layer adds its own subcommands
+        importlib.import_module(module).add_commands(commands)
     args = parser.parse_args(argv)
     return args.handler(args)
 
@@ -162,133 +84,6 @@ def _info(args: argparse.Namespace) -> int:
         )
         for row in kinematics.generalized_jacobian(robot, q, R_I0):
             print(f"    {vector(row)}")
-    return 0
-
-
-def _cases(args: argparse.Namespace) -> int:
-    from pathlib import Path
-
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        print("usm-gym cases needs the plots extra: pip install 'usm-gym[plots]'", file=sys.stderr)
-        return 2
-    from baselines.case_report import check_output, update_readme, write_report
-    from baselines.cases import run_cases, select_cases
-
-    out = Path(args.out)
-    readme = Path(args.readme) if args.readme else None
-    try:  # every user error before the first simulation
-        selected = select_cases(args.cases)
-        check_output(out, readme)
-    except ValueError as error:
-        print(f"usm-gym cases: {error}", file=sys.stderr)
-        return 2
-    hydrodynamics = args.hydrodynamics == "on"
-    added_mass = hydrodynamics and args.added_mass == "on"
-    plots = not args.no_plots
-
-    def progress(items):
-        return tqdm(items, desc="cases", unit="case")
-
-    results = run_cases(
-        selected, hydrodynamics, snapshots=plots, progress=progress, added_mass=added_mass
-    )
-    written = write_report(results, out, plots, hydrodynamics, added_mass)
-    if readme is not None:
-        update_readme(readme, out, results)
-        written.append(readme)
-    print((out / "cases.md").read_text())
-    print("wrote " + ", ".join(str(path) for path in written))
-    return 0
-
-
-def _train(args: argparse.Namespace) -> int:
-    import time
-    from pathlib import Path
-
-    try:
-        from agents.training import (
-            TrainConfig,
-            TrainingError,
-            load_hyperparameters,
-            parse_env_kwargs,
-            train,
-        )
-    except ImportError as error:
-        print(
-            f"usm-gym train needs the rl extra ({error.name}): pip install 'usm-gym[rl]'",
-            file=sys.stderr,
-        )
-        return 2
-    try:
-        overrides = parse_env_kwargs(args.hyperparams)
-        hyperparameters = {**load_hyperparameters(args.algo), **overrides} if overrides else {}
-        config = TrainConfig(
-            algo=args.algo,
-            env_id=args.env,
-            timesteps=args.timesteps,
-            seed=args.seed,
-            n_envs=args.n_envs,
-            env_kwargs=parse_env_kwargs(args.env_kwargs),
-            hyperparameters=hyperparameters,
-            eval_every=args.eval_every,
-            checkpoint_every=args.checkpoint_every,
-        )
-        start = time.perf_counter()
-        model = train(config, Path(args.out), resume=args.resume, progress=not args.no_progress)
-    except TrainingError as error:
-        print(f"usm-gym train: {error}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"interrupted: checkpoint written to {args.out}; continue with --resume")
-        return 130
-    print(f"wrote {model} in {time.perf_counter() - start:.0f} s")
-    return 0
-
-
-def _evaluate(args: argparse.Namespace) -> int:
-    import json
-    from pathlib import Path
-
-    try:
-        from tqdm import tqdm
-
-        from agents.comparison import compare, results_table, write_figures
-        from agents.training import HELD_OUT_SEED, TrainingError, parse_env_kwargs
-    except ImportError as error:
-        print(
-            f"usm-gym evaluate needs the rl and plots extras ({error.name}): "
-            "pip install 'usm-gym[rl,plots]'",
-            file=sys.stderr,
-        )
-        return 2
-    seed = HELD_OUT_SEED if args.seed is None else args.seed
-    try:
-        kwargs = parse_env_kwargs(args.env_kwargs)
-        results = compare(
-            args.policy,
-            args.agent,
-            args.env,
-            kwargs,
-            args.episodes,
-            seed,
-            progress=lambda items: tqdm(items, desc="policies", unit="policy"),
-        )
-    except (ValueError, TrainingError) as error:
-        print(f"usm-gym evaluate: {error}", file=sys.stderr)
-        return 2
-    table = results_table(results)
-    print(table)
-    if args.out:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "evaluation.md").write_text(table + "\n")
-        episodes = {result.label: result.episodes for result in results}
-        record = {"env": args.env, "env_kwargs": kwargs, "seed": seed, "episodes": episodes}
-        (out / "evaluation.json").write_text(json.dumps(record, indent=2) + "\n")
-        written = write_figures(results, out)
-        print("wrote " + ", ".join(str(path) for path in [out / "evaluation.md", *written]))
     return 0
 
 

@@ -1,6 +1,6 @@
 # rl-zoo3 hyperparameters for usm-gym, also read by `usm-gym train --algo ppo`.
 # python -m rl_zoo3.train --algo ppo --env usm_gym/TrackResidual-v0 --gym-packages usm_gym \
-#   --conf-file agents/hyperparams/ppo.yml
+#   --conf-file "$(usm-gym hyperparams ppo)"
 # A small learning rate and target_kl: with lr 3e-4 and no KL limit the first run's updates had
 # approx_kl 0.2-0.4 and clipped 50-64 % of the samples, and the agent did not improve.
 usm_gym/TrackResidual-v0:

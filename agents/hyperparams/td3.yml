@@ -1,6 +1,6 @@
 # rl-zoo3 hyperparameters for usm-gym, also read by `usm-gym train --algo td3`.
 # python -m rl_zoo3.train --algo td3 --env usm_gym/TrackResidual-v0 --gym-packages usm_gym \
-#   --conf-file agents/hyperparams/td3.yml
+#   --conf-file "$(usm-gym hyperparams td3)"
 usm_gym/TrackResidual-v0:
   n_envs: 1
   n_timesteps: !!float 2e5

@@ -1,0 +1,252 @@
+"""The ``usm-gym train``, ``evaluate`` and ``hyperparams`` subcommands (this layer's), added to
+the command by :mod:`usm_gym.cli`. Every user error is one line on stderr and exit status 2;
+an interrupted training writes its checkpoint and exits with 130."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+TRAIN_DEFAULTS = {
+    "algo": "ppo",
+    "env": "usm_gym/TrackResidual-v0",
+    "seed": 0,
+    "n_envs": 0,
+    "env_kwargs": [],
+    "hyperparams": [],
+    "eval_every": 50_000,
+    "checkpoint_every": 50_000,
+}
+"""``usm-gym train``'s defaults for a new run; ``--resume`` takes the saved run's instead."""
+
+CONFIG_FIELDS = {
+    "algo": "algo",
+    "env": "env_id",
+    "timesteps": "timesteps",
+    "seed": "seed",
+    "n_envs": "n_envs",
+    "env_kwargs": "env_kwargs",
+    "hyperparams": "hyperparameters",
+    "eval_every": "eval_every",
+    "checkpoint_every": "checkpoint_every",
+}
+"""Flag (argparse dest) -> :class:`~agents.training.TrainConfig` field."""
+
+
+def add_commands(commands: argparse._SubParsersAction) -> None:
+    """Add ``train``, ``evaluate`` and ``hyperparams`` to the ``usm-gym`` subcommands."""
+    _add_train(commands)
+    _add_evaluate(commands)
+    hyperparams = commands.add_parser(
+        "hyperparams",
+        help="print the path of a shipped hyperparameter file (for rl-zoo3's --conf-file)",
+        description="Print where the installed agents/hyperparams/<algo>.yml lies, e.g. "
+        'python -m rl_zoo3.train --conf-file "$(usm-gym hyperparams ppo)" ...',
+    )
+    hyperparams.add_argument("algo", help="ppo, sac or td3")
+    hyperparams.set_defaults(handler=hyperparams_command)
+
+
+def _add_train(commands: argparse._SubParsersAction) -> None:
+    train = commands.add_parser(
+        "train",
+        help="train a residual (or from-scratch) RL agent with Stable-Baselines3",
+        description="Train an agent on a usm-gym env with the hyperparameters of "
+        "agents/hyperparams/<algo>.yml (the rl-zoo3 files). Writes config.json, checkpoints "
+        "(atomically), TensorBoard logs, periodic evaluations and the final model to --out. "
+        "--resume continues the run in --out from its config.json: give a new total "
+        "--timesteps if you like; other flags may be left out.",
+    )
+    train.add_argument("--algo", default=None, help="ppo, sac or td3 (default: ppo)")
+    train.add_argument("--env", default=None, help="env id (default: usm_gym/TrackResidual-v0)")
+    train.add_argument(
+        "--timesteps", type=int, default=None, help="total environment steps (for a new run)"
+    )
+    train.add_argument("--seed", type=int, default=None, help="seed (default: 0)")
+    train.add_argument("--out", required=True, help="run folder")
+    train.add_argument("--resume", action="store_true", help="continue the run in --out")
+    train.add_argument(
+        "--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE", help="gym.make kwargs"
+    )
+    train.add_argument(
+        "--n-envs", type=int, default=None, help="parallel envs (default: the hyperparameters')"
+    )
+    train.add_argument(
+        "--hyperparams",
+        nargs="*",
+        default=None,
+        metavar="KEY=VALUE",
+        help="override entries of agents/hyperparams/<algo>.yml",
+    )
+    train.add_argument(
+        "--eval-every", type=int, default=None, help="steps between periodic evaluations (50000)"
+    )
+    train.add_argument(
+        "--checkpoint-every", type=int, default=None, help="steps between checkpoints (50000)"
+    )
+    train.add_argument("--no-progress", action="store_true", help="no progress bar")
+    train.set_defaults(handler=train_command)
+
+
+def _add_evaluate(commands: argparse._SubParsersAction) -> None:
+    evaluate = commands.add_parser(
+        "evaluate",
+        help="run policies and trained agents side by side on held-out episodes",
+        description="Run classical policies and trained agents on the same seeded episodes of "
+        "one condition; print a table (RMS and final position error, energy, return; the env "
+        "and kwargs of each row) and write it with figures to --out. An agent runs only on "
+        "the task it was trained for.",
+    )
+    evaluate.add_argument(
+        "--agent", action="append", default=[], help="a run folder or a shipped agent's name"
+    )
+    evaluate.add_argument(
+        "--policy", nargs="*", default=["reference"], help="reference and/or traditional"
+    )
+    evaluate.add_argument("--env", default="usm_gym/Track-v0", help="env id (default: %(default)s)")
+    evaluate.add_argument(
+        "--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="the condition"
+    )
+    evaluate.add_argument("--episodes", type=int, default=12, help="default: %(default)s")
+    evaluate.add_argument("--seed", type=int, default=None, help="first seed (default: 20000)")
+    evaluate.add_argument("--out", default=None, help="folder for the table and figures")
+    evaluate.set_defaults(handler=evaluate_command)
+
+
+def _missing_extra(command: str, extras: str, error: ImportError) -> int:
+    print(
+        f"usm-gym {command} needs the {extras} extra ({error.name}): "
+        f"pip install 'usm-gym[{extras}]'",
+        file=sys.stderr,
+    )
+    return 2
+
+
+def train_config(args: argparse.Namespace):
+    """The :class:`~agents.training.TrainConfig` the flags ask for: a new run's from the flags
+    and :data:`TRAIN_DEFAULTS`; with ``--resume`` the saved one, with the flags given applied
+    (:func:`~agents.training.resume_config` refuses changes other than ``--timesteps``)."""
+    from agents.training import (
+        TrainConfig,
+        TrainingError,
+        load_hyperparameters,
+        parse_env_kwargs,
+        resume_config,
+    )
+
+    given = {dest: getattr(args, dest) for dest in CONFIG_FIELDS if getattr(args, dest) is not None}
+    for dest in ("env_kwargs", "hyperparams"):
+        if dest in given:
+            given[dest] = parse_env_kwargs(given[dest])
+    fields = {CONFIG_FIELDS[dest]: value for dest, value in given.items()}
+    if args.resume:
+        return resume_config(Path(args.out), fields)
+    if "timesteps" not in fields:
+        raise TrainingError("--timesteps is required for a new run")
+    values = {CONFIG_FIELDS[dest]: value for dest, value in TRAIN_DEFAULTS.items()}
+    values.update(fields)
+    values["env_kwargs"] = values["env_kwargs"] or {}
+    overrides = values["hyperparameters"] or {}
+    values["hyperparameters"] = (
+        {**load_hyperparameters(values["algo"]), **overrides} if overrides else {}
+    )
+    return TrainConfig(**values)
+
+
+def train_command(args: argparse.Namespace) -> int:
+    """``usm-gym train``."""
+    import time
+
+    try:
+        from agents.pretrained import require_rl_extra
+
+        require_rl_extra("usm-gym train")
+        from agents.training import TrainingError, train
+    except ImportError as error:
+        return _missing_extra("train", "rl", error)
+    try:
+        config = train_config(args)
+        start = time.perf_counter()
+        model = train(config, Path(args.out), resume=args.resume, progress=not args.no_progress)
+    except TrainingError as error:
+        print(f"usm-gym train: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(
+            f"interrupted: checkpoint written to {args.out}; continue with "
+            f"usm-gym train --resume --out {args.out}",
+            file=sys.stderr,
+        )
+        return 130
+    print(f"wrote {model} in {time.perf_counter() - start:.0f} s")
+    return 0
+
+
+def evaluate_command(args: argparse.Namespace) -> int:
+    """``usm-gym evaluate``: the arguments and ``--out`` are checked before any episode."""
+    import json
+
+    try:
+        from agents.pretrained import require_rl_extra
+
+        require_rl_extra("usm-gym evaluate")
+        from tqdm import tqdm
+
+        from agents.comparison import compare, results_table, write_figures
+        from agents.training import HELD_OUT_SEED, TrainingError, parse_env_kwargs
+    except ImportError as error:
+        return _missing_extra("evaluate", "rl,plots", error)
+    seed = HELD_OUT_SEED if args.seed is None else args.seed
+    out = Path(args.out) if args.out else None
+    if out is not None and out.exists() and not out.is_dir():
+        print(f"usm-gym evaluate: --out {out} is a file, not a folder", file=sys.stderr)
+        return 2
+    try:
+        kwargs = parse_env_kwargs(args.env_kwargs)
+        results = compare(
+            args.policy,
+            args.agent,
+            args.env,
+            kwargs,
+            args.episodes,
+            seed,
+            progress=lambda items: tqdm(items, desc="policies", unit="policy"),
+        )
+    except (ValueError, TypeError, TrainingError) as error:
+        print(f"usm-gym evaluate: {error}", file=sys.stderr)
+        return 2
+    table = results_table(results)
+    print(table)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "evaluation.md").write_text(table + "\n")
+        rows = {
+            result.label: {
+                "env": result.env_id,
+                "env_kwargs": result.env_kwargs,
+                "episodes": result.episodes,
+            }
+            for result in results
+        }
+        record = {"env": args.env, "env_kwargs": kwargs, "seed": seed, "policies": rows}
+        (out / "evaluation.json").write_text(json.dumps(record, indent=2, default=repr) + "\n")
+        written = write_figures(results, out)
+        print("wrote " + ", ".join(str(path) for path in [out / "evaluation.md", *written]))
+    return 0
+
+
+def hyperparams_command(args: argparse.Namespace) -> int:
+    """``usm-gym hyperparams ALGO``: the installed file's path."""
+    from importlib import resources
+
+    from agents.training import ALGORITHMS
+
+    if args.algo not in ALGORITHMS:
+        print(
+            f"usm-gym hyperparams: unknown algorithm {args.algo!r}; valid: {list(ALGORITHMS)}",
+            file=sys.stderr,
+        )
+        return 2
+    print(resources.files("agents").joinpath("hyperparams", f"{args.algo}.yml"))
+    return 0
