@@ -149,7 +149,9 @@ def train_config(args: argparse.Namespace):
     values["env_kwargs"] = values["env_kwargs"] or {}
     overrides = values["hyperparameters"] or {}
     values["hyperparameters"] = (
-        {**load_hyperparameters(values["algo"]), **overrides} if overrides else {}
+        {**load_hyperparameters(values["algo"], values["env_id"]), **overrides}
+        if overrides
+        else {}
     )
     return TrainConfig(**values)
 

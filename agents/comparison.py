@@ -9,7 +9,6 @@ current of each seed are the same).
 from __future__ import annotations
 
 import dataclasses
-import inspect
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -55,10 +54,11 @@ class PolicyResult:
 def condition_kwargs(kwargs: dict) -> dict:
     """A Track-v0 condition with every kwarg that TrackResidual-v0 sets otherwise made explicit,
     so that an agent's env runs exactly the condition the classical policies run."""
-    from usm_gym.envs import USMEnv
+    from usm_gym.envs import TrackEnv
+    from usm_gym.envs.usm_env import kwarg_defaults
 
-    defaults = inspect.signature(USMEnv.__init__).parameters
-    full = {key: defaults[key].default for key in TRACK_RESIDUAL_DEFAULTS}
+    defaults = kwarg_defaults(TrackEnv)
+    full = {key: defaults[key] for key in TRACK_RESIDUAL_DEFAULTS}
     return {**full, **kwargs}
 
 

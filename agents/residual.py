@@ -118,6 +118,7 @@ class ResidualWrapper(gym.Wrapper):
             "residual_action": residual,
             "applied_action": action,
             "reward_terms": {**info.get("reward_terms", {}), "residual": penalty},
+            "reward_residual": penalty,
         }
         self._base_action = self._base(observation, episode_start=False)
         return self._observe(observation), reward + penalty, terminated, truncated, info

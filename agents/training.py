@@ -109,7 +109,9 @@ class TrainConfig:
         for name in ("env_kwargs", "hyperparameters"):
             if not isinstance(getattr(self, name), dict):
                 raise TrainingError(f"{name} must be a dict, got {getattr(self, name)!r}")
-        hyperparameters = dict(self.hyperparameters or load_hyperparameters(self.algo))
+        hyperparameters = dict(
+            self.hyperparameters or load_hyperparameters(self.algo, self.env_id)
+        )
         hyperparameters.pop("n_timesteps", None)
         check_hyperparameters(self.algo, hyperparameters)
         n_envs = self.n_envs or int(hyperparameters.get("n_envs", 1))
@@ -169,16 +171,22 @@ def check_hyperparameters(algo: str, hyperparameters: dict) -> None:
         raise TrainingError(f"unknown noise_type {noise!r}; valid: {list(NOISE_TYPES)}")
 
 
-def load_hyperparameters(algo: str) -> dict:
-    """The ``usm_gym/TrackResidual-v0`` section of ``agents/hyperparams/<algo>.yml`` (the file
-    rl-zoo3 reads too); every usm-gym env trains with it."""
+def load_hyperparameters(algo: str, env_id: str = "usm_gym/TrackResidual-v0") -> dict:
+    """The ``env_id`` section of ``agents/hyperparams/<algo>.yml``, the file rl-zoo3 reads too
+    (one section per env id).
+
+    Raises:
+        TrainingError: for an unknown algorithm or an env id without a section.
+    """
     import yaml
 
     if algo not in ALGORITHMS:
         raise TrainingError(f"unknown algorithm {algo!r}; valid: {list(ALGORITHMS)}")
-
     text = resources.files("agents").joinpath("hyperparams", f"{algo}.yml").read_text()
-    return dict(yaml.safe_load(text)["usm_gym/TrackResidual-v0"])
+    sections = yaml.safe_load(text)
+    if env_id not in sections:
+        raise TrainingError(f"{algo}.yml has no section {env_id!r}; it has {sorted(sections)}")
+    return dict(sections[env_id])
 
 
 def parse_env_kwargs(pairs: list[str]) -> dict:
@@ -395,6 +403,8 @@ def _make_vec_env(config: TrainConfig, resume_from: Path | None):
     except (ValueError, SyntaxError) as error:
         venv.close()
         raise TrainingError(f"hyperparameter normalize must be a dict literal ({error})") from None
+    if "gamma" in config.hyperparameters:  # the return it normalises by (as rl-zoo3 does)
+        options.setdefault("gamma", config.hyperparameters["gamma"])
     statistics = None if resume_from is None else resume_from / "checkpoint_vecnormalize.pkl"
     try:
         if statistics is not None and statistics.exists():
@@ -603,28 +613,36 @@ def _callbacks(config: TrainConfig, out: Path, venv, progress: bool):
     return CallbackList(callbacks + ([Progress()] if progress else []))
 
 
+class TrainingPolicy:
+    """The model being trained as a policy on raw observations: VecNormalize's own
+    ``normalize_obs`` (its statistics at this moment), then the deterministic action."""
+
+    def __init__(self, model, venv) -> None:
+        self.model, self.venv = model, venv
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        if hasattr(self.venv, "normalize_obs"):
+            observation = self.venv.normalize_obs(observation)
+        return self.model.predict(observation, deterministic=True)
+
+
 def periodic_evaluation(model, venv, config: TrainConfig) -> dict:
-    """Mean return and RMS position error [m] of deterministic episodes on fixed seeds."""
+    """Mean return and mean RMS position error [m] of deterministic episodes on
+    :data:`PERIODIC_EVAL_SEEDS`, with the rollout and the metrics of ``usm-gym evaluate``
+    (:func:`baselines.evaluation.rollout`, :func:`~baselines.evaluation.tracking_metrics`), so
+    that the two agree to the digit on the same agent and seeds."""
     import gymnasium as gym
 
+    from baselines.evaluation import rollout, tracking_metrics
+
     env = gym.make(f"usm_gym:{config.env_id}", **config.env_kwargs)
-    returns, errors = [], []
-    for seed in PERIODIC_EVAL_SEEDS:
-        observation, _ = env.reset(seed=seed)
-        total, squared, steps, done = 0.0, 0.0, 0, False
-        while not done:
-            if hasattr(venv, "normalize_obs"):
-                observation = venv.normalize_obs(observation)
-            action, _ = model.predict(observation, deterministic=True)
-            observation, reward, terminated, truncated, info = env.step(action)
-            total += float(reward)
-            squared += float(info["position_error"] @ info["position_error"])
-            steps += 1
-            done = terminated or truncated
-        returns.append(total)
-        errors.append(np.sqrt(squared / steps))
+    policy = TrainingPolicy(model, venv)
+    metrics = [tracking_metrics(rollout(policy, env, seed)) for seed in PERIODIC_EVAL_SEEDS]
     env.close()
-    return {"mean_return": float(np.mean(returns)), "mean_rms_error": float(np.mean(errors))}
+    return {
+        "mean_return": float(np.mean([m["return"] for m in metrics])),
+        "mean_rms_error": float(np.mean([m["rms_position_error"] for m in metrics])),
+    }
 
 
 def _atomic_save_model(model, path: Path) -> None:

@@ -33,6 +33,7 @@ from agents.residual import RESIDUAL_DEFAULTS
 from baselines import ReferencePolicy, TraditionalPolicy
 from usm_gym.energy import EnergyModel
 from usm_gym.envs import USMEnv
+from usm_gym.envs.tasks import Task
 
 ENV_IDS = (
     "usm_gym/Track-v0",
@@ -119,6 +120,8 @@ def tries():
     short = {"episode_seconds": 1.0}
     for env_id in ENV_IDS:
         for name, value, wrong in fuzz_arguments(USMEnv.__init__, {"self": 0, **short}):
+            yield f"{env_id} {name}={value!r}", _env(env_id, {**short, name: value}), wrong
+        for name, value, wrong in fuzz_arguments(Task.__init__, {"self": 0, **short}):
             yield f"{env_id} {name}={value!r}", _env(env_id, {**short, name: value}), wrong
     for key, default in RESIDUAL_DEFAULTS.items():
         for value, wrong in values_for(kind(default)):

@@ -171,17 +171,34 @@ class HoldStillTask(Task):
     default_trajectory = "thesis"
     default_episode_seconds = 1.0
 
+    def __init__(self, hold_weight: float = 1.0, **kwargs) -> None:
+        super().__init__(**kwargs)
+        self.hold_weight = hold_weight
+
     def make_trajectory(self, start):
         from usm_gym.trajectories import FunctionTrajectory
 
         return FunctionTrajectory(lambda t: (np.zeros(3), np.zeros(3)), 0.0, 0.0)
 
     def reward_terms(self, outcome):
-        return {"hold": -float(self.position_error @ self.position_error)}
+        return {"hold": -self.hold_weight * float(self.position_error @ self.position_error)}
 
 
 class HoldStillEnv(USMEnv):
     task_class = HoldStillTask
+
+
+def test_a_task_s_own_kwargs_reach_it_through_the_env():
+    """``hold_weight`` is the new task's alone: USMEnv routes it there, copies keep it, and an
+    unknown kwarg lists the env's and the task's."""
+    import copy
+
+    env = HoldStillEnv(hydrostatics=False, hold_weight=3.0, episode_seconds=0.5)
+    assert env.task.hold_weight == 3.0 and env.episode_seconds == 0.5
+    assert copy.deepcopy(env).task.hold_weight == 3.0
+    with pytest.raises(ValueError, match="unknown kwargs \\['gravity'\\] for HoldStillEnv.*"
+                       "task kwargs \\(HoldStillTask\\): \\['hold_weight', 'trajectory'"):
+        HoldStillEnv(gravity=0.0)
 
 
 def test_a_new_task_needs_no_change_to_the_env():
@@ -261,3 +278,22 @@ def test_human_rendering_without_a_display_is_refused_up_front(monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     with pytest.raises(ValueError, match="needs a display .*use 'rgb_array'"):
         TrackEnv(render_mode="human")
+
+
+def test_reward_terms_are_also_flat_info_keys_that_monitor_logs():
+    from stable_baselines3.common.monitor import Monitor
+
+    env = Monitor(
+        gym.make("usm_gym/TrackResidual-v0", episode_seconds=0.1),
+        info_keywords=("reward_tracking", "reward_residual"),
+    )
+    env.reset(seed=0)
+    done = False
+    while not done:
+        _, reward, terminated, truncated, info = env.step(np.full(7, 0.2, dtype=np.float32))
+        done = terminated or truncated
+    terms = info["reward_terms"]
+    assert {f"reward_{name}" for name in terms} <= set(info)
+    assert all(info[f"reward_{name}"] == value for name, value in terms.items())
+    assert reward == pytest.approx(sum(terms.values()))
+    assert info["episode"]["reward_residual"] == terms["residual"]  # Monitor's record

@@ -300,3 +300,42 @@ def test_rl_zoo3_enjoy_starts_with_the_zoo_extra():
         [sys.executable, "-m", "rl_zoo3.enjoy", "--help"], capture_output=True, text=True
     )
     assert result.returncode == 0, result.stderr[-2000:]
+
+
+# --- training and evaluation agree -----------------------------------------------------------
+def test_periodic_evaluation_and_evaluate_agree_to_the_digit(tiny_run):
+    """The best agent on the periodic-evaluation seeds, run as ``usm-gym evaluate`` runs it
+    (saved statistics, the shared rollout and metrics), gives what ``evaluations.json`` says."""
+    from agents.training import PERIODIC_EVAL_SEEDS
+    from baselines.evaluation import rollout, tracking_metrics
+
+    records = json.loads((tiny_run / "evaluations.json").read_text())
+    best = max(records, key=lambda record: record["mean_return"])
+    agent = Agent(tiny_run, which="best")
+    env = gym.make(agent.env_id, **agent.config["env_kwargs"])
+    metrics = [tracking_metrics(rollout(agent, env, seed)) for seed in PERIODIC_EVAL_SEEDS]
+    assert np.mean([m["rms_position_error"] for m in metrics]) == best["mean_rms_error"]
+    assert np.mean([m["return"] for m in metrics]) == best["mean_return"]
+
+
+def test_vec_normalize_discounts_rewards_with_the_algorithm_s_gamma(tmp_path):
+    import pickle
+
+    arguments = ["train", "--timesteps", "64", "--out", str(tmp_path / "run"), *TINY]
+    assert main([*arguments, "gamma=0.9", "--eval-every", "0"]) == 0
+    statistics = pickle.loads((tmp_path / "run" / "checkpoint_vecnormalize.pkl").read_bytes())
+    assert statistics.gamma == 0.9
+
+
+def test_every_registered_env_has_its_own_hyperparameter_section():
+    import yaml
+
+    from agents.training import ALGORITHMS, TrainingError, load_hyperparameters
+    from usm_gym.registration import ENVIRONMENTS
+
+    for algo in ALGORITHMS:
+        sections = yaml.safe_load((REPO / "agents" / "hyperparams" / f"{algo}.yml").read_text())
+        for env_id in ENVIRONMENTS:
+            assert load_hyperparameters(algo, env_id) == sections[env_id]  # as rl-zoo3 reads
+    with pytest.raises(TrainingError, match="has no section 'usm_gym/Swim-v0'"):
+        load_hyperparameters("ppo", "usm_gym/Swim-v0")

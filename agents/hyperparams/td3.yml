@@ -1,7 +1,7 @@
 # rl-zoo3 hyperparameters for usm-gym, also read by `usm-gym train --algo td3`.
 # python -m rl_zoo3.train --algo td3 --env usm_gym/TrackResidual-v0 --gym-packages usm_gym \
 #   --conf-file "$(usm-gym hyperparams td3)"
-usm_gym/TrackResidual-v0:
+usm_gym/TrackResidual-v0: &usm
   n_envs: 1
   n_timesteps: !!float 2e5
   policy: 'MlpPolicy'
@@ -16,3 +16,12 @@ usm_gym/TrackResidual-v0:
   noise_type: 'normal'
   noise_std: 0.05
   policy_kwargs: "dict(net_arch=[128, 128])"
+
+# The same settings for the other envs (one section per env id, as rl-zoo3 reads them):
+# PPO from scratch on Track-v0 is the track-scratch agent.
+usm_gym/Track-v0:
+  <<: *usm
+usm_gym/Reach-v0:
+  <<: *usm
+usm_gym/PoseTrack-v0:
+  <<: *usm

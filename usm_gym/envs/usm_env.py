@@ -7,9 +7,11 @@ What an episode asks (reference, reward, the task's ``info``) lives in a
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -23,16 +25,10 @@ from usm_gym.energy import EnergyModel
 from usm_gym.envs import step_kernels
 from usm_gym.envs.observations import MEASURED_GROUPS, layout
 from usm_gym.envs.tasks import (
-    ACTION_RATE_WEIGHT,
-    DIVERGENCE_PENALTY,
-    ENERGY_WEIGHT,
-    ORIENTATION_WEIGHT,
-    TRACKING_WEIGHT,
     EpisodeStart,
     StepOutcome,
     Task,
     TrackingTask,
-    TrajectorySetting,
 )
 from usm_gym.physics import USMPhysics
 from usm_gym.robot import load_robot
@@ -99,16 +95,6 @@ EPISODE_ATTRIBUTES = (
 """The env's own episode state beside MuJoCo's (servos, counters, the task with its reference,
 the RNG), which copies and pickles carry."""
 
-TASK_KWARGS = (
-    "trajectory",
-    "episode_seconds",
-    "tracking_weight",
-    "orientation_weight",
-    "energy_weight",
-    "action_rate_weight",
-    "divergence_penalty",
-)
-"""The constructor kwargs that go to the task (:class:`~usm_gym.envs.tasks.Task`)."""
 
 
 class USMEnv(MujocoEnv, EzPickle):
@@ -162,6 +148,11 @@ class USMEnv(MujocoEnv, EzPickle):
     ``episode_seconds`` (the environment owns its time limit; the registry adds none).
 
     ## Arguments
+    Keyword arguments only. Those the env does not take itself (``trajectory``,
+    ``episode_seconds`` and the reward weights below) go to its task (``task_class``, dm_control's
+    split), so a task with a new kwarg needs no change here; an unknown kwarg raises
+    ``ValueError`` listing both sets (:func:`env_kwargs`, :func:`task_kwargs`).
+
     | kwarg | default | meaning |
     | --- | --- | --- |
     | trajectory | task's | ``"thesis"``, ``"random"``, a :class:`~usm_gym.trajectories.Trajectory`, a callable ``t -> (position, velocity)`` (offsets in F_I from the start pose), or sampled arrays ``(times, positions[, velocities])`` or a dict of :class:`~usm_gym.trajectories.SampledTrajectory`'s arguments |
@@ -205,6 +196,7 @@ class USMEnv(MujocoEnv, EzPickle):
     | joint_limit_saturations | count | cumulative servo setpoints clipped at a joint limit |
     | diverged | bool | the simulation diverged on this step |
     | reward_terms | dict | the reward's terms (empty at reset) |
+    | reward_<term> | float | each term also as a flat key (Gymnasium v5's convention; ``Monitor(info_keywords=...)`` logs them), after a step |
 
     ## Extra forces
     :meth:`add_physics_step_hook` registers ``hook(model, data)``, called before every physics
@@ -218,7 +210,7 @@ class USMEnv(MujocoEnv, EzPickle):
 
     def __init__(
         self,
-        trajectory: TrajectorySetting | None = None,
+        *,
         hydrostatics: bool = True,
         hydrodynamics: bool = True,
         added_mass: bool | None = None,
@@ -230,27 +222,24 @@ class USMEnv(MujocoEnv, EzPickle):
         still_water_probability: float = 0.0,
         sensor_noise: str | Mapping[str, float] = "ideal",
         control_dt: float = 0.02,
-        episode_seconds: float | None = None,
-        tracking_weight: float = TRACKING_WEIGHT,
-        orientation_weight: float = ORIENTATION_WEIGHT,
-        energy_weight: float = ENERGY_WEIGHT,
-        action_rate_weight: float = ACTION_RATE_WEIGHT,
-        divergence_penalty: float = DIVERGENCE_PENALTY,
         energy_model: EnergyModel | None = None,
         render_mode: str | None = None,
         width: int = 640,
         height: int = 480,
         camera_name: str = "track",
+        **task_kwargs: Any,
     ) -> None:
-        arguments = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
-        EzPickle.__init__(self, **arguments)  # pickles and copies rebuild from these
+        arguments = {
+            k: v for k, v in locals().items() if k not in ("self", "__class__", "task_kwargs")
+        }
+        EzPickle.__init__(self, **arguments, **task_kwargs)  # pickles and copies rebuild from these
         self.hydrostatics = as_bool(hydrostatics, "hydrostatics")
         self.hydrodynamics = as_bool(hydrodynamics, "hydrodynamics")
         self.water = _water_model(
             self.hydrodynamics, added_mass, added_mass_coefficient, drag_coefficient, drag_and_lift
         )
         self.robot = load_robot(restoring=self.hydrostatics)
-        self.task = self.task_class(**{name: arguments[name] for name in TASK_KWARGS})
+        self.task = _make_task(type(self), task_kwargs)
         self._current_setting = _check_current(current, self.hydrodynamics)
         self.max_current_speed = as_finite_number(
             max_current_speed, "max_current_speed", minimum=0.0, maximum=MAX_CURRENT_SPEED
@@ -647,6 +636,7 @@ class USMEnv(MujocoEnv, EzPickle):
             "joint_limit_saturations": self._saturations,
             "diverged": diverged,
             "reward_terms": terms,
+            **{f"reward_{name}": value for name, value in terms.items()},
         }
 
 
@@ -684,6 +674,50 @@ def _check_energy_model(energy_model: EnergyModel | None) -> EnergyModel:
             f"{[f.name for f in dataclasses.fields(EnergyModel)]}), got {energy_model!r}"
         )
     return energy_model
+
+
+def env_kwargs() -> dict[str, inspect.Parameter]:
+    """The env's own kwargs (physics, sensors, time, energy model, rendering): those of
+    :class:`USMEnv`'s signature; every other kwarg goes to the task."""
+    parameters = inspect.signature(USMEnv.__init__).parameters
+    return {k: p for k, p in parameters.items() if p.kind is p.KEYWORD_ONLY}
+
+
+def task_kwargs(task_class: type[Task]) -> dict[str, inspect.Parameter]:
+    """The kwargs a task class takes: the named parameters of each ``__init__`` along its
+    MRO, down to the first that takes no ``**kwargs`` (a subclass forwarding to its base)."""
+    found: dict[str, inspect.Parameter] = {}
+    for cls in task_class.__mro__:
+        if "__init__" not in vars(cls):
+            continue
+        parameters = inspect.signature(vars(cls)["__init__"]).parameters
+        for name, parameter in parameters.items():
+            named = parameter.kind in (parameter.POSITIONAL_OR_KEYWORD, parameter.KEYWORD_ONLY)
+            if named and name != "self":
+                found.setdefault(name, parameter)
+        if not any(p.kind is p.VAR_KEYWORD for p in parameters.values()):
+            break
+    return found
+
+
+def kwarg_defaults(env_class: type[USMEnv]) -> dict[str, Any]:
+    """Every kwarg of ``env_class`` (physics and its task's) with its default."""
+    parameters = {**env_kwargs(), **task_kwargs(env_class.task_class)}
+    return {name: parameter.default for name, parameter in parameters.items()}
+
+
+def _make_task(env_class: type[USMEnv], kwargs: dict) -> Task:
+    """The env's task from the kwargs that are not the env's own (dm_control's split: the task
+    owns its settings, so a task with a new kwarg needs no change here)."""
+    valid = task_kwargs(env_class.task_class)
+    unknown = sorted(set(kwargs) - set(valid))
+    if unknown:
+        raise ValueError(
+            f"unknown kwargs {unknown} for {env_class.__name__}; env kwargs: "
+            f"{list(env_kwargs())}; task kwargs ({env_class.task_class.__name__}): "
+            f"{list(valid)}"
+        )
+    return env_class.task_class(**kwargs)
 
 
 def _has_display() -> bool:
