@@ -5,11 +5,29 @@ stationkeeping baseline of Case 0, and :func:`evaluate` measures either (or any 
 on a usm-gym environment.
 """
 
+from baselines.controller import (
+    AttitudeDamping,
+    BaseRateTask,
+    Controller,
+    EndEffectorTask,
+    JointPart,
+    JointSolver,
+    NoThrusters,
+    Stationkeeping,
+)
 from baselines.evaluation import Rollout, evaluate, rollout, tracking_metrics
 from baselines.policies import ReferencePolicy, TraditionalPolicy
 
 __all__ = [
+    "AttitudeDamping",
+    "BaseRateTask",
+    "Controller",
+    "EndEffectorTask",
+    "JointPart",
+    "JointSolver",
+    "NoThrusters",
     "ReferencePolicy",
+    "Stationkeeping",
     "Rollout",
     "TraditionalPolicy",
     "evaluate",

@@ -1,14 +1,13 @@
-"""The attitude-damping step of :class:`~baselines.policies.ReferencePolicy`, compiled with numba.
+"""The attitude-damping wrench and the small linear algebra of the controller kernels, numba.
 
-One call does what the numpy modules do in about twenty: the predicted equilibrium orientation
-(:func:`baselines.hydrostatics.equilibrium_from_centers`, eq. 3.21-3.24), the restoring moment
-(eq. 3.13-3.16), the quaternion PD (:func:`baselines.attitude.attitude_pd`, eq. 3.33), the thrust
-matrix B(q) from the design model's thruster sites (eq. 3.55-3.58) and the allocation with
-numerical filtering (:func:`baselines.allocation.allocate_thrust`, eq. 3.46, 3.60). The numpy
-modules stay the documented reference; ``tests/test_design_kinematics.py`` holds the two equal.
-It reads the site poses of the MuJoCo design model, so the policies use it with
-``kinematics="mujoco"``. (numba's matrix products and eigensolvers need SciPy's LAPACK, so the
-small linear algebra is written out: a cyclic Jacobi eigensolver and a Cholesky solve.)
+:func:`attitude_wrench` does what the numpy modules do in about fifteen calls: the predicted
+equilibrium orientation (:func:`baselines.hydrostatics.equilibrium_from_centers`, eq.
+3.21-3.24), the restoring moment (eq. 3.13-3.16) and the quaternion PD
+(:func:`baselines.attitude.attitude_pd`, eq. 3.33); :func:`_filtered_pseudoinverse` is the
+allocation's numerical filtering (:func:`baselines.allocation.allocate_thrust`, eq. 3.46,
+3.60). The numpy modules stay the documented reference; ``tests/test_controller.py`` holds the
+two equal. (numba's matrix products and eigensolvers need SciPy's LAPACK, so the small linear
+algebra is written out: a cyclic Jacobi eigensolver and a Cholesky solve.)
 """
 
 from __future__ import annotations
@@ -22,35 +21,35 @@ _JACOBI_SWEEPS = 50
 
 
 @numba.njit(cache=True)
-def attitude_thrust_actions(
-    R_I0, omega, com, cob, site_xmat, site_xpos, thruster_sites, max_thrust, kp, kd, weight,
-    buoyancy, epsilon, lambda_n,
+def attitude_wrench(
+    R_I0, omega, com, cob, kp, kd, weight, buoyancy
 ):  # pragma: no cover - compiled; the numpy modules are the reference it is tested against
-    """Thruster actions in [-1, 1], shape (n_t,), that turn the base toward its equilibrium.
+    """The base wrench (6,) [N, N m] in F_0 that turns the base toward its equilibrium: zero
+    force, m = -K_d omega - K_p sgn(eta~) eps~ + g_rot (eq. 3.33) with the error to the predicted
+    equilibrium (eq. 3.24).
 
     Arguments: ^IR_0 (3, 3); the base's angular velocity (3,) [rad/s] in F_0; the total COM
-    and COB (3,) [m] in F_0; the design model's ``site_xmat`` and ``site_xpos`` (its world is
-    F_0); the thruster site ids; the thrust limits [N]; K_p [N m] and K_d [N m s] of eq. 3.33;
-    g m_tot and rho g V_tot [N]; the allocation's epsilon and lambda_n.
+    and COB (3,) [m] in F_0; K_p [N m] and K_d [N m s]; g m_tot and rho g V_tot [N].
     """
     error = _quaternion(_matmul(_equilibrium(R_I0, com, cob).T, R_I0))
+    restoring = _restoring_moment(R_I0, com, cob, weight, buoyancy)
     wrench = np.zeros(6)
     for i in range(3):
+        wrench[3 + i] = -kd * omega[i] - kp * error[1 + i] + restoring[i]
+    return wrench
+
+
+@numba.njit(cache=True)
+def _restoring_moment(R_I0, com, cob, weight, buoyancy):  # pragma: no cover - compiled
+    """The rotational part of g (eq. 3.16) in F_0: -(com x W + cob x B), W = g m down,
+    B = -rho g V down, F_I's down axis in F_0 being the third row of ^IR_0."""
+    moment = np.empty(3)
+    for i in range(3):
         j, k = (i + 1) % 3, (i + 2) % 3
-        # restoring moment (eq. 3.16): -(com x W + cob x B), W = g m down, B = -rho g V down,
-        # F_I's down axis in F_0 being the third row of ^IR_0
         com_moment = com[j] * R_I0[2, k] - com[k] * R_I0[2, j]
         cob_moment = cob[j] * R_I0[2, k] - cob[k] * R_I0[2, j]
-        restoring = buoyancy * cob_moment - weight * com_moment
-        wrench[3 + i] = -kd * omega[i] - kp * error[1 + i] + restoring
-    B = _thrust_matrix(site_xmat, site_xpos, thruster_sites)
-    thrusts = _filtered_pseudoinverse(B, wrench, epsilon, lambda_n)
-    overload = 0.0
-    for i in range(thrusts.shape[0]):
-        overload = max(overload, abs(thrusts[i]) / max_thrust[i])
-    if overload > 1.0:
-        thrusts /= overload
-    return thrusts / max_thrust
+        moment[i] = buoyancy * cob_moment - weight * com_moment
+    return moment
 
 
 @numba.njit(cache=True)
@@ -117,21 +116,6 @@ def _quaternion(R):  # pragma: no cover - compiled
                    0.25 * s)
     quat /= math.sqrt(np.sum(quat * quat))
     return quat if quat[0] >= 0.0 else -quat
-
-
-@numba.njit(cache=True)
-def _thrust_matrix(site_xmat, site_xpos, sites):  # pragma: no cover - compiled
-    """B(q), (6, n_t): column i is (d_i, p_i x d_i), d_i the x axis of thruster site i."""
-    B = np.empty((6, sites.shape[0]))
-    for column in range(sites.shape[0]):
-        site = sites[column]
-        d = site_xmat[site, 0::3]
-        p = site_xpos[site]
-        B[0, column], B[1, column], B[2, column] = d[0], d[1], d[2]
-        B[3, column] = p[1] * d[2] - p[2] * d[1]
-        B[4, column] = p[2] * d[0] - p[0] * d[2]
-        B[5, column] = p[0] * d[1] - p[1] * d[0]
-    return B
 
 
 @numba.njit(cache=True)

@@ -52,8 +52,14 @@ def damped_least_squares(
     J: np.ndarray, t_dot: np.ndarray, epsilon: float = EPSILON, lambda_max: float = LAMBDA_MAX
 ) -> np.ndarray:
     """Damped least squares q_dot = J^T (J J^T + lambda_d^2 I)^-1 t_dot (eq. 3.41-3.42), with the
-    damping adapted to the smallest singular value of J (eq. 3.43)."""
+    damping adapted to the smallest singular value of J (eq. 3.43). With more rows than columns
+    (a stacked task) the same minimiser as (J^T J + lambda_d^2 I)^-1 J^T t_dot, whose matrix is
+    the one that is regular there."""
     damping = adaptive_damping(smallest_singular_value(J), epsilon, lambda_max)
+    if J.shape[0] > J.shape[1]:
+        normal = J.T @ J
+        normal.flat[:: J.shape[1] + 1] += damping
+        return solve_spd(normal, J.T @ t_dot)
     normal = J @ J.T
     normal.flat[:: J.shape[0] + 1] += damping
     return J.T @ solve_spd(normal, t_dot)

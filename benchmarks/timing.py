@@ -17,7 +17,14 @@ import timeit
 import mujoco
 import numpy as np
 
-from baselines import ReferencePolicy, TraditionalPolicy
+from baselines import (
+    BaseRateTask,
+    Controller,
+    JointPart,
+    ReferencePolicy,
+    Stationkeeping,
+    TraditionalPolicy,
+)
 from usm_gym import kinematics, mjcf
 from usm_gym.design_kinematics import DesignKinematics
 from usm_gym.envs import TrackEnv
@@ -41,8 +48,10 @@ def main() -> None:
     damping[env.observation_structure["phase"]] = 1.0  # attitude damping on
     batch = np.tile(damping, (8, 1))
     tracking, reference, batched = (ReferencePolicy(env) for _ in range(3))
-    numpy_path = ReferencePolicy(env, compiled=False)
+    python_path = ReferencePolicy(env, compiled=False)
     traditional = TraditionalPolicy(env)
+    stabilized = ReferencePolicy(env, stabilize=True)
+    station = Controller(env, JointPart(base_rate=BaseRateTask()), Stationkeeping())
     design = DesignKinematics(robot)
     data = copy.copy(env.data)
 
@@ -68,16 +77,21 @@ def main() -> None:
         "generalized_jacobian, MuJoCo design model": design_gjm,
         "ReferencePolicy.predict, tracking": lambda: tracking.predict(observation),
         "ReferencePolicy.predict, attitude damping on": lambda: reference.predict(damping),
-        "ReferencePolicy.predict, attitude damping on, numpy path (compiled=False)": (
-            lambda: numpy_path.predict(damping)
+        "ReferencePolicy.predict, attitude damping on, kernels from Python (compiled=False)": (
+            lambda: python_path.predict(damping)
         ),
         "ReferencePolicy.predict, 8 envs batched, per env": lambda: batched.predict(batch),
+        "ReferencePolicy(stabilize=True).predict": lambda: stabilized.predict(observation),
         "TraditionalPolicy.predict": lambda: traditional.predict(observation),
+        "GJM + base-rate task + stationkeeping .predict": lambda: station.predict(observation),
     }
     per_env = {"ReferencePolicy.predict, 8 envs batched, per env": 8}
     goals = {
         "generalized_jacobian, MuJoCo design model": ("mj_step", 2.5),
         "ReferencePolicy.predict, attitude damping on": ("env.step", 0.4),
+        "ReferencePolicy(stabilize=True).predict": ("env.step", 0.4),
+        "TraditionalPolicy.predict": ("env.step", 0.4),
+        "GJM + base-rate task + stationkeeping .predict": ("env.step", 0.4),
     }
     single = "ReferencePolicy.predict, attitude damping on"
     rows: dict[str, list[tuple[float, ...]]] = {name: [] for name in calls}

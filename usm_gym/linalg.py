@@ -46,15 +46,14 @@ def is_positive_definite(matrix: np.ndarray) -> bool:
 
 
 def smallest_singular_value(J: np.ndarray) -> float:
-    """sigma_min of a wide matrix J (m, n), m <= n; 0 for m > n (rank-deficient rows).
+    """sigma_min of J (m, n): the smallest of its min(m, n) singular values (a stacked task with
+    more rows than columns has n of them, the objective's own).
 
     For m = 3 (position tasks) from the eigenvalues of J J^T by MuJoCo's symmetric 3x3 solver,
     otherwise by numpy's SVD.
     """
     m, n = J.shape
-    if m > n:
-        return 0.0
-    if m == 3:
+    if m == 3 and n >= 3:
         eigenvalues, vectors, quat = np.empty(3), np.empty(9), np.empty(4)
         mujoco.mju_eig3(eigenvalues, vectors, quat, (J @ J.T).reshape(9))
         return math.sqrt(max(float(eigenvalues.min()), 0.0))

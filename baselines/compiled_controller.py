@@ -1,0 +1,107 @@
+"""A controller's whole step as one compiled call per ``predict``, for one observation or a batch.
+
+Per observation: the design model's kinematics through MuJoCo's C functions
+(:mod:`usm_gym.mujoco_c`: ``mj_kinematics``, ``mj_comPos``, ``mj_crb``, ``mj_fullM``,
+``mj_jacSite`` on a private ``MjData``; plus the added mass for the hydrodynamic GJM), the design
+quantities (:func:`baselines.controller_kernels.design_quantities`) and the control step
+(:func:`~baselines.controller_kernels.control_step`), the same kernel the Python path calls.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import mujoco
+import numba
+import numpy as np
+
+from baselines.controller_kernels import control_step, design_quantities
+from usm_gym import mjcf, mujoco_c
+from usm_gym.water import AddedMass, composite_added_mass
+
+if TYPE_CHECKING:
+    from baselines.controller import Controller
+
+
+class CompiledStep:
+    """The compiled step of a :class:`~baselines.controller.Controller` (with the MuJoCo design
+    model); the controller keeps the per-environment state and passes it in.
+
+    Raises:
+        ValueError: where MuJoCo's C library is not found.
+    """
+
+    def __init__(self, controller: Controller) -> None:
+        functions = mujoco_c.c_functions()
+        if functions is None:
+            raise ValueError("MuJoCo's C library was not found: the step cannot be compiled")
+        design, robot = controller.design, controller.robot
+        model = design.model
+        self._data = data = mujoco.MjData(model)  # private: the Python path keeps design.data
+        data.qpos[:] = design.data.qpos
+        root = model.joint(mjcf.ROOT_JOINT)
+        coefficient = design.added_mass_coefficient
+        added_mass = AddedMass(model, 0.0 if coefficient is None else coefficient,
+                               robot.water_density)
+        self._passive = np.zeros(model.nv)  # the kernel's bias output: zero at qvel = 0
+        self._design = (
+            functions.kinematics, functions.comPos, functions.crb, functions.fullM,
+            functions.jacSite, model._address, data._address, data.qpos,
+            np.array([int(model.joint(n).qposadr[0]) for n in mjcf.JOINT_NAMES]),
+            coefficient is not None, added_mass.kernel_arguments(data, data.M, self._passive),
+            np.zeros((model.nv, model.nv)), np.zeros((3, model.nv)), np.zeros((3, model.nv)),
+            model.site(mjcf.EE_SITE).id, int(root.dofadr[0]),
+            np.array([int(model.joint(n).dofadr[0]) for n in mjcf.JOINT_NAMES]),
+            data.subtree_com, data.site_xmat, data.site_xpos, model.body(mjcf.LINK_NAMES[0]).id,
+            np.array([model.site(n).id for n in mjcf.COB_SITE_NAMES]),
+            robot.volumes / robot.volumes.sum(), design.thruster_sites,
+        )
+        self._keep = (model, data)  # the addresses stay valid while this lives
+
+    def __reduce__(self):
+        raise TypeError(
+            "a CompiledStep holds addresses into its own MjData and cannot be copied; copy or "
+            "pickle the controller, which rebuilds it"
+        )
+
+    def __call__(self, controller: Controller, batch: np.ndarray, actions: np.ndarray) -> None:
+        """Actions (n, action_size) for observations (n, obs_dim) into ``actions``."""
+        state = controller.state
+        _batch_actions(
+            np.ascontiguousarray(batch, dtype=np.float64), actions, *controller.kernel_settings,
+            state.switches, state.limit_magnitude, state.base_setpoint, state.servo_setpoint,
+            *self._design,
+        )
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _batch_actions(
+    batch, actions, fields, composition, gains, joint_lower, joint_upper, max_thrust,
+    switches, limit_magnitude, base_setpoint, servo_setpoint, kinematics, com_pos, crb, full_m,
+    jac_site, model_address, data_address, qpos, joint_qpos, hydrodynamic, added_mass_arguments,
+    full, jacp, jacr, ee_site, base_dof, joint_dofs, subtree_com, site_xmat, site_xpos,
+    base_body, cob_sites, volume_weights, thruster_sites,
+):  # pragma: no cover - compiled; the same control_step as the Python path
+    """The design kinematics and :func:`control_step` for every row of ``batch``."""
+    n_joints = joint_qpos.shape[0]
+    for row in range(batch.shape[0]):
+        observation = batch[row]
+        for i in range(n_joints):
+            qpos[joint_qpos[i]] = observation[fields[0] + i]
+        mujoco_c.call_model_data(kinematics, model_address, data_address)
+        mujoco_c.call_model_data(com_pos, model_address, data_address)
+        mujoco_c.call_model_data(crb, model_address, data_address)
+        if hydrodynamic:  # M + M_A into the design data's M, which mj_crb rewrites each time
+            composite_added_mass(*added_mass_arguments)
+        mujoco_c.call_full_m(full_m, model_address, data_address, full.ctypes.data)
+        mujoco_c.call_jac_site(jac_site, model_address, data_address, jacp.ctypes.data,
+                               jacr.ctypes.data, ee_site)
+        gjm, base_angular, fixed, com, cob, B = design_quantities(
+            full, jacp, jacr, base_dof, joint_dofs, subtree_com, site_xmat, site_xpos,
+            base_body, cob_sites, volume_weights, thruster_sites,
+        )
+        control_step(
+            observation, fields, composition, gains, gjm, base_angular, fixed, com, cob, B,
+            joint_lower, joint_upper, max_thrust, switches[row], limit_magnitude[row],
+            base_setpoint[row], servo_setpoint[row], actions[row],
+        )

@@ -1,0 +1,449 @@
+"""Controllers composed from parts, as mink composes tasks and limits (thesis chapter 3).
+
+A :class:`Controller` has a joint part and a thruster part:
+
+- :class:`JointPart`: an :class:`EndEffectorTask` on the generalized Jacobian (eq. 3.5, the
+  free-floating robot) or the fixed-base one (eq. 2.11), with the reference's feedback (eq.
+  3.27, 3.29); an optional :class:`BaseRateTask` stacked under it; a :class:`JointSolver`
+  (weighted damped least squares with adaptive damping and joint-limit weights, eq. 3.43-3.54,
+  or another solver of :mod:`baselines.ik`); optional servo compensation.
+- a thruster part: :class:`NoThrusters`, :class:`AttitudeDamping` toward the predicted
+  hydrostatic equilibrium (eq. 3.24, 3.33) or :class:`Stationkeeping` of the base pose (Case 0),
+  each allocated through B(q) (eq. 3.55-3.61).
+
+Every composition runs the kernels of :mod:`baselines.controller_kernels`: compiled, one call
+per ``predict`` (``compiled=True``), or from Python with the design model's Python queries
+(``compiled=False``). :class:`~baselines.ReferencePolicy` and
+:class:`~baselines.TraditionalPolicy` are presets. Every part is a named tuple of its settings.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import gymnasium as gym
+import numpy as np
+
+from baselines import ik
+from baselines.allocation import ALLOCATION_EPSILON, ALLOCATION_LAMBDA_N
+from baselines.compiled_controller import CompiledStep
+from baselines.controller_kernels import (
+    FEEDBACK_MODES,
+    FIELDS,
+    JACOBIANS,
+    SOLVERS,
+    STATE_SWITCHES,
+    Composition,
+    Gains,
+    control_step,
+)
+from baselines.joint_limits import DEFAULT_ALPHA
+from usm_gym import mjcf, mujoco_c
+from usm_gym.design_kinematics import KINEMATICS_BACKENDS
+from usm_gym.validation import as_bool, as_choice, as_finite_number, as_integer
+from usm_gym.water import DEFAULT_ADDED_MASS_COEFFICIENT
+
+GJM_MODELS = ("rigid", "hydrodynamic")
+"""The momentum the GJM keeps zero: the rigid body's (the thesis's) or body plus entrained water."""
+COMPILED_MODES = (True, False, "auto")
+
+
+class EndEffectorTask(NamedTuple):
+    """The end-effector's task. ``jacobian``: "generalized" (the GJM, eq. 3.5) or "fixed_base"
+    (^IR_0 J_g^0, eq. 2.11, as if the base did not move); ``feedback``: "none", "velocity"
+    (eq. 3.27) or "position" (CLIK, eq. 3.29, K = ``position_gain`` I [1/s], and
+    ``orientation_gain`` for 6-DOF tasks); ``task_dof``: 3 or 6, the env's task when None."""
+
+    jacobian: str = "generalized"
+    feedback: str = "position"
+    position_gain: float = 3.0
+    orientation_gain: float = 1.0
+    task_dof: int | None = None
+
+
+class BaseRateTask(NamedTuple):
+    """A secondary task that damps the base's rotation through the arm's reaction (not in the
+    thesis): [J; w J_b] qdot = [t_c; -w k omega_0], J_b (3, 8) the base's angular velocity per
+    joint rate at zero momentum (section 3.1.1), ``weight`` w, ``gain`` k [1/s]. One solve
+    trades end-effector tracking against a base rotation decaying at rate k; it damps the
+    hydrostatic roll pendulum that CLIK alone excites."""
+
+    weight: float = 0.1
+    gain: float = 1.0
+
+
+class JointSolver(NamedTuple):
+    """The velocity-level IK (:data:`~baselines.controller_kernels.SOLVERS`, defaults
+    :mod:`baselines.ik`'s): adaptive damping ``epsilon`` and ``lambda_max`` (eq. 3.43) with
+    the floor ``lambda_min``; joint-limit term weight ``lambda_w`` (eq. 3.44) and gradient
+    scale ``limit_alpha`` (eq. 3.52)."""
+
+    method: str = "weighted_dls"
+    epsilon: float = ik.EPSILON
+    lambda_max: float = ik.LAMBDA_MAX
+    lambda_w: float = ik.LAMBDA_W
+    lambda_min: float = ik.LAMBDA_MIN
+    limit_alpha: float = DEFAULT_ALPHA
+
+
+class JointPart(NamedTuple):
+    """What the joints do: the end-effector task, an optional base-rate task, the solver, and
+    ``servo_compensation`` (lead the first-order servo: setpoint q + qdot dt / (1 -
+    exp(-dt / tau)), not in the thesis)."""
+
+    task: EndEffectorTask = EndEffectorTask()
+    base_rate: BaseRateTask | None = None
+    solver: JointSolver = JointSolver()
+    servo_compensation: bool = False
+
+
+class NoThrusters(NamedTuple):
+    """The thrusters stay off."""
+
+
+class AttitudeDamping(NamedTuple):
+    """Quaternion PD of the base orientation toward its predicted hydrostatic equilibrium
+    (eq. 3.24, 3.33), K_p = ``kp`` [N m], K_d = ``kd`` [N m s], restoring moment compensated;
+    from the step the reference ends (phase 1, the thesis's Case 8) with ``after_reference``,
+    else always."""
+
+    kp: float = 100.0
+    kd: float = 20.0
+    after_reference: bool = True
+
+
+class Stationkeeping(NamedTuple):
+    """Full-pose quaternion PD of the base toward its pose at the episode's first step,
+    restoring forces compensated (thesis Case 0: K_p = 200 I [N/m], K_o = 400 I [N m],
+    K_d = 50 I [N s/m, N m s])."""
+
+    kp: float = 200.0
+    ko: float = 400.0
+    kd: float = 50.0
+
+
+ThrusterPart = NoThrusters | AttitudeDamping | Stationkeeping
+DEFAULT_JOINTS = JointPart()
+"""The thesis's joint part: GJM, CLIK (K = 3 I), weighted DLS with joint-limit weights."""
+DEFAULT_THRUSTERS = AttitudeDamping()
+"""The thesis's thruster part (Case 8): attitude damping once the reference has ended."""
+THRUSTER_CODES = {NoThrusters: 0, AttitudeDamping: 1, Stationkeeping: 2}
+
+
+@dataclasses.dataclass
+class ControllerState:
+    """What a controller remembers per environment within an episode (see
+    :data:`~baselines.controller_kernels.STATE_SWITCHES`)."""
+
+    switches: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros((0, len(STATE_SWITCHES)), dtype=np.bool_)
+    )
+    limit_magnitude: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros((0, mjcf.N_JOINTS))
+    )
+    base_setpoint: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 12)))
+    servo_setpoint: np.ndarray = dataclasses.field(
+        default_factory=lambda: np.zeros((0, mjcf.N_JOINTS))
+    )
+
+    def grow(self, n: int) -> None:
+        """Room for ``n`` environments (new ones start a fresh episode)."""
+        extra = n - len(self.switches)
+        if extra <= 0:
+            return
+        for field in dataclasses.fields(self):
+            array = getattr(self, field.name)
+            zeros = np.zeros((extra, *array.shape[1:]), dtype=array.dtype)
+            setattr(self, field.name, np.concatenate([array, zeros]))
+
+    def reset(self, indices: np.ndarray | None = None) -> None:
+        """Forget the episode of the environments ``indices`` (all when None)."""
+        if indices is None:
+            self.switches[:] = False
+        else:
+            self.switches[indices[indices < len(self.switches)]] = False
+
+
+class Controller:
+    """A controller composed from a joint part and a thruster part, with SB3's ``predict``.
+
+    Args:
+        env: a usm-gym environment (wrapped or not, with its raw observations).
+        joints: the :class:`JointPart`.
+        thrusters: :class:`NoThrusters`, :class:`AttitudeDamping` or :class:`Stationkeeping`.
+        kinematics: "mujoco" (:class:`~usm_gym.design_kinematics.DesignKinematics`, a private
+            MuJoCo copy of the design model) or "numpy" (the reference implementation).
+        gjm: "rigid" (the thesis: zero momentum of the robot) or "hydrodynamic" (of the robot
+            plus the water it entrains, C_a = 1, :mod:`usm_gym.water`).
+        compiled: True: one compiled call per ``predict`` (needs ``kinematics="mujoco"`` and
+            MuJoCo's C library, else ``ValueError``); False: the same kernels called from
+            Python, with the design model's Python queries; "auto": compiled where it can be.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        joints: JointPart = DEFAULT_JOINTS,
+        thrusters: ThrusterPart = DEFAULT_THRUSTERS,
+        *,
+        kinematics: str = "mujoco",
+        gjm: str = "rigid",
+        compiled: bool | str = True,
+    ) -> None:
+        self.joints = _check_joint_part(joints)
+        self.thrusters = _check_thruster_part(thrusters)
+        self.kinematics = as_choice(kinematics, "kinematics", tuple(KINEMATICS_BACKENDS))
+        self.gjm = as_choice(gjm, "gjm", GJM_MODELS)
+        if compiled not in COMPILED_MODES or not isinstance(compiled, bool | str):
+            raise ValueError(f"compiled must be True, False or 'auto', got {compiled!r}")
+        env = raw_observation_env(env).unwrapped
+        self.robot = env.robot
+        added_mass = DEFAULT_ADDED_MASS_COEFFICIENT if self.gjm == "hydrodynamic" else None
+        self.design = KINEMATICS_BACKENDS[self.kinematics](self.robot, added_mass)
+        self.control_dt = env.dt
+        self.structure = dict(env.observation_structure)
+        task = self.joints.task
+        self.task_dof = env.task_dof if task.task_dof is None else task.task_dof
+        if self.task_dof == 6 and "ref_quat" not in self.structure:
+            raise ValueError("task_dof=6 needs an environment with an orientation reference")
+        self.action_size = env.action_space.shape[0]
+        self.kernel_settings = self._kernel_settings()
+        self.state = ControllerState()
+        self._compiled_mode = compiled
+        self._compiled = self._compile()
+
+    # --- SB3's interface -------------------------------------------------------------------
+    def reset(self) -> None:
+        """Forget every environment's episode state."""
+        self.state.reset()
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: object = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, None]:
+        """Action(s) for one observation (obs_dim,) or a batch (n_envs, obs_dim).
+
+        ``episode_start`` (n_envs,) marks environments whose episode just began: their state is
+        reset. ``state`` and ``deterministic`` exist for SB3 compatibility (the controller is
+        deterministic and keeps its state itself); the returned state is None.
+        """
+        observation = np.asarray(observation, dtype=np.float64)
+        single = observation.ndim == 1
+        batch = observation[None] if single else observation
+        size = self.structure["phase"].stop
+        if batch.ndim != 2 or batch.shape[1] != size:
+            raise ValueError(
+                f"observation must have shape ({size},) or (n_envs, {size}), "
+                f"got {observation.shape}"
+            )
+        starts = None
+        if episode_start is not None:
+            starts = np.flatnonzero(np.asarray(episode_start, dtype=bool).reshape(-1))
+        actions = self._batch_actions(batch, starts).astype(np.float32)
+        return (actions[0] if single else actions), None
+
+    @property
+    def is_compiled(self) -> bool:
+        """Whether ``predict`` runs the compiled step (else the kernels from Python)."""
+        return self._compiled is not None
+
+    # --- copies ----------------------------------------------------------------------------
+    def __getstate__(self) -> dict:
+        """Copies and pickles leave out the compiled step (it holds addresses into its own
+        MjData) and rebuild it; the episode state travels."""
+        state = self.__dict__.copy()
+        state["_compiled"] = None
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._compiled = self._compile()
+
+    # --- pieces ----------------------------------------------------------------------------
+    def _batch_actions(self, batch: np.ndarray, starts: np.ndarray | None) -> np.ndarray:
+        """Actions (n, action_size), float64, for observations (n, obs_dim); the environments
+        ``starts`` begin a new episode."""
+        self.state.grow(len(batch))
+        if starts is not None:
+            self.state.reset(starts)
+        actions = np.zeros((len(batch), self.action_size))
+        if self._compiled is not None:
+            self._compiled(self, batch, actions)
+            return actions
+        for row, observation in enumerate(batch):
+            self._python_step(np.ascontiguousarray(observation), row, actions[row])
+        return actions
+
+    def _python_step(self, observation: np.ndarray, row: int, action: np.ndarray) -> None:
+        """The design model's quantities from its Python queries, then the kernel."""
+        design, identity = self.design, np.eye(3)
+        design.set_configuration(observation[self.structure["joint_pos"]].copy())
+        com, cob = design.mass_and_buoyancy_centers()
+        state = self.state
+        control_step(
+            observation, *self.kernel_settings[:3],
+            np.ascontiguousarray(design.generalized_jacobian(identity)),
+            np.ascontiguousarray(design.base_angular_jacobian(identity)),
+            np.ascontiguousarray(design.base_jacobian()), np.array(com), np.array(cob),
+            np.ascontiguousarray(design.thrust_configuration_matrix()),
+            *self.kernel_settings[3:], state.switches[row], state.limit_magnitude[row],
+            state.base_setpoint[row], state.servo_setpoint[row], action,
+        )
+
+    def _compile(self) -> CompiledStep | None:
+        mode = self._compiled_mode
+        if mode is False:
+            return None
+        reason = None
+        if self.kinematics != "mujoco":
+            reason = "the compiled step uses the MuJoCo design model (kinematics='mujoco')"
+        elif mujoco_c.c_functions() is None:
+            reason = "MuJoCo's C library was not found"
+        if reason is None:
+            return CompiledStep(self)
+        if mode == "auto":
+            return None
+        raise ValueError(f"compiled=True is not possible: {reason}; pass compiled='auto'")
+
+    def _kernel_settings(self) -> tuple:
+        """(fields, composition, gains, joint lower and upper limits, max thrust)."""
+        joints, thrusters, robot = self.joints, self.thrusters, self.robot
+        task, solver, base_rate = joints.task, joints.solver, joints.base_rate
+        structure = self.structure
+        fields = np.array([structure[n].start if n in structure else -1 for n in FIELDS])
+        composition = Composition(
+            task_dof=int(self.task_dof),
+            feedback=FEEDBACK_MODES.index(task.feedback),
+            jacobian=JACOBIANS.index(task.jacobian),
+            base_rate=base_rate is not None,
+            solver=SOLVERS.index(solver.method),
+            servo_compensation=bool(joints.servo_compensation),
+            thrusters=THRUSTER_CODES[type(thrusters)],
+            attitude_after_reference=bool(getattr(thrusters, "after_reference", True)),
+        )
+        base_rate = base_rate or BaseRateTask()
+        attitude = thrusters if isinstance(thrusters, AttitudeDamping) else AttitudeDamping()
+        station = thrusters if isinstance(thrusters, Stationkeeping) else Stationkeeping()
+        gains = Gains(
+            position_gain=task.position_gain,
+            orientation_gain=task.orientation_gain,
+            epsilon=solver.epsilon,
+            lambda_max=solver.lambda_max,
+            lambda_min=solver.lambda_min,
+            lambda_w=solver.lambda_w,
+            limit_alpha=solver.limit_alpha,
+            base_rate_weight=base_rate.weight,
+            base_rate_gain=base_rate.gain,
+            attitude_kp=attitude.kp,
+            attitude_kd=attitude.kd,
+            station_kp=station.kp,
+            station_ko=station.ko,
+            station_kd=station.kd,
+            max_joint_speed=float(robot.max_joint_speed),
+            control_dt=float(self.control_dt),
+            servo_time_constant=float(robot.servo_time_constant),
+            weight=float(robot.gravity * robot.total_mass),
+            buoyancy=float(robot.water_density * robot.gravity * robot.volumes.sum()),
+            allocation_epsilon=ALLOCATION_EPSILON,
+            allocation_lambda_n=ALLOCATION_LAMBDA_N,
+            numerical_lambda_n=ik.LAMBDA_N,
+            numerical_lambda_d=ik.LAMBDA_MIN,
+        )
+        return (fields, composition, gains, robot.joint_lower, robot.joint_upper,
+                robot.max_thrust)
+
+
+def raw_observation_env(env: gym.Env) -> gym.Env:
+    """``env`` if its observations are the usm-gym env's own; otherwise raise.
+
+    The policies index the observation by the env's ``observation_structure``, in SI units: a
+    wrapper that changes the observation (NormalizeObservation, FrameStack, ...) would make them
+    act on wrong numbers without a sign of it.
+    """
+    if not isinstance(env, gym.Env):
+        if hasattr(env, "num_envs"):
+            raise TypeError(
+                f"got a vectorised environment ({type(env).__name__}, {env.num_envs} envs); "
+                "pass one of its environments instead (e.g. vec_env.envs[0], or gym.make(id) "
+                "with the same kwargs): predict() takes the batched observations (n_envs, "
+                "obs_dim) and episode_start"
+            )
+        raise TypeError(f"expected a usm-gym gymnasium.Env, got {type(env).__name__}")
+    layer = env
+    while isinstance(layer, gym.Wrapper):
+        inner = layer.env
+        if isinstance(layer, gym.ObservationWrapper) or layer.observation_space != getattr(
+            inner, "observation_space", layer.observation_space
+        ):
+            raise ValueError(
+                f"{type(layer).__name__} changes the observations, and the policy reads the raw "
+                "usm-gym observation: build the policy on the env inside that wrapper (the "
+                "residual wrapper in agents does so for you)"
+            )
+        layer = inner
+    if not hasattr(layer, "observation_structure"):
+        raise TypeError(f"expected a usm-gym environment, got {type(layer).__name__}")
+    return env
+
+
+def gain(value: object, name: str) -> float:
+    """A gain, weight or damping factor: a finite real number >= 0 (``ValueError`` naming it
+    otherwise)."""
+    return as_finite_number(value, name, minimum=0.0)
+
+
+def _check_joint_part(joints: JointPart) -> JointPart:
+    if not isinstance(joints, JointPart):
+        raise ValueError(f"joints must be a JointPart, got {joints!r}")
+    task, solver = joints.task, joints.solver
+    if not isinstance(task, EndEffectorTask) or not isinstance(solver, JointSolver):
+        raise ValueError(f"joints needs an EndEffectorTask and a JointSolver, got {joints!r}")
+    task_dof = None if task.task_dof is None else as_integer(task.task_dof, "task_dof")
+    if task_dof not in (None, 3, 6):
+        raise ValueError(f"task_dof must be 3 or 6, got {task.task_dof}")
+    task = EndEffectorTask(
+        as_choice(task.jacobian, "jacobian", JACOBIANS),
+        as_choice(task.feedback, "feedback", FEEDBACK_MODES),
+        gain(task.position_gain, "position_gain"),
+        gain(task.orientation_gain, "orientation_gain"),
+        task_dof,
+    )
+    solver = JointSolver(
+        as_choice(solver.method, "ik", SOLVERS),
+        as_finite_number(solver.epsilon, "epsilon", minimum=0.0, strict=True),
+        gain(solver.lambda_max, "lambda_max"),
+        gain(solver.lambda_w, "lambda_w"),
+        gain(solver.lambda_min, "lambda_min"),
+        as_finite_number(solver.limit_alpha, "limit_alpha", minimum=0.0, strict=True),
+    )
+    base_rate = joints.base_rate
+    if base_rate is not None:
+        if not isinstance(base_rate, BaseRateTask):
+            raise ValueError(f"base_rate must be a BaseRateTask or None, got {base_rate!r}")
+        base_rate = BaseRateTask(
+            gain(base_rate.weight, "stabilize_weight"), gain(base_rate.gain, "stabilize_gain")
+        )
+    servo = as_bool(joints.servo_compensation, "servo_compensation")
+    return JointPart(task, base_rate, solver, servo)
+
+
+def _check_thruster_part(thrusters: ThrusterPart) -> ThrusterPart:
+    if isinstance(thrusters, NoThrusters):
+        return thrusters
+    if isinstance(thrusters, AttitudeDamping):
+        return AttitudeDamping(
+            gain(thrusters.kp, "attitude_kp"),
+            gain(thrusters.kd, "attitude_kd"),
+            as_bool(thrusters.after_reference, "after_reference"),
+        )
+    if isinstance(thrusters, Stationkeeping):
+        return Stationkeeping(gain(thrusters.kp, "kp"), gain(thrusters.ko, "ko"),
+                              gain(thrusters.kd, "kd"))
+    raise ValueError(
+        "thrusters must be NoThrusters(), AttitudeDamping(...) or Stationkeeping(...), "
+        f"got {thrusters!r}"
+    )

@@ -1,0 +1,571 @@
+"""The controllers' parts as numba kernels: the one implementation of their control law.
+
+A controller (:class:`baselines.controller.Controller`) composes a joint part (an end-effector
+task on the generalized or the fixed-base Jacobian, an optional base-rate task, a solver with
+joint-limit weights and damping, optional servo compensation) and a thruster part (none,
+attitude damping toward the predicted equilibrium, or base stationkeeping). :func:`control_step`
+computes one observation's action from the design model's quantities in F_0
+(:func:`design_quantities`); both the compiled path (one call per ``predict``, with the design
+kinematics through MuJoCo's C functions: :mod:`baselines.compiled_controller`) and the Python
+path (the design model's Python queries, then this kernel) call it. The numpy modules
+(:mod:`baselines.ik`, :mod:`baselines.feedback`, :mod:`baselines.joint_limits`,
+:mod:`baselines.attitude`, :mod:`baselines.allocation`, :mod:`usm_gym.kinematics`) are the
+documented equations the tests hold these kernels equal to.
+
+Each part reads its gains from :class:`Gains` and its choice from :class:`Composition`, named
+tuples that numba types field by field.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numba
+import numpy as np
+
+from baselines.compiled_attitude import (
+    _cholesky_factor,
+    _cholesky_solve,
+    _cholesky_substitute,
+    _filtered_pseudoinverse,
+    _matmul,
+    _quaternion,
+    _restoring_moment,
+    _symmetric_eigen,
+    attitude_wrench,
+)
+
+FIELDS = (
+    "joint_pos", "base_pos", "base_quat", "base_lin_vel", "base_ang_vel", "ee_pos", "ee_quat",
+    "ee_twist", "ref_pos", "ref_vel", "ref_quat", "ref_ang_vel", "phase",
+)
+"""The observation entries the kernels read, passed as start indices (-1: not in this env)."""
+(
+    JOINT_POS, BASE_POS, BASE_QUAT, BASE_LIN_VEL, BASE_ANG_VEL, EE_POS, EE_QUAT, EE_TWIST,
+    REF_POS, REF_VEL, REF_QUAT, REF_ANG_VEL, PHASE,
+) = range(len(FIELDS))
+
+FEEDBACK_MODES = ("none", "velocity", "position")
+JACOBIANS = ("generalized", "fixed_base")
+"""The end-effector task's Jacobian: the GJM (eq. 3.5) or the fixed-base ^IR_0 J_g^0 (eq. 2.11)."""
+SOLVERS = ("weighted_dls", "dls", "pseudoinverse", "weighted_pseudoinverse", "numerical_filtering")
+"""Velocity-level IK of :mod:`baselines.ik`, in that order of codes."""
+THRUSTER_PARTS = ("none", "attitude", "stationkeeping")
+_SVD_SWEEPS = 60
+
+STATE_SWITCHES = ("attitude_on", "limit_known", "base_known", "servo_known")
+"""Per-environment flags: attitude damping switched on, a joint-limit gradient stored, a base
+setpoint stored, a servo setpoint tracked."""
+
+
+class Composition(NamedTuple):
+    """Which parts a controller has, as codes (indices into the tuples above)."""
+
+    task_dof: int
+    feedback: int
+    jacobian: int
+    base_rate: bool
+    solver: int
+    servo_compensation: bool
+    thrusters: int
+    attitude_after_reference: bool
+
+
+class Gains(NamedTuple):
+    """Every number the parts use, SI units.
+
+    position_gain, orientation_gain: CLIK gains K [1/s] (eq. 3.29). epsilon, lambda_max,
+    lambda_min: adaptive damping (eq. 3.43) and its floor. lambda_w, limit_alpha: joint-limit
+    term (eq. 3.44, 3.52). base_rate_weight, base_rate_gain: the base-rate task's weight and
+    rate [1/s]. attitude_kp [N m], attitude_kd [N m s] (eq. 3.33). station_kp [N/m], station_ko
+    [N m], station_kd [N s/m, N m s] (Case 0). max_joint_speed [rad/s], control_dt [s],
+    servo_time_constant [s]. weight g m_tot, buoyancy rho g V_tot [N]. allocation_epsilon,
+    allocation_lambda_n: numerical filtering of B(q) (eq. 3.46). numerical_lambda_n,
+    numerical_lambda_d: the numerical-filtering solver's damping (eq. 3.46).
+    """
+
+    position_gain: float
+    orientation_gain: float
+    epsilon: float
+    lambda_max: float
+    lambda_min: float
+    lambda_w: float
+    limit_alpha: float
+    base_rate_weight: float
+    base_rate_gain: float
+    attitude_kp: float
+    attitude_kd: float
+    station_kp: float
+    station_ko: float
+    station_kd: float
+    max_joint_speed: float
+    control_dt: float
+    servo_time_constant: float
+    weight: float
+    buoyancy: float
+    allocation_epsilon: float
+    allocation_lambda_n: float
+    numerical_lambda_n: float
+    numerical_lambda_d: float
+
+
+# --- the design model's quantities ----------------------------------------------------------
+@numba.njit(cache=True, error_model="numpy")
+def design_quantities(
+    full, jacp, jacr, base_dof, joint_dofs, subtree_com, site_xmat, site_xpos, base_body,
+    cob_sites, volume_weights, thruster_sites,
+):  # pragma: no cover - compiled
+    """(J*_0 (6, 8), base angular Jacobian in F_0 (3, 8), J_g^0 (6, 8), COM (3,), COB (3,),
+    B(q) (6, n_t)) from MuJoCo's full mass matrix, the end-effector site Jacobian and the site
+    poses of the design model (whose world is F_0).
+
+    Zero momentum M_bb nu_b + M_bq qdot = 0 gives nu_b = -M_bb^-1 M_bq qdot (section 3.1.1) and
+    J* = J_q - J_b M_bb^-1 M_bq (eq. 3.5); J_g^0 = J_q (eq. 2.11); COM and COB eq. 3.17-3.20;
+    B(q) eq. 3.55-3.58.
+    """
+    n_joints = joint_dofs.shape[0]
+    factor = _cholesky_factor(full[base_dof : base_dof + 6, base_dof : base_dof + 6])
+    gjm = np.empty((6, n_joints))
+    base_angular = np.empty((3, n_joints))
+    fixed = np.empty((6, n_joints))
+    jacobian = np.empty((6, full.shape[0]))
+    jacobian[:3], jacobian[3:] = jacp, jacr
+    for j in range(n_joints):  # M_bb factored once, solved for each column of M_bq
+        column = _cholesky_substitute(factor, full[base_dof : base_dof + 6, joint_dofs[j]])
+        for r in range(6):
+            value = jacobian[r, joint_dofs[j]]
+            fixed[r, j] = value
+            for b in range(6):
+                value -= jacobian[r, base_dof + b] * column[b]
+            gjm[r, j] = value
+        for r in range(3):
+            base_angular[r, j] = -column[3 + r]
+    com = subtree_com[base_body].copy()
+    cob = np.zeros(3)
+    for k in range(cob_sites.shape[0]):
+        for c in range(3):
+            cob[c] += volume_weights[k] * site_xpos[cob_sites[k], c]
+    B = thrust_matrix(site_xmat, site_xpos, thruster_sites)
+    return gjm, base_angular, fixed, com, cob, B
+
+
+@numba.njit(cache=True)
+def thrust_matrix(site_xmat, site_xpos, sites):  # pragma: no cover - compiled
+    """B(q), (6, n_t): column i is (d_i, p_i x d_i), d_i the x axis of thruster site i
+    (eq. 3.55-3.58), from the design model's site poses in F_0."""
+    B = np.empty((6, sites.shape[0]))
+    for column in range(sites.shape[0]):
+        site = sites[column]
+        d = site_xmat[site, 0::3]
+        p = site_xpos[site]
+        B[0, column], B[1, column], B[2, column] = d[0], d[1], d[2]
+        B[3, column] = p[1] * d[2] - p[2] * d[1]
+        B[4, column] = p[2] * d[0] - p[0] * d[2]
+        B[5, column] = p[0] * d[1] - p[1] * d[0]
+    return B
+
+
+# --- one control step -----------------------------------------------------------------------
+@numba.njit(cache=True, error_model="numpy")
+def control_step(
+    observation, fields, composition, gains, gjm_0, base_angular_0, fixed_0, com, cob, B,
+    joint_lower, joint_upper, max_thrust, switches, limit_magnitude, base_setpoint,
+    servo_setpoint, action,
+):  # pragma: no cover - compiled; the numpy modules are the reference it is tested against
+    """The action (n_q + n_t,) for one observation into ``action``, updating this
+    environment's state (``switches`` (4,), ``limit_magnitude`` (8,), ``base_setpoint`` (12,):
+    ^IR_0 row-major and the position, ``servo_setpoint`` (8,))."""
+    n_joints = joint_lower.shape[0]
+    q = observation[fields[JOINT_POS] : fields[JOINT_POS] + n_joints]
+    R_I0 = rotation(observation[fields[BASE_QUAT] : fields[BASE_QUAT] + 4])
+    J, t_dot = end_effector_task(observation, fields, composition, gains, R_I0, gjm_0, fixed_0)
+    if composition.base_rate:
+        J, t_dot = with_base_rate_task(observation, fields, gains, R_I0, base_angular_0, J, t_dot)
+    rates = solve_joint_rates(composition, gains, J, t_dot, q, joint_lower, joint_upper,
+                              switches, limit_magnitude)
+    joint_actions(composition, gains, rates, q, joint_lower, joint_upper, switches,
+                  servo_setpoint, action)
+    if composition.thrusters == 1:
+        on = switches[0] or observation[fields[PHASE]] >= 1.0
+        if on or not composition.attitude_after_reference:
+            switches[0] = True
+            omega = observation[fields[BASE_ANG_VEL] : fields[BASE_ANG_VEL] + 3].copy()
+            wrench = attitude_wrench(R_I0, omega, com, cob, gains.attitude_kp,
+                                     gains.attitude_kd, gains.weight, gains.buoyancy)
+            allocate(B, wrench, max_thrust, gains, action[n_joints:])
+    elif composition.thrusters == 2:
+        wrench = stationkeeping_wrench(observation, fields, gains, R_I0, com, cob, switches,
+                                       base_setpoint)
+        allocate(B, wrench, max_thrust, gains, action[n_joints:])
+
+
+@numba.njit(cache=True, error_model="numpy")
+def end_effector_task(
+    observation, fields, composition, gains, R_I0, gjm_0, fixed_0
+):  # pragma: no cover - compiled
+    """(J (task_dof, 8) in F_I, commanded task velocity (task_dof,)): the GJM or the fixed-base
+    Jacobian rotated by ^IR_0, and the reference with feedback (eq. 3.27, 3.29)."""
+    J0 = gjm_0 if composition.jacobian == 0 else fixed_0
+    task_dof = composition.task_dof
+    J = np.zeros((task_dof, J0.shape[1]))
+    for block in range(task_dof // 3):
+        for r in range(3):
+            for j in range(J0.shape[1]):
+                for k in range(3):
+                    J[3 * block + r, j] += R_I0[r, k] * J0[3 * block + k, j]
+    t_dot = task_velocity(observation, fields, composition.feedback, task_dof,
+                          gains.position_gain, gains.orientation_gain)
+    return J, t_dot
+
+
+@numba.njit(cache=True, error_model="numpy")
+def task_velocity(
+    observation, fields, feedback, task_dof, gain, gain_o
+):  # pragma: no cover - compiled
+    """Commanded task velocity: the reference (feedback 0), velocity feedback t_d + (t_d - t_m)
+    (1, eq. 3.27) or CLIK t_d_dot + K (t_d - t_m) (2, eq. 3.29; orientation by the rotation
+    vector of ^IR_d ^IR_E^T)."""
+    t_dot = np.empty(task_dof)
+    ref_vel, twist = fields[REF_VEL], fields[EE_TWIST]
+    for c in range(3):
+        desired = observation[ref_vel + c]
+        if feedback == 1:
+            t_dot[c] = 2.0 * desired - observation[twist + c]
+        elif feedback == 2:
+            t_dot[c] = desired + gain * (
+                observation[fields[REF_POS] + c] - observation[fields[EE_POS] + c]
+            )
+        else:
+            t_dot[c] = desired
+    if task_dof == 6:
+        error = np.zeros(3)
+        if feedback == 2:
+            R_d = rotation(observation[fields[REF_QUAT] : fields[REF_QUAT] + 4])
+            R_E = rotation(observation[fields[EE_QUAT] : fields[EE_QUAT] + 4])
+            error = rotation_vector(_matmul(R_d, R_E.T))
+        for c in range(3):
+            desired = observation[fields[REF_ANG_VEL] + c]
+            if feedback == 1:
+                t_dot[3 + c] = 2.0 * desired - observation[twist + 3 + c]
+            else:
+                t_dot[3 + c] = desired + gain_o * error[c]
+    return t_dot
+
+
+@numba.njit(cache=True, error_model="numpy")
+def with_base_rate_task(
+    observation, fields, gains, R_I0, base_angular_0, J, t_dot
+):  # pragma: no cover - compiled
+    """[J; w J_b] and [t; -w k omega_0]: the base-rate task stacked under the end-effector
+    task, J_b = ^IR_0 (base angular Jacobian in F_0), omega_0 the base's angular velocity in
+    F_I (see :class:`baselines.controller.BaseRateTask`)."""
+    m, n = J.shape
+    w, k = gains.base_rate_weight, gains.base_rate_gain
+    stacked = np.empty((m + 3, n))
+    target = np.empty(m + 3)
+    stacked[:m], target[:m] = J, t_dot
+    measured = observation[fields[BASE_ANG_VEL] : fields[BASE_ANG_VEL] + 3]
+    for r in range(3):
+        omega = 0.0
+        for c in range(3):
+            omega += R_I0[r, c] * measured[c]
+        target[m + r] = -w * k * omega
+        for j in range(n):
+            value = 0.0
+            for c in range(3):
+                value += R_I0[r, c] * base_angular_0[c, j]
+            stacked[m + r, j] = w * value
+    return stacked, target
+
+
+@numba.njit(cache=True, error_model="numpy")
+def solve_joint_rates(
+    composition, gains, J, t_dot, q, lower, upper, switches, limit_magnitude
+):  # pragma: no cover - compiled
+    """Joint rates [rad/s] from the chosen solver (:data:`SOLVERS`), with the joint-limit
+    weights (eq. 3.50 or 3.54) for the weighted ones."""
+    solver = composition.solver
+    if solver == 1:
+        return damped_least_squares(J, t_dot, gains.epsilon, gains.lambda_max)
+    if solver == 2:
+        return pseudoinverse(J, t_dot)
+    if solver == 4:
+        return numerical_filtering(J, t_dot, gains.epsilon, gains.numerical_lambda_n,
+                                   gains.numerical_lambda_d)
+    offset = solver == 0
+    weights = limit_weights(q, lower, upper, gains.limit_alpha, limit_magnitude, switches[1],
+                            offset)
+    switches[1] = True
+    if offset:
+        return weighted_damped_least_squares(J, t_dot, weights, gains.lambda_w, gains.epsilon,
+                                             gains.lambda_max, gains.lambda_min)
+    return weighted_pseudoinverse(J, t_dot, weights)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def joint_actions(
+    composition, gains, rates, q, lower, upper, switches, servo_setpoint, action
+):  # pragma: no cover - compiled
+    """Joint rates as actions in [-1, 1] into ``action[:8]``, scaled down together if one
+    saturates; with servo compensation the setpoint leads the first-order servo:
+    target q + qdot dt / (1 - exp(-dt / tau)), clipped to the limits."""
+    n = rates.shape[0]
+    if not composition.servo_compensation:
+        peak = 0.0
+        for i in range(n):
+            action[i] = rates[i] / gains.max_joint_speed
+            peak = max(peak, abs(action[i]))
+        if peak > 1.0:
+            for i in range(n):
+                action[i] /= peak
+        return
+    if not switches[3]:
+        servo_setpoint[:] = q
+        switches[3] = True
+    dt, speed = gains.control_dt, gains.max_joint_speed
+    lead = dt / -math.expm1(-dt / gains.servo_time_constant)
+    peak = 0.0
+    for i in range(n):
+        target = min(max(q[i] + rates[i] * lead, lower[i]), upper[i])
+        action[i] = (target - servo_setpoint[i]) / (speed * dt)
+        peak = max(peak, abs(action[i]))
+    for i in range(n):
+        if peak > 1.0:
+            action[i] /= peak
+        servo_setpoint[i] = min(max(servo_setpoint[i] + action[i] * speed * dt, lower[i]),
+                                upper[i])
+
+
+@numba.njit(cache=True, error_model="numpy")
+def stationkeeping_wrench(
+    observation, fields, gains, R_I0, com, cob, switches, base_setpoint
+):  # pragma: no cover - compiled
+    """Full-pose quaternion PD of the base toward its pose at the episode's first step, with
+    the restoring forces compensated (Case 0): tau = -K_d nu - (^IR_0^T K_p (p - p_d),
+    K_o sgn(eta~) eps~) + g, in the base frame [N, N m]."""
+    position = observation[fields[BASE_POS] : fields[BASE_POS] + 3]
+    if not switches[2]:
+        for i in range(3):
+            for j in range(3):
+                base_setpoint[3 * i + j] = R_I0[i, j]
+            base_setpoint[9 + i] = position[i]
+        switches[2] = True
+    R_d = base_setpoint[:9].reshape((3, 3))
+    error = _quaternion(_matmul(R_d.T, R_I0))
+    velocity = observation[fields[BASE_LIN_VEL] : fields[BASE_LIN_VEL] + 3]
+    omega = observation[fields[BASE_ANG_VEL] : fields[BASE_ANG_VEL] + 3]
+    moment = _restoring_moment(R_I0, com, cob, gains.weight, gains.buoyancy)
+    lift = gains.buoyancy - gains.weight  # net upward force along F_I's down axis, negated
+    wrench = np.empty(6)
+    for i in range(3):
+        offset = 0.0
+        for k in range(3):
+            offset += R_I0[k, i] * (position[k] - base_setpoint[9 + k])
+        force = -gains.station_kp * offset
+        wrench[i] = force - gains.station_kd * velocity[i] + lift * R_I0[2, i]
+        wrench[3 + i] = -gains.station_ko * error[1 + i] - gains.station_kd * omega[i] + moment[i]
+    return wrench
+
+
+@numba.njit(cache=True, error_model="numpy")
+def allocate(B, wrench, max_thrust, gains, out):  # pragma: no cover - compiled
+    """Thruster actions in [-1, 1] for a base wrench (eq. 3.59-3.61 with numerical filtering,
+    eq. 3.46; scaled down together when one exceeds its limit), into ``out``."""
+    thrusts = _filtered_pseudoinverse(B, wrench, gains.allocation_epsilon,
+                                      gains.allocation_lambda_n)
+    overload = 0.0
+    for i in range(thrusts.shape[0]):
+        overload = max(overload, abs(thrusts[i]) / max_thrust[i])
+    if overload > 1.0:
+        thrusts /= overload
+    for i in range(thrusts.shape[0]):
+        out[i] = thrusts[i] / max_thrust[i]
+
+
+# --- solvers (baselines.ik) -----------------------------------------------------------------
+@numba.njit(cache=True, error_model="numpy")
+def smallest_singular_value(J):  # pragma: no cover - compiled
+    """sigma_min of J (m, n): the smallest of its min(m, n) singular values, from the smaller
+    of J J^T and J^T J (so a stacked task with more rows than joints has its own)."""
+    m, n = J.shape
+    gram = _matmul(J, J.T) if m <= n else _matmul(J.T, J)
+    values, _ = _symmetric_eigen(gram)
+    return math.sqrt(max(values.min(), 0.0))
+
+
+@numba.njit(cache=True, error_model="numpy")
+def adaptive_damping(sigma_min, epsilon, lambda_max):  # pragma: no cover - compiled
+    """lambda_d^2 of eq. 3.43."""
+    if sigma_min >= epsilon:
+        return 0.0
+    return (1.0 - (sigma_min / epsilon) ** 2) * lambda_max**2
+
+
+@numba.njit(cache=True, error_model="numpy")
+def weighted_damped_least_squares(
+    J, t_dot, weights, lambda_w, epsilon, lambda_max, lambda_min
+):  # pragma: no cover - compiled
+    """(J^T J + lambda_d^2 I + lambda_w^2 W)^-1 J^T t_dot (eq. 3.44-3.45), lambda_d^2 at least
+    lambda_min^2; the least-norm minimiser where that matrix is singular (as
+    :func:`baselines.ik.weighted_damped_least_squares`)."""
+    m, n = J.shape
+    damping = adaptive_damping(smallest_singular_value(J), epsilon, lambda_max)
+    normal = _matmul(J.T, J)
+    rhs = np.zeros(n)
+    smallest = np.inf
+    for i in range(n):
+        regulariser = max(damping, lambda_min**2) + lambda_w**2 * weights[i]
+        smallest = min(smallest, regulariser)
+        normal[i, i] += regulariser
+        for r in range(m):
+            rhs[i] += J[r, i] * t_dot[r]
+    if smallest > 0.0:
+        return _cholesky_solve(normal, rhs)
+    # [J; sqrt(D)] q_dot = [t_dot; 0] has the minimisers; the least-norm one, as lstsq
+    system = np.zeros((m + n, n))
+    target = np.zeros(m + n)
+    system[:m], target[:m] = J, t_dot
+    for i in range(n):
+        system[m + i, i] = math.sqrt(max(damping, lambda_min**2) + lambda_w**2 * weights[i])
+    return _least_norm_solution(system, target)
+
+
+@numba.njit(cache=True, error_model="numpy")
+def damped_least_squares(J, t_dot, epsilon, lambda_max):  # pragma: no cover - compiled
+    """J^T (J J^T + lambda_d^2 I)^-1 t_dot (eq. 3.41-3.43); for more rows than columns the
+    same minimiser as (J^T J + lambda_d^2 I)^-1 J^T t_dot."""
+    m, n = J.shape
+    damping = adaptive_damping(smallest_singular_value(J), epsilon, lambda_max)
+    if m > n:
+        normal = _matmul(J.T, J)
+        rhs = np.zeros(n)
+        for i in range(n):
+            normal[i, i] += damping
+            for r in range(m):
+                rhs[i] += J[r, i] * t_dot[r]
+        return _cholesky_solve(normal, rhs)
+    normal = _matmul(J, J.T)
+    for i in range(m):
+        normal[i, i] += damping
+    return _matmul(J.T, _cholesky_solve(normal, t_dot).reshape(-1, 1))[:, 0]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def pseudoinverse(J, t_dot):  # pragma: no cover - compiled
+    """J^T (J J^T)^-1 t_dot (eq. 3.36-3.37)."""
+    return _matmul(J.T, _cholesky_solve(_matmul(J, J.T), t_dot).reshape(-1, 1))[:, 0]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def weighted_pseudoinverse(J, t_dot, weights):  # pragma: no cover - compiled
+    """W^-1 J^T (J W^-1 J^T)^-1 t_dot (eq. 3.39-3.40)."""
+    J_w = J / weights  # J W^-1
+    return _matmul(J_w.T, _cholesky_solve(_matmul(J_w, J.T), t_dot).reshape(-1, 1))[:, 0]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def numerical_filtering(J, t_dot, epsilon, lambda_n, lambda_d):  # pragma: no cover - compiled
+    """J^T (J J^T + lambda_d^2 I + lambda_n^2 sum_{sigma_i < epsilon} u_i u_i^T)^-1 t_dot
+    (eq. 3.46-3.47)."""
+    normal = _matmul(J, J.T)
+    values, vectors = _symmetric_eigen(normal)
+    system = normal.copy()
+    m = normal.shape[0]
+    for k in range(m):
+        system[k, k] += lambda_d**2
+        if values[k] < epsilon**2:
+            for i in range(m):
+                for j in range(m):
+                    system[i, j] += lambda_n**2 * vectors[i, k] * vectors[j, k]
+    return _matmul(J.T, _cholesky_solve(system, t_dot).reshape(-1, 1))[:, 0]
+
+
+@numba.njit(cache=True, error_model="numpy")
+def _least_norm_solution(A, b):  # pragma: no cover - compiled
+    """The least-norm x minimising |A x - b|, A (r, n), as ``np.linalg.lstsq`` (singular values
+    below eps max(r, n) sigma_max count as zero), by one-sided Jacobi SVD (Hestenes), which
+    keeps the small singular values accurate."""
+    r, n = A.shape
+    U = A.copy()
+    V = np.eye(n)
+    eps = np.finfo(np.float64).eps
+    for _ in range(_SVD_SWEEPS):
+        rotated = False
+        for p in range(n):
+            for q in range(p + 1, n):
+                alpha = beta = gamma = 0.0
+                for k in range(r):
+                    alpha += U[k, p] ** 2
+                    beta += U[k, q] ** 2
+                    gamma += U[k, p] * U[k, q]
+                if abs(gamma) <= eps * math.sqrt(alpha * beta):
+                    continue
+                rotated = True
+                zeta = (beta - alpha) / (2.0 * gamma)
+                t = math.copysign(1.0, zeta) / (abs(zeta) + math.sqrt(1.0 + zeta * zeta))
+                c = 1.0 / math.sqrt(1.0 + t * t)
+                s = c * t
+                for k in range(r):
+                    up, uq = U[k, p], U[k, q]
+                    U[k, p], U[k, q] = c * up - s * uq, s * up + c * uq
+                for k in range(n):
+                    vp, vq = V[k, p], V[k, q]
+                    V[k, p], V[k, q] = c * vp - s * vq, s * vp + c * vq
+        if not rotated:
+            break
+    sigma = np.zeros(n)
+    for j in range(n):
+        sigma[j] = math.sqrt(np.sum(U[:, j] ** 2))
+    cutoff = eps * max(r, n) * sigma.max()
+    x = np.zeros(n)
+    for j in range(n):
+        if sigma[j] > cutoff:
+            projection = 0.0
+            for k in range(r):
+                projection += U[k, j] * b[k]
+            for i in range(n):
+                x[i] += V[i, j] * projection / sigma[j] ** 2
+    return x
+
+
+@numba.njit(cache=True, error_model="numpy")
+def limit_weights(q, lower, upper, alpha, magnitude, known, offset):  # pragma: no cover
+    """Joint-limit weights (eq. 3.54 with ``offset``, else eq. 3.50), updating the stored
+    gradient magnitude; every joint counts as approaching when none is ``known``."""
+    weights = np.zeros(q.shape[0])
+    base = 0.0 if offset else 1.0
+    for i in range(q.shape[0]):
+        span = upper[i] - lower[i]
+        current = abs(alpha * span**3 * (2.0 * q[i] - upper[i] - lower[i])
+                      / ((q[i] - upper[i]) ** 2 * (q[i] - lower[i]) ** 2))
+        weights[i] = base + current if (not known or current >= magnitude[i]) else base
+        magnitude[i] = current
+    return weights
+
+
+# --- rotations --------------------------------------------------------------------------------
+@numba.njit(cache=True, error_model="numpy")
+def rotation(quat):  # pragma: no cover - compiled
+    """Rotation matrix of a quaternion (w, x, y, z), normalised first (as mju_quat2Mat)."""
+    norm = math.sqrt(quat[0] ** 2 + quat[1] ** 2 + quat[2] ** 2 + quat[3] ** 2)
+    w, x, y, z = quat[0] / norm, quat[1] / norm, quat[2] / norm, quat[3] / norm
+    ww, xx, yy, zz = w * w, x * x, y * y, z * z
+    R = np.empty((3, 3))
+    R[0, 0], R[1, 1], R[2, 2] = ww + xx - yy - zz, ww - xx + yy - zz, ww - xx - yy + zz
+    R[0, 1], R[1, 0] = 2.0 * (x * y - w * z), 2.0 * (x * y + w * z)
+    R[0, 2], R[2, 0] = 2.0 * (x * z + w * y), 2.0 * (x * z - w * y)
+    R[1, 2], R[2, 1] = 2.0 * (y * z - w * x), 2.0 * (y * z + w * x)
+    return R
+
+
+@numba.njit(cache=True, error_model="numpy")
+def rotation_vector(R):  # pragma: no cover - compiled
+    """Axis times angle of a rotation (as usm_gym.spatial.rotation_vector)."""
+    quat = _quaternion(R)
+    sin_half = math.sqrt(quat[1] ** 2 + quat[2] ** 2 + quat[3] ** 2)
+    if sin_half < 1e-12:
+        return 2.0 * quat[1:]
+    return quat[1:] * (2.0 * math.atan2(sin_half, quat[0]) / sin_half)
+
+

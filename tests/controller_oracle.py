@@ -1,0 +1,141 @@
+"""The controllers' parts from the numpy modules that cite the thesis: the oracle the kernels
+(baselines.controller_kernels) are held equal to. One function per part, composed as a
+Controller composes its parts; the design quantities come from the controller's own design
+model (its Python queries)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from baselines import ik
+from baselines.allocation import allocate_thrust
+from baselines.attitude import attitude_pd, stationkeeping_pd
+from baselines.controller import AttitudeDamping, Controller, Stationkeeping
+from baselines.feedback import position_feedback, velocity_feedback
+from baselines.hydrostatics import equilibrium_from_centers
+from baselines.joint_limits import joint_limit_weights
+from usm_gym.spatial import quat_to_matrix, rotation_vector
+
+
+@dataclasses.dataclass
+class OracleState:
+    attitude_on: bool = False
+    limit_magnitude: np.ndarray | None = None
+    base_setpoint: tuple[np.ndarray, np.ndarray] | None = None
+    servo_setpoint: np.ndarray | None = None
+
+
+def oracle_action(controller: Controller, observation: np.ndarray, state: OracleState):
+    """The action (15,) float64 that the controller's parts give by the numpy modules."""
+    get = {name: observation[part] for name, part in controller.structure.items()}
+    design, robot, joints = controller.design, controller.robot, controller.joints
+    q = get["joint_pos"]
+    R_I0 = quat_to_matrix(get["base_quat"])
+    design.set_configuration(q)
+    task = joints.task
+    if task.jacobian == "generalized":
+        J = design.generalized_jacobian(R_I0)[: controller.task_dof]
+    else:
+        fixed = design.base_jacobian()
+        J = np.vstack([R_I0 @ fixed[:3], R_I0 @ fixed[3:]])[: controller.task_dof]
+    t_dot = task_velocity(controller, get)
+    if joints.base_rate is not None:
+        J_b = design.base_angular_jacobian(R_I0)
+        omega = R_I0 @ get["base_ang_vel"]
+        w, k = joints.base_rate.weight, joints.base_rate.gain
+        J, t_dot = np.vstack([J, w * J_b]), np.concatenate([t_dot, -w * k * omega])
+    action = np.zeros(controller.action_size)
+    rates = solve(controller, J, t_dot, q, state)
+    action[: robot.n_joints] = joint_action(controller, rates, q, state)
+    thrusters = controller.thrusters
+    if isinstance(thrusters, AttitudeDamping):
+        if state.attitude_on or get["phase"][0] >= 1.0 or not thrusters.after_reference:
+            state.attitude_on = True
+            setpoint = equilibrium_from_centers(*design.mass_and_buoyancy_centers(), R_I0)
+            restoring = design.restoring_forces(R_I0)[3:]
+            moment = attitude_pd(
+                R_I0, setpoint, get["base_ang_vel"], thrusters.kp, thrusters.kd, restoring
+            )
+            action[robot.n_joints :] = thrust(controller, np.concatenate([np.zeros(3), moment]))
+    elif isinstance(thrusters, Stationkeeping):
+        if state.base_setpoint is None:
+            state.base_setpoint = (R_I0.copy(), get["base_pos"].copy())
+        velocity = np.concatenate([get["base_lin_vel"], get["base_ang_vel"]])
+        wrench = stationkeeping_pd(
+            R_I0, get["base_pos"], *state.base_setpoint, velocity, thrusters.kp, thrusters.ko,
+            thrusters.kd, design.restoring_forces(R_I0),
+        )
+        action[robot.n_joints :] = thrust(controller, wrench)
+    return action
+
+
+def task_velocity(controller: Controller, get: dict) -> np.ndarray:
+    task = controller.joints.task
+    if task.feedback == "velocity":
+        linear = velocity_feedback(get["ref_vel"], get["ee_twist"][:3])
+    elif task.feedback == "position":
+        gain = task.position_gain
+        linear = position_feedback(get["ref_vel"], get["ref_pos"], get["ee_pos"], gain)
+    else:
+        linear = get["ref_vel"]
+    if controller.task_dof == 3:
+        return linear
+    if task.feedback == "velocity":
+        angular = velocity_feedback(get["ref_ang_vel"], get["ee_twist"][3:])
+    elif task.feedback == "position":
+        R_d, R_E = quat_to_matrix(get["ref_quat"]), quat_to_matrix(get["ee_quat"])
+        angular = get["ref_ang_vel"] + task.orientation_gain * rotation_vector(R_d @ R_E.T)
+    else:
+        angular = get["ref_ang_vel"]
+    return np.concatenate([linear, angular])
+
+
+def solve(controller: Controller, J, t_dot, q, state: OracleState) -> np.ndarray:
+    solver, robot = controller.joints.solver, controller.robot
+    if solver.method == "pseudoinverse":
+        return ik.pseudoinverse(J, t_dot)
+    if solver.method == "dls":
+        return ik.damped_least_squares(J, t_dot, solver.epsilon, solver.lambda_max)
+    if solver.method == "numerical_filtering":
+        return ik.numerical_filtering(J, t_dot, solver.epsilon)
+    offset = solver.method == "weighted_dls"
+    weights, state.limit_magnitude = joint_limit_weights(
+        q, robot.joint_lower, robot.joint_upper, state.limit_magnitude, solver.limit_alpha,
+        offset=offset,
+    )
+    if offset:
+        return ik.weighted_damped_least_squares(
+            J, t_dot, weights, solver.lambda_w, solver.epsilon, solver.lambda_max,
+            solver.lambda_min,
+        )
+    return ik.weighted_pseudoinverse(J, t_dot, weights)
+
+
+def joint_action(controller: Controller, rates, q, state: OracleState) -> np.ndarray:
+    robot = controller.robot
+    if not controller.joints.servo_compensation:
+        action = rates / robot.max_joint_speed
+        peak = np.abs(action).max()
+        return action / peak if peak > 1.0 else action
+    if state.servo_setpoint is None:
+        state.servo_setpoint = q.copy()
+    dt = controller.control_dt
+    lead = dt / -np.expm1(-dt / robot.servo_time_constant)
+    target = np.clip(q + rates * lead, robot.joint_lower, robot.joint_upper)
+    action = (target - state.servo_setpoint) / (robot.max_joint_speed * dt)
+    peak = np.abs(action).max()
+    action = action / peak if peak > 1.0 else action
+    state.servo_setpoint = np.clip(
+        state.servo_setpoint + action * robot.max_joint_speed * dt,
+        robot.joint_lower,
+        robot.joint_upper,
+    )
+    return action
+
+
+def thrust(controller: Controller, wrench: np.ndarray) -> np.ndarray:
+    B = controller.design.thrust_configuration_matrix()
+    max_thrust = controller.robot.max_thrust
+    return allocate_thrust(B, wrench, max_thrust) / max_thrust

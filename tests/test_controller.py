@@ -1,0 +1,271 @@
+"""Controllers composed from parts: the kernels (compiled and from Python) against the numpy
+modules' oracle, for every composition; presets, state, copies and the compiled switch."""
+
+import copy
+import pickle
+
+import numpy as np
+import pytest
+from conftest import random_configuration, random_rotation
+from controller_oracle import OracleState, oracle_action
+
+from baselines import (
+    AttitudeDamping,
+    BaseRateTask,
+    Controller,
+    EndEffectorTask,
+    JointPart,
+    JointSolver,
+    NoThrusters,
+    ReferencePolicy,
+    Stationkeeping,
+    TraditionalPolicy,
+)
+from baselines import controller_kernels as kernels
+from baselines.compiled_controller import CompiledStep
+from usm_gym import mujoco_c
+from usm_gym.envs import PoseTrackEnv, TrackEnv
+from usm_gym.spatial import matrix_to_quat, rotation_from_vector
+
+
+def observations(env, rng: np.random.Generator, n: int) -> np.ndarray:
+    """n observations spread over the state space: random joint positions (one next to a
+    limit), orientations, velocities, base positions, references, and the phase before or after
+    the reference ends."""
+    structure = env.observation_structure
+    first, _ = env.reset(seed=int(rng.integers(1 << 16)))
+    batch = np.repeat(first[None].astype(np.float64), n, axis=0)
+    for row in batch:
+        row[structure["joint_pos"]] = random_configuration(env.robot, rng)
+        for name in ("base_quat", "ee_quat", "ref_quat"):
+            if name in structure:
+                row[structure[name]] = matrix_to_quat(rotation_from_vector(rng.normal(0, 1, 3)))
+        for name in ("base_lin_vel", "base_ang_vel", "ee_twist", "ref_vel", "ref_ang_vel"):
+            if name in structure:
+                part = structure[name]
+                row[part] = rng.normal(0.0, 0.2, part.stop - part.start)
+        row[structure["base_pos"]] += rng.normal(0.0, 0.1, 3)
+        row[structure["ref_pos"]] = row[structure["ee_pos"]] + rng.normal(0.0, 0.05, 3)
+        row[structure["phase"]] = rng.choice([0.3, 1.0])
+    batch[0, structure["joint_pos"]] = env.robot.joint_upper - 1e-3  # next to a limit
+    return batch
+
+
+GJM = EndEffectorTask()
+COMPOSITIONS = [
+    ("thesis", TrackEnv, JointPart(), AttitudeDamping()),
+    ("pose", PoseTrackEnv, JointPart(), AttitudeDamping()),
+    ("no feedback", TrackEnv, JointPart(GJM._replace(feedback="none")), NoThrusters()),
+    ("velocity 6-DOF", PoseTrackEnv, JointPart(GJM._replace(feedback="velocity")),
+     AttitudeDamping(after_reference=False)),
+    ("stabilized", TrackEnv, JointPart(base_rate=BaseRateTask()), AttitudeDamping()),
+    ("stabilized 6-DOF (9 x 8)", PoseTrackEnv, JointPart(base_rate=BaseRateTask(0.3, 2.0)),
+     NoThrusters()),
+    ("GJM + stationkeeping", TrackEnv, JointPart(base_rate=BaseRateTask()), Stationkeeping()),
+    ("fixed base + attitude", TrackEnv,
+     JointPart(GJM._replace(jacobian="fixed_base"), solver=JointSolver("dls")),
+     AttitudeDamping()),
+    ("dls", TrackEnv, JointPart(solver=JointSolver("dls")), NoThrusters()),
+    ("dls 9 x 8", PoseTrackEnv,
+     JointPart(base_rate=BaseRateTask(), solver=JointSolver("dls")), NoThrusters()),
+    ("weighted pseudoinverse", TrackEnv, JointPart(solver=JointSolver("weighted_pseudoinverse")),
+     NoThrusters()),
+    ("numerical filtering", TrackEnv, JointPart(solver=JointSolver("numerical_filtering")),
+     NoThrusters()),
+    ("servo compensation", TrackEnv, JointPart(servo_compensation=True),
+     Stationkeeping(50, 100, 25)),
+    ("lambda_min 0", TrackEnv, JointPart(solver=JointSolver(lambda_min=0.0)), NoThrusters()),
+]
+TOLERANCES = {"lambda_min 0": 1e-6}
+"""Without the damping floor the normal matrix J^T J + D has a condition number up to about 1e8
+(the reason the floor exists, baselines.ik), so two correct solvers differ at 1e-8 there."""
+
+
+@pytest.mark.parametrize(("name", "env_class", "joints", "thrusters"), COMPOSITIONS,
+                         ids=[c[0] for c in COMPOSITIONS])
+def test_every_composition_equals_the_numpy_oracle_compiled_and_from_python(
+    name, env_class, joints, thrusters, rng
+):
+    """Six environments over twelve steps with episode starts on the way: the compiled step, the
+    kernels from Python and the numpy modules agree (float64 actions), and the episode state
+    (attitude switch, joint-limit history, base setpoint, servo setpoint) evolves the same."""
+    env = env_class()
+    compiled = Controller(env, joints, thrusters)
+    python = Controller(env, joints, thrusters, compiled=False)
+    assert compiled.is_compiled and not python.is_compiled
+    states = [OracleState() for _ in range(6)]
+    joint_part, robot = env.observation_structure["joint_pos"], env.robot
+    starts, q, base = None, observations(env, rng, 6)[:, joint_part], None
+    for step in range(12):
+        batch = observations(env, rng, 6)
+        if step:  # the base and joints drift, so that the stored setpoints and history matter
+            batch[:, env.observation_structure["base_pos"]] = base + rng.normal(0, 0.01, (6, 3))
+        base = batch[:, env.observation_structure["base_pos"]].copy()
+        q = np.clip(q + rng.normal(0, 0.02, q.shape), robot.joint_lower + 1e-4,
+                    robot.joint_upper - 1e-4)
+        batch[:, joint_part] = q
+        for index in [] if starts is None else starts:
+            states[index] = OracleState()
+        expected = np.array([oracle_action(python, row, states[i]) for i, row in enumerate(batch)])
+        actual = compiled._batch_actions(batch, starts)
+        from_python = python._batch_actions(batch, starts)
+        tolerance = TOLERANCES.get(name, 1e-9) * max(1.0, np.abs(expected).max())
+        np.testing.assert_allclose(actual, expected, rtol=0, atol=tolerance)
+        np.testing.assert_allclose(from_python, expected, rtol=0, atol=tolerance)
+        assert np.abs(expected).max() > 0.05  # the step does something
+        starts = np.array([1, 4]) if step % 5 == 4 else None
+
+
+def test_the_presets_are_their_parts():
+    env = TrackEnv()
+    reference, traditional = ReferencePolicy(env), TraditionalPolicy(env)
+    assert reference.joints == JointPart() and reference.thrusters == AttitudeDamping()
+    assert ReferencePolicy(env, stabilize=True, attitude_damping=False).joints.base_rate == (
+        BaseRateTask(0.1, 1.0)
+    )
+    assert traditional.joints.task.jacobian == "fixed_base"
+    assert traditional.joints.solver.method == "dls"
+    assert traditional.thrusters == Stationkeeping(200.0, 400.0, 50.0)
+    observation, _ = env.reset(seed=3)
+    np.testing.assert_array_equal(
+        reference.predict(observation)[0], Controller(env).predict(observation)[0]
+    )
+
+
+def test_the_9_by_8_objective_gets_its_own_smallest_singular_value(rng):
+    """A 6-DOF task with the base-rate task stacks 9 rows over 8 joints: the damping reads the
+    objective's smallest singular value, not zero (which always gave lambda_max)."""
+    for shape in ((9, 8), (3, 8), (6, 8)):
+        J = rng.normal(size=shape)
+        expected = np.linalg.svd(J, compute_uv=False)[-1]
+        assert kernels.smallest_singular_value(J) == pytest.approx(expected, rel=1e-9)
+    tall = rng.normal(size=(9, 8))
+    t_dot = rng.normal(size=9)
+    assert kernels.adaptive_damping(kernels.smallest_singular_value(tall), 0.02, 0.05) < 0.05**2
+    from baselines import ik
+
+    np.testing.assert_allclose(
+        kernels.damped_least_squares(tall, t_dot, 0.02, 0.05),
+        ik.damped_least_squares(tall, t_dot, 0.02, 0.05),
+        atol=1e-10,
+    )
+
+
+def test_the_attitude_wrench_and_allocation_equal_the_numpy_modules(robot, rng):
+    """attitude_wrench and allocate against the equilibrium, restoring-moment, PD and
+    allocation modules, over random states; the straight robot (q = 0, whose roll the thrusters
+    cannot reach) exercises the allocation's filtered direction."""
+    from baselines.allocation import allocate_thrust
+    from baselines.attitude import attitude_pd
+    from baselines.compiled_attitude import attitude_wrench
+    from baselines.hydrostatics import equilibrium_from_centers
+
+    controller = Controller(TrackEnv(), compiled=False)
+    gains = controller.kernel_settings[2]
+    design = controller.design
+    filtered = 0
+    for trial in range(30):
+        q = np.zeros(8) if trial == 0 else random_configuration(robot, rng)
+        R_I0, omega = random_rotation(rng), rng.normal(0.0, 0.3, 3)
+        design.set_configuration(q)
+        com, cob = design.mass_and_buoyancy_centers()
+        B = design.thrust_configuration_matrix()
+        filtered += np.linalg.svd(B, compute_uv=False)[-1] < 0.05
+        setpoint = equilibrium_from_centers(com, cob, R_I0)
+        moment = attitude_pd(R_I0, setpoint, omega, 100.0, 20.0, design.restoring_forces(R_I0)[3:])
+        wrench = attitude_wrench(R_I0, omega, com, cob, 100.0, 20.0, gains.weight, gains.buoyancy)
+        np.testing.assert_allclose(wrench, np.concatenate([np.zeros(3), moment]), atol=1e-10)
+        out = np.zeros(7)
+        kernels.allocate(np.ascontiguousarray(B), wrench, robot.max_thrust, gains, out)
+        expected = allocate_thrust(B, wrench, robot.max_thrust) / robot.max_thrust
+        np.testing.assert_allclose(out, expected, atol=1e-10)
+    assert filtered >= 1
+
+
+def test_stationkeeping_holds_the_first_pose_until_reset(rng):
+    env = TrackEnv()
+    controller = Controller(env, thrusters=Stationkeeping())
+    batch = observations(env, rng, 1)
+    first = controller.predict(batch[0])[0][8:]
+    moved = batch[0].copy()
+    moved[env.observation_structure["base_pos"]] += [0.2, 0.0, 0.0]
+    pushed = controller.predict(moved)[0][8:]
+    assert np.abs(pushed - first).max() > 0.01  # it pushes back toward the first pose
+    controller.reset()  # the moved pose is the new setpoint
+    np.testing.assert_allclose(controller.predict(moved)[0][8:], first, atol=1e-6)
+
+
+def test_reset_forgets_the_attitude_damping_switch(rng):
+    env = TrackEnv()
+    policy = ReferencePolicy(env)
+    observation = observations(env, rng, 1)[0]
+    phase = env.observation_structure["phase"]
+    observation[phase] = 1.0
+    assert np.abs(policy.predict(observation)[0][8:]).max() > 0.0  # thrusters on
+    observation[phase] = 0.3
+    assert np.abs(policy.predict(observation)[0][8:]).max() > 0.0  # and they stay on
+    policy.reset()
+    np.testing.assert_array_equal(policy.predict(observation)[0][8:], 0.0)
+
+
+def test_batched_predict_equals_one_predict_per_environment(rng):
+    env = TrackEnv()
+    batched, single = ReferencePolicy(env), [ReferencePolicy(env) for _ in range(4)]
+    for _ in range(5):
+        batch = observations(env, rng, 4)
+        actions, _ = batched.predict(batch)
+        for index, policy in enumerate(single):
+            np.testing.assert_array_equal(actions[index], policy.predict(batch[index])[0])
+
+
+def test_compiled_true_refuses_what_it_cannot_compile_and_auto_falls_back(monkeypatch):
+    env = TrackEnv()
+    with pytest.raises(ValueError, match="kinematics='mujoco'.*compiled='auto'"):
+        ReferencePolicy(env, kinematics="numpy")
+    assert not ReferencePolicy(env, kinematics="numpy", compiled="auto").is_compiled
+    monkeypatch.setattr(mujoco_c, "c_functions", lambda: None)
+    with pytest.raises(ValueError, match="C library was not found"):
+        ReferencePolicy(env)
+    fallback = TraditionalPolicy(env, compiled="auto")
+    observation, _ = env.reset(seed=0)
+    assert not fallback.is_compiled and np.isfinite(fallback.predict(observation)[0]).all()
+    with pytest.raises(ValueError, match="compiled must be True or False"):
+        ReferencePolicy(env, compiled="yes")
+
+
+@pytest.mark.parametrize(
+    ("joints", "thrusters", "match"),
+    [
+        (JointPart(GJM._replace(jacobian="cartesian")), NoThrusters(), "unknown jacobian"),
+        (JointPart(solver=JointSolver("jacobian_transpose")), NoThrusters(), "unknown ik"),
+        (JointPart(base_rate=(0.1, 1.0)), NoThrusters(), "must be a BaseRateTask"),
+        (JointPart(), "attitude", "thrusters must be NoThrusters"),
+        (JointPart(), Stationkeeping(kp=np.nan), "kp must be finite"),
+        ("gjm", NoThrusters(), "joints must be a JointPart"),
+    ],
+)
+def test_bad_parts_are_refused(joints, thrusters, match):
+    with pytest.raises(ValueError, match=match):
+        Controller(TrackEnv(), joints, thrusters)
+
+
+@pytest.mark.parametrize("clone", ["deepcopy", "pickle"])
+def test_a_copied_controller_rebuilds_its_compiled_step_and_keeps_its_episode_state(clone, rng):
+    """The compiled step holds addresses into its own MjData, so a copy builds its own; the copy
+    acts like the original from the copied episode state on, and neither disturbs the other."""
+    env = TrackEnv()
+    original = Controller(env, JointPart(base_rate=BaseRateTask()), Stationkeeping())
+    batch = observations(env, rng, 3)
+    original.predict(batch)  # setpoints stored
+    if clone == "deepcopy":
+        copied = copy.deepcopy(original)
+    else:
+        copied = pickle.loads(pickle.dumps(original))
+    assert copied.is_compiled
+    for _ in range(5):
+        batch[:, env.observation_structure["joint_pos"]] += rng.normal(0, 0.01, (3, 8))
+        expected, _ = original.predict(batch)
+        np.testing.assert_array_equal(copied.predict(batch)[0], expected)
+        assert np.abs(expected[:, 8:]).max() > 0.0
+    with pytest.raises(TypeError, match="copy or pickle the controller"):
+        copy.deepcopy(CompiledStep(original))
