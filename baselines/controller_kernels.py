@@ -24,16 +24,20 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from baselines.compiled_attitude import (
-    _cholesky_factor,
-    _cholesky_solve,
-    _cholesky_substitute,
-    _filtered_pseudoinverse,
-    _matmul,
-    _quaternion,
-    _restoring_moment,
-    _symmetric_eigen,
-    attitude_wrench,
+from baselines.compiled_attitude import _filtered_pseudoinverse, attitude_wrench
+from usm_gym.compiled_linalg import (
+    cholesky_solve,
+    matmul,
+    quaternion_from_matrix,
+    rotation_from_quaternion,
+    rotation_vector,
+    symmetric_eigen,
+)
+from usm_gym.design_kernels import (
+    free_floating_jacobians,
+    mass_and_buoyancy_centers,
+    restoring_moment,
+    thrust_matrix,
 )
 
 FIELDS = (
@@ -118,52 +122,12 @@ def design_quantities(
 ):  # pragma: no cover - compiled
     """(J*_0 (6, 8), base angular Jacobian in F_0 (3, 8), J_g^0 (6, 8), COM (3,), COB (3,),
     B(q) (6, n_t)) from MuJoCo's full mass matrix, the end-effector site Jacobian and the site
-    poses of the design model (whose world is F_0).
-
-    Zero momentum M_bb nu_b + M_bq qdot = 0 gives nu_b = -M_bb^-1 M_bq qdot (section 3.1.1) and
-    J* = J_q - J_b M_bb^-1 M_bq (eq. 3.5); J_g^0 = J_q (eq. 2.11); COM and COB eq. 3.17-3.20;
-    B(q) eq. 3.55-3.58.
-    """
-    n_joints = joint_dofs.shape[0]
-    factor = _cholesky_factor(full[base_dof : base_dof + 6, base_dof : base_dof + 6])
-    gjm = np.empty((6, n_joints))
-    base_angular = np.empty((3, n_joints))
-    fixed = np.empty((6, n_joints))
-    jacobian = np.empty((6, full.shape[0]))
-    jacobian[:3], jacobian[3:] = jacp, jacr
-    for j in range(n_joints):  # M_bb factored once, solved for each column of M_bq
-        column = _cholesky_substitute(factor, full[base_dof : base_dof + 6, joint_dofs[j]])
-        for r in range(6):
-            value = jacobian[r, joint_dofs[j]]
-            fixed[r, j] = value
-            for b in range(6):
-                value -= jacobian[r, base_dof + b] * column[b]
-            gjm[r, j] = value
-        for r in range(3):
-            base_angular[r, j] = -column[3 + r]
-    com = subtree_com[base_body].copy()
-    cob = np.zeros(3)
-    for k in range(cob_sites.shape[0]):
-        for c in range(3):
-            cob[c] += volume_weights[k] * site_xpos[cob_sites[k], c]
+    poses of the design model (:mod:`usm_gym.design_kernels`)."""
+    gjm, base_angular, fixed = free_floating_jacobians(full, jacp, jacr, base_dof, joint_dofs)
+    com, cob = mass_and_buoyancy_centers(subtree_com, site_xpos, base_body, cob_sites,
+                                         volume_weights)
     B = thrust_matrix(site_xmat, site_xpos, thruster_sites)
     return gjm, base_angular, fixed, com, cob, B
-
-
-@numba.njit(cache=True)
-def thrust_matrix(site_xmat, site_xpos, sites):  # pragma: no cover - compiled
-    """B(q), (6, n_t): column i is (d_i, p_i x d_i), d_i the x axis of thruster site i
-    (eq. 3.55-3.58), from the design model's site poses in F_0."""
-    B = np.empty((6, sites.shape[0]))
-    for column in range(sites.shape[0]):
-        site = sites[column]
-        d = site_xmat[site, 0::3]
-        p = site_xpos[site]
-        B[0, column], B[1, column], B[2, column] = d[0], d[1], d[2]
-        B[3, column] = p[1] * d[2] - p[2] * d[1]
-        B[4, column] = p[2] * d[0] - p[0] * d[2]
-        B[5, column] = p[0] * d[1] - p[1] * d[0]
-    return B
 
 
 # --- one control step -----------------------------------------------------------------------
@@ -178,7 +142,7 @@ def control_step(
     ^IR_0 row-major and the position, ``servo_setpoint`` (8,))."""
     n_joints = joint_lower.shape[0]
     q = observation[fields[JOINT_POS] : fields[JOINT_POS] + n_joints]
-    R_I0 = rotation(observation[fields[BASE_QUAT] : fields[BASE_QUAT] + 4])
+    R_I0 = rotation_from_quaternion(observation[fields[BASE_QUAT] : fields[BASE_QUAT] + 4])
     J, t_dot = end_effector_task(observation, fields, composition, gains, R_I0, gjm_0, fixed_0)
     if composition.base_rate:
         J, t_dot = with_base_rate_task(observation, fields, gains, R_I0, base_angular_0, J, t_dot)
@@ -241,9 +205,9 @@ def task_velocity(
     if task_dof == 6:
         error = np.zeros(3)
         if feedback == 2:
-            R_d = rotation(observation[fields[REF_QUAT] : fields[REF_QUAT] + 4])
-            R_E = rotation(observation[fields[EE_QUAT] : fields[EE_QUAT] + 4])
-            error = rotation_vector(_matmul(R_d, R_E.T))
+            R_d = rotation_from_quaternion(observation[fields[REF_QUAT] : fields[REF_QUAT] + 4])
+            R_E = rotation_from_quaternion(observation[fields[EE_QUAT] : fields[EE_QUAT] + 4])
+            error = rotation_vector(matmul(R_d, R_E.T))
         for c in range(3):
             desired = observation[fields[REF_ANG_VEL] + c]
             if feedback == 1:
@@ -352,10 +316,10 @@ def stationkeeping_wrench(
             base_setpoint[9 + i] = position[i]
         switches[2] = True
     R_d = base_setpoint[:9].reshape((3, 3))
-    error = _quaternion(_matmul(R_d.T, R_I0))
+    error = quaternion_from_matrix(matmul(R_d.T, R_I0))
     velocity = observation[fields[BASE_LIN_VEL] : fields[BASE_LIN_VEL] + 3]
     omega = observation[fields[BASE_ANG_VEL] : fields[BASE_ANG_VEL] + 3]
-    moment = _restoring_moment(R_I0, com, cob, gains.weight, gains.buoyancy)
+    moment = restoring_moment(R_I0, com, cob, gains.weight, gains.buoyancy)
     lift = gains.buoyancy - gains.weight  # net upward force along F_I's down axis, negated
     wrench = np.empty(6)
     for i in range(3):
@@ -389,8 +353,8 @@ def smallest_singular_value(J):  # pragma: no cover - compiled
     """sigma_min of J (m, n): the smallest of its min(m, n) singular values, from the smaller
     of J J^T and J^T J (so a stacked task with more rows than joints has its own)."""
     m, n = J.shape
-    gram = _matmul(J, J.T) if m <= n else _matmul(J.T, J)
-    values, _ = _symmetric_eigen(gram)
+    gram = matmul(J, J.T) if m <= n else matmul(J.T, J)
+    values, _ = symmetric_eigen(gram)
     return math.sqrt(max(values.min(), 0.0))
 
 
@@ -411,7 +375,7 @@ def weighted_damped_least_squares(
     :func:`baselines.ik.weighted_damped_least_squares`)."""
     m, n = J.shape
     damping = adaptive_damping(smallest_singular_value(J), epsilon, lambda_max)
-    normal = _matmul(J.T, J)
+    normal = matmul(J.T, J)
     rhs = np.zeros(n)
     smallest = np.inf
     for i in range(n):
@@ -421,7 +385,7 @@ def weighted_damped_least_squares(
         for r in range(m):
             rhs[i] += J[r, i] * t_dot[r]
     if smallest > 0.0:
-        return _cholesky_solve(normal, rhs)
+        return cholesky_solve(normal, rhs)
     # [J; sqrt(D)] q_dot = [t_dot; 0] has the minimisers; the least-norm one, as lstsq
     system = np.zeros((m + n, n))
     target = np.zeros(m + n)
@@ -438,38 +402,38 @@ def damped_least_squares(J, t_dot, epsilon, lambda_max):  # pragma: no cover - c
     m, n = J.shape
     damping = adaptive_damping(smallest_singular_value(J), epsilon, lambda_max)
     if m > n:
-        normal = _matmul(J.T, J)
+        normal = matmul(J.T, J)
         rhs = np.zeros(n)
         for i in range(n):
             normal[i, i] += damping
             for r in range(m):
                 rhs[i] += J[r, i] * t_dot[r]
-        return _cholesky_solve(normal, rhs)
-    normal = _matmul(J, J.T)
+        return cholesky_solve(normal, rhs)
+    normal = matmul(J, J.T)
     for i in range(m):
         normal[i, i] += damping
-    return _matmul(J.T, _cholesky_solve(normal, t_dot).reshape(-1, 1))[:, 0]
+    return matmul(J.T, cholesky_solve(normal, t_dot).reshape(-1, 1))[:, 0]
 
 
 @numba.njit(cache=True, error_model="numpy")
 def pseudoinverse(J, t_dot):  # pragma: no cover - compiled
     """J^T (J J^T)^-1 t_dot (eq. 3.36-3.37)."""
-    return _matmul(J.T, _cholesky_solve(_matmul(J, J.T), t_dot).reshape(-1, 1))[:, 0]
+    return matmul(J.T, cholesky_solve(matmul(J, J.T), t_dot).reshape(-1, 1))[:, 0]
 
 
 @numba.njit(cache=True, error_model="numpy")
 def weighted_pseudoinverse(J, t_dot, weights):  # pragma: no cover - compiled
     """W^-1 J^T (J W^-1 J^T)^-1 t_dot (eq. 3.39-3.40)."""
     J_w = J / weights  # J W^-1
-    return _matmul(J_w.T, _cholesky_solve(_matmul(J_w, J.T), t_dot).reshape(-1, 1))[:, 0]
+    return matmul(J_w.T, cholesky_solve(matmul(J_w, J.T), t_dot).reshape(-1, 1))[:, 0]
 
 
 @numba.njit(cache=True, error_model="numpy")
 def numerical_filtering(J, t_dot, epsilon, lambda_n, lambda_d):  # pragma: no cover - compiled
     """J^T (J J^T + lambda_d^2 I + lambda_n^2 sum_{sigma_i < epsilon} u_i u_i^T)^-1 t_dot
     (eq. 3.46-3.47)."""
-    normal = _matmul(J, J.T)
-    values, vectors = _symmetric_eigen(normal)
+    normal = matmul(J, J.T)
+    values, vectors = symmetric_eigen(normal)
     system = normal.copy()
     m = normal.shape[0]
     for k in range(m):
@@ -478,7 +442,7 @@ def numerical_filtering(J, t_dot, epsilon, lambda_n, lambda_d):  # pragma: no co
             for i in range(m):
                 for j in range(m):
                     system[i, j] += lambda_n**2 * vectors[i, k] * vectors[j, k]
-    return _matmul(J.T, _cholesky_solve(system, t_dot).reshape(-1, 1))[:, 0]
+    return matmul(J.T, cholesky_solve(system, t_dot).reshape(-1, 1))[:, 0]
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -542,30 +506,5 @@ def limit_weights(q, lower, upper, alpha, magnitude, known, offset):  # pragma: 
         weights[i] = base + current if (not known or current >= magnitude[i]) else base
         magnitude[i] = current
     return weights
-
-
-# --- rotations --------------------------------------------------------------------------------
-@numba.njit(cache=True, error_model="numpy")
-def rotation(quat):  # pragma: no cover - compiled
-    """Rotation matrix of a quaternion (w, x, y, z), normalised first (as mju_quat2Mat)."""
-    norm = math.sqrt(quat[0] ** 2 + quat[1] ** 2 + quat[2] ** 2 + quat[3] ** 2)
-    w, x, y, z = quat[0] / norm, quat[1] / norm, quat[2] / norm, quat[3] / norm
-    ww, xx, yy, zz = w * w, x * x, y * y, z * z
-    R = np.empty((3, 3))
-    R[0, 0], R[1, 1], R[2, 2] = ww + xx - yy - zz, ww - xx + yy - zz, ww - xx - yy + zz
-    R[0, 1], R[1, 0] = 2.0 * (x * y - w * z), 2.0 * (x * y + w * z)
-    R[0, 2], R[2, 0] = 2.0 * (x * z + w * y), 2.0 * (x * z - w * y)
-    R[1, 2], R[2, 1] = 2.0 * (y * z - w * x), 2.0 * (y * z + w * x)
-    return R
-
-
-@numba.njit(cache=True, error_model="numpy")
-def rotation_vector(R):  # pragma: no cover - compiled
-    """Axis times angle of a rotation (as usm_gym.spatial.rotation_vector)."""
-    quat = _quaternion(R)
-    sin_half = math.sqrt(quat[1] ** 2 + quat[2] ** 2 + quat[3] ** 2)
-    if sin_half < 1e-12:
-        return 2.0 * quat[1:]
-    return quat[1:] * (2.0 * math.atan2(sin_half, quat[0]) / sin_half)
 
 

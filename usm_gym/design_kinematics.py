@@ -7,7 +7,10 @@ them equal to 1e-10) several times faster, which matters because the reference p
 inside every step of a residual-RL environment.
 
 The private model is compiled from the same MJCF as the robot (without the simulation's
-buoyancy bodies) and never touches the plant's ``MjData``. Its base sits at the world origin
+buoyancy bodies) and never touches the plant's ``MjData``. MuJoCo computes the kinematics, the
+mass matrix and the Jacobians; the thesis's quantities built from them (the GJM, the centres,
+the restoring forces, B(q)) are the compiled kernels of :mod:`usm_gym.design_kernels`, the same
+the compiled controllers call. Its base sits at the world origin
 with the identity orientation, so MuJoCo's world coordinates *are* the base frame F_0: no
 z-up/z-down mapping happens here, and results in F_I are rotated by ^IR_0 at the end.
 """
@@ -17,10 +20,8 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
-from usm_gym import kinematics, mjcf
-from usm_gym.linalg import cross3
+from usm_gym import design_kernels, kinematics, mjcf
 from usm_gym.robot import RobotModel, load_robot
-from usm_gym.spatial import cross
 from usm_gym.water import AddedMass
 
 
@@ -52,21 +53,21 @@ class DesignKinematics:
         root = model.joint(mjcf.ROOT_JOINT)
         self._root_qpos = int(root.qposadr[0])
         base_dof = int(root.dofadr[0])
-        self._base_dofs = slice(base_dof, base_dof + 6)
+        self._base_dof = base_dof
         self._joint_qpos = np.array([model.joint(n).qposadr[0] for n in mjcf.JOINT_NAMES])
-        joint_dofs = [int(model.joint(n).dofadr[0]) for n in mjcf.JOINT_NAMES]
-        if joint_dofs != list(range(joint_dofs[0], joint_dofs[0] + len(joint_dofs))):
-            raise ValueError("the USM's joint dofs must be consecutive")
-        self._joint_dofs = slice(joint_dofs[0], joint_dofs[-1] + 1)
+        self._joint_dofs = np.array([int(model.joint(n).dofadr[0]) for n in mjcf.JOINT_NAMES])
         self._base_body = model.body(mjcf.LINK_NAMES[0]).id
         self._ee_site = model.site(mjcf.EE_SITE).id
         self._cob_sites = np.array([model.site(n).id for n in mjcf.COB_SITE_NAMES])
         self._thruster_sites = np.array([model.site(n).id for n in mjcf.THRUSTER_NAMES])
         self._volume_weights = self.robot.volumes / self.robot.volumes.sum()
+        robot = self.robot
+        self._weight = float(robot.gravity * robot.total_mass)
+        self._buoyancy = float(robot.water_density * robot.gravity * robot.volumes.sum())
         self._jacobian = np.zeros((6, model.nv))
         self._mass_matrix = np.zeros((model.nv, model.nv))
         self.data.qpos[self._root_qpos : self._root_qpos + 7] = [0, 0, 0, 1, 0, 0, 0]
-        self._gjm_0: np.ndarray | None = None
+        self._jacobians_0: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._centers: tuple[np.ndarray, np.ndarray] | None = None
         self._thrust_matrix: np.ndarray | None = None
 
@@ -83,7 +84,7 @@ class DesignKinematics:
         data.qpos[self._joint_qpos] = q
         mujoco.mj_kinematics(self.model, data)
         mujoco.mj_comPos(self.model, data)
-        self._gjm_0 = None
+        self._jacobians_0 = None
         self._centers = None
         self._thrust_matrix = None
 
@@ -93,72 +94,70 @@ class DesignKinematics:
         From MuJoCo's mass matrix M (plus the added mass M_A for the hydrodynamic GJM) and the
         end-effector Jacobian J = [J_b, J_q] (base and joint columns): zero base momentum,
         M_bb nu_b + M_bq qdot = 0, gives the base motion nu_b = -M_bb^-1 M_bq qdot and
-        J* = J_q - J_b M_bb^-1 M_bq (eq. 3.5), in F_0; then rotated into F_I.
+        J* = J_q - J_b M_bb^-1 M_bq (eq. 3.5), in F_0
+        (:func:`~usm_gym.design_kernels.free_floating_jacobians`); then rotated into F_I.
         """
-        if self._gjm_0 is None:
-            self._gjm_0 = self._generalized_jacobian_in_base_frame()
+        gjm_0 = self._free_floating_jacobians()[0]
         J = np.empty((6, self.robot.n_joints))
-        J[:3] = R_I0 @ self._gjm_0[:3]
-        J[3:] = R_I0 @ self._gjm_0[3:]
+        J[:3] = R_I0 @ gjm_0[:3]
+        J[3:] = R_I0 @ gjm_0[3:]
         return J
 
     def base_angular_jacobian(self, R_I0: np.ndarray) -> np.ndarray:
         """Base angular velocity in F_I per joint rate at zero momentum, shape (3, 8): the
         angular rows of :func:`usm_gym.kinematics.free_floating_base_jacobian`,
         -R_I0 [M_bb^-1 M_bq]_angular (section 3.1.1)."""
-        if self._gjm_0 is None:
-            self._gjm_0 = self._generalized_jacobian_in_base_frame()
-        return -R_I0 @ self._base_motion[3:]
+        return R_I0 @ self._free_floating_jacobians()[1]
 
     def base_jacobian(self) -> np.ndarray:
         """J_g^0(q) in F_0, shape (6, 8): as :func:`usm_gym.kinematics.base_jacobian` (eq. 2.11),
         the joint columns of MuJoCo's end-effector Jacobian with the base held."""
-        jacobian = self._jacobian
-        mujoco.mj_jacSite(self.model, self.data, jacobian[:3], jacobian[3:], self._ee_site)
-        return jacobian[:, self._joint_dofs].copy()
+        return self._free_floating_jacobians()[2].copy()
 
     def mass_and_buoyancy_centers(self) -> tuple[np.ndarray, np.ndarray]:
         """Total COM and COB in F_0 [m], (3,) each (eq. 3.17-3.20)."""
         if self._centers is None:
             data = self.data
-            com = data.subtree_com[self._base_body].copy()
-            cob = self._volume_weights @ data.site_xpos[self._cob_sites]
-            self._centers = (com, cob)
+            self._centers = design_kernels.mass_and_buoyancy_centers(
+                data.subtree_com, data.site_xpos, self._base_body, self._cob_sites,
+                self._volume_weights,
+            )
         return self._centers
 
     def restoring_forces(self, R_I0: np.ndarray) -> np.ndarray:
         """^0g(^IR_0, q) in F_0, shape (6,) [N, N m]: as
         :func:`usm_gym.kinematics.restoring_forces` (eq. 3.13-3.16)."""
         com, cob = self.mass_and_buoyancy_centers()
-        robot = self.robot
-        down = R_I0[2]  # F_I's z axis in F_0: the third row of ^IR_0
-        weight = robot.gravity * robot.total_mass * down
-        buoyancy = -robot.water_density * robot.gravity * robot.volumes.sum() * down
-        moment = cross3(com, weight) + cross3(cob, buoyancy)
-        return -np.concatenate([weight + buoyancy, moment])
+        return design_kernels.restoring_forces(
+            np.ascontiguousarray(R_I0, dtype=np.float64), com, cob, self._weight, self._buoyancy
+        )
 
     def thrust_configuration_matrix(self) -> np.ndarray:
         """B(q) in F_0, shape (6, 7): as :func:`usm_gym.kinematics.thrust_configuration_matrix`
         (eq. 3.55-3.58); column i is (direction, position x direction) of thruster i."""
         if self._thrust_matrix is None:
             data = self.data
-            directions = data.site_xmat[self._thruster_sites][:, [0, 3, 6]]  # each site's x
-            positions = data.site_xpos[self._thruster_sites]
-            self._thrust_matrix = np.vstack([directions.T, cross(positions, directions).T])
+            self._thrust_matrix = design_kernels.thrust_matrix(
+                data.site_xmat, data.site_xpos, self._thruster_sites
+            )
         return self._thrust_matrix
 
-    def _generalized_jacobian_in_base_frame(self) -> np.ndarray:
-        model, data = self.model, self.data
-        mujoco.mj_crb(model, data)
-        mujoco.mj_fullM(model, data, self._mass_matrix)
-        jacobian = self._jacobian
-        mujoco.mj_jacSite(model, data, jacobian[:3], jacobian[3:], self._ee_site)
-        base, joints = self._base_dofs, self._joint_dofs
-        M = self._mass_matrix
-        if self._added_mass is not None:
-            M = M + self._added_mass.matrix(data)
-        self._base_motion = np.linalg.solve(M[base, base], M[base, joints])
-        return jacobian[:, joints] - jacobian[:, base] @ self._base_motion
+    def _free_floating_jacobians(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(J*_0, base angular Jacobian, J_g^0) in F_0 at this configuration, once each."""
+        if self._jacobians_0 is None:
+            model, data = self.model, self.data
+            mujoco.mj_crb(model, data)
+            mujoco.mj_fullM(model, data, self._mass_matrix)
+            jacobian = self._jacobian
+            mujoco.mj_jacSite(model, data, jacobian[:3], jacobian[3:], self._ee_site)
+            M = self._mass_matrix
+            if self._added_mass is not None:
+                M = M + self._added_mass.matrix(data)
+            self._jacobians_0 = design_kernels.free_floating_jacobians(
+                np.ascontiguousarray(M), jacobian[:3], jacobian[3:], self._base_dof,
+                self._joint_dofs,
+            )
+        return self._jacobians_0
 
 
 class ReferenceKinematics:
