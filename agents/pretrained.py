@@ -65,8 +65,7 @@ class Agent:
         self._normalization = None
         statistics = folder / f"{prefix}normalization.npz"
         if statistics.is_file():
-            with np.load(statistics) as arrays:
-                self._normalization = {key: arrays[key] for key in arrays.files}
+            self._normalization = _vec_normalize(statistics, self.model)
 
     @property
     def env_id(self) -> str:
@@ -92,12 +91,11 @@ class Agent:
         return gym.make(self.env_id, **self.condition_kwargs(**condition))
 
     def normalize(self, observation: np.ndarray) -> np.ndarray:
-        """The observation as the network saw it in training."""
+        """The observation as the network saw it in training: VecNormalize's own
+        ``normalize_obs`` with the saved statistics."""
         if self._normalization is None:
             return np.asarray(observation, dtype=np.float32)
-        stats = self._normalization
-        scaled = (observation - stats["mean"]) / np.sqrt(stats["var"] + stats["epsilon"])
-        return np.clip(scaled, -stats["clip_obs"], stats["clip_obs"]).astype(np.float32)
+        return self._normalization.normalize_obs(np.asarray(observation))
 
     def predict(
         self,
@@ -142,6 +140,31 @@ class Agent:
         if not np.isfinite(array).all():
             raise ValueError(f"observation of shape {expected} must be finite, got {array}")
         return array.astype(np.float64)
+
+
+def _vec_normalize(statistics: Path, model):
+    """A VecNormalize (not training) holding the saved observation statistics, over a stand-in
+    env with the model's spaces (it never steps): so that loaded agents normalise with SB3's
+    own ``normalize_obs``, as in training."""
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    class Spaces(gym.Env):
+        observation_space, action_space = model.observation_space, model.action_space
+
+    with np.load(statistics) as arrays:
+        saved = {key: arrays[key] for key in arrays.files}
+    normalization = VecNormalize(
+        DummyVecEnv([Spaces]),
+        training=False,
+        norm_obs=True,
+        norm_reward=False,
+        clip_obs=float(saved["clip_obs"]),
+        epsilon=float(saved["epsilon"]),
+    )
+    normalization.obs_rms.mean = saved["mean"]
+    normalization.obs_rms.var = saved["var"]
+    return normalization
 
 
 def load_agent(path_or_name: str | Path) -> Agent:

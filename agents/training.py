@@ -11,9 +11,10 @@ A run lives in one folder:
 | ``best_model.zip``, ``best_normalization.npz`` | the agent with the best periodic evaluation |
 | ``tb/`` | TensorBoard logs |
 
-Seeds: training worker k resets once with ``seed + k`` and then draws every episode from its own
-RNG; periodic evaluation uses :data:`PERIODIC_EVAL_SEEDS`; held-out evaluation
-(``usm-gym evaluate``) starts at :data:`HELD_OUT_SEED` and refuses the other two ranges.
+Seeds: training worker k's first episode is seeded with ``seed + k`` (SB3's ``make_vec_env``),
+and it then draws every episode from its own RNG; periodic evaluation uses
+:data:`PERIODIC_EVAL_SEEDS`; held-out evaluation (``usm-gym evaluate``) starts at
+:data:`HELD_OUT_SEED` and refuses the other two ranges.
 """
 
 from __future__ import annotations
@@ -30,7 +31,6 @@ import pickle
 import signal
 import sys
 import zipfile
-from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 
@@ -330,23 +330,13 @@ def check_env_kwargs(env_id: str, env_kwargs: dict) -> None:
         raise TrainingError(f"bad env kwargs for {env_id}: {error}") from None
 
 
-def make_env_factory(env_id: str, env_kwargs: dict, seed: int) -> Callable:
-    """A picklable ``() -> env`` for one worker (the ``module:id`` form makes a fresh worker
-    process import usm_gym and so register its envs). In a worker process it first ignores
-    SIGINT: a Ctrl-C to the process group then interrupts only the main process, which writes
-    its checkpoint and closes the workers."""
-    from stable_baselines3.common.monitor import Monitor
-
-    def make():
-        import gymnasium as gym
-
-        if multiprocessing.parent_process() is not None:
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
-        env = Monitor(gym.make(f"usm_gym:{env_id}", **env_kwargs))
-        env.reset(seed=seed)
-        return env
-
-    return make
+def ignore_interrupts_in_workers(env):
+    """SB3's ``wrapper_class`` hook, run where each env is built: in a worker process it makes
+    the worker ignore SIGINT, so that a Ctrl-C to the process group interrupts only the main
+    process, which writes its checkpoint and closes the workers. Returns ``env`` unchanged."""
+    if multiprocessing.parent_process() is not None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    return env
 
 
 # --- pieces --------------------------------------------------------------------------------
@@ -386,13 +376,20 @@ def _model_kwargs(config: TrainConfig, venv) -> dict:
 
 
 def _make_vec_env(config: TrainConfig, resume_from: Path | None):
+    """SB3's ``make_vec_env``: worker k's first episode is seeded with seed + k, each env in a
+    Monitor; subprocesses for more than one env (the ``module:id`` form makes a fresh worker
+    import usm_gym and so register its envs); VecNormalize as the hyperparameters say."""
+    from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
-    factories = [
-        make_env_factory(config.env_id, config.env_kwargs, config.seed + k)
-        for k in range(config.n_envs)
-    ]
-    venv = SubprocVecEnv(factories) if config.n_envs > 1 else DummyVecEnv(factories)
+    venv = make_vec_env(
+        f"usm_gym:{config.env_id}",
+        n_envs=config.n_envs,
+        seed=config.seed,
+        vec_env_cls=SubprocVecEnv if config.n_envs > 1 else DummyVecEnv,
+        env_kwargs={"render_mode": None, **config.env_kwargs},
+        wrapper_class=ignore_interrupts_in_workers,
+    )
     normalize = config.hyperparameters.get("normalize")
     if not normalize:
         return venv

@@ -9,7 +9,7 @@ quantities (:func:`baselines.controller_kernels.design_quantities`) and the cont
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import mujoco
 import numba
@@ -21,6 +21,38 @@ from usm_gym.water import AddedMass, composite_added_mass
 
 if TYPE_CHECKING:
     from baselines.controller import Controller
+
+
+class DesignModel(NamedTuple):
+    """What the compiled step reads of its private design model: MuJoCo's C functions and the
+    addresses of the model and data, where the joint positions go, the added mass (for the
+    hydrodynamic GJM), buffers for the full mass matrix and the site Jacobian, and the ids of
+    the end-effector, base body, COB and thruster sites."""
+
+    kinematics: int
+    com_pos: int
+    crb: int
+    full_m: int
+    jac_site: int
+    model_address: int
+    data_address: int
+    qpos: np.ndarray
+    joint_qpos: np.ndarray
+    hydrodynamic: bool
+    added_mass_arguments: tuple
+    full: np.ndarray
+    jacp: np.ndarray
+    jacr: np.ndarray
+    ee_site: int
+    base_dof: int
+    joint_dofs: np.ndarray
+    subtree_com: np.ndarray
+    site_xmat: np.ndarray
+    site_xpos: np.ndarray
+    base_body: int
+    cob_sites: np.ndarray
+    volume_weights: np.ndarray
+    thruster_sites: np.ndarray
 
 
 class CompiledStep:
@@ -44,7 +76,7 @@ class CompiledStep:
         added_mass = AddedMass(model, 0.0 if coefficient is None else coefficient,
                                robot.water_density)
         self._passive = np.zeros(model.nv)  # the kernel's bias output: zero at qvel = 0
-        self._design = (
+        self._design = DesignModel(
             functions.kinematics, functions.comPos, functions.crb, functions.fullM,
             functions.jacSite, model._address, data._address, data.qpos,
             np.array([int(model.joint(n).qposadr[0]) for n in mjcf.JOINT_NAMES]),
@@ -70,35 +102,34 @@ class CompiledStep:
         _batch_actions(
             np.ascontiguousarray(batch, dtype=np.float64), actions, *controller.kernel_settings,
             state.switches, state.limit_magnitude, state.base_setpoint, state.servo_setpoint,
-            *self._design,
+            self._design,
         )
 
 
 @numba.njit(cache=True, error_model="numpy")
 def _batch_actions(
     batch, actions, fields, composition, gains, joint_lower, joint_upper, max_thrust,
-    switches, limit_magnitude, base_setpoint, servo_setpoint, kinematics, com_pos, crb, full_m,
-    jac_site, model_address, data_address, qpos, joint_qpos, hydrodynamic, added_mass_arguments,
-    full, jacp, jacr, ee_site, base_dof, joint_dofs, subtree_com, site_xmat, site_xpos,
-    base_body, cob_sites, volume_weights, thruster_sites,
+    switches, limit_magnitude, base_setpoint, servo_setpoint, design,
 ):  # pragma: no cover - compiled; the same control_step as the Python path
-    """The design kinematics and :func:`control_step` for every row of ``batch``."""
-    n_joints = joint_qpos.shape[0]
+    """The design kinematics and :func:`control_step` for every row of ``batch``; ``design`` a
+    :class:`DesignModel`."""
+    d = design
+    n_joints = d.joint_qpos.shape[0]
     for row in range(batch.shape[0]):
         observation = batch[row]
         for i in range(n_joints):
-            qpos[joint_qpos[i]] = observation[fields[0] + i]
-        mujoco_c.call_model_data(kinematics, model_address, data_address)
-        mujoco_c.call_model_data(com_pos, model_address, data_address)
-        mujoco_c.call_model_data(crb, model_address, data_address)
-        if hydrodynamic:  # M + M_A into the design data's M, which mj_crb rewrites each time
-            composite_added_mass(*added_mass_arguments)
-        mujoco_c.call_full_m(full_m, model_address, data_address, full.ctypes.data)
-        mujoco_c.call_jac_site(jac_site, model_address, data_address, jacp.ctypes.data,
-                               jacr.ctypes.data, ee_site)
+            d.qpos[d.joint_qpos[i]] = observation[fields[0] + i]
+        mujoco_c.call_model_data(d.kinematics, d.model_address, d.data_address)
+        mujoco_c.call_model_data(d.com_pos, d.model_address, d.data_address)
+        mujoco_c.call_model_data(d.crb, d.model_address, d.data_address)
+        if d.hydrodynamic:  # M + M_A into the design data's M, which mj_crb rewrites each time
+            composite_added_mass(*d.added_mass_arguments)
+        mujoco_c.call_full_m(d.full_m, d.model_address, d.data_address, d.full.ctypes.data)
+        mujoco_c.call_jac_site(d.jac_site, d.model_address, d.data_address, d.jacp.ctypes.data,
+                               d.jacr.ctypes.data, d.ee_site)
         gjm, base_angular, fixed, com, cob, B = design_quantities(
-            full, jacp, jacr, base_dof, joint_dofs, subtree_com, site_xmat, site_xpos,
-            base_body, cob_sites, volume_weights, thruster_sites,
+            d.full, d.jacp, d.jacr, d.base_dof, d.joint_dofs, d.subtree_com, d.site_xmat,
+            d.site_xpos, d.base_body, d.cob_sites, d.volume_weights, d.thruster_sites,
         )
         control_step(
             observation, fields, composition, gains, gjm, base_angular, fixed, com, cob, B,
