@@ -102,7 +102,12 @@ def _add_evaluate(commands: argparse._SubParsersAction) -> None:
         "--agent", action="append", default=[], help="a run folder or a shipped agent's name"
     )
     evaluate.add_argument(
-        "--policy", nargs="*", default=["reference"], help="reference and/or traditional"
+        "--policy",
+        nargs="*",
+        default=["reference"],
+        help="classical controllers by name: "
+        + ", ".join(_policy_names())
+        + " (default: reference)",
     )
     evaluate.add_argument("--env", default="usm_gym/Track-v0", help="env id (default: %(default)s)")
     evaluate.add_argument(
@@ -112,6 +117,12 @@ def _add_evaluate(commands: argparse._SubParsersAction) -> None:
     evaluate.add_argument("--seed", type=int, default=None, help="first seed (default: 20000)")
     evaluate.add_argument("--out", default=None, help="folder for the table and figures")
     evaluate.set_defaults(handler=evaluate_command)
+
+
+def _policy_names() -> list[str]:
+    from baselines.policies import NAMED_POLICIES
+
+    return list(NAMED_POLICIES)
 
 
 def _missing_extra(command: str, extras: str, error: ImportError) -> int:

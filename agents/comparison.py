@@ -19,10 +19,12 @@ import numpy as np
 from agents.pretrained import Agent, load_agent
 from agents.residual import TRACK_RESIDUAL_DEFAULTS
 from agents.training import HELD_OUT_SEED, PERIODIC_EVAL_SEEDS
-from baselines import ReferencePolicy, TraditionalPolicy
 from baselines.evaluation import Rollout, rollout, tracking_metrics
+from baselines.policies import NAMED_POLICIES, make_named_policy
 
-CLASSICAL_POLICIES = {"reference": ReferencePolicy, "traditional": TraditionalPolicy}
+CLASSICAL_POLICIES = tuple(NAMED_POLICIES)
+"""The classical controllers ``usm-gym evaluate --policy`` runs by name
+(:data:`baselines.policies.NAMED_POLICIES`)."""
 BASE_ENVS = ("usm_gym/Track-v0", "usm_gym/Reach-v0", "usm_gym/PoseTrack-v0")
 AGENT_CONDITION_ENVS = {"usm_gym/TrackResidual-v0": "usm_gym/Track-v0"}
 """The base env whose conditions an agent's env runs (an agent trained on a base env itself
@@ -116,7 +118,7 @@ def compare(
     entries: list[tuple[str, Any, gym.Env, str, dict]] = []
     for name in policies:
         env = gym.make(env_id, **condition)
-        entries.append((name, CLASSICAL_POLICIES[name](env), env, env_id, condition))
+        entries.append((name, make_named_policy(name, env), env, env_id, condition))
     for label, agent in loaded:
         agent_kwargs = agent.condition_kwargs(**condition)
         env = gym.make(agent.env_id, **agent_kwargs)

@@ -53,13 +53,19 @@ def stationkeeping_pd(
     ko: float = 400.0,
     kd: float = 50.0,
     restoring: np.ndarray | None = None,
+    ki: float = 0.0,
+    integral: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Full-pose quaternion PD of the base (thesis Case 0: K_p = 200 I, K_o = 400 I, K_d = 50 I).
+    """Full-pose quaternion PD of the base (thesis Case 0: K_p = 200 I, K_o = 400 I, K_d = 50 I),
+    with an optional integral term.
 
-    tau = -K_d nu - (^IR_0^T K_p (p - p_d), K_o sgn(eta~) eps~) + g, a wrench on the base in its
-    frame [N, N m]; ``body_velocity`` nu = (v, omega) of the base in its frame, positions in F_I.
+    tau = -K_d nu - (^IR_0^T (K_p (p - p_d) + K_i int (p - p_d) dt), K_o sgn(eta~) eps~) + g, a
+    wrench on the base in its frame [N, N m]; ``body_velocity`` nu = (v, omega) of the base in
+    its frame, positions and the ``integral`` [m s] in F_I.
     """
     force = -kp * (R_I0.T @ (position - position_desired))
+    if integral is not None:
+        force = force - ki * (R_I0.T @ integral)
     moment = attitude_pd(R_I0, R_desired, np.zeros(3), ko, 0.0)
     wrench = np.concatenate([force, moment]) - kd * body_velocity
     return wrench if restoring is None else wrench + restoring

@@ -94,12 +94,23 @@ def check_output(out: Path, readme: Path | None = None) -> None:
 def update_readme(readme: Path, out: Path, results: Sequence[CaseResult]) -> None:
     """Replace the README's block between the case markers with the table and figures."""
     check_output(out, readme)
-    text = readme.read_text()
     relative = out.resolve().relative_to(readme.resolve().parent)
     figures = "\n".join(
         f"![{name}]({relative / name})" for name in README_FIGURES if (out / name).exists()
     )
-    block = f"{README_START}\n{results_table(results)}\n\n{figures}\n{README_END}"
-    before, rest = text.split(README_START, 1)
-    after = rest.split(README_END, 1)[1]
-    readme.write_text(before + block + after)
+    body = f"{results_table(results)}\n\n{figures}"
+    rewrite_readme_block(readme, README_START, README_END, body)
+
+
+def rewrite_readme_block(readme: Path, start: str, end: str, body: str) -> None:
+    """Replace what lies between the ``start`` and ``end`` marker lines of ``readme`` with
+    ``body`` (the markers stay).
+
+    Raises:
+        SystemExit: if the README lacks either marker.
+    """
+    text = readme.read_text()
+    if start not in text or end not in text:
+        raise SystemExit(f"{readme} has no block between {start!r} and {end!r}")
+    before, rest = text.split(start, 1)
+    readme.write_text(f"{before}{start}\n{body}\n{end}{rest.split(end, 1)[1]}")

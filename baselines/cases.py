@@ -5,9 +5,10 @@ Each case is a controller setting on the Track environment following the thesis 
 back-left-up by 0.566 m summed over the axes, motion from t = 1 s to t = 7 s). Cases 0-4 use the
 model without restoring forces and last 8 s; cases 5-8 use the full model and last 16 s. The
 water (:mod:`usm_gym.water`: MuJoCo's fluid model plus implicit added mass) stands in for
-Vortex's. Beyond the thesis: "7-stable" and "8-stable" add the base-rate damping task, and
+Vortex's. Beyond the thesis: "7-stable" and "8-stable" add the base-rate damping task,
 "1-hydro", "5-hydro" and "7-hydro" use the hydrodynamic GJM (zero momentum of the robot plus
-the water it entrains).
+the water it entrains), and "8-station" has the stabilised arm with the thrusters holding the
+base (stationkeeping) instead of damping its attitude.
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ class Case:
         attitude_damping: thruster damping toward the predicted equilibrium after t = 7 s.
         speed_scale, size_scale: the maneuver's time compression and size (Case 4).
         stabilize: the arm also damps the base's rotation (not in the thesis).
+        stationkeeping: the thrusters hold the base at its start pose instead of damping its
+            attitude (``ReferencePolicy(thrusters="stationkeeping")``, not in the thesis).
         gjm: "rigid" (the thesis's GJM) or "hydrodynamic" (:data:`~baselines.policies.GJM_MODELS`).
         metric: the :func:`~baselines.evaluation.tracking_metrics` key the thesis reports.
         thesis_value: the thesis's value of ``metric`` (SI units), or None if only described.
@@ -65,6 +68,7 @@ class Case:
     size_scale: float = 1.0
     stabilize: bool = False
     gjm: str = "rigid"
+    stationkeeping: bool = False
 
     @property
     def setting(self) -> str:
@@ -78,7 +82,9 @@ class Case:
                 "velocity": "GJM + velocity feedback",
                 "position": "GJM + position feedback",
             }[self.feedback]
-        if self.attitude_damping:
+        if self.stationkeeping:
+            control += " + stationkeeping thrusters"
+        elif self.attitude_damping:
             control += " + attitude damping"
         if self.gjm == "hydrodynamic":
             control = control.replace("GJM", "hydrodynamic GJM")
@@ -226,6 +232,12 @@ CASES += tuple(
     for case in CASES
     if case.key in ("1", "5", "7")
 )
+CASES += tuple(
+    _variant(case, "station", "stabilised, the thrusters holding the base", stabilize=True,
+             stationkeeping=True)
+    for case in CASES
+    if case.key == "8"
+)
 CASE_KEYS = tuple(case.key for case in CASES)
 
 
@@ -296,12 +308,14 @@ def make_policy(case: Case, env: TrackEnv) -> ReferencePolicy | TraditionalPolic
     """The controller of a case."""
     if case.policy == "traditional":
         return TraditionalPolicy(env, feedback=case.feedback)
+    thrusters = "stationkeeping" if case.stationkeeping else None
     return ReferencePolicy(
         env,
         feedback=case.feedback,
         attitude_damping=case.attitude_damping,
         stabilize=case.stabilize,
         gjm=case.gjm,
+        thrusters=thrusters,
     )
 
 

@@ -101,7 +101,7 @@ class CompiledStep:
         state = controller.state
         _batch_actions(
             np.ascontiguousarray(batch, dtype=np.float64), actions, *controller.kernel_settings,
-            state.switches, state.limit_magnitude, state.base_setpoint, state.servo_setpoint,
+            state.switches, state.limit_magnitude, state.base_state, state.servo_setpoint,
             self._design,
         )
 
@@ -109,7 +109,7 @@ class CompiledStep:
 @numba.njit(cache=True, error_model="numpy")
 def _batch_actions(
     batch, actions, fields, composition, gains, joint_lower, joint_upper, max_thrust,
-    switches, limit_magnitude, base_setpoint, servo_setpoint, design,
+    switches, limit_magnitude, base_state, servo_setpoint, design,
 ):  # pragma: no cover - compiled; the same control_step as the Python path
     """The design kinematics and :func:`control_step` for every row of ``batch``; ``design`` a
     :class:`DesignModel`."""
@@ -134,5 +134,5 @@ def _batch_actions(
         control_step(
             observation, fields, composition, gains, gjm, base_angular, fixed, com, cob, B,
             joint_lower, joint_upper, max_thrust, switches[row], limit_magnitude[row],
-            base_setpoint[row], servo_setpoint[row], actions[row],
+            base_state[row], servo_setpoint[row], actions[row],
         )

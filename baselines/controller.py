@@ -114,13 +114,20 @@ class AttitudeDamping(NamedTuple):
 
 
 class Stationkeeping(NamedTuple):
-    """Full-pose quaternion PD of the base toward its pose at the episode's first step,
-    restoring forces compensated (thesis Case 0: K_p = 200 I [N/m], K_o = 400 I [N m],
-    K_d = 50 I [N s/m, N m s])."""
+    """Full-pose quaternion PID of the base toward its pose at the episode's first step
+    (thesis Case 0: K_p = 200 I [N/m], K_o = 400 I [N m], K_d = 50 I [N s/m, N m s], and no
+    integral): the force -^IR_0^T (K_p e + K_i int e dt) with e = p - p_d in F_I, the moment
+    -K_o sgn(eta~) eps~ (eq. 3.33's error), both damped by -K_d nu, plus ``restoring`` times
+    the restoring forces g (1: compensated, 0: not). The integral ``ki`` [N/(m s)] removes the
+    steady offset a constant push (a current) leaves; its state is clamped to
+    +-``integral_limit`` [m s] per axis (anti-windup)."""
 
     kp: float = 200.0
     ko: float = 400.0
     kd: float = 50.0
+    ki: float = 0.0
+    integral_limit: float = 0.5
+    restoring: float = 1.0
 
 
 ThrusterPart = NoThrusters | AttitudeDamping | Stationkeeping
@@ -142,7 +149,7 @@ class ControllerState:
     limit_magnitude: np.ndarray = dataclasses.field(
         default_factory=lambda: np.zeros((0, mjcf.N_JOINTS))
     )
-    base_setpoint: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 12)))
+    base_state: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 15)))
     servo_setpoint: np.ndarray = dataclasses.field(
         default_factory=lambda: np.zeros((0, mjcf.N_JOINTS))
     )
@@ -291,7 +298,7 @@ class Controller:
             np.ascontiguousarray(design.base_jacobian()), np.array(com), np.array(cob),
             np.ascontiguousarray(design.thrust_configuration_matrix()),
             *self.kernel_settings[3:], state.switches[row], state.limit_magnitude[row],
-            state.base_setpoint[row], state.servo_setpoint[row], action,
+            state.base_state[row], state.servo_setpoint[row], action,
         )
 
     def _compile(self) -> CompiledStep | None:
@@ -343,6 +350,9 @@ class Controller:
             station_kp=station.kp,
             station_ko=station.ko,
             station_kd=station.kd,
+            station_ki=station.ki,
+            station_integral_limit=station.integral_limit,
+            station_restoring=station.restoring,
             max_joint_speed=float(robot.max_joint_speed),
             control_dt=float(self.control_dt),
             servo_time_constant=float(robot.servo_time_constant),
@@ -441,8 +451,14 @@ def _check_thruster_part(thrusters: ThrusterPart) -> ThrusterPart:
             as_bool(thrusters.after_reference, "after_reference"),
         )
     if isinstance(thrusters, Stationkeeping):
-        return Stationkeeping(gain(thrusters.kp, "kp"), gain(thrusters.ko, "ko"),
-                              gain(thrusters.kd, "kd"))
+        return Stationkeeping(
+            gain(thrusters.kp, "kp"),
+            gain(thrusters.ko, "ko"),
+            gain(thrusters.kd, "kd"),
+            gain(thrusters.ki, "ki"),
+            gain(thrusters.integral_limit, "integral_limit"),
+            as_finite_number(thrusters.restoring, "restoring", minimum=0.0, maximum=1.0),
+        )
     raise ValueError(
         "thrusters must be NoThrusters(), AttitudeDamping(...) or Stationkeeping(...), "
         f"got {thrusters!r}"

@@ -83,7 +83,8 @@ class Gains(NamedTuple):
     lambda_min: adaptive damping (eq. 3.43) and its floor. lambda_w, limit_alpha: joint-limit
     term (eq. 3.44, 3.52). base_rate_weight, base_rate_gain: the base-rate task's weight and
     rate [1/s]. attitude_kp [N m], attitude_kd [N m s] (eq. 3.33). station_kp [N/m], station_ko
-    [N m], station_kd [N s/m, N m s] (Case 0). max_joint_speed [rad/s], control_dt [s],
+    [N m], station_kd [N s/m, N m s] (Case 0), station_ki [N/(m s)], station_integral_limit
+    [m s], station_restoring (the share of g compensated). max_joint_speed [rad/s], control_dt [s],
     servo_time_constant [s]. weight g m_tot, buoyancy rho g V_tot [N]. allocation_epsilon,
     allocation_lambda_n: numerical filtering of B(q) (eq. 3.46). numerical_lambda_n,
     numerical_lambda_d: the numerical-filtering solver's damping (eq. 3.46).
@@ -103,6 +104,9 @@ class Gains(NamedTuple):
     station_kp: float
     station_ko: float
     station_kd: float
+    station_ki: float
+    station_integral_limit: float
+    station_restoring: float
     max_joint_speed: float
     control_dt: float
     servo_time_constant: float
@@ -134,12 +138,13 @@ def design_quantities(
 @numba.njit(cache=True, error_model="numpy")
 def control_step(
     observation, fields, composition, gains, gjm_0, base_angular_0, fixed_0, com, cob, B,
-    joint_lower, joint_upper, max_thrust, switches, limit_magnitude, base_setpoint,
+    joint_lower, joint_upper, max_thrust, switches, limit_magnitude, base_state,
     servo_setpoint, action,
 ):  # pragma: no cover - compiled; the numpy modules are the reference it is tested against
     """The action (n_q + n_t,) for one observation into ``action``, updating this
-    environment's state (``switches`` (4,), ``limit_magnitude`` (8,), ``base_setpoint`` (12,):
-    ^IR_0 row-major and the position, ``servo_setpoint`` (8,))."""
+    environment's state (``switches`` (4,), ``limit_magnitude`` (8,), ``base_state`` (15,):
+    the base setpoint ^IR_0 row-major and position, and the integral of the position error,
+    ``servo_setpoint`` (8,))."""
     n_joints = joint_lower.shape[0]
     q = observation[fields[JOINT_POS] : fields[JOINT_POS] + n_joints]
     R_I0 = rotation_from_quaternion(observation[fields[BASE_QUAT] : fields[BASE_QUAT] + 4])
@@ -160,7 +165,7 @@ def control_step(
             allocate(B, wrench, max_thrust, gains, action[n_joints:])
     elif composition.thrusters == 2:
         wrench = stationkeeping_wrench(observation, fields, gains, R_I0, com, cob, switches,
-                                       base_setpoint)
+                                       base_state)
         allocate(B, wrench, max_thrust, gains, action[n_joints:])
 
 
@@ -303,32 +308,43 @@ def joint_actions(
 
 @numba.njit(cache=True, error_model="numpy")
 def stationkeeping_wrench(
-    observation, fields, gains, R_I0, com, cob, switches, base_setpoint
+    observation, fields, gains, R_I0, com, cob, switches, base_state
 ):  # pragma: no cover - compiled
-    """Full-pose quaternion PD of the base toward its pose at the episode's first step, with
-    the restoring forces compensated (Case 0): tau = -K_d nu - (^IR_0^T K_p (p - p_d),
-    K_o sgn(eta~) eps~) + g, in the base frame [N, N m]."""
+    """Full-pose quaternion PID of the base toward its pose at the episode's first step, with
+    the restoring forces compensated (Case 0, plus an integral term): tau = -K_d nu -
+    (^IR_0^T (K_p e + K_i int e dt), K_o sgn(eta~) eps~) + c g, e = p - p_d in F_I, in the base
+    frame [N, N m]; the integral is clamped to +-``station_integral_limit`` per axis (anti-windup)
+    and c = ``station_restoring``."""
     position = observation[fields[BASE_POS] : fields[BASE_POS] + 3]
     if not switches[2]:
         for i in range(3):
             for j in range(3):
-                base_setpoint[3 * i + j] = R_I0[i, j]
-            base_setpoint[9 + i] = position[i]
+                base_state[3 * i + j] = R_I0[i, j]
+            base_state[9 + i] = position[i]
+            base_state[12 + i] = 0.0
         switches[2] = True
-    R_d = base_setpoint[:9].reshape((3, 3))
+    limit = gains.station_integral_limit
+    for i in range(3):
+        accumulated = base_state[12 + i] + (position[i] - base_state[9 + i]) * gains.control_dt
+        base_state[12 + i] = min(max(accumulated, -limit), limit)
+    R_d = base_state[:9].reshape((3, 3))
     error = quaternion_from_matrix(matmul(R_d.T, R_I0))
     velocity = observation[fields[BASE_LIN_VEL] : fields[BASE_LIN_VEL] + 3]
     omega = observation[fields[BASE_ANG_VEL] : fields[BASE_ANG_VEL] + 3]
+    c = gains.station_restoring
     moment = restoring_moment(R_I0, com, cob, gains.weight, gains.buoyancy)
     lift = gains.buoyancy - gains.weight  # net upward force along F_I's down axis, negated
     wrench = np.empty(6)
     for i in range(3):
-        offset = 0.0
+        offset, integral = 0.0, 0.0
         for k in range(3):
-            offset += R_I0[k, i] * (position[k] - base_setpoint[9 + k])
-        force = -gains.station_kp * offset
-        wrench[i] = force - gains.station_kd * velocity[i] + lift * R_I0[2, i]
-        wrench[3 + i] = -gains.station_ko * error[1 + i] - gains.station_kd * omega[i] + moment[i]
+            offset += R_I0[k, i] * (position[k] - base_state[9 + k])
+            integral += R_I0[k, i] * base_state[12 + k]
+        force = -gains.station_kp * offset - gains.station_ki * integral
+        wrench[i] = force - gains.station_kd * velocity[i] + c * lift * R_I0[2, i]
+        wrench[3 + i] = (
+            -gains.station_ko * error[1 + i] - gains.station_kd * omega[i] + c * moment[i]
+        )
     return wrench
 
 

@@ -9,6 +9,18 @@ from typing import Protocol
 import gymnasium as gym
 import numpy as np
 
+BENCHMARK_CONDITIONS: dict[str, tuple[str, dict]] = {
+    "a": ("still water", {"trajectory": "random", "sensor_noise": "realistic", "current": None}),
+    "b": (
+        "random current",
+        {"trajectory": "random", "sensor_noise": "realistic", "current": "random"},
+    ),
+    "c": ("thesis maneuver", {"trajectory": "thesis"}),
+}
+"""The comparison's three conditions, Track-v0 kwargs with restoring forces: (a) random
+reachable trajectories, realistic sensor noise, still water; (b) the same in a horizontal
+current of up to 0.2 m/s drawn per episode; (c) the thesis maneuver with ideal sensors."""
+
 
 class Policy(Protocol):
     """Anything with SB3's ``predict`` (and optionally ``reset``)."""

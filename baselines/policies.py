@@ -8,6 +8,8 @@ single and batched observations.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import gymnasium as gym
 
 from baselines import ik
@@ -23,7 +25,14 @@ from baselines.controller import (
     gain,
 )
 from baselines.joint_limits import DEFAULT_ALPHA
-from usm_gym.validation import as_bool
+from usm_gym.validation import as_bool, as_choice
+
+THRUSTER_MODES = ("attitude", "stationkeeping", "none")
+STATION_DEFAULTS = Stationkeeping(100.0, 200.0, 100.0, 30.0, 0.5)
+"""ReferencePolicy's stationkeeping gains (thrusters="stationkeeping"): of the sweep in
+``benchmarks/frontier.py`` on validation seeds (``--seed 10000``), the lowest mean RMS error
+over its three conditions at no more mean energy than the thesis's controller (its
+``select_defaults``): 1.20 / 1.74 / 0.32 cm at 1451 / 1539 / 1193 J there."""
 
 IK_METHODS = (
     "pseudoinverse",
@@ -69,6 +78,12 @@ class ReferencePolicy(Controller):
         gjm: "rigid" (the thesis) or "hydrodynamic" (not in the thesis).
         stabilize: add the base-rate task (:class:`~baselines.controller.BaseRateTask`).
         stabilize_weight, stabilize_gain: its weight w and rate k [1/s].
+        thrusters: "attitude" (the thesis's attitude damping), "stationkeeping" (the thrusters
+            hold the base at its start pose: :class:`~baselines.controller.Stationkeeping`,
+            not in the thesis) or "none"; when None, ``attitude_damping`` decides.
+        station_kp, station_ko, station_kd, station_ki, station_integral_limit: the
+            stationkeeping gains [N/m, N m, N s/m and N m s, N/(m s), m s]; the defaults
+            (:data:`STATION_DEFAULTS`) come from the sweep of ``benchmarks/frontier.py``.
         compiled: True, False or "auto" (see :class:`~baselines.controller.Controller`).
     """
 
@@ -94,6 +109,12 @@ class ReferencePolicy(Controller):
         stabilize: bool = False,
         stabilize_weight: float = 0.1,
         stabilize_gain: float = 1.0,
+        thrusters: str | None = None,
+        station_kp: float = STATION_DEFAULTS.kp,
+        station_ko: float = STATION_DEFAULTS.ko,
+        station_kd: float = STATION_DEFAULTS.kd,
+        station_ki: float = STATION_DEFAULTS.ki,
+        station_integral_limit: float = STATION_DEFAULTS.integral_limit,
         compiled: bool | str = True,
     ) -> None:
         base_rate = BaseRateTask(
@@ -108,9 +129,21 @@ class ReferencePolicy(Controller):
             JointSolver(ik, epsilon, lambda_max, lambda_w, lambda_min, limit_alpha),
             servo_compensation,
         )
-        thrusters = attitude if as_bool(attitude_damping, "attitude_damping") else NoThrusters()
+        damping = as_bool(attitude_damping, "attitude_damping")
+        if thrusters is None:
+            thrusters = "attitude" if damping else "none"
+        thrusters = as_choice(thrusters, "thrusters", THRUSTER_MODES)
+        if not damping and thrusters == "attitude":
+            raise ValueError("attitude_damping=False contradicts thrusters='attitude'")
+        part = {
+            "attitude": attitude,
+            "none": NoThrusters(),
+            "stationkeeping": Stationkeeping(
+                station_kp, station_ko, station_kd, station_ki, station_integral_limit
+            ),
+        }[thrusters]
         super().__init__(
-            env, joints, thrusters, kinematics=kinematics, gjm=gjm, compiled=as_compiled(compiled)
+            env, joints, part, kinematics=kinematics, gjm=gjm, compiled=as_compiled(compiled)
         )
 
 
@@ -161,3 +194,43 @@ def as_compiled(value: object) -> bool | str:
     if value == "auto" and isinstance(value, str):
         return value
     return as_bool(value, "compiled")
+
+
+NAMED_POLICIES: dict[str, tuple[str, Callable[[gym.Env], Controller]]] = {
+    "reference": (
+        "the thesis's controller: GJM + CLIK, attitude damping after the reference",
+        lambda env: ReferencePolicy(env),
+    ),
+    "reference-stable": (
+        "the same with the base-rate task (stabilize=True)",
+        lambda env: ReferencePolicy(env, stabilize=True),
+    ),
+    "stable-no-thrusters": (
+        "GJM + CLIK + base-rate task, thrusters off",
+        lambda env: ReferencePolicy(env, stabilize=True, thrusters="none"),
+    ),
+    "reference-station": (
+        "GJM + CLIK, the thrusters holding the base (stationkeeping)",
+        lambda env: ReferencePolicy(env, thrusters="stationkeeping"),
+    ),
+    "stable-station": (
+        "GJM + CLIK + base-rate task, the thrusters holding the base",
+        lambda env: ReferencePolicy(env, stabilize=True, thrusters="stationkeeping"),
+    ),
+    "traditional": (
+        "the thesis's Case 0: fixed-base IK + stationkeeping (K_p 200, K_o 400, K_d 50)",
+        lambda env: TraditionalPolicy(env),
+    ),
+}
+"""The classical controllers by name (``usm-gym evaluate --policy``, the frontier): a line
+saying what each is, and its factory ``env -> controller``."""
+
+
+def make_named_policy(name: str, env: gym.Env) -> Controller:
+    """The controller :data:`NAMED_POLICIES` calls ``name`` on ``env``.
+
+    Raises:
+        ValueError: for an unknown name (the valid ones are listed).
+    """
+    as_choice(name, "policy", tuple(NAMED_POLICIES))
+    return NAMED_POLICIES[name][1](env)

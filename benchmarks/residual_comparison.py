@@ -21,15 +21,10 @@ import numpy as np
 
 from agents.comparison import PolicyResult, compare, results_table, write_figures
 from agents.training import HELD_OUT_SEED
+from baselines.case_report import rewrite_readme_block
+from baselines.evaluation import BENCHMARK_CONDITIONS
 
-CONDITIONS = {
-    "a": ("still water", {"trajectory": "random", "sensor_noise": "realistic", "current": None}),
-    "b": (
-        "random current",
-        {"trajectory": "random", "sensor_noise": "realistic", "current": "random"},
-    ),
-    "c": ("thesis maneuver", {"trajectory": "thesis"}),
-}
+CONDITIONS = BENCHMARK_CONDITIONS
 README_START = "<!-- residual:start (written by benchmarks/residual_comparison.py --readme) -->"
 README_END = "<!-- residual:end -->"
 
@@ -108,20 +103,15 @@ def main() -> None:
     print("\n" + checks)
     (out / "comparison.json").write_text(json.dumps(record, indent=2) + "\n")
     seeds = f"seeds {args.seed}-{args.seed + args.episodes - 1}"
-    block = (
-        f"{README_START}\nHeld-out episodes ({args.episodes} per condition, {seeds}), means.\n\n"
+    body = (
+        f"Held-out episodes ({args.episodes} per condition, {seeds}), means.\n\n"
         + "\n\n".join(sections)
-        + f"\n\nThe residual-RL issue's goals, checked on these numbers:\n\n{checks}\n{README_END}"
+        + f"\n\nThe residual-RL issue's goals, checked on these numbers:\n\n{checks}"
     )
-    (out / "comparison.md").write_text(block + "\n")
+    (out / "comparison.md").write_text(f"{README_START}\n{body}\n{README_END}\n")
     if args.readme:
-        readme = Path(args.readme)
-        text = readme.read_text()
-        if README_START not in text or README_END not in text:
-            raise SystemExit(f"{readme} has no residual block")
-        before, rest = text.split(README_START, 1)
-        readme.write_text(before + block + rest.split(README_END, 1)[1])
-        print(f"rewrote the residual block of {readme}")
+        rewrite_readme_block(Path(args.readme), README_START, README_END, body)
+        print(f"rewrote the residual block of {args.readme}")
 
 
 if __name__ == "__main__":

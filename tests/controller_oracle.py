@@ -24,6 +24,7 @@ class OracleState:
     attitude_on: bool = False
     limit_magnitude: np.ndarray | None = None
     base_setpoint: tuple[np.ndarray, np.ndarray] | None = None
+    position_integral: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
     servo_setpoint: np.ndarray | None = None
 
 
@@ -62,10 +63,17 @@ def oracle_action(controller: Controller, observation: np.ndarray, state: Oracle
     elif isinstance(thrusters, Stationkeeping):
         if state.base_setpoint is None:
             state.base_setpoint = (R_I0.copy(), get["base_pos"].copy())
+            state.position_integral = np.zeros(3)
+        error = get["base_pos"] - state.base_setpoint[1]
+        limit = thrusters.integral_limit
+        state.position_integral = np.clip(
+            state.position_integral + error * controller.control_dt, -limit, limit
+        )
         velocity = np.concatenate([get["base_lin_vel"], get["base_ang_vel"]])
         wrench = stationkeeping_pd(
             R_I0, get["base_pos"], *state.base_setpoint, velocity, thrusters.kp, thrusters.ko,
-            thrusters.kd, design.restoring_forces(R_I0),
+            thrusters.kd, thrusters.restoring * design.restoring_forces(R_I0), thrusters.ki,
+            state.position_integral,
         )
         action[robot.n_joints :] = thrust(controller, wrench)
     return action

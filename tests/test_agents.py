@@ -212,7 +212,7 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
         (["train", "--algo", "a2c", "--timesteps", "1", "--out", "x"], "valid: ['ppo', 'sac'"),
         (["train", "--env", "Ant-v5", "--timesteps", "1", "--out", "x"], "unknown env 'Ant-v5'"),
         (["evaluate", "--agent", "champion"], "shipped agents are ['track-residual'"),
-        (["evaluate", "--policy", "oracle"], "valid: ['reference', 'traditional']"),
+        (["evaluate", "--policy", "oracle"], "valid: ['reference', 'reference-stable'"),
         (["evaluate", "--seed", "10000"], "periodic-evaluation seeds"),
     ],
 )

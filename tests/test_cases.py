@@ -14,7 +14,9 @@ from usm_gym import trajectories
 
 def test_case_list_parsing():
     assert [c.key for c in select_cases("0,3,5-6")] == ["0", "3", "5", "6", "5-hydro"]
-    assert [c.key for c in select_cases("7-8")] == ["7", "8", "7-stable", "8-stable", "7-hydro"]
+    assert [c.key for c in select_cases("7-8")] == [
+        "7", "8", "7-stable", "8-stable", "7-hydro", "8-station"
+    ]
     assert [c.key for c in select_cases("1")] == ["1"]  # a key: that case alone
     assert [c.key for c in select_cases("4")] == ["4-slow", "4-fast"]
     assert select_cases(None) == CASES
@@ -30,7 +32,10 @@ def test_case_list_parsing():
 def test_case_definitions_follow_the_thesis():
     by_key = {case.key: case for case in CASES}
     assert CASE_KEYS[:10] == ("0", "1", "2", "3", "4-slow", "4-fast", "5", "6", "7", "8")
-    assert CASE_KEYS[10:] == ("7-stable", "8-stable", "1-hydro", "5-hydro", "7-hydro")
+    assert CASE_KEYS[10:] == (
+        "7-stable", "8-stable", "1-hydro", "5-hydro", "7-hydro", "8-station"
+    )
+    assert by_key["8-station"].stationkeeping and by_key["8-station"].stabilize
     assert all(not by_key[k].hydrostatics and by_key[k].seconds == 8.0 for k in CASE_KEYS[:6])
     assert all(by_key[k].hydrostatics and by_key[k].seconds == 16.0 for k in CASE_KEYS[6:12])
     assert not any(by_key[k].stabilize or by_key[k].gjm != "rigid" for k in CASE_KEYS[:10])

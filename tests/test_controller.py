@@ -62,6 +62,8 @@ COMPOSITIONS = [
     ("stabilized 6-DOF (9 x 8)", PoseTrackEnv, JointPart(base_rate=BaseRateTask(0.3, 2.0)),
      NoThrusters()),
     ("GJM + stationkeeping", TrackEnv, JointPart(base_rate=BaseRateTask()), Stationkeeping()),
+    ("GJM + stationkeeping with integral", TrackEnv, JointPart(),
+     Stationkeeping(50.0, 100.0, 25.0, ki=40.0, integral_limit=0.002, restoring=0.5)),
     ("fixed base + attitude", TrackEnv,
      JointPart(GJM._replace(jacobian="fixed_base"), solver=JointSolver("dls")),
      AttitudeDamping()),
@@ -269,3 +271,44 @@ def test_a_copied_controller_rebuilds_its_compiled_step_and_keeps_its_episode_st
         assert np.abs(expected[:, 8:]).max() > 0.0
     with pytest.raises(TypeError, match="copy or pickle the controller"):
         copy.deepcopy(CompiledStep(original))
+
+
+def _held_base_offset(thrusters, seconds: float = 20.0) -> np.ndarray:
+    """The base's final displacement [m] from its start, in F_I, under a constant 20 N push
+    along F_I's x, the end-effector reference at rest."""
+    env = TrackEnv(trajectory=lambda t: (np.zeros(3), np.zeros(3)), episode_seconds=seconds)
+    base = env.model.body("link0").id
+    env.add_physics_step_hook(lambda model, data: data.xfrc_applied.__setitem__(
+        (base, slice(0, 3)), [20.0, 0.0, 0.0]))  # F_I's x is the world's x
+    controller = Controller(env, JointPart(), thrusters)
+    observation, info = env.reset(seed=0)
+    start = info["base_position"].copy()
+    truncated = False
+    while not truncated:
+        action, _ = controller.predict(observation)
+        observation, _, terminated, truncated, info = env.step(action)
+        assert not terminated
+    return info["base_position"] - start
+
+
+def test_stationkeeping_s_integral_removes_the_steady_offset_of_a_constant_push():
+    """PD alone settles where the spring balances the push (F / K_p = 0.1 m with drag adding
+    nothing at rest); the integral term brings the base back to its start. (The gains keep
+    the loop m s^3 + K_d s^2 + K_p s + K_i stable for the robot with its added mass, about
+    160 kg: K_d K_p / m > K_i.)"""
+    pd = _held_base_offset(Stationkeeping(200.0, 400.0, 150.0), seconds=30.0)
+    pid = _held_base_offset(
+        Stationkeeping(200.0, 400.0, 150.0, ki=60.0, integral_limit=1.0), seconds=30.0
+    )
+    assert pd[0] == pytest.approx(20.0 / 200.0, rel=0.15)
+    assert abs(pid[0]) < 0.005 and np.abs(pid).max() < 0.01
+
+
+def test_stationkeeping_with_zero_gains_is_the_controller_without_thrusters(rng):
+    env = TrackEnv(trajectory="random")
+    zero = Controller(env, thrusters=Stationkeeping(0.0, 0.0, 0.0, ki=0.0, restoring=0.0))
+    plain = Controller(env, thrusters=NoThrusters())
+    batch = observations(env, rng, 4)
+    for _ in range(3):
+        batch[:, env.observation_structure["base_pos"]] += rng.normal(0, 0.05, (4, 3))
+        np.testing.assert_array_equal(zero.predict(batch)[0], plain.predict(batch)[0])

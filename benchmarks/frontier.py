@@ -1,0 +1,245 @@
+"""The classical energy-accuracy frontier: every classical controller and a sweep of the
+stationkeeping gains, three conditions, held-out seeds.
+
+Run: ``python benchmarks/frontier.py [--episodes 12] [--seed 20000] [--out docs/frontier]
+[--readme README.md]`` (about 5 minutes on one core). Conditions, all Track-v0 with restoring
+forces: (a) still water, random reachable trajectories, realistic sensor noise; (b) the same
+with a random current of up to 0.2 m/s; (c) the thesis maneuver (ideal sensors, no current), as
+``benchmarks/residual_comparison.py``. Each controller's mean RMS position error is drawn
+against its mean energy (thrusters plus joints) per 16 s episode, one panel per condition, with
+the Pareto front (no other controller both more accurate and cheaper). Writes
+``frontier.md``, ``frontier.json`` and ``frontier.png`` to ``--out`` and, with ``--readme``,
+the README block between the frontier markers. The default stationkeeping gains of
+``ReferencePolicy`` were chosen by running this sweep on validation seeds (``--seed 10000``),
+by the lowest mean of the three conditions' RMS errors; the README's table is on held-out seeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import usm_gym  # noqa: F401  (registers the environments)
+from baselines import Controller, ReferencePolicy
+from baselines.case_report import rewrite_readme_block
+from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
+from baselines.policies import NAMED_POLICIES
+
+CONDITIONS = BENCHMARK_CONDITIONS
+STATION_SWEEP = (
+    (25.0, 50.0, 15.0, 0.0),
+    (50.0, 100.0, 25.0, 0.0),
+    (100.0, 200.0, 35.0, 0.0),
+    (200.0, 400.0, 50.0, 0.0),
+    (50.0, 100.0, 40.0, 5.0),
+    (100.0, 200.0, 60.0, 15.0),
+    (200.0, 400.0, 100.0, 40.0),
+    (200.0, 400.0, 150.0, 60.0),
+    (100.0, 200.0, 100.0, 30.0),
+    (200.0, 400.0, 200.0, 80.0),
+    (300.0, 600.0, 200.0, 100.0),
+)
+"""(K_p, K_o, K_d, K_i) of the stabilised GJM arm with stationkeeping thrusters. Each K_i keeps
+the loop m s^3 + K_d s^2 + K_p s + K_i stable for the robot and its added mass (about 160 kg):
+K_d K_p / m > K_i."""
+README_START = "<!-- frontier:start (written by benchmarks/frontier.py --readme) -->"
+README_END = "<!-- frontier:end -->"
+
+
+def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
+    """Every named classical controller and the stationkeeping sweep, by label."""
+    entries = {name: factory for name, (_, factory) in NAMED_POLICIES.items()}
+    for kp, ko, kd, ki in STATION_SWEEP:
+        label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g}"
+        entries[label] = _station(kp, ko, kd, ki)
+    return entries
+
+
+def _station(kp: float, ko: float, kd: float, ki: float) -> Callable[[gym.Env], Controller]:
+    def make(env: gym.Env) -> Controller:
+        return ReferencePolicy(
+            env,
+            stabilize=True,
+            thrusters="stationkeeping",
+            station_kp=kp,
+            station_ko=ko,
+            station_kd=kd,
+            station_ki=ki,
+            station_integral_limit=0.5,
+        )
+
+    return make
+
+
+def evaluate_condition(
+    factory: Callable[[gym.Env], Controller],
+    kwargs: dict,
+    episodes: int,
+    seed: int,
+    episode_seconds: float | None = None,
+) -> dict[str, float]:
+    """Mean RMS error [m], thruster, joint and total energy [J] over seeded episodes."""
+    extra = {} if episode_seconds is None else {"episode_seconds": episode_seconds}
+    env = gym.make("usm_gym/Track-v0", **kwargs, **extra)
+    policy = factory(env)
+    metrics = [tracking_metrics(rollout(policy, env, seed + k)) for k in range(episodes)]
+    env.close()
+    thrusters = float(np.mean([m["thruster_energy"] for m in metrics]))
+    joints = float(np.mean([m["joint_energy"] for m in metrics]))
+    return {
+        "rms_position_error": float(np.mean([m["rms_position_error"] for m in metrics])),
+        "thruster_energy": thrusters,
+        "joint_energy": joints,
+        "energy": thrusters + joints,
+        "episodes": episodes,
+    }
+
+
+def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
+    """Indices of the points (error, energy) that no other point dominates (both no larger,
+    one smaller), in order of increasing energy."""
+    front = []
+    for i, (error, energy) in enumerate(points):
+        dominated = any(
+            e <= error and j <= energy and (e < error or j < energy)
+            for k, (e, j) in enumerate(points)
+            if k != i
+        )
+        if not dominated:
+            front.append(i)
+    return sorted(front, key=lambda i: points[i][1])
+
+
+def select_defaults(results: dict[str, dict[str, dict]]) -> str | None:
+    """The swept stationkeeping gains with the lowest mean of the conditions' RMS errors among
+    those whose mean energy is at most the thesis controller's (``reference``): the rule that
+    chose ``ReferencePolicy``'s defaults on validation seeds. None without the reference."""
+    labels = [label for label in next(iter(results.values())) if label not in NAMED_POLICIES]
+    if "reference" not in next(iter(results.values())) or not labels:
+        return None
+
+    def mean(label: str, key: str) -> float:
+        return float(np.mean([rows[label][key] for rows in results.values()]))
+
+    budget = mean("reference", "energy")
+    affordable = [label for label in labels if mean(label, "energy") <= budget]
+    return min(affordable, key=lambda label: mean(label, "rms_position_error"), default=None)
+
+
+def table(results: dict[str, dict[str, dict]]) -> str:
+    """Markdown: a row per controller, RMS error [cm] and energy [J] per condition; the
+    controllers on a condition's Pareto front are marked."""
+    labels = list(next(iter(results.values())))
+    fronts = {}
+    for key, rows in results.items():
+        points = [(rows[label]["rms_position_error"], rows[label]["energy"]) for label in labels]
+        fronts[key] = {labels[i] for i in pareto_front(points)}
+    header = ["controller"] + [f"({key}) {CONDITIONS[key][0]}" for key in results]
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    for label in labels:
+        cells = [f"`{label}`"]
+        for key, rows in results.items():
+            row = rows[label]
+            mark = " *" if label in fronts[key] else ""
+            cells.append(f"{row['rms_position_error'] * 100:.2f} cm, {row['energy']:.0f} J{mark}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def figure(results: dict[str, dict[str, dict]], path: Path) -> None:
+    """RMS error against energy per condition, the Pareto front joined, named controllers
+    labelled."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+
+    figure_, axes = plt.subplots(1, len(results), figsize=(5.2 * len(results), 4.6))
+    for axis, (key, rows) in zip(np.atleast_1d(axes), results.items(), strict=True):
+        labels = list(rows)
+        points = [
+            (rows[label]["rms_position_error"] * 100, rows[label]["energy"]) for label in labels
+        ]
+        errors, energies = zip(*points, strict=True)
+        swept = [i for i, label in enumerate(labels) if label not in NAMED_POLICIES]
+        named = [i for i, label in enumerate(labels) if label in NAMED_POLICIES]
+        axis.scatter([energies[i] for i in swept], [errors[i] for i in swept], c="0.6", s=18,
+                     label="stable-station, gain sweep")
+        axis.scatter([energies[i] for i in named], [errors[i] for i in named], c="C0", s=30)
+        for i in named:
+            axis.annotate(labels[i], (energies[i], errors[i]), fontsize=7,
+                          xytext=(4, 3), textcoords="offset points")
+        front = pareto_front(points)
+        axis.plot([energies[i] for i in front], [errors[i] for i in front], "C3-", lw=1.2,
+                  label="Pareto front")
+        axis.set(xscale="log", yscale="log", xlabel="energy per episode [J] (thrusters + joints)",
+                 ylabel="mean RMS position error [cm]", title=f"({key}) {CONDITIONS[key][0]}")
+        axis.grid(True, which="both", alpha=0.3)
+        for ticks in (axis.xaxis, axis.yaxis):
+            ticks.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+            ticks.set_major_formatter(ScalarFormatter())
+            ticks.set_minor_formatter(NullFormatter())
+    handles, names = np.atleast_1d(axes)[0].get_legend_handles_labels()
+    figure_.legend(handles, names, loc="lower center", ncol=2, fontsize=8, frameon=False)
+    figure_.tight_layout(rect=(0, 0.06, 1, 1))
+    figure_.savefig(path, dpi=110)
+    plt.close(figure_)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=12)
+    parser.add_argument("--seed", type=int, default=20_000, help="first seed (held-out)")
+    parser.add_argument("--out", default="docs/frontier", help="folder for table and figure")
+    parser.add_argument("--readme", default=None, help="README whose frontier block to rewrite")
+    parser.add_argument("--only", nargs="*", default=None, help="controller labels to run")
+    parser.add_argument(
+        "--episode-seconds", type=float, default=None, help="shorter episodes (quick checks)"
+    )
+    args = parser.parse_args(argv)
+    from tqdm import tqdm
+
+    entries = controllers()
+    if args.only:
+        unknown = sorted(set(args.only) - set(entries))
+        if unknown:
+            raise SystemExit(f"unknown controllers {unknown}; valid: {list(entries)}")
+        entries = {label: entries[label] for label in args.only}
+    results: dict[str, dict[str, dict]] = {key: {} for key in CONDITIONS}
+    jobs = [(key, label) for label in entries for key in CONDITIONS]
+    for key, label in tqdm(jobs, desc="frontier", unit="run"):
+        results[key][label] = evaluate_condition(
+            entries[label], CONDITIONS[key][1], args.episodes, args.seed, args.episode_seconds
+        )
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    text = table(results)
+    seeds = f"seeds {args.seed}-{args.seed + args.episodes - 1}"
+    summary = (
+        f"Mean over {args.episodes} episodes per condition ({seeds}): RMS position error, "
+        "energy (thrusters + joints) per episode; * on the condition's Pareto front. "
+        "Command: `python benchmarks/frontier.py`."
+    )
+    (out / "frontier.md").write_text(f"{summary}\n\n{text}\n")
+    record = {"seed": args.seed, "episodes": args.episodes, "results": results}
+    (out / "frontier.json").write_text(json.dumps(record, indent=2) + "\n")
+    figure(results, out / "frontier.png")
+    print(f"{summary}\n\n{text}")
+    chosen = select_defaults(results)
+    if chosen is not None:
+        print(f"\nlowest mean RMS at no more mean energy than `reference`: {chosen}")
+    if args.readme:
+        figure_link = f"![The classical frontier]({(out / 'frontier.png').as_posix()})"
+        body = f"{summary}\n\n{text}\n\n{figure_link}"
+        rewrite_readme_block(Path(args.readme), README_START, README_END, body)
+        print(f"rewrote the frontier block of {args.readme}")
+
+
+if __name__ == "__main__":
+    main()

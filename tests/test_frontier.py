@@ -1,0 +1,51 @@
+"""The classical frontier benchmark: its Pareto front and a run end to end on a tiny budget."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def load_frontier():
+    spec = importlib.util.spec_from_file_location("frontier", REPO / "benchmarks" / "frontier.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_pareto_front_keeps_exactly_the_undominated_points():
+    frontier = load_frontier()
+    points = [(3.0, 10.0), (1.0, 50.0), (2.0, 20.0), (2.5, 30.0), (1.0, 60.0), (3.0, 10.0)]
+    # (2.5, 30) is dominated by (2, 20), (1, 60) by (1, 50); equal points do not dominate
+    assert frontier.pareto_front(points) == [0, 5, 2, 1]
+
+
+def test_the_frontier_command_runs_end_to_end(tmp_path):
+    frontier = load_frontier()
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n{frontier.README_START}\nold\n{frontier.README_END}\ntail\n")
+    only = ["reference", "traditional", "stable-station kp 50 ko 100 kd 40 ki 5"]
+    frontier.main(["--episodes", "1", "--episode-seconds", "0.5", "--out", str(tmp_path / "f"),
+                   "--readme", str(readme), "--only", *only])
+    record = json.loads((tmp_path / "f" / "frontier.json").read_text())
+    assert set(record["results"]) == {"a", "b", "c"}
+    for rows in record["results"].values():
+        assert list(rows) == only
+        for row in rows.values():
+            assert row["energy"] == pytest.approx(row["thruster_energy"] + row["joint_energy"])
+            assert 0.0 <= row["rms_position_error"] < 0.2
+    assert record["results"]["a"]["reference"]["thruster_energy"] == 0.0  # damping after 7 s
+    assert record["results"]["a"]["traditional"]["thruster_energy"] > 0.0
+    text = readme.read_text()
+    assert "old" not in text and "| `traditional` |" in text and text.endswith("tail\n")
+    assert (tmp_path / "f" / "frontier.png").stat().st_size > 10_000
+    results = record["results"]
+    chosen = frontier.select_defaults(results)
+    budget = sum(rows["reference"]["energy"] for rows in results.values())
+    swept = sum(rows[only[2]]["energy"] for rows in results.values())
+    assert chosen == (only[2] if swept <= budget else None)
+    with pytest.raises(SystemExit, match="unknown controllers"):
+        frontier.main(["--only", "oracle", "--out", str(tmp_path / "g")])
