@@ -34,6 +34,7 @@ class DesignModel(NamedTuple):
     crb: int
     full_m: int
     jac_site: int
+    jac_subtree_com: int
     model_address: int
     data_address: int
     qpos: np.ndarray
@@ -53,6 +54,8 @@ class DesignModel(NamedTuple):
     cob_sites: np.ndarray
     volume_weights: np.ndarray
     thruster_sites: np.ndarray
+    com_full: np.ndarray
+    site_full: np.ndarray
 
 
 class CompiledStep:
@@ -78,7 +81,7 @@ class CompiledStep:
         self._passive = np.zeros(model.nv)  # the kernel's bias output: zero at qvel = 0
         self._design = DesignModel(
             functions.kinematics, functions.comPos, functions.crb, functions.fullM,
-            functions.jacSite, model._address, data._address, data.qpos,
+            functions.jacSite, functions.jacSubtreeCom, model._address, data._address, data.qpos,
             np.array([int(model.joint(n).qposadr[0]) for n in mjcf.JOINT_NAMES]),
             coefficient is not None, added_mass.kernel_arguments(data, data.M, self._passive),
             np.zeros((model.nv, model.nv)), np.zeros((3, model.nv)), np.zeros((3, model.nv)),
@@ -87,6 +90,7 @@ class CompiledStep:
             data.subtree_com, data.site_xmat, data.site_xpos, model.body(mjcf.LINK_NAMES[0]).id,
             np.array([model.site(n).id for n in mjcf.COB_SITE_NAMES]),
             robot.volumes / robot.volumes.sum(), design.thruster_sites,
+            np.zeros((3, model.nv)), np.zeros((3, model.nv)),
         )
         self._keep = (model, data)  # the addresses stay valid while this lives
 
@@ -131,8 +135,23 @@ def _batch_actions(
             d.full, d.jacp, d.jacr, d.base_dof, d.joint_dofs, d.subtree_com, d.site_xmat,
             d.site_xpos, d.base_body, d.cob_sites, d.volume_weights, d.thruster_sites,
         )
+        com_jacobian, cob_jacobian = np.zeros((3, n_joints)), np.zeros((3, n_joints))
+        ee = np.zeros(3)
+        if composition.jacobian == 2:  # the equilibrium-aware Jacobian's ingredients
+            mujoco_c.call_jac_subtree_com(d.jac_subtree_com, d.model_address, d.data_address,
+                                          d.com_full.ctypes.data, d.base_body)
+            for k in range(d.cob_sites.shape[0]):
+                mujoco_c.call_jac_site(d.jac_site, d.model_address, d.data_address,
+                                       d.site_full.ctypes.data, 0, d.cob_sites[k])
+                for r in range(3):
+                    for j in range(n_joints):
+                        cob_jacobian[r, j] += d.volume_weights[k] * d.site_full[r, d.joint_dofs[j]]
+            for r in range(3):
+                ee[r] = d.site_xpos[d.ee_site, r]
+                for j in range(n_joints):
+                    com_jacobian[r, j] = d.com_full[r, d.joint_dofs[j]]
         control_step(
             observation, fields, composition, gains, gjm, base_angular, fixed, com, cob, B,
-            joint_lower, joint_upper, max_thrust, switches[row], limit_magnitude[row],
-            base_state[row], servo_setpoint[row], actions[row],
+            com_jacobian, cob_jacobian, ee, joint_lower, joint_upper, max_thrust, switches[row],
+            limit_magnitude[row], base_state[row], servo_setpoint[row], actions[row],
         )

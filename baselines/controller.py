@@ -50,9 +50,12 @@ COMPILED_MODES = (True, False, "auto")
 
 
 class EndEffectorTask(NamedTuple):
-    """The end-effector's task. ``jacobian``: "generalized" (the GJM, eq. 3.5) or "fixed_base"
-    (^IR_0 J_g^0, eq. 2.11, as if the base did not move); ``feedback``: "none", "velocity"
-    (eq. 3.27) or "position" (CLIK, eq. 3.29, K = ``position_gain`` I [1/s], and
+    """The end-effector's task. ``jacobian``: "generalized" (the GJM, eq. 3.5), "fixed_base"
+    (^IR_0 J_g^0, eq. 2.11, as if the base did not move) or "equilibrium" (position tasks: the
+    GJM blended with the equilibrium-aware Jacobian of the slowly moving robot that stays at
+    its hydrostatic equilibrium, :func:`usm_gym.kinematics.equilibrium_aware_jacobian`,
+    J = (1 - ``blend``) J* + ``blend`` J_eq; not in the thesis); ``feedback``: "none",
+    "velocity" (eq. 3.27) or "position" (CLIK, eq. 3.29, K = ``position_gain`` I [1/s], and
     ``orientation_gain`` for 6-DOF tasks); ``task_dof``: 3 or 6, the env's task when None."""
 
     jacobian: str = "generalized"
@@ -60,6 +63,7 @@ class EndEffectorTask(NamedTuple):
     position_gain: float = 3.0
     orientation_gain: float = 1.0
     task_dof: int | None = None
+    blend: float = 1.0
 
 
 class BaseRateTask(NamedTuple):
@@ -214,6 +218,8 @@ class Controller:
         self.task_dof = env.task_dof if task.task_dof is None else task.task_dof
         if self.task_dof == 6 and "ref_quat" not in self.structure:
             raise ValueError("task_dof=6 needs an environment with an orientation reference")
+        if self.task_dof == 6 and task.jacobian == "equilibrium":
+            raise ValueError("jacobian='equilibrium' is a position Jacobian: it needs task_dof=3")
         self.action_size = env.action_space.shape[0]
         self.kernel_settings = self._kernel_settings()
         self.state = ControllerState()
@@ -290,6 +296,11 @@ class Controller:
         design, identity = self.design, np.eye(3)
         design.set_configuration(observation[self.structure["joint_pos"]].copy())
         com, cob = design.mass_and_buoyancy_centers()
+        n = self.robot.n_joints
+        com_jacobian, cob_jacobian, ee = np.zeros((3, n)), np.zeros((3, n)), np.zeros(3)
+        if self.joints.task.jacobian == "equilibrium":
+            com_jacobian, cob_jacobian = design.center_jacobians()
+            ee = design.end_effector_position()
         state = self.state
         control_step(
             observation, *self.kernel_settings[:3],
@@ -297,6 +308,8 @@ class Controller:
             np.ascontiguousarray(design.base_angular_jacobian(identity)),
             np.ascontiguousarray(design.base_jacobian()), np.array(com), np.array(cob),
             np.ascontiguousarray(design.thrust_configuration_matrix()),
+            np.ascontiguousarray(com_jacobian), np.ascontiguousarray(cob_jacobian),
+            np.array(ee, dtype=np.float64),
             *self.kernel_settings[3:], state.switches[row], state.limit_magnitude[row],
             state.base_state[row], state.servo_setpoint[row], action,
         )
@@ -362,6 +375,7 @@ class Controller:
             allocation_lambda_n=ALLOCATION_LAMBDA_N,
             numerical_lambda_n=ik.LAMBDA_N,
             numerical_lambda_d=ik.LAMBDA_MIN,
+            equilibrium_blend=task.blend,
         )
         return (fields, composition, gains, robot.joint_lower, robot.joint_upper,
                 robot.max_thrust)
@@ -421,6 +435,7 @@ def _check_joint_part(joints: JointPart) -> JointPart:
         gain(task.position_gain, "position_gain"),
         gain(task.orientation_gain, "orientation_gain"),
         task_dof,
+        as_finite_number(task.blend, "blend", minimum=0.0, maximum=1.0),
     )
     solver = JointSolver(
         as_choice(solver.method, "ik", SOLVERS),

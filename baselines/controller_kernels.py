@@ -34,6 +34,7 @@ from usm_gym.compiled_linalg import (
     symmetric_eigen,
 )
 from usm_gym.design_kernels import (
+    equilibrium_aware_jacobian,
     free_floating_jacobians,
     mass_and_buoyancy_centers,
     restoring_moment,
@@ -51,8 +52,10 @@ FIELDS = (
 ) = range(len(FIELDS))
 
 FEEDBACK_MODES = ("none", "velocity", "position")
-JACOBIANS = ("generalized", "fixed_base")
-"""The end-effector task's Jacobian: the GJM (eq. 3.5) or the fixed-base ^IR_0 J_g^0 (eq. 2.11)."""
+JACOBIANS = ("generalized", "fixed_base", "equilibrium")
+"""The end-effector task's Jacobian: the GJM (eq. 3.5), the fixed-base ^IR_0 J_g^0 (eq. 2.11),
+or the GJM blended with the equilibrium-aware Jacobian
+(:func:`usm_gym.kinematics.equilibrium_aware_jacobian`, position tasks)."""
 SOLVERS = ("weighted_dls", "dls", "pseudoinverse", "weighted_pseudoinverse", "numerical_filtering")
 """Velocity-level IK of :mod:`baselines.ik`, in that order of codes."""
 THRUSTER_PARTS = ("none", "attitude", "stationkeeping")
@@ -87,7 +90,8 @@ class Gains(NamedTuple):
     [m s], station_restoring (the share of g compensated). max_joint_speed [rad/s], control_dt [s],
     servo_time_constant [s]. weight g m_tot, buoyancy rho g V_tot [N]. allocation_epsilon,
     allocation_lambda_n: numerical filtering of B(q) (eq. 3.46). numerical_lambda_n,
-    numerical_lambda_d: the numerical-filtering solver's damping (eq. 3.46).
+    numerical_lambda_d: the numerical-filtering solver's damping (eq. 3.46). equilibrium_blend:
+    b in J = (1 - b) J* + b J_eq of the "equilibrium" Jacobian.
     """
 
     position_gain: float
@@ -116,6 +120,7 @@ class Gains(NamedTuple):
     allocation_lambda_n: float
     numerical_lambda_n: float
     numerical_lambda_d: float
+    equilibrium_blend: float
 
 
 # --- the design model's quantities ----------------------------------------------------------
@@ -138,17 +143,19 @@ def design_quantities(
 @numba.njit(cache=True, error_model="numpy")
 def control_step(
     observation, fields, composition, gains, gjm_0, base_angular_0, fixed_0, com, cob, B,
-    joint_lower, joint_upper, max_thrust, switches, limit_magnitude, base_state,
-    servo_setpoint, action,
+    com_jacobian_0, cob_jacobian_0, ee_0, joint_lower, joint_upper, max_thrust, switches,
+    limit_magnitude, base_state, servo_setpoint, action,
 ):  # pragma: no cover - compiled; the numpy modules are the reference it is tested against
     """The action (n_q + n_t,) for one observation into ``action``, updating this
     environment's state (``switches`` (4,), ``limit_magnitude`` (8,), ``base_state`` (15,):
     the base setpoint ^IR_0 row-major and position, and the integral of the position error,
-    ``servo_setpoint`` (8,))."""
+    ``servo_setpoint`` (8,)). ``com_jacobian_0``, ``cob_jacobian_0`` (3, 8) and ``ee_0`` (3,),
+    in F_0, are read by the "equilibrium" Jacobian only."""
     n_joints = joint_lower.shape[0]
     q = observation[fields[JOINT_POS] : fields[JOINT_POS] + n_joints]
     R_I0 = rotation_from_quaternion(observation[fields[BASE_QUAT] : fields[BASE_QUAT] + 4])
-    J, t_dot = end_effector_task(observation, fields, composition, gains, R_I0, gjm_0, fixed_0)
+    J, t_dot = end_effector_task(observation, fields, composition, gains, R_I0, gjm_0, fixed_0,
+                                 com_jacobian_0, cob_jacobian_0, ee_0, com, cob)
     if composition.base_rate:
         J, t_dot = with_base_rate_task(observation, fields, gains, R_I0, base_angular_0, J, t_dot)
     rates = solve_joint_rates(composition, gains, J, t_dot, q, joint_lower, joint_upper,
@@ -171,11 +178,13 @@ def control_step(
 
 @numba.njit(cache=True, error_model="numpy")
 def end_effector_task(
-    observation, fields, composition, gains, R_I0, gjm_0, fixed_0
+    observation, fields, composition, gains, R_I0, gjm_0, fixed_0, com_jacobian_0,
+    cob_jacobian_0, ee_0, com, cob,
 ):  # pragma: no cover - compiled
     """(J (task_dof, 8) in F_I, commanded task velocity (task_dof,)): the GJM or the fixed-base
-    Jacobian rotated by ^IR_0, and the reference with feedback (eq. 3.27, 3.29)."""
-    J0 = gjm_0 if composition.jacobian == 0 else fixed_0
+    Jacobian rotated by ^IR_0, or the GJM blended with the equilibrium-aware Jacobian, and the
+    reference with feedback (eq. 3.27, 3.29)."""
+    J0 = fixed_0 if composition.jacobian == 1 else gjm_0
     task_dof = composition.task_dof
     J = np.zeros((task_dof, J0.shape[1]))
     for block in range(task_dof // 3):
@@ -183,6 +192,11 @@ def end_effector_task(
             for j in range(J0.shape[1]):
                 for k in range(3):
                     J[3 * block + r, j] += R_I0[r, k] * J0[3 * block + k, j]
+    if composition.jacobian == 2:
+        J_eq = equilibrium_aware_jacobian(R_I0, np.ascontiguousarray(fixed_0[:3]),
+                                          com_jacobian_0, cob_jacobian_0, ee_0, com, cob)
+        b = gains.equilibrium_blend
+        J[:3] = (1.0 - b) * J[:3] + b * J_eq
     t_dot = task_velocity(observation, fields, composition.feedback, task_dof,
                           gains.position_gain, gains.orientation_gain)
     return J, t_dot

@@ -84,6 +84,8 @@ class ReferencePolicy(Controller):
         station_kp, station_ko, station_kd, station_ki, station_integral_limit: the
             stationkeeping gains [N/m, N m, N s/m and N m s, N/(m s), m s]; the defaults
             (:data:`STATION_DEFAULTS`) come from the sweep of ``benchmarks/frontier.py``.
+        jacobian: "generalized" (the GJM, the thesis) or "equilibrium" (the GJM blended with the
+            equilibrium-aware Jacobian, weight ``blend``: :class:`~baselines.EndEffectorTask`).
         compiled: True, False or "auto" (see :class:`~baselines.controller.Controller`).
     """
 
@@ -115,8 +117,13 @@ class ReferencePolicy(Controller):
         station_kd: float = STATION_DEFAULTS.kd,
         station_ki: float = STATION_DEFAULTS.ki,
         station_integral_limit: float = STATION_DEFAULTS.integral_limit,
+        jacobian: str = "generalized",
+        blend: float = 1.0,
         compiled: bool | str = True,
     ) -> None:
+        if jacobian == "fixed_base":
+            raise ValueError("the reference controller's Jacobian is 'generalized' or "
+                             "'equilibrium' (TraditionalPolicy is the fixed-base one)")
         base_rate = BaseRateTask(
             gain(stabilize_weight, "stabilize_weight"), gain(stabilize_gain, "stabilize_gain")
         )
@@ -124,7 +131,7 @@ class ReferencePolicy(Controller):
             gain(attitude_kp, "attitude_kp"), gain(attitude_kd, "attitude_kd")
         )
         joints = JointPart(
-            EndEffectorTask("generalized", feedback, position_gain, orientation_gain, task_dof),
+            EndEffectorTask(jacobian, feedback, position_gain, orientation_gain, task_dof, blend),
             base_rate if as_bool(stabilize, "stabilize") else None,
             JointSolver(ik, epsilon, lambda_max, lambda_w, lambda_min, limit_alpha),
             servo_compensation,

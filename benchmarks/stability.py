@@ -1,4 +1,5 @@
-"""Closed-loop stability of the thesis controller and of ``ReferencePolicy(stabilize=True)``.
+"""Closed-loop stability of the thesis controller, ``ReferencePolicy(stabilize=True)`` and the
+equilibrium-aware Jacobian (``jacobian="equilibrium"``).
 
 Run: ``python benchmarks/stability.py [--random 20] [--out docs/stability]`` (a few minutes;
 ``> docs/stability/stability.md`` keeps the output). The default water (added mass included).
@@ -28,6 +29,8 @@ VARIANTS = {
     "thesis + attitude damping": {"attitude_damping": True},
     "stabilize=True": {"stabilize": True},
     "hydrodynamic GJM (CLIK K = 3)": {"gjm": "hydrodynamic"},
+    "equilibrium-aware Jacobian (CLIK K = 3)": {"jacobian": "equilibrium"},
+    "stabilize=True + equilibrium-aware Jacobian": {"stabilize": True, "jacobian": "equilibrium"},
 }
 
 

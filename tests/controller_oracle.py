@@ -38,6 +38,9 @@ def oracle_action(controller: Controller, observation: np.ndarray, state: Oracle
     task = joints.task
     if task.jacobian == "generalized":
         J = design.generalized_jacobian(R_I0)[: controller.task_dof]
+    elif task.jacobian == "equilibrium":
+        gjm = design.generalized_jacobian(R_I0)[:3]
+        J = (1.0 - task.blend) * gjm + task.blend * design.equilibrium_aware_jacobian(R_I0)
     else:
         fixed = design.base_jacobian()
         J = np.vstack([R_I0 @ fixed[:3], R_I0 @ fixed[3:]])[: controller.task_dof]

@@ -67,6 +67,8 @@ COMPOSITIONS = [
     ("fixed base + attitude", TrackEnv,
      JointPart(GJM._replace(jacobian="fixed_base"), solver=JointSolver("dls")),
      AttitudeDamping()),
+    ("equilibrium-aware", TrackEnv, JointPart(GJM._replace(jacobian="equilibrium", blend=0.7),
+     base_rate=BaseRateTask()), NoThrusters()),
     ("dls", TrackEnv, JointPart(solver=JointSolver("dls")), NoThrusters()),
     ("dls 9 x 8", PoseTrackEnv,
      JointPart(base_rate=BaseRateTask(), solver=JointSolver("dls")), NoThrusters()),

@@ -22,19 +22,25 @@ def test_design_kinematics_equal_the_numpy_reference(restoring, added_mass, rng)
         fast.set_configuration(q)
         reference.set_configuration(q)
         weight = robot.total_mass * robot.gravity  # the scale of the restoring forces [N]
-        for name, scale in (("generalized_jacobian", 1.0), ("restoring_forces", weight)):
+        for name, scale in (
+            ("generalized_jacobian", 1.0),
+            ("restoring_forces", weight),
+            ("equilibrium_aware_jacobian", 1.0),
+        ):
             np.testing.assert_allclose(
                 getattr(fast, name)(R_I0), getattr(reference, name)(R_I0), atol=1e-10 * scale
             )
         np.testing.assert_allclose(
             fast.base_angular_jacobian(R_I0), reference.base_angular_jacobian(R_I0), atol=1e-10
         )
-        for name in ("base_jacobian", "thrust_configuration_matrix"):
+        for name in ("base_jacobian", "thrust_configuration_matrix", "end_effector_position"):
             np.testing.assert_allclose(
                 getattr(fast, name)(), getattr(reference, name)(), atol=1e-10
             )
         for actual, expected in zip(
-            fast.mass_and_buoyancy_centers(), reference.mass_and_buoyancy_centers(), strict=True
+            (*fast.mass_and_buoyancy_centers(), *fast.center_jacobians()),
+            (*reference.mass_and_buoyancy_centers(), *reference.center_jacobians()),
+            strict=True,
         ):
             np.testing.assert_allclose(actual, expected, atol=1e-12)
 

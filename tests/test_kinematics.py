@@ -7,6 +7,7 @@ from conftest import random_configuration, random_rotation
 
 from usm_gym import frames, kinematics, mjcf
 from usm_gym.physics import USMPhysics
+from usm_gym.robot import load_robot
 from usm_gym.spatial import skew
 from usm_gym.water import AddedMass
 
@@ -309,3 +310,51 @@ def test_non_finite_rotation_is_rejected(robot):
     rotation[0, 0] = np.nan
     with pytest.raises(ValueError, match="finite rotation matrix"):
         kinematics.generalized_jacobian(robot, np.zeros(8), rotation)
+
+
+def test_the_equilibrium_aware_jacobian_is_the_derivative_of_the_predicted_equilibrium(
+    robot, rng
+):
+    """At an equilibrium orientation, d/dq of p_E - p_cm = ^IR_0,eq(q) (^0p_E - ^0p_cm), with
+    ^IR_0,eq from eq. 3.24 (the COM fixed, no net force), by central differences."""
+    from baselines.hydrostatics import equilibrium_orientation
+
+    worst = 0.0
+    for _ in range(6):
+        q = rng.uniform(-0.5, 0.5, 8)
+        R_eq = equilibrium_orientation(robot, q, random_rotation(rng))
+
+        def relative(joints, R_eq=R_eq):
+            com, _ = kinematics.mass_and_buoyancy_centers(robot, joints)
+            ee = kinematics.forward_kinematics(robot, joints).ee_position
+            return equilibrium_orientation(robot, joints, R_eq) @ (ee - com)
+
+        h = 1e-6
+        numeric = np.array([(relative(q + h * e) - relative(q - h * e)) / (2 * h)
+                            for e in np.eye(8)]).T
+        J = kinematics.equilibrium_aware_jacobian(robot, q, R_eq)
+        worst = max(worst, np.abs(J - numeric).max() / np.abs(J).max())
+        # it differs from the GJM's position rows: the base re-tilts as the arm moves
+        gjm = kinematics.generalized_jacobian(robot, q, R_eq)[:3]
+        assert np.abs(J - gjm).max() > 0.05 * np.abs(gjm).max()
+    assert worst < 1e-7
+    flat = load_robot(restoring=False)  # no restoring forces: the arm about the fixed COM
+    q = rng.uniform(-0.5, 0.5, 8)
+    J_cm, _ = kinematics.center_jacobians(flat, q)
+    np.testing.assert_allclose(
+        kinematics.equilibrium_aware_jacobian(flat, q, np.eye(3)),
+        kinematics.base_jacobian(flat, q)[:3] - J_cm,
+        atol=1e-14,
+    )
+
+
+def test_center_jacobians_are_the_derivatives_of_the_centers(robot, rng):
+    q = rng.uniform(-0.6, 0.6, 8)
+    h = 1e-6
+    for index, jacobian in enumerate(kinematics.center_jacobians(robot, q)):
+        numeric = np.array([
+            (kinematics.mass_and_buoyancy_centers(robot, q + h * e)[index]
+             - kinematics.mass_and_buoyancy_centers(robot, q - h * e)[index]) / (2 * h)
+            for e in np.eye(8)
+        ]).T
+        np.testing.assert_allclose(jacobian, numeric, atol=1e-9)

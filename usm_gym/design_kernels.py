@@ -9,10 +9,12 @@ orientation, so MuJoCo's world coordinates are the base frame F_0.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
-from usm_gym.compiled_linalg import cholesky_factor, cholesky_substitute
+from usm_gym.compiled_linalg import cholesky_factor, cholesky_substitute, matmul
 
 
 @numba.njit(cache=True, error_model="numpy")
@@ -98,3 +100,30 @@ def restoring_forces(R_I0, com, cob, weight, buoyancy):  # pragma: no cover - co
         g[i] = (buoyancy - weight) * R_I0[2, i]
         g[3 + i] = moment[i]
     return g
+
+
+@numba.njit(cache=True, error_model="numpy")
+def equilibrium_aware_jacobian(
+    R_I0, ee_jacobian, com_jacobian, cob_jacobian, ee, com, cob
+):  # pragma: no cover - compiled; usm_gym.kinematics.equilibrium_aware_jacobian is the reference
+    """J_eq (3, n) in F_I of :func:`usm_gym.kinematics.equilibrium_aware_jacobian`, from the
+    fixed-base Jacobians of the end-effector, COM and COB (3, n) and their positions (3,), all
+    in F_0."""
+    n = ee_jacobian.shape[1]
+    arm = matmul(R_I0, ee_jacobian - com_jacobian)
+    offset = matmul(R_I0, (cob - com).reshape(3, 1))[:, 0]
+    length = math.sqrt(offset[0] ** 2 + offset[1] ** 2 + offset[2] ** 2)
+    if length < 1e-12:
+        return arm
+    u = offset / length
+    shift = matmul(R_I0, cob_jacobian - com_jacobian)
+    lever = matmul(R_I0, (ee - com).reshape(3, 1))[:, 0]
+    J = arm.copy()
+    for j in range(n):
+        a = shift[:, j]
+        w = -np.array([u[1] * a[2] - u[2] * a[1], u[2] * a[0] - u[0] * a[2],
+                       u[0] * a[1] - u[1] * a[0]]) / length
+        J[0, j] -= lever[1] * w[2] - lever[2] * w[1]
+        J[1, j] -= lever[2] * w[0] - lever[0] * w[2]
+        J[2, j] -= lever[0] * w[1] - lever[1] * w[0]
+    return J

@@ -114,6 +114,32 @@ class DesignKinematics:
         the joint columns of MuJoCo's end-effector Jacobian with the base held."""
         return self._free_floating_jacobians()[2].copy()
 
+    def center_jacobians(self) -> tuple[np.ndarray, np.ndarray]:
+        """Fixed-base Jacobians of the total COM and COB in F_0, (3, 8) each: as
+        :func:`usm_gym.kinematics.center_jacobians` (MuJoCo's subtree-COM Jacobian of the base,
+        and the volume-weighted COB sites' Jacobians, joint columns)."""
+        model, data = self.model, self.data
+        com = np.zeros((3, model.nv))
+        mujoco.mj_jacSubtreeCom(model, data, com, self._base_body)
+        cob, site = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+        for weight, site_id in zip(self._volume_weights, self._cob_sites, strict=True):
+            mujoco.mj_jacSite(model, data, site, None, site_id)
+            cob += weight * site
+        return com[:, self._joint_dofs], cob[:, self._joint_dofs]
+
+    def end_effector_position(self) -> np.ndarray:
+        """^0p_E [m], (3,)."""
+        return self.data.site_xpos[self._ee_site].copy()
+
+    def equilibrium_aware_jacobian(self, R_I0: np.ndarray) -> np.ndarray:
+        """J_eq in F_I, (3, 8): as :func:`usm_gym.kinematics.equilibrium_aware_jacobian`
+        (:func:`~usm_gym.design_kernels.equilibrium_aware_jacobian`)."""
+        com, cob = self.mass_and_buoyancy_centers()
+        return design_kernels.equilibrium_aware_jacobian(
+            np.ascontiguousarray(R_I0, dtype=np.float64), self.base_jacobian()[:3],
+            *self.center_jacobians(), self.end_effector_position(), com, cob,
+        )
+
     def mass_and_buoyancy_centers(self) -> tuple[np.ndarray, np.ndarray]:
         """Total COM and COB in F_0 [m], (3,) each (eq. 3.17-3.20)."""
         if self._centers is None:
@@ -194,6 +220,18 @@ class ReferenceKinematics:
     def mass_and_buoyancy_centers(self) -> tuple[np.ndarray, np.ndarray]:
         """Total COM and COB in F_0 [m] (eq. 3.17-3.20)."""
         return kinematics.mass_and_buoyancy_centers(self.robot, self._q)
+
+    def center_jacobians(self) -> tuple[np.ndarray, np.ndarray]:
+        """Fixed-base Jacobians of the total COM and COB in F_0, (3, 8) each."""
+        return kinematics.center_jacobians(self.robot, self._q)
+
+    def end_effector_position(self) -> np.ndarray:
+        """^0p_E [m], (3,)."""
+        return kinematics.forward_kinematics(self.robot, self._q).ee_position
+
+    def equilibrium_aware_jacobian(self, R_I0: np.ndarray) -> np.ndarray:
+        """J_eq in F_I, (3, 8) (:func:`usm_gym.kinematics.equilibrium_aware_jacobian`)."""
+        return kinematics.equilibrium_aware_jacobian(self.robot, self._q, R_I0)
 
     def restoring_forces(self, R_I0: np.ndarray) -> np.ndarray:
         """^0g(^IR_0, q) in F_0, shape (6,) (eq. 3.13-3.16)."""

@@ -361,3 +361,59 @@ def _chain_constants(robot: RobotModel) -> tuple[np.ndarray, ...]:
 def _base_jacobian(axes: np.ndarray, joints: np.ndarray, point: np.ndarray) -> np.ndarray:
     """Columns (k_i x (point - p_i), k_i): J_m of eq. 3.2 for the given point."""
     return np.vstack([cross(axes, point - joints).T, axes.T])
+
+
+def center_jacobians(robot: RobotModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fixed-base Jacobians of the total COM and COB in F_0, (3, n) each [m/rad]: joint j
+    moves the links after it, so column j is sum_{i > j} w_i k_j x (c_i - p_j) with the links'
+    mass (COM) or volume (COB) shares w_i (the derivatives of eq. 3.17-3.20)."""
+    frames = _forward_kinematics(robot, joint_positions(robot, q))
+    axes, joints = joint_axes(robot, frames), frames.positions[1:]
+    columns = []
+    for points, weights in (
+        (link_coms(robot, frames), robot.masses / robot.total_mass),
+        (link_cobs(robot, frames), robot.volumes / robot.volumes.sum()),
+    ):
+        jacobian = np.zeros((3, robot.n_joints))
+        for j in range(robot.n_joints):
+            moved = slice(j + 1, robot.n_joints + 1)
+            lever = weights[moved] @ (points[moved] - joints[j])  # sum w_i (c_i - p_j)
+            jacobian[:, j] = np.cross(axes[j], lever)
+        columns.append(jacobian)
+    return columns[0], columns[1]
+
+
+def equilibrium_aware_jacobian(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> np.ndarray:
+    """End-effector velocity in F_I per joint rate [m/s per rad/s], shape (3, n), of the robot
+    that stays at its hydrostatic equilibrium as the arm moves slowly (the quasi-static limit;
+    not in the thesis).
+
+    With neutral buoyancy no net force acts, so the total COM stays put and p_E = p_cm +
+    ^IR_0 (^0p_E - ^0p_cm). The base keeps the COB straight above the COM (eq. 3.24): with
+    d = ^0p_cb - ^0p_cm and u = ^IR_0 d / |d| upright, keeping u upright as d changes needs the
+    base to turn at omega = -u x (^IR_0 d_dot) / |d| (eq. 3.24's rotation about a horizontal
+    axis, none about the vertical). So, with J_E, J_cm, J_cb the fixed-base Jacobians in F_0
+    (:func:`base_jacobian`, :func:`center_jacobians`),
+
+        J_eq = ^IR_0 (J_E - J_cm) - S(^IR_0 (^0p_E - ^0p_cm)) W,
+        W = -S(u) ^IR_0 (J_cb - J_cm) / |d|,
+
+    exact where ^IR_0 is the equilibrium orientation (``tests/test_kinematics.py`` holds it to
+    finite differences of :func:`baselines.hydrostatics.equilibrium_orientation`). Without
+    restoring forces (d = 0) the equilibrium is undefined and the joints move only the arm
+    about the COM: J_eq = ^IR_0 (J_E - J_cm).
+    """
+    q = joint_positions(robot, q)
+    J_E = base_jacobian(robot, q)[:3]
+    J_cm, J_cb = center_jacobians(robot, q)
+    frames = _forward_kinematics(robot, q)
+    com, cob = mass_and_buoyancy_centers(robot, q)
+    jacobian = R_I0 @ (J_E - J_cm)
+    offset = R_I0 @ (cob - com)
+    length = float(np.linalg.norm(offset))
+    if length < 1e-12:
+        return jacobian
+    u = offset / length
+    W = -np.cross(u, (R_I0 @ (J_cb - J_cm)).T).T / length
+    lever = R_I0 @ (frames.ee_position - com)
+    return jacobian - np.cross(lever, W.T).T

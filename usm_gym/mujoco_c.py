@@ -34,14 +34,18 @@ from numba.extending import intrinsic
 
 LIBRARY_PATTERNS = ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll")
 """Where the wheels of the bindings put MuJoCo's shared library, inside the package folder."""
-NAMES = ("step1", "step2", "factorM", "kinematics", "comPos", "crb", "fullM", "jacSite")
+NAMES = (
+    "step1", "step2", "factorM", "kinematics", "comPos", "crb", "fullM", "jacSite",
+    "jacSubtreeCom",
+)
 """The C functions the compiled loops call, named as in MuJoCo without ``mj_``."""
 
 
 @dataclasses.dataclass(frozen=True)
 class CFunctions:
     """Addresses of :data:`NAMES` in MuJoCo's library, passed to compiled code as integers and
-    called there with :func:`call_model_data`, :func:`call_full_m` and :func:`call_jac_site`."""
+    called there with :func:`call_model_data`, :func:`call_full_m`, :func:`call_jac_site` and
+    :func:`call_jac_subtree_com`."""
 
     step1: int
     step2: int
@@ -51,6 +55,7 @@ class CFunctions:
     crb: int
     fullM: int  # noqa: N815
     jacSite: int  # noqa: N815
+    jacSubtreeCom: int  # noqa: N815
 
 
 @functools.cache
@@ -119,3 +124,10 @@ def call_jac_site(typingctx, function, model, data, jacp, jacr, site):
     """``void mj_jacSite(const mjModel* m, const mjData* d, mjtNum* jacp, mjtNum* jacr,
     int site)``: the (3, nv) Jacobians at ``jacp`` and ``jacr``."""
     return _pointer_call((function, model, data, jacp, jacr, site), (64,) * 4 + (32,))
+
+
+@intrinsic
+def call_jac_subtree_com(typingctx, function, model, data, jacp, body):
+    """``void mj_jacSubtreeCom(const mjModel* m, mjData* d, mjtNum* jacp, int body)``: the
+    (3, nv) Jacobian of the body's subtree COM at ``jacp``."""
+    return _pointer_call((function, model, data, jacp, body), (64,) * 3 + (32,))
