@@ -339,3 +339,13 @@ def test_every_registered_env_has_its_own_hyperparameter_section():
             assert load_hyperparameters(algo, env_id) == sections[env_id]  # as rl-zoo3 reads
     with pytest.raises(TrainingError, match="has no section 'usm_gym/Swim-v0'"):
         load_hyperparameters("ppo", "usm_gym/Swim-v0")
+
+
+def test_evaluate_runs_every_named_classical_controller(capsys):
+    from baselines.policies import NAMED_POLICIES
+
+    arguments = ["evaluate", "--policy", *NAMED_POLICIES, "--episodes", "1"]
+    assert main([*arguments, "--env-kwargs", "episode_seconds=0.2"]) == 0
+    table = capsys.readouterr().out
+    for name in NAMED_POLICIES:
+        assert f"| {name} | Track-v0 | 1 |" in table
