@@ -38,6 +38,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
     """Add ``train``, ``evaluate`` and ``hyperparams`` to the ``usm-gym`` subcommands."""
     _add_train(commands)
     _add_evaluate(commands)
+    _add_tune(commands)
     hyperparams = commands.add_parser(
         "hyperparams",
         help="print the path of a shipped hyperparameter file (for rl-zoo3's --conf-file)",
@@ -80,6 +81,12 @@ def _add_train(commands: argparse._SubParsersAction) -> None:
         help="override entries of agents/hyperparams/<algo>.yml",
     )
     train.add_argument(
+        "--hyperparams-file",
+        default=None,
+        help="a hyperparameter file in rl-zoo3's format (e.g. a sweep's best.yml) instead of "
+        "agents/hyperparams/<algo>.yml",
+    )
+    train.add_argument(
         "--eval-every", type=int, default=None, help="steps between periodic evaluations (50000)"
     )
     train.add_argument(
@@ -119,6 +126,76 @@ def _add_evaluate(commands: argparse._SubParsersAction) -> None:
     evaluate.set_defaults(handler=evaluate_command)
 
 
+def _add_tune(commands: argparse._SubParsersAction) -> None:
+    tune = commands.add_parser(
+        "tune",
+        help="a sweep of usm-gym train runs on Ray Tune (this machine or a cluster)",
+        description="Run usm-gym train trials over a search space (YAML: hyperparameters and "
+        "env_kwargs, constants or {grid|choice|uniform|loguniform|randint: ...}) on Ray Tune, "
+        "with early stopping on the periodic evaluation; writes summary.md, summary.csv, "
+        "scores.png and best.yml (for --hyperparams-file) to --out. Needs the ray extra.",
+    )
+    tune.add_argument("--algo", default="ppo", help="ppo, sac or td3 (default: %(default)s)")
+    tune.add_argument(
+        "--env", default="usm_gym/TrackResidual-v0", help="env id (default: %(default)s)"
+    )
+    tune.add_argument("--space", required=True, help="the search space, a YAML file")
+    tune.add_argument("--samples", type=int, default=1, help="random samples per grid point")
+    tune.add_argument("--timesteps", type=int, required=True, help="steps per trial")
+    tune.add_argument("--out", required=True, help="storage folder (or URI) of the sweep")
+    tune.add_argument("--seeds", type=int, default=1, help="training seeds per configuration")
+    tune.add_argument("--address", default=None, help="a Ray cluster: auto or ray://host:10001")
+    tune.add_argument("--cpus-per-trial", type=float, default=1.0, help="default: %(default)s")
+    tune.add_argument("--eval-every", type=int, default=10_000, help="default: %(default)s")
+    tune.add_argument(
+        "--metric", default="mean_return", help="mean_return or mean_rms_error (validation)"
+    )
+    tune.add_argument("--scheduler", default="asha", help="asha, median or none")
+    tune.add_argument("--resume", action="store_true", help="continue the sweep in --out")
+    tune.set_defaults(handler=tune_command)
+
+
+def tune_command(args: argparse.Namespace) -> int:
+    """``usm-gym tune``: the sweep and its search space checked before Ray starts."""
+    import importlib.util
+
+    try:
+        from agents.pretrained import require_rl_extra
+
+        require_rl_extra("usm-gym tune")
+        if importlib.util.find_spec("ray") is None:
+            raise ImportError("ray", name="ray")
+        from agents.training import TrainingError
+        from agents.tune import Sweep, load_space, run_sweep
+    except ImportError as error:
+        return _missing_extra("tune", "ray", error)
+    try:
+        sweep = Sweep(
+            algo=args.algo,
+            env_id=args.env,
+            timesteps=args.timesteps,
+            space=load_space(Path(args.space)),
+            samples=args.samples,
+            seeds=args.seeds,
+            out=args.out,
+            metric=args.metric,
+            scheduler=args.scheduler,
+            eval_every=args.eval_every,
+            cpus_per_trial=args.cpus_per_trial,
+            address=args.address,
+        )
+        run_sweep(sweep, resume=args.resume)
+    except TrainingError as error:
+        print(f"usm-gym tune: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"interrupted: continue with usm-gym tune --resume --out {args.out} ...",
+              file=sys.stderr)
+        return 130
+    print(f"wrote {Path(args.out) / 'summary.md'}")
+    return 0
+
+
 def _policy_names() -> list[str]:
     from baselines.policies import NAMED_POLICIES
 
@@ -152,6 +229,8 @@ def train_config(args: argparse.Namespace):
             given[dest] = parse_env_kwargs(given[dest])
     fields = {CONFIG_FIELDS[dest]: value for dest, value in given.items()}
     if args.resume:
+        if args.hyperparams_file:
+            raise TrainingError("--resume takes the saved hyperparameters, not --hyperparams-file")
         return resume_config(Path(args.out), fields)
     if "timesteps" not in fields:
         raise TrainingError("--timesteps is required for a new run")
@@ -159,11 +238,11 @@ def train_config(args: argparse.Namespace):
     values.update(fields)
     values["env_kwargs"] = values["env_kwargs"] or {}
     overrides = values["hyperparameters"] or {}
-    values["hyperparameters"] = (
-        {**load_hyperparameters(values["algo"], values["env_id"]), **overrides}
-        if overrides
-        else {}
-    )
+    values["hyperparameters"] = {}
+    if overrides or args.hyperparams_file:
+        file = None if args.hyperparams_file is None else Path(args.hyperparams_file)
+        base = load_hyperparameters(values["algo"], values["env_id"], file)
+        values["hyperparameters"] = {**base, **overrides}
     return TrainConfig(**values)
 
 

@@ -31,6 +31,7 @@ import pickle
 import signal
 import sys
 import zipfile
+from collections.abc import Callable
 from importlib import resources
 from pathlib import Path
 
@@ -171,19 +172,30 @@ def check_hyperparameters(algo: str, hyperparameters: dict) -> None:
         raise TrainingError(f"unknown noise_type {noise!r}; valid: {list(NOISE_TYPES)}")
 
 
-def load_hyperparameters(algo: str, env_id: str = "usm_gym/TrackResidual-v0") -> dict:
-    """The ``env_id`` section of ``agents/hyperparams/<algo>.yml``, the file rl-zoo3 reads too
-    (one section per env id).
+def load_hyperparameters(
+    algo: str, env_id: str = "usm_gym/TrackResidual-v0", path: Path | None = None
+) -> dict:
+    """The ``env_id`` section of ``agents/hyperparams/<algo>.yml`` (or of the file ``path``, in
+    the same format), the file rl-zoo3 reads too (one section per env id).
 
     Raises:
-        TrainingError: for an unknown algorithm or an env id without a section.
+        TrainingError: for an unknown algorithm, an unreadable file or an env id without a
+            section.
     """
     import yaml
 
     if algo not in ALGORITHMS:
         raise TrainingError(f"unknown algorithm {algo!r}; valid: {list(ALGORITHMS)}")
-    text = resources.files("agents").joinpath("hyperparams", f"{algo}.yml").read_text()
-    sections = yaml.safe_load(text)
+    try:
+        if path is None:
+            text = resources.files("agents").joinpath("hyperparams", f"{algo}.yml").read_text()
+        else:
+            text = Path(path).read_text()
+        sections = yaml.safe_load(text)
+    except (OSError, yaml.YAMLError) as error:
+        raise TrainingError(f"cannot read the hyperparameter file {path}: {error}") from None
+    if not isinstance(sections, dict):
+        raise TrainingError(f"{path} is not a hyperparameter file (sections by env id)")
     if env_id not in sections:
         raise TrainingError(f"{algo}.yml has no section {env_id!r}; it has {sorted(sections)}")
     return dict(sections[env_id])
@@ -205,9 +217,17 @@ def parse_env_kwargs(pairs: list[str]) -> dict:
     return kwargs
 
 
-def train(config: TrainConfig, out: Path, resume: bool = False, progress: bool = True) -> Path:
+def train(
+    config: TrainConfig,
+    out: Path,
+    resume: bool = False,
+    progress: bool = True,
+    on_evaluation: Callable[[dict], None] | None = None,
+) -> Path:
     """Train (or continue training) and write the run folder; returns the final model's path.
 
+    ``on_evaluation`` receives each periodic evaluation's record (``timesteps``,
+    ``mean_return``, ``mean_rms_error``), as ``usm-gym tune`` reports them to Ray Tune.
     Everything is checked before the run folder is created or changed: the configuration
     (:meth:`TrainConfig.resolved`), the env kwargs (one env is built), the hyperparameters
     (the model is built), the saved run and checkpoint on ``resume``. An interrupt (Ctrl-C)
@@ -251,7 +271,7 @@ def train(config: TrainConfig, out: Path, resume: bool = False, progress: bool =
         raise
     out.mkdir(parents=True, exist_ok=True)
     _atomic_write_text(saved, json.dumps(config.to_json(), indent=2) + "\n")
-    callbacks = _callbacks(config, out, venv, progress)
+    callbacks = _callbacks(config, out, venv, progress, on_evaluation)
     try:
         model.learn(
             total_timesteps=max(config.timesteps - model.num_timesteps, 0),
@@ -535,7 +555,7 @@ def next_multiple(done: int, every: int) -> int:
     return (done // every + 1) * every
 
 
-def _callbacks(config: TrainConfig, out: Path, venv, progress: bool):
+def _callbacks(config: TrainConfig, out: Path, venv, progress: bool, on_evaluation=None):
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 
     class Checkpoint(BaseCallback):
@@ -576,6 +596,8 @@ def _callbacks(config: TrainConfig, out: Path, venv, progress: bool):
                     self.best = record["mean_return"]
                     _atomic_save_model(self.model, out / "best_model.zip")
                     save_normalization(venv, out / "best_normalization.npz")
+                if on_evaluation is not None:
+                    on_evaluation(self.records[-1])
             return True
 
     class Progress(BaseCallback):

@@ -7,7 +7,9 @@ import pytest
 from usm_gym.cli import main
 
 
-@pytest.mark.parametrize("command", [[], ["info"], ["cases"]])
+@pytest.mark.parametrize(
+    "command", [[], ["info"], ["cases"], ["train"], ["evaluate"], ["tune"], ["hyperparams"]]
+)
 def test_every_command_has_help(command, capsys):
     with pytest.raises(SystemExit) as exit_info:
         main([*command, "--help"])

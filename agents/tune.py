@@ -1,0 +1,456 @@
+"""Training sweeps on Ray Tune: ``usm-gym tune``, from one machine to a cluster.
+
+Each trial is one :func:`agents.training.train` run (the code path of ``usm-gym train``, its own
+run folder with ``config.json``, checkpoints, TensorBoard logs and periodic evaluations inside
+the trial's folder) that reports every periodic evaluation to Tune; an early-stopping scheduler
+(ASHA or median stopping) acts on that score. With no ``address`` Ray starts on this machine's
+CPUs; with one (``auto``, ``ray://host:10001``) the same sweep fans out over a running cluster,
+and trials write to ``out``, which the cluster's nodes must see (a shared folder, or an object
+store URI such as ``s3://bucket/sweep``: Tune's own storage).
+
+The search space is a YAML file with two optional sections, ``hyperparameters`` (keys of the
+algorithm's hyperparameter file) and ``env_kwargs`` (keys of the env); each value is a constant
+or one of ``{grid: [...]}``, ``{choice: [...]}``, ``{uniform: [low, high]}``,
+``{loguniform: [low, high]}``, ``{randint: [low, high]}``::
+
+    hyperparameters:
+      learning_rate: {loguniform: [1.0e-5, 1.0e-3]}
+      n_steps: {grid: [1024, 2048]}
+    env_kwargs:
+      residual_scale: {uniform: [0.1, 0.5]}
+
+Results: ``summary.md`` and ``summary.csv`` (trial, hyperparameters, seed, best validation RMS
+and return, steps, wall time, status with the error of a crashed trial), ``scores.png`` (the
+validation score against steps, per trial) and ``best.yml``, the best trial's hyperparameters
+as a hyperparameter file (``usm-gym train --hyperparams-file``, rl-zoo3's ``--conf-file``).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import os
+import socket
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+from urllib.parse import urlparse
+
+from agents.training import (
+    ALGORITHMS,
+    TrainConfig,
+    TrainingError,
+    check_env_kwargs,
+    load_hyperparameters,
+)
+
+DISTRIBUTIONS = ("grid", "choice", "uniform", "loguniform", "randint")
+METRICS = {"mean_return": "max", "mean_rms_error": "min"}
+"""Periodic-evaluation scores a sweep can optimise, with their direction."""
+SCHEDULERS = ("asha", "median", "none")
+SECTIONS = ("hyperparameters", "env_kwargs")
+EXPERIMENT = "sweep"
+"""The experiment's folder name inside ``out``."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Sweep:
+    """A sweep's settings (all checked by :meth:`checked` before Ray starts).
+
+    Attributes:
+        algo, env_id, timesteps: as ``usm-gym train``'s, for every trial.
+        space: the search space (see the module docstring).
+        samples: random samples per grid point (Tune's ``num_samples``).
+        seeds: training seeds per configuration (a grid over 0..seeds-1).
+        out: the storage folder (or URI) the trials write to.
+        metric: a key of :data:`METRICS`.
+        scheduler: "asha", "median" or "none".
+        eval_every: steps between periodic evaluations (the scores the scheduler sees).
+        cpus_per_trial: CPUs Ray reserves for each trial; a trial runs that many envs
+            (:attr:`n_envs`).
+        address: None (Ray on this machine) or a cluster address.
+    """
+
+    algo: str
+    env_id: str
+    timesteps: int
+    space: dict
+    samples: int = 1
+    seeds: int = 1
+    out: str = "runs/sweep"
+    metric: str = "mean_return"
+    scheduler: str = "asha"
+    eval_every: int = 10_000
+    cpus_per_trial: float = 1.0
+    address: str | None = None
+
+    @property
+    def n_envs(self) -> int:
+        """Environments per trial: one per CPU the trial holds (subprocesses from two)."""
+        return max(1, round(self.cpus_per_trial))
+
+    def checked(self) -> Sweep:
+        """The sweep with its space checked: every key known (the valid ones listed), every
+        distribution well formed, one configuration of each trial built (its env and its
+        hyperparameters) so that a bad value fails here, not in a trial.
+
+        Raises:
+            TrainingError: naming what is wrong.
+        """
+        if self.algo not in ALGORITHMS:
+            raise TrainingError(f"unknown algorithm {self.algo!r}; valid: {list(ALGORITHMS)}")
+        if self.metric not in METRICS:
+            raise TrainingError(f"unknown metric {self.metric!r}; valid: {list(METRICS)}")
+        if self.scheduler not in SCHEDULERS:
+            raise TrainingError(f"unknown scheduler {self.scheduler!r}; valid: {list(SCHEDULERS)}")
+        for name, minimum in (("samples", 1), ("seeds", 1), ("timesteps", 1), ("eval_every", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+                raise TrainingError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        if not self.cpus_per_trial > 0:
+            raise TrainingError(f"cpus_per_trial must be > 0, got {self.cpus_per_trial}")
+        _check_space(self.space)
+        example = {section: _first_values(self.space.get(section, {})) for section in SECTIONS}
+        base = load_hyperparameters(self.algo, self.env_id)
+        config = trial_config(self, {**example, "seed": 0}, base)
+        config.resolved()
+        check_env_kwargs(self.env_id, config.env_kwargs)
+        return self
+
+
+def load_space(path: Path) -> dict:
+    """The search space from a YAML file.
+
+    Raises:
+        TrainingError: for an unreadable file or one that is not a mapping of the sections.
+    """
+    import yaml
+
+    try:
+        space = yaml.safe_load(Path(path).read_text()) or {}
+    except (OSError, yaml.YAMLError) as error:
+        raise TrainingError(f"cannot read the search space {path}: {error}") from None
+    if not isinstance(space, dict):
+        raise TrainingError(f"the search space {path} must map {list(SECTIONS)} to keys")
+    return space
+
+
+def trial_config(sweep: Sweep, config: Mapping, base: dict) -> TrainConfig:
+    """One trial's :class:`~agents.training.TrainConfig` from Tune's sampled ``config``."""
+    return TrainConfig(
+        algo=sweep.algo,
+        env_id=sweep.env_id,
+        timesteps=sweep.timesteps,
+        seed=int(config["seed"]),
+        n_envs=sweep.n_envs,
+        env_kwargs=dict(config.get("env_kwargs", {})),
+        hyperparameters={**base, **config.get("hyperparameters", {}), "n_envs": sweep.n_envs},
+        eval_every=sweep.eval_every,
+        checkpoint_every=sweep.eval_every,
+    )
+
+
+def run_sweep(sweep: Sweep, resume: bool = False):
+    """Run (or resume) the sweep on Ray Tune and write the summary; returns Tune's results.
+
+    Raises:
+        TrainingError: for a bad sweep (before Ray starts), an unreachable ``address``, or
+            ``resume`` without a sweep in ``out``.
+    """
+    sweep = sweep.checked()
+    storage = _storage(sweep.out)
+    experiment = f"{storage.rstrip('/')}/{EXPERIMENT}"
+    if resume and "://" not in storage and not Path(experiment).is_dir():
+        raise TrainingError(f"nothing to resume: {experiment} does not exist")
+    _connect(sweep.address)
+    from ray import tune
+
+    trainable = tune.with_resources(_trainable(sweep), {"cpu": sweep.cpus_per_trial})
+    if resume:
+        tuner = tune.Tuner.restore(experiment, trainable, resume_errored=True)
+    else:
+        tuner = tune.Tuner(
+            trainable,
+            param_space=param_space(sweep.space, sweep.seeds),
+            tune_config=tune.TuneConfig(
+                num_samples=sweep.samples, scheduler=_scheduler(sweep), reuse_actors=False
+            ),
+            run_config=tune.RunConfig(
+                name=EXPERIMENT,
+                storage_path=storage,
+                failure_config=tune.FailureConfig(max_failures=0),
+                checkpoint_config=tune.CheckpointConfig(num_to_keep=1),
+                verbose=1,
+            ),
+        )
+    results = tuner.fit()
+    if "://" not in storage:
+        write_summary(summarize(results, sweep), Path(experiment).parent, sweep)
+    return results
+
+
+def param_space(space: dict, seeds: int) -> dict:
+    """Tune's search space: each section's distributions, and a grid over the seeds."""
+    from ray import tune
+
+    makers = {
+        "grid": tune.grid_search,
+        "choice": tune.choice,
+        "uniform": lambda bounds: tune.uniform(*bounds),
+        "loguniform": lambda bounds: tune.loguniform(*bounds),
+        "randint": lambda bounds: tune.randint(*bounds),
+    }
+    converted: dict[str, Any] = {"seed": tune.grid_search(list(range(seeds)))}
+    for section in SECTIONS:
+        values = {}
+        for key, value in space.get(section, {}).items():
+            if isinstance(value, dict):
+                (kind, argument), = value.items()
+                values[key] = makers[kind](argument)
+            else:
+                values[key] = value
+        converted[section] = values
+    return converted
+
+
+# --- results ---------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class TrialSummary:
+    """One trial's row of the summary."""
+
+    trial: str
+    hyperparameters: dict
+    env_kwargs: dict
+    seed: int
+    best_rms: float | None
+    best_return: float | None
+    steps: int
+    wall_seconds: float
+    status: str
+    scores: list[tuple[int, float]]
+
+
+def summarize(results, sweep: Sweep) -> list[TrialSummary]:
+    """A :class:`TrialSummary` per trial of Tune's ``ResultGrid``: finished, early-stopped (by
+    the scheduler, before the budget) or crashed (with its error)."""
+    rows = []
+    for result in results:
+        frame = result.metrics_dataframe
+        history = [] if frame is None or frame.empty else frame.to_dict("records")
+        rows.append(summarize_trial(result.path, result.config, history, result.error, sweep))
+    return rows
+
+
+def summarize_trial(
+    path: str, config: Mapping, history: list[dict], error: Exception | None, sweep: Sweep
+) -> TrialSummary:
+    """A trial's row from its config, its reported evaluations and its error."""
+    steps = int(history[-1]["timesteps"]) if history else 0
+    if error is not None:
+        status = f"error: {type(error).__name__}: {str(error).strip().splitlines()[-1]}"
+    elif steps < sweep.timesteps:
+        status = "early-stopped"
+    else:
+        status = "finished"
+    rms = [record["mean_rms_error"] for record in history]
+    returns = [record["mean_return"] for record in history]
+    return TrialSummary(
+        trial=Path(path).name,
+        hyperparameters=dict(config.get("hyperparameters", {})),
+        env_kwargs=dict(config.get("env_kwargs", {})),
+        seed=int(config.get("seed", 0)),
+        best_rms=min(rms) if rms else None,
+        best_return=max(returns) if returns else None,
+        steps=steps,
+        wall_seconds=float(history[-1].get("time_total_s", 0.0)) if history else 0.0,
+        status=status,
+        scores=[(int(record["timesteps"]), float(record[sweep.metric])) for record in history],
+    )
+
+
+def best_trial(rows: list[TrialSummary], metric: str) -> TrialSummary | None:
+    """The trial with the best validation score among those that reported one."""
+    scored = [row for row in rows if row.best_return is not None]
+    if not scored:
+        return None
+    if METRICS[metric] == "max":
+        return max(scored, key=lambda row: row.best_return)
+    return min(scored, key=lambda row: row.best_rms)
+
+
+def write_summary(rows: list[TrialSummary], out: Path, sweep: Sweep) -> list[Path]:
+    """``summary.md``, ``summary.csv``, ``scores.png`` and ``best.yml`` in ``out``."""
+    import yaml
+
+    keys = sorted({key for row in rows for key in row.hyperparameters})
+    env_keys = sorted({key for row in rows for key in row.env_kwargs})
+    header = ["trial", *keys, *env_keys, "seed", "best validation RMS [cm]",
+              "best validation return", "steps", "wall time [s]", "status"]
+    table = []
+    for row in rows:
+        rms = "" if row.best_rms is None else f"{row.best_rms * 100:.2f}"
+        ret = "" if row.best_return is None else f"{row.best_return:.2f}"
+        table.append([row.trial, *(row.hyperparameters.get(k, "") for k in keys),
+                      *(row.env_kwargs.get(k, "") for k in env_keys), row.seed, rms, ret,
+                      row.steps, f"{row.wall_seconds:.0f}", row.status])
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "summary.csv", "w", newline="") as handle:
+        csv.writer(handle).writerows([header, *table])
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    lines += ["| " + " | ".join(str(cell) for cell in cells) + " |" for cells in table]
+    best = best_trial(rows, sweep.metric)
+    written = [out / "summary.md", out / "summary.csv"]
+    note = f"Sweep of {sweep.algo} on {sweep.env_id}, {sweep.timesteps} steps per trial."
+    if best is not None:
+        section = {**load_hyperparameters(sweep.algo, sweep.env_id), **best.hyperparameters}
+        section.pop("n_timesteps", None)
+        section["n_envs"] = sweep.n_envs  # as the trial ran
+        comment = (
+            f"# The best trial ({best.trial}, {sweep.metric}) of usm-gym tune; its env kwargs: "
+            f"{json.dumps(best.env_kwargs)}\n"
+        )
+        (out / "best.yml").write_text(comment + yaml.safe_dump({sweep.env_id: section}))
+        note += f" Best by {sweep.metric}: {best.trial} (hyperparameters in best.yml)."
+        written.append(out / "best.yml")
+    (out / "summary.md").write_text(note + "\n\n" + "\n".join(lines) + "\n")
+    figure = _scores_figure(rows, out / "scores.png", sweep.metric)
+    return written + ([figure] if figure else [])
+
+
+def _scores_figure(rows: list[TrialSummary], path: Path, metric: str) -> Path | None:
+    try:
+        import matplotlib
+    except ImportError:
+        return None
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axis = plt.subplots(figsize=(7, 4))
+    for row in rows:
+        if row.scores:
+            steps, scores = zip(*row.scores, strict=True)
+            axis.plot(steps, scores, "o-", ms=3, label=f"{row.trial[:24]} ({row.status})")
+    axis.set(xlabel="environment steps", ylabel=f"validation {metric}",
+             title="periodic evaluation per trial")
+    axis.legend(fontsize=6)
+    figure.tight_layout()
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+    return path
+
+
+# --- pieces ----------------------------------------------------------------------------------
+def _trainable(sweep: Sweep):
+    """Tune's function trainable: one ``train`` run in the trial's folder, reporting each
+    periodic evaluation with the run folder as Tune's checkpoint (kept in the storage path);
+    a restored trial gets its folder back and resumes the run from its checkpoint."""
+    base = load_hyperparameters(sweep.algo, sweep.env_id)
+
+    def trial(config: dict) -> None:
+        from ray import tune
+
+        from agents.training import train
+
+        run = Path(tune.get_context().get_trial_dir()) / "run"
+        previous = tune.get_checkpoint()
+        if previous is not None:  # a restored trial: its run folder as last reported
+            previous.to_directory(str(run))
+        started = time.perf_counter()
+
+        def report(record: dict) -> None:
+            # the run folder as Tune's checkpoint: persisted to the storage path, restored above
+            checkpoint = tune.Checkpoint.from_directory(str(run))
+            tune.report({**record, "wall_seconds": time.perf_counter() - started},
+                        checkpoint=checkpoint)
+
+        train(
+            trial_config(sweep, config, base),
+            run,
+            resume=(run / "checkpoint.zip").exists(),
+            progress=False,
+            on_evaluation=report,
+        )
+
+    return trial
+
+
+def _scheduler(sweep: Sweep):
+    from ray.tune.schedulers import ASHAScheduler, MedianStoppingRule
+
+    mode = METRICS[sweep.metric]
+    if sweep.scheduler == "asha":
+        return ASHAScheduler(time_attr="timesteps", metric=sweep.metric, mode=mode,
+                             max_t=sweep.timesteps, grace_period=sweep.eval_every,
+                             reduction_factor=2)
+    if sweep.scheduler == "median":
+        return MedianStoppingRule(time_attr="timesteps", metric=sweep.metric, mode=mode,
+                                  grace_period=sweep.eval_every)
+    return None
+
+
+def _storage(out: str) -> str:
+    """Tune's storage path: an object-store URI as it is, a local folder made absolute."""
+    if "://" in out:
+        return out
+    return str(Path(out).resolve())
+
+
+def _connect(address: str | None, timeout: float = 5.0) -> None:
+    """Start Ray on this machine (no address) or join a cluster; an unreachable address fails
+    within ``timeout`` seconds with one line."""
+    import ray
+
+    if address is not None and address.startswith("ray://"):
+        parsed = urlparse(address)
+        try:
+            socket.create_connection((parsed.hostname, parsed.port or 10001), timeout).close()
+        except OSError as error:
+            raise TrainingError(f"cannot reach the Ray cluster at {address}: {error}") from None
+    if ray.is_initialized():
+        return
+    if address is None:
+        ray.init(num_cpus=os.cpu_count(), include_dashboard=False, log_to_driver=False)
+        return
+    try:
+        ray.init(address=address, log_to_driver=False)
+    except (ConnectionError, RuntimeError, ValueError) as error:
+        raise TrainingError(f"cannot join the Ray cluster at {address}: {error}") from None
+
+
+def _check_space(space: dict) -> None:
+    unknown = sorted(set(space) - set(SECTIONS))
+    if unknown:
+        raise TrainingError(f"unknown search-space sections {unknown}; valid: {list(SECTIONS)}")
+    for section in SECTIONS:
+        entries = space.get(section, {})
+        if not isinstance(entries, dict):
+            raise TrainingError(f"search-space section {section!r} must map keys to values")
+        for key, value in entries.items():
+            if not isinstance(value, dict):
+                continue
+            if len(value) != 1 or next(iter(value)) not in DISTRIBUTIONS:
+                raise TrainingError(
+                    f"{section}.{key}: a distribution is one of {list(DISTRIBUTIONS)} with its "
+                    f"argument, got {value!r}"
+                )
+            (kind, argument), = value.items()
+            if not isinstance(argument, list) or not argument:
+                raise TrainingError(f"{section}.{key}: {kind} needs a list, got {argument!r}")
+            if kind in ("uniform", "loguniform", "randint") and len(argument) != 2:
+                raise TrainingError(f"{section}.{key}: {kind} needs [low, high], got {argument}")
+
+
+def _first_values(entries: dict) -> dict:
+    """A representative configuration: each distribution's first value (its low bound)."""
+    first = {}
+    for key, value in entries.items():
+        if isinstance(value, dict):
+            (kind, argument), = value.items()
+            first[key] = argument[0]
+            if kind == "randint":
+                first[key] = int(argument[0])
+        else:
+            first[key] = value
+    return first
