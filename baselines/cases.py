@@ -19,7 +19,7 @@ from collections.abc import Iterable
 import numpy as np
 
 from baselines.evaluation import Rollout, rollout, tracking_metrics
-from baselines.policies import ReferencePolicy, TraditionalPolicy
+from baselines.policies import STATION_CLIK_GAIN, ReferencePolicy, TraditionalPolicy
 from usm_gym import trajectories
 from usm_gym.envs import TrackEnv
 
@@ -48,6 +48,7 @@ class Case:
         stabilize: the arm also damps the base's rotation (not in the thesis).
         stationkeeping: the thrusters hold the base at its start pose instead of damping its
             attitude (``ReferencePolicy(thrusters="stationkeeping")``, not in the thesis).
+        position_gain: the CLIK gain K [1/s] (the thesis's 3).
         gjm: "rigid" (the thesis's GJM) or "hydrodynamic" (:data:`~baselines.policies.GJM_MODELS`).
         metric: the :func:`~baselines.evaluation.tracking_metrics` key the thesis reports.
         thesis_value: the thesis's value of ``metric`` (SI units), or None if only described.
@@ -69,6 +70,7 @@ class Case:
     stabilize: bool = False
     gjm: str = "rigid"
     stationkeeping: bool = False
+    position_gain: float = 3.0
 
     @property
     def setting(self) -> str:
@@ -82,6 +84,9 @@ class Case:
                 "velocity": "GJM + velocity feedback",
                 "position": "GJM + position feedback",
             }[self.feedback]
+        if self.position_gain != 3.0:
+            gain = f"position feedback (K = {self.position_gain:g})"
+            control = control.replace("position feedback", gain)
         if self.stationkeeping:
             control += " + stationkeeping thrusters"
         elif self.attitude_damping:
@@ -234,7 +239,7 @@ CASES += tuple(
 )
 CASES += tuple(
     _variant(case, "station", "stabilised, the thrusters holding the base", stabilize=True,
-             stationkeeping=True)
+             stationkeeping=True, position_gain=STATION_CLIK_GAIN)
     for case in CASES
     if case.key == "8"
 )
@@ -316,6 +321,7 @@ def make_policy(case: Case, env: TrackEnv) -> ReferencePolicy | TraditionalPolic
         stabilize=case.stabilize,
         gjm=case.gjm,
         thrusters=thrusters,
+        position_gain=case.position_gain,
     )
 
 

@@ -28,11 +28,16 @@ from baselines.joint_limits import DEFAULT_ALPHA
 from usm_gym.validation import as_bool, as_choice
 
 THRUSTER_MODES = ("attitude", "stationkeeping", "none")
+STATION_CLIK_GAIN = 8.0
+"""The CLIK gain K [1/s] of the named "stable-station" controller: with the thrusters holding
+the base, the hydrostatic pendulum that limits K to the thesis's 3 is held down; chosen with
+:data:`STATION_DEFAULTS` by the same sweep."""
 STATION_DEFAULTS = Stationkeeping(100.0, 200.0, 100.0, 30.0, 0.5)
 """ReferencePolicy's stationkeeping gains (thrusters="stationkeeping"): of the sweep in
 ``benchmarks/frontier.py`` on validation seeds (``--seed 10000``), the lowest mean RMS error
 over its three conditions at no more mean energy than the thesis's controller (its
-``select_defaults``): 1.20 / 1.74 / 0.32 cm at 1451 / 1539 / 1193 J there."""
+``select_defaults``), at K = 3 (1.20 / 1.74 / 0.32 cm at 1451 / 1539 / 1193 J there) and at
+K = 8 (1.21 / 1.39 / 0.12 cm at 2906 / 3083 / 1137 J), the sweep's best overall."""
 
 IK_METHODS = (
     "pseudoinverse",
@@ -221,8 +226,10 @@ NAMED_POLICIES: dict[str, tuple[str, Callable[[gym.Env], Controller]]] = {
         lambda env: ReferencePolicy(env, thrusters="stationkeeping"),
     ),
     "stable-station": (
-        "GJM + CLIK + base-rate task, the thrusters holding the base",
-        lambda env: ReferencePolicy(env, stabilize=True, thrusters="stationkeeping"),
+        "GJM + CLIK (K = 8) + base-rate task, the thrusters holding the base",
+        lambda env: ReferencePolicy(
+            env, stabilize=True, thrusters="stationkeeping", position_gain=STATION_CLIK_GAIN
+        ),
     ),
     "traditional": (
         "the thesis's Case 0: fixed-base IK + stationkeeping (K_p 200, K_o 400, K_d 50)",

@@ -47,6 +47,10 @@ STATION_SWEEP = (
 """(K_p, K_o, K_d, K_i) of the stabilised GJM arm with stationkeeping thrusters. Each K_i keeps
 the loop m s^3 + K_d s^2 + K_p s + K_i stable for the robot and its added mass (about 160 kg):
 K_d K_p / m > K_i."""
+CLIK_SWEEP = (5.0, 8.0)
+"""Higher CLIK gains K [1/s] tried with two of the gain sets: with the thrusters holding the
+base the hydrostatic pendulum that limits K (``benchmarks/stability.py``) is held down."""
+CLIK_SETS = ((50.0, 100.0, 40.0, 5.0), (100.0, 200.0, 100.0, 30.0))
 README_START = "<!-- frontier:start (written by benchmarks/frontier.py --readme) -->"
 README_END = "<!-- frontier:end -->"
 
@@ -57,13 +61,20 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
     for kp, ko, kd, ki in STATION_SWEEP:
         label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g}"
         entries[label] = _station(kp, ko, kd, ki)
+    for gain in CLIK_SWEEP:
+        for kp, ko, kd, ki in CLIK_SETS:
+            label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g} K {gain:g}"
+            entries[label] = _station(kp, ko, kd, ki, gain)
     return entries
 
 
-def _station(kp: float, ko: float, kd: float, ki: float) -> Callable[[gym.Env], Controller]:
+def _station(
+    kp: float, ko: float, kd: float, ki: float, position_gain: float = 3.0
+) -> Callable[[gym.Env], Controller]:
     def make(env: gym.Env) -> Controller:
         return ReferencePolicy(
             env,
+            position_gain=position_gain,
             stabilize=True,
             thrusters="stationkeeping",
             station_kp=kp,

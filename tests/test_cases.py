@@ -36,6 +36,8 @@ def test_case_definitions_follow_the_thesis():
         "7-stable", "8-stable", "1-hydro", "5-hydro", "7-hydro", "8-station"
     )
     assert by_key["8-station"].stationkeeping and by_key["8-station"].stabilize
+    assert by_key["8-station"].position_gain == 8.0
+    assert not any(by_key[k].position_gain != 3.0 for k in CASE_KEYS[:-1])
     assert all(not by_key[k].hydrostatics and by_key[k].seconds == 8.0 for k in CASE_KEYS[:6])
     assert all(by_key[k].hydrostatics and by_key[k].seconds == 16.0 for k in CASE_KEYS[6:12])
     assert not any(by_key[k].stabilize or by_key[k].gjm != "rigid" for k in CASE_KEYS[:10])
