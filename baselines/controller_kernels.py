@@ -58,7 +58,6 @@ or the GJM blended with the equilibrium-aware Jacobian
 (:func:`usm_gym.kinematics.equilibrium_aware_jacobian`, position tasks)."""
 SOLVERS = ("weighted_dls", "dls", "pseudoinverse", "weighted_pseudoinverse", "numerical_filtering")
 """Velocity-level IK of :mod:`baselines.ik`, in that order of codes."""
-THRUSTER_PARTS = ("none", "attitude", "stationkeeping")
 _SVD_SWEEPS = 60
 
 STATE_SWITCHES = ("attitude_on", "limit_known", "base_known", "servo_known")
@@ -75,7 +74,7 @@ class Composition(NamedTuple):
     base_rate: bool
     solver: int
     servo_compensation: bool
-    thrusters: int
+    thrusters: int  # 0 none, 1 attitude damping, 2 stationkeeping
     attitude_after_reference: bool
 
 

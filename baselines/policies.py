@@ -24,6 +24,7 @@ from baselines.controller import (
     Stationkeeping,
     gain,
 )
+from baselines.controller_kernels import SOLVERS
 from baselines.joint_limits import DEFAULT_ALPHA
 from usm_gym.validation import as_bool, as_choice
 
@@ -39,13 +40,8 @@ over its three conditions at no more mean energy than the thesis's controller (i
 ``select_defaults``), at K = 3 (1.20 / 1.74 / 0.32 cm at 1451 / 1539 / 1193 J there) and at
 K = 8 (1.21 / 1.39 / 0.12 cm at 2906 / 3083 / 1137 J), the sweep's best overall."""
 
-IK_METHODS = (
-    "pseudoinverse",
-    "weighted_pseudoinverse",
-    "dls",
-    "weighted_dls",
-    "numerical_filtering",
-)
+IK_METHODS = SOLVERS
+"""The ``ik`` methods (:mod:`baselines.ik`'s solvers)."""
 
 
 class ReferencePolicy(Controller):

@@ -88,8 +88,6 @@ def test_small_linear_algebra_matches_numpy(rng):
         assert linalg.is_positive_definite(A - 0.5 * smallest * np.eye(6))
         assert not linalg.is_positive_definite(A - 1.5 * smallest * np.eye(6))
     for _ in range(200):
-        a, b = rng.normal(size=3), rng.normal(size=3)
-        np.testing.assert_allclose(linalg.cross3(a, b), np.cross(a, b), atol=1e-15)
         J = rng.normal(size=(3, 8)) * 10.0 ** rng.uniform(-3, 1, (3, 1))
         expected = np.linalg.svd(J, compute_uv=False)
         assert linalg.smallest_singular_value(J) == pytest.approx(

@@ -1,8 +1,8 @@
 """Small dense linear algebra for the control hot path, through MuJoCo's ``mju_`` routines.
 
 numpy's LAPACK wrappers cost 5-25 us a call on 3x3 to 8x8 matrices (almost all of it call
-overhead; ``np.cross`` on two 3-vectors takes about 20 us); MuJoCo's routines do the same work in
-about 1-2 us. The results agree with numpy's to rounding (``tests/test_linalg.py``).
+overhead); MuJoCo's routines do the same work in about 1-2 us. The results agree with numpy's
+to rounding (``tests/test_design_kinematics.py``).
 """
 
 from __future__ import annotations
@@ -11,13 +11,6 @@ import math
 
 import mujoco
 import numpy as np
-
-
-def cross3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b of two 3-vectors, shape (3,)."""
-    result = np.empty(3)
-    mujoco.mju_cross(result, a, b)
-    return result
 
 
 def solve_spd(matrix: np.ndarray, rhs: np.ndarray) -> np.ndarray:
