@@ -119,6 +119,9 @@ def _batch_actions(
     :class:`DesignModel`."""
     d = design
     n_joints = d.joint_qpos.shape[0]
+    # the equilibrium-aware Jacobian's ingredients (zero and unread by the other Jacobians)
+    com_jacobian, cob_jacobian = np.zeros((3, n_joints)), np.zeros((3, n_joints))
+    ee = np.zeros(3)
     for row in range(batch.shape[0]):
         observation = batch[row]
         for i in range(n_joints):
@@ -135,9 +138,8 @@ def _batch_actions(
             d.full, d.jacp, d.jacr, d.base_dof, d.joint_dofs, d.subtree_com, d.site_xmat,
             d.site_xpos, d.base_body, d.cob_sites, d.volume_weights, d.thruster_sites,
         )
-        com_jacobian, cob_jacobian = np.zeros((3, n_joints)), np.zeros((3, n_joints))
-        ee = np.zeros(3)
-        if composition.jacobian == 2:  # the equilibrium-aware Jacobian's ingredients
+        if composition.jacobian == 2:
+            cob_jacobian[:] = 0.0
             mujoco_c.call_jac_subtree_com(d.jac_subtree_com, d.model_address, d.data_address,
                                           d.com_full.ctypes.data, d.base_body)
             for k in range(d.cob_sites.shape[0]):

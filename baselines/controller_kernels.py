@@ -37,7 +37,7 @@ from usm_gym.design_kernels import (
     equilibrium_aware_jacobian,
     free_floating_jacobians,
     mass_and_buoyancy_centers,
-    restoring_moment,
+    restoring_forces,
     thrust_matrix,
 )
 
@@ -345,8 +345,7 @@ def stationkeeping_wrench(
     velocity = observation[fields[BASE_LIN_VEL] : fields[BASE_LIN_VEL] + 3]
     omega = observation[fields[BASE_ANG_VEL] : fields[BASE_ANG_VEL] + 3]
     c = gains.station_restoring
-    moment = restoring_moment(R_I0, com, cob, gains.weight, gains.buoyancy)
-    lift = gains.buoyancy - gains.weight  # net upward force along F_I's down axis, negated
+    g = restoring_forces(R_I0, com, cob, gains.weight, gains.buoyancy)
     wrench = np.empty(6)
     for i in range(3):
         offset, integral = 0.0, 0.0
@@ -354,10 +353,9 @@ def stationkeeping_wrench(
             offset += R_I0[k, i] * (position[k] - base_state[9 + k])
             integral += R_I0[k, i] * base_state[12 + k]
         force = -gains.station_kp * offset - gains.station_ki * integral
-        wrench[i] = force - gains.station_kd * velocity[i] + c * lift * R_I0[2, i]
-        wrench[3 + i] = (
-            -gains.station_ko * error[1 + i] - gains.station_kd * omega[i] + c * moment[i]
-        )
+        wrench[i] = force - gains.station_kd * velocity[i] + c * g[i]
+        moment = -gains.station_ko * error[1 + i] - gains.station_kd * omega[i]
+        wrench[3 + i] = moment + c * g[3 + i]
     return wrench
 
 
