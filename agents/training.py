@@ -254,7 +254,7 @@ def train(
         )
     saved = out / "config.json"
     if resume:
-        _check_resume(config, saved)
+        _refuse_differences(read_saved_config(out), config)
     elif saved.exists():
         raise TrainingError(f"{out} already holds a run; pass --resume or another --out")
     check_env_kwargs(config.env_id, config.env_kwargs)
@@ -283,6 +283,9 @@ def train(
         save_checkpoint(model, venv, out)
         close_interrupted(venv)
         raise
+    except BaseException:  # a crash in an env or a callback: the workers go too
+        close_interrupted(venv)
+        raise
     venv.close()
     save_checkpoint(model, venv, out)
     _atomic_save_model(model, out / "model.zip")
@@ -291,11 +294,11 @@ def train(
 
 
 def close_interrupted(venv, timeout: float = 5.0) -> None:
-    """Close the envs after an interrupt. SB3's ``SubprocVecEnv.close`` first waits for the
-    step results still pending, but an interrupt inside ``step_wait`` may have taken some of
-    them already, and then it waits forever (seen here: SIGINT to the main process alone hung).
-    So the workers are told to close without that wait, and terminated if they have not within
-    ``timeout`` seconds."""
+    """Close the envs after an interrupt or a crash mid-step. SB3's ``SubprocVecEnv.close``
+    first waits for the step results still pending, but an interrupt inside ``step_wait`` may
+    have taken some of them already, and then it waits forever (seen here: SIGINT to the main
+    process alone hung). So the workers are told to close without that wait, and terminated if
+    they have not within ``timeout`` seconds."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     inner = venv.unwrapped
@@ -514,10 +517,6 @@ def resume_config(out: Path, given: dict) -> TrainConfig:
         requested = dataclasses.replace(requested, eval_every=requested.resolved().eval_every)
     _refuse_differences(previous, requested)
     return requested
-
-
-def _check_resume(config: TrainConfig, saved: Path) -> None:
-    _refuse_differences(read_saved_config(saved.parent), config)
 
 
 def _refuse_differences(previous: dict, config: TrainConfig) -> None:
