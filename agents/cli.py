@@ -204,7 +204,7 @@ def _policy_names() -> list[str]:
 
 def _missing_extra(command: str, extras: str, error: ImportError) -> int:
     print(
-        f"usm-gym {command} needs the {extras} extra ({error.name}): "
+        f"usm-gym {command} needs the {extras} extra{'s' if ',' in extras else ''} ({error.name}): "
         f"pip install 'usm-gym[{extras}]'",
         file=sys.stderr,
     )
