@@ -1,9 +1,10 @@
 """Residual reinforcement learning on top of the classical controllers (Stable-Baselines3).
 
 :class:`ResidualWrapper` (and the registered ``usm_gym/TrackResidual-v0``) lets an agent learn a
-correction of the thesis's controller; :mod:`agents.training` trains agents (``usm-gym
-train``), :mod:`agents.comparison` compares them with the classical policies (``usm-gym
-evaluate``), and :func:`load_pretrained` returns a shipped agent.
+correction of a classical controller of :mod:`baselines`; :mod:`agents.training` trains agents
+(``usm-gym train``) with the schedules of :mod:`agents.schedules`, :mod:`agents.comparison`
+compares them with the classical policies (``usm-gym evaluate``), and :func:`load_pretrained`
+returns a shipped agent.
 """
 
 from agents.pretrained import Agent, load_agent, load_pretrained

@@ -17,7 +17,7 @@ from agents.residual import RESIDUAL_DEFAULTS
 PRETRAINED = ("track-residual", "track-scratch")
 """Names of the shipped agents (folders in ``agents/pretrained``)."""
 
-TRAINED_KWARGS = (*RESIDUAL_DEFAULTS, "reference_policy_kwargs")
+TRAINED_KWARGS = tuple(RESIDUAL_DEFAULTS)
 """An agent's env kwargs that belong to the agent (its residual and base controller) and so
 carry over to every evaluation condition."""
 

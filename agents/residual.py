@@ -1,11 +1,22 @@
 """Residual policies: a learned correction on top of a classical controller (a Gymnasium wrapper).
 
-The agent's action is a residual r in [-1, 1]^k on k of the 15 action components (by default
-the 7 thrusters); the environment receives ``clip(base + residual_scale * r, -1, 1)`` there and
-the base action elsewhere, with ``base`` the base policy's action for the raw
-observation of the wrapped environment. So observation normalisation applied *outside* this
-wrapper (VecNormalize, NormalizeObservation) never reaches the base policy, and a zero residual
-reproduces the base policy bit for bit.
+The agent's action is a residual r in [-1, 1]^k. Where it goes is the residual space:
+
+| residual_space | k | what the environment receives |
+| --- | --- | --- |
+| ``"thrusters"`` | 7 | thrusts ``clip(a_base + s r, -1, 1)``, joints ``a_base`` |
+| ``"joints"`` | 8 | joint setpoints ``clip(a_base + s r, -1, 1)``, thrusts ``a_base`` |
+| ``"all"`` | 15 | every component ``clip(a_base + s r, -1, 1)`` |
+| ``"wrench"`` | 6 | thrusts ``clip(a_base + B(q)^+ w / u_max, -1, 1)``, w below |
+
+with s = ``residual_scale``, the base wrench w = s (f r_1:3, m r_4:6) in F_0 (f, m:
+``wrench_limits``) and ``a_base`` the base controller's action for the raw observation of the
+wrapped environment. So observation normalisation applied *outside* this wrapper
+(VecNormalize, NormalizeObservation) never reaches the base controller, and a zero residual
+reproduces the base bit for bit. The wrench space allocates through the base controller's own
+allocation (the thrust configuration matrix B(q) of eq. 3.55-3.58 at the measured joint
+positions, its numerical filtering, eq. 3.46, and the pseudoinverse of eq. 3.60, compiled):
+six meaningful directions instead of seven thrusters, whose B(q) couples them.
 """
 
 from __future__ import annotations
@@ -18,19 +29,45 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from baselines import ReferencePolicy
+from baselines.controller import Controller
+from baselines.controller_kernels import allocate
+from baselines.policies import NAMED_POLICIES, make_named_policy
+from usm_gym.design_kinematics import DesignKinematics
 from usm_gym.validation import as_bool, as_choice, as_finite_number
 
-RESIDUAL_ACTIONS = {"all": slice(0, 15), "thrusters": slice(8, 15), "joints": slice(0, 8)}
-"""Which components of the action the residual changes."""
+RESIDUAL_SPACES = {
+    "thrusters": slice(8, 15),
+    "joints": slice(0, 8),
+    "all": slice(0, 15),
+    "wrench": slice(8, 15),
+}
+"""The residual spaces and the components of the action each changes."""
+WRENCH_SIZE = 6
+
+OFFSET_FEATURES = 9
+"""Observation features of ``observe_offsets``: the base's displacement from its first
+measured position (3) [m], its time integral (3) [m s], clamped to +-``OFFSET_INTEGRAL_LIMIT``
+per axis, and the end-effector's position error ref_pos - ee_pos (3) [m], all in F_I (the
+network has the base's orientation beside them to turn them into F_0, where the wrench acts)."""
+OFFSET_INTEGRAL_LIMIT = 5.0
+"""Clamp of the displacement integral [m s] per axis."""
+MAX_DRIFT_SHAPING = 1e4
+"""Largest drift-shaping weight accepted [1/m] (100 m of drift would cost 1e6 per step)."""
 
 RESIDUAL_DEFAULTS = {
+    "base_policy": "stable-no-thrusters",
+    "base_policy_kwargs": None,
+    "residual_space": "wrench",
     "residual_scale": 0.5,
+    "wrench_limits": (40.0, 20.0),
     "residual_weight": 0.05,
     "observe_base_action": True,
-    "residual_actions": "thrusters",
+    "observe_offsets": True,
+    "drift_shaping": 0.0,
+    "shaping_gamma": 0.99,
 }
-"""Residual kwargs of :func:`make_track_residual` and their defaults."""
+"""Residual kwargs of :func:`make_track_residual` and their defaults (see
+:class:`ResidualWrapper`)."""
 
 TRACK_RESIDUAL_DEFAULTS = {
     "trajectory": "random",
@@ -39,64 +76,123 @@ TRACK_RESIDUAL_DEFAULTS = {
     "current": "random",
     "max_current_speed": 0.2,
     "still_water_probability": 0.3,
+    "energy_weight": 0.05,
 }
 """Track-v0 kwargs that ``usm_gym/TrackResidual-v0`` sets differently: the training conditions
 (random reachable trajectories, restoring forces, realistic sensor noise, and in 70 % of the
-episodes a horizontal current of 0-0.2 m/s, in 30 % still water)."""
+episodes a horizontal current of 0-0.2 m/s, in 30 % still water), and an energy weight of
+0.05 per joule, 50 times Track-v0's: at 10 per metre of tracking error per step, 1 cm of RMS
+error over a 16 s episode (800 steps) is worth 1,600 J, the price the classical frontier pays
+for it in a current (``docs/frontier``)."""
 
 
 class ResidualWrapper(gym.Wrapper):
-    """Act as ``clip(base + residual_scale * residual, -1, 1)``.
+    """Act as the base controller plus ``residual_scale`` times the agent's residual.
 
     Args:
         env: a usm-gym environment, with its raw observations (no observation wrapper).
-        base_policy: an SB3-style policy acting on ``env``'s observations, with ``reset()``;
-            the thesis's :class:`~baselines.ReferencePolicy` on ``env`` when None.
-        residual_scale: largest change of each action component the residual can make.
+        base_policy: an SB3-style policy acting on ``env``'s observations, with ``reset()``
+            (a :class:`~baselines.controller.Controller` for ``residual_space="wrench"``); the
+            named ``"stable-no-thrusters"`` controller on ``env`` when None.
+        residual_space: one of :data:`RESIDUAL_SPACES` (see the module's table).
+        residual_scale: s, the largest change of each action component the residual can make
+            (of the wrench, the share of ``wrench_limits``); 0-2. :meth:`set_residual_scale`
+            changes it during training (a growing residual).
+        wrench_limits: (force [N], moment [N m]) of a residual of 1 in the wrench space.
         residual_weight: the reward gets ``-residual_weight * |r|^2`` (term ``"residual"`` in
             ``info["reward_terms"]``), so that the agent leaves alone what needs no fixing.
         observe_base_action: append the base action (15,) to the observation.
-        residual_actions: "thrusters" (the residual's 7 components change the thrusts only),
-            "joints" (8) or "all" (15): what the residual may change.
+        observe_offsets: append :data:`OFFSET_FEATURES` (the base's drift and its integral,
+            the end-effector's error): what a current shows of itself, since the agent sees
+            nothing of the water's velocity.
+        drift_shaping: w [1/m] of potential-based reward shaping (Ng, Harada and Russell 1999)
+            with the potential Phi = -w |d|, d the base's measured drift from its start: the
+            reward gets ``shaping_gamma * Phi(s') - Phi(s)`` (term ``"drift_shaping"``), which
+            credits a thrust that stops the drift at once, not seconds later through the
+            tracking error, and leaves the optimal policy unchanged when ``shaping_gamma`` is
+            the algorithm's discount. 0: none.
+        shaping_gamma: that discount.
 
-    ``info`` gains ``base_action``, ``residual_action`` (the agent's r, clipped to [-1, 1]) and
-    ``applied_action`` (what the environment received).
+    The observation is ``[env observation, base action (15) if observed, offsets (9) if
+    observed]``. ``info`` gains ``base_action``, ``residual_action`` (the agent's r, clipped to
+    [-1, 1]) and ``applied_action`` (what the environment received).
     """
 
     def __init__(
         self,
         env: gym.Env,
         base_policy: Any = None,
+        residual_space: str = RESIDUAL_DEFAULTS["residual_space"],
         residual_scale: float = RESIDUAL_DEFAULTS["residual_scale"],
+        wrench_limits: tuple[float, float] = RESIDUAL_DEFAULTS["wrench_limits"],
         residual_weight: float = RESIDUAL_DEFAULTS["residual_weight"],
         observe_base_action: bool = RESIDUAL_DEFAULTS["observe_base_action"],
-        residual_actions: str = RESIDUAL_DEFAULTS["residual_actions"],
+        observe_offsets: bool = RESIDUAL_DEFAULTS["observe_offsets"],
+        drift_shaping: float = RESIDUAL_DEFAULTS["drift_shaping"],
+        shaping_gamma: float = RESIDUAL_DEFAULTS["shaping_gamma"],
     ) -> None:
         super().__init__(env)
-        self.residual_actions = as_choice(
-            residual_actions, "residual_actions", tuple(RESIDUAL_ACTIONS)
+        self.residual_space = as_choice(residual_space, "residual_space", tuple(RESIDUAL_SPACES))
+        self._part = RESIDUAL_SPACES[self.residual_space]
+        if base_policy is None:
+            base_policy = make_named_policy(RESIDUAL_DEFAULTS["base_policy"], env)
+        self.base_policy = base_policy
+        self.set_residual_scale(residual_scale)
+        self.wrench_limits = _wrench_limits(wrench_limits)
+        self.residual_weight = as_finite_number(residual_weight, "residual_weight", minimum=0.0)
+        self.observe_base_action = as_bool(observe_base_action, "observe_base_action")
+        self.observe_offsets = as_bool(observe_offsets, "observe_offsets")
+        self.drift_shaping = as_finite_number(
+            drift_shaping, "drift_shaping", minimum=0.0, maximum=MAX_DRIFT_SHAPING
         )
-        self._residual_part = RESIDUAL_ACTIONS[residual_actions]
-        self.base_policy = ReferencePolicy(env) if base_policy is None else base_policy
+        self.shaping_gamma = as_finite_number(
+            shaping_gamma, "shaping_gamma", minimum=0.0, maximum=1.0
+        )
+        raw = env.unwrapped
+        self._structure = dict(raw.observation_structure)
+        self._dt = float(raw.dt)
+        if self.residual_space == "wrench":
+            self._allocation = _WrenchAllocation(base_policy)
+        part = self._part
+        size = WRENCH_SIZE if self.residual_space == "wrench" else part.stop - part.start
+        self.action_space = spaces.Box(-1.0, 1.0, (size,), np.float32)
+        inner = env.action_space
+        low, high = [env.observation_space.low], [env.observation_space.high]
+        if self.observe_base_action:
+            low.append(inner.low)
+            high.append(inner.high)
+        if self.observe_offsets:
+            low.append(np.full(OFFSET_FEATURES, -np.inf, np.float32))
+            high.append(np.full(OFFSET_FEATURES, np.inf, np.float32))
+        self.observation_space = spaces.Box(np.concatenate(low), np.concatenate(high),
+                                            dtype=np.float32)
+        self._base_action = np.zeros(inner.shape, dtype=np.float32)
+        self._observation = np.zeros(env.observation_space.shape)
+        self._start = np.zeros(3)
+        self._integral = np.zeros(3)
+
+    def set_residual_scale(self, residual_scale: float) -> None:
+        """Set s (0-2): a growing residual lets a critic learn before the actor's changes
+        are large."""
         self.residual_scale = as_finite_number(
             residual_scale, "residual_scale", minimum=0.0, maximum=2.0
         )
-        self.residual_weight = as_finite_number(residual_weight, "residual_weight", minimum=0.0)
-        self.observe_base_action = as_bool(observe_base_action, "observe_base_action")
-        inner = env.action_space
-        part = self._residual_part
-        self.action_space = spaces.Box(-1.0, 1.0, (part.stop - part.start,), np.float32)
-        if self.observe_base_action:
-            low = np.concatenate([env.observation_space.low, inner.low])
-            high = np.concatenate([env.observation_space.high, inner.high])
-            self.observation_space = spaces.Box(low, high, dtype=np.float32)
-        self._base_action = np.zeros(inner.shape, dtype=np.float32)
+
+    def set_max_current_speed(self, speed: float) -> None:
+        """Set the wrapped env's largest random current speed [m/s] (a curriculum)."""
+        from usm_gym.envs.usm_env import MAX_CURRENT_SPEED
+
+        self.env.unwrapped.max_current_speed = as_finite_number(
+            speed, "max_current_speed", minimum=0.0, maximum=MAX_CURRENT_SPEED
+        )
 
     def reset(self, *, seed: int | None = None, options: Mapping | None = None):
         observation, info = self.env.reset(seed=seed, options=options)
         self.base_policy.reset()
-        self._base_action = self._base(observation, episode_start=True)
-        return self._observe(observation), info
+        self._start = observation[self._structure["base_pos"]].astype(np.float64)
+        self._integral = np.zeros(3)
+        self._remember(observation, episode_start=True)
+        return self._observe(), info
 
     def step(self, residual: np.ndarray):
         residual = np.asarray(residual, dtype=np.float32)
@@ -108,53 +204,145 @@ class ResidualWrapper(gym.Wrapper):
         residual = np.clip(residual, -1.0, 1.0)
         base = self._base_action
         action = base.copy()
-        part = self._residual_part
-        action[part] = np.clip(base[part] + np.float32(self.residual_scale) * residual, -1.0, 1.0)
+        part = self._part
+        action[part] = np.clip(base[part] + self._change(residual), -1.0, 1.0)
+        before = self._potential()
         observation, reward, terminated, truncated, info = self.env.step(action)
+        self._remember(observation, episode_start=False)
         penalty = -self.residual_weight * float(residual @ residual)
+        shaping = self.shaping_gamma * self._potential() - before if self.drift_shaping else 0.0
         info = {
             **info,
             "base_action": base,
             "residual_action": residual,
             "applied_action": action,
-            "reward_terms": {**info.get("reward_terms", {}), "residual": penalty},
+            "reward_terms": {
+                **info.get("reward_terms", {}), "residual": penalty, "drift_shaping": shaping
+            },
             "reward_residual": penalty,
+            "reward_drift_shaping": shaping,
         }
-        self._base_action = self._base(observation, episode_start=False)
-        return self._observe(observation), reward + penalty, terminated, truncated, info
+        return self._observe(), reward + penalty + shaping, terminated, truncated, info
 
-    def _base(self, observation: np.ndarray, episode_start: bool) -> np.ndarray:
+    def _potential(self) -> float:
+        """Phi = -drift_shaping |d| of the latest observation."""
+        drift = self._observation[self._structure["base_pos"]] - self._start
+        return -self.drift_shaping * float(np.linalg.norm(drift))
+
+    def requested_wrench(self, residual: np.ndarray) -> np.ndarray:
+        """The base wrench (6,) [N, N m] in F_0 that a wrench-space residual asks for."""
+        force, moment = self.wrench_limits
+        limits = np.array([force] * 3 + [moment] * 3)
+        return self.residual_scale * limits * np.asarray(residual, dtype=np.float64)
+
+    def _change(self, residual: np.ndarray) -> np.ndarray:
+        """The residual's change of the action components it acts on."""
+        if self.residual_space != "wrench":
+            return np.float32(self.residual_scale) * residual
+        q = self._observation[self._structure["joint_pos"]]
+        return self._allocation(q, self.requested_wrench(residual)).astype(np.float32)
+
+    def _remember(self, observation: np.ndarray, episode_start: bool) -> None:
+        """Keep the observation, the offsets' state and the base action for it."""
+        self._observation = observation
+        if not episode_start:
+            drift = observation[self._structure["base_pos"]] - self._start
+            self._integral = np.clip(
+                self._integral + drift * self._dt, -OFFSET_INTEGRAL_LIMIT, OFFSET_INTEGRAL_LIMIT
+            )
         action, _ = self.base_policy.predict(observation, episode_start=np.array([episode_start]))
-        return np.asarray(action, dtype=np.float32)
+        self._base_action = np.asarray(action, dtype=np.float32)
 
-    def _observe(self, observation: np.ndarray) -> np.ndarray:
-        if not self.observe_base_action:
-            return observation
-        return np.concatenate([observation, self._base_action]).astype(np.float32)
+    def _observe(self) -> np.ndarray:
+        parts = [self._observation]
+        if self.observe_base_action:
+            parts.append(self._base_action)
+        if self.observe_offsets:
+            s, observation = self._structure, self._observation
+            drift = observation[s["base_pos"]] - self._start
+            error = observation[s["ref_pos"]] - observation[s["ee_pos"]]
+            parts += [drift, self._integral, error]
+        return np.concatenate(parts).astype(np.float32)
+
+
+class _WrenchAllocation:
+    """Thruster actions for a base wrench through a controller's own allocation: B(q) of its
+    design model (a private MuJoCo copy) and its compiled filtered pseudoinverse."""
+
+    def __init__(self, controller: Any) -> None:
+        if not isinstance(controller, Controller):
+            raise ValueError(
+                "residual_space='wrench' allocates through the base controller's allocation: "
+                f"the base must be a baselines Controller, got {type(controller).__name__}"
+            )
+        self.design = DesignKinematics(controller.robot)
+        self.gains = controller.kernel_settings[2]
+        self.max_thrust = np.ascontiguousarray(controller.robot.max_thrust, dtype=np.float64)
+
+    def __call__(self, q: np.ndarray, wrench: np.ndarray) -> np.ndarray:
+        """Thruster actions (7,) (thrusts over their limits) realising ``wrench`` (6,) in F_0."""
+        self.design.set_configuration(np.asarray(q, dtype=np.float64))
+        out = np.zeros(self.max_thrust.shape)
+        B = np.ascontiguousarray(self.design.thrust_configuration_matrix())
+        allocate(B, np.ascontiguousarray(wrench), self.max_thrust, self.gains, out)
+        return out
+
+
+def _wrench_limits(value: object) -> tuple[float, float]:
+    try:
+        force, moment = value  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"wrench_limits must be (force [N], moment [N m]), got {value!r}"
+        ) from None
+    return (
+        as_finite_number(force, "wrench_limits force", minimum=0.0, maximum=1000.0),
+        as_finite_number(moment, "wrench_limits moment", minimum=0.0, maximum=1000.0),
+    )
+
+
+def make_base_policy(env: gym.Env, name: str, overrides: object = None) -> Controller:
+    """The classical controller ``name`` (:data:`baselines.policies.NAMED_POLICIES`) on
+    ``env``, with ``overrides`` (a dict of its class's kwargs) on top of the named settings.
+
+    Raises:
+        ValueError: for an unknown name or kwarg (the valid ones listed), or a non-dict.
+    """
+    as_choice(name, "base_policy", tuple(NAMED_POLICIES))
+    overrides = {} if overrides is None else overrides
+    if not isinstance(overrides, Mapping):
+        raise ValueError(f"base_policy_kwargs must be a dict, got {overrides!r}")
+    named = NAMED_POLICIES[name]
+    valid = [key for key in inspect.signature(named.cls).parameters if key != "env"]
+    unknown = sorted(set(overrides) - set(valid))
+    if unknown:
+        raise ValueError(f"unknown base_policy_kwargs {unknown} of {name!r}; valid: {valid}")
+    return named.make(env, **overrides)
 
 
 def make_track_residual(**kwargs: Any) -> ResidualWrapper:
-    """``usm_gym/TrackResidual-v0``: Track-v0 under the reference policy plus a residual.
+    """``usm_gym/TrackResidual-v0``: Track-v0 under a classical base controller plus a residual.
 
     Takes every Track-v0 kwarg (defaults: :data:`TRACK_RESIDUAL_DEFAULTS`, the training
-    conditions) and the residual's (:data:`RESIDUAL_DEFAULTS`); ``reference_policy_kwargs``
-    (a dict) go to :class:`~baselines.ReferencePolicy`. With ``hydrodynamics=False`` and no
+    conditions) and the residual's (:data:`RESIDUAL_DEFAULTS`): ``base_policy`` names the base
+    controller (:data:`baselines.policies.NAMED_POLICIES`; default ``"stable-no-thrusters"``, the
+    GJM arm with the base-rate task and the thrusters off, on the classical frontier in every
+    condition and spending no thrust, so every joule of thrust is the agent's choice),
+    ``base_policy_kwargs`` (a dict) change its settings. With ``hydrodynamics=False`` and no
     ``current`` given, the default current is dropped (a current needs the water's forces).
     """
     from usm_gym.envs import TrackEnv
 
     residual = {key: kwargs.pop(key) for key in list(kwargs) if key in RESIDUAL_DEFAULTS}
-    policy_kwargs = kwargs.pop("reference_policy_kwargs", None)
-    if policy_kwargs is None:
-        policy_kwargs = {}
-    if not isinstance(policy_kwargs, Mapping):
-        raise ValueError(f"reference_policy_kwargs must be a dict, got {policy_kwargs!r}")
-    valid = [name for name in inspect.signature(ReferencePolicy).parameters if name != "env"]
-    unknown = sorted(set(policy_kwargs) - set(valid))
-    if unknown:
-        raise ValueError(f"unknown reference_policy_kwargs {unknown}; valid: {valid}")
+    name = residual.pop("base_policy", RESIDUAL_DEFAULTS["base_policy"])
+    overrides = residual.pop("base_policy_kwargs", None)
     defaults = dict(TRACK_RESIDUAL_DEFAULTS)
     if kwargs.get("hydrodynamics") is False and "current" not in kwargs:
         defaults["current"] = None
-    env = TrackEnv(**{**defaults, **kwargs})
-    return ResidualWrapper(env, ReferencePolicy(env, **policy_kwargs), **residual)
+    try:
+        env = TrackEnv(**{**defaults, **kwargs})
+    except ValueError as error:
+        if str(error).startswith("unknown kwargs"):
+            raise ValueError(f"{error}; residual kwargs: {list(RESIDUAL_DEFAULTS)}") from None
+        raise
+    return ResidualWrapper(env, make_base_policy(env, name, overrides), **residual)

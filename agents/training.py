@@ -6,6 +6,7 @@ A run lives in one folder:
 | --- | --- |
 | ``config.json`` | the exact configuration (algorithm, env id and kwargs, seeds, hyperparameters) |
 | ``checkpoint.zip``, ``checkpoint_vecnormalize.pkl`` | the latest checkpoint, written atomically |
+| ``checkpoint_replay_buffer.pkl`` | SAC's and TD3's replay buffer (a resume learns from it) |
 | ``model.zip``, ``normalization.npz`` | the final agent and its observation statistics |
 | ``evaluations.json`` | periodic evaluation on fixed seeds (:data:`PERIODIC_EVAL_SEEDS`) |
 | ``best_model.zip``, ``best_normalization.npz`` | the agent with the best periodic evaluation |
@@ -40,12 +41,21 @@ import numpy as np
 ALGORITHMS = ("ppo", "sac", "td3")
 PERIODIC_EVAL_SEEDS = tuple(range(10_000, 10_006))
 HELD_OUT_SEED = 20_000
+RESIDUAL_ENV_ID = "usm_gym/TrackResidual-v0"
+"""The residual env, which the residual schedules of :mod:`agents.schedules` need."""
+REPLAY_BUFFER_FILE = "checkpoint_replay_buffer.pkl"
 """First seed of held-out evaluation episodes."""
 
-RUN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "noise_type", "noise_std")
+RUN_KEYS = (
+    "n_envs", "n_timesteps", "policy", "normalize", "noise_type", "noise_std", "callback"
+)
 """Hyperparameter keys that are not the algorithm's constructor arguments (rl-zoo3's): how many
 envs, the budget (``usm-gym train`` takes it from ``--timesteps``), the policy class, VecNormalize
-options and action noise. Every other key must be an argument of the SB3 algorithm."""
+options, action noise and callbacks (rl-zoo3's ``callback``: a ``module.Class`` path, a
+``{path: kwargs}`` dict or a list of them; usm-gym's schedules are in :mod:`agents.schedules`).
+Every other key must be an argument of the SB3 algorithm."""
+
+
 
 NOT_CONSTRUCTOR_ARGUMENTS = ("self", "env", "seed", "device", "verbose", "tensorboard_log")
 """Constructor arguments that ``usm-gym train`` sets itself."""
@@ -115,6 +125,11 @@ class TrainConfig:
         )
         hyperparameters.pop("n_timesteps", None)
         check_hyperparameters(self.algo, hyperparameters)
+        callbacks = make_callbacks(hyperparameters.get("callback"))
+        scheduled = [type(c).__name__ for c in callbacks if getattr(c, "residual_env", False)]
+        if scheduled and self.env_id != RESIDUAL_ENV_ID:
+            raise TrainingError(f"callbacks {scheduled} need {RESIDUAL_ENV_ID}, "
+                                f"not {self.env_id}")
         n_envs = self.n_envs or int(hyperparameters.get("n_envs", 1))
         resolved = dataclasses.replace(self, hyperparameters=hyperparameters, n_envs=n_envs)
         rollout = rollout_steps(resolved)
@@ -165,6 +180,11 @@ def check_hyperparameters(algo: str, hyperparameters: dict) -> None:
             raise TrainingError(f"hyperparameter {key} must be an integer, got {value!r}")
         if not (number and np.isfinite(value)):
             raise TrainingError(f"hyperparameter {key} must be a finite number, got {value!r}")
+    for callback in make_callbacks(hyperparameters.get("callback")):
+        algorithms = getattr(callback, "algorithms", None)
+        if algorithms is not None and algo not in algorithms:
+            name = type(callback).__name__
+            raise TrainingError(f"callback {name} works with {list(algorithms)}, not {algo}")
     if hyperparameters.get("n_envs", 1) < 1:
         raise TrainingError(f"hyperparameter n_envs must be >= 1, got {hyperparameters['n_envs']}")
     noise = hyperparameters.get("noise_type")
@@ -316,8 +336,14 @@ def close_interrupted(venv, timeout: float = 5.0) -> None:
 
 
 def save_checkpoint(model, venv, out: Path) -> None:
-    """Write ``checkpoint.zip`` (and the normalisation statistics) atomically."""
+    """Write ``checkpoint.zip`` (and the normalisation statistics, and an off-policy
+    algorithm's replay buffer) atomically."""
     _atomic_save_model(model, out / "checkpoint.zip")
+    if getattr(model, "replay_buffer", None) is not None:
+        path = out / REPLAY_BUFFER_FILE
+        temporary = path.with_name(path.name + ".tmp")
+        model.save_replay_buffer(temporary)
+        os.replace(temporary, path)
     if hasattr(venv, "obs_rms"):
         # VecNormalize drops its workers when pickled (VecNormalize.load reads this back)
         _atomic_write_bytes(out / "checkpoint_vecnormalize.pkl", pickle.dumps(venv))
@@ -539,10 +565,14 @@ def _load_checkpoint(config: TrainConfig, out: Path, venv):
             bad = archive.testzip()
         if bad is not None:
             raise zipfile.BadZipFile(f"bad member {bad}")
-        return algorithm_class(config.algo).load(
+        model = algorithm_class(config.algo).load(
             path, env=venv, device="cpu", tensorboard_log=str(out / "tb")
         )
-    except (zipfile.BadZipFile, OSError, ValueError, KeyError, RuntimeError) as error:
+        if hasattr(model, "load_replay_buffer") and (out / REPLAY_BUFFER_FILE).exists():
+            model.load_replay_buffer(out / REPLAY_BUFFER_FILE)
+        return model
+    except (zipfile.BadZipFile, OSError, ValueError, KeyError, RuntimeError,
+            pickle.UnpicklingError, EOFError) as error:
         raise TrainingError(
             f"checkpoint {path} is corrupt ({error}); it was left as it is"
         ) from None
@@ -627,8 +657,46 @@ def _callbacks(config: TrainConfig, out: Path, venv, progress: bool, on_evaluati
         def _on_training_end(self) -> None:
             self.logger.dump(self.num_timesteps)
 
-    callbacks = [Checkpoint(), PeriodicEvaluation(), FinalLog()]
+    schedules = make_callbacks(config.hyperparameters.get("callback"))  # first: the others see
+    callbacks = [*schedules, Checkpoint(), PeriodicEvaluation(), FinalLog()]  # this step's
     return CallbackList(callbacks + ([Progress()] if progress else []))
+
+
+def make_callbacks(spec: object) -> list:
+    """The callbacks of a hyperparameter ``callback`` entry, in rl-zoo3's format (a
+    ``module.Class`` path, a ``{path: kwargs}`` dict, or a list of them; None: none).
+
+    Raises:
+        TrainingError: for another format, a path that is not a callback class, or kwargs the
+            class refuses.
+    """
+    import importlib
+
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    entries = [] if spec is None else spec if isinstance(spec, list) else [spec]
+    callbacks = []
+    for entry in entries:
+        if isinstance(entry, str):
+            path, kwargs = entry, {}
+        elif isinstance(entry, dict) and len(entry) == 1:
+            path, kwargs = next(iter(entry.items()))
+        else:
+            raise TrainingError(f"hyperparameter callback: {entry!r} is neither 'module.Class' "
+                                "nor {'module.Class': {kwargs}}")
+        module_name, _, name = str(path).rpartition(".")
+        try:
+            cls = getattr(importlib.import_module(module_name), name)
+        except (ImportError, AttributeError, ValueError):
+            raise TrainingError(f"hyperparameter callback: no class {path!r} "
+                                "(usm-gym's schedules: agents.schedules)") from None
+        if not (isinstance(cls, type) and issubclass(cls, BaseCallback)):
+            raise TrainingError(f"hyperparameter callback: {path} is not an SB3 callback class")
+        try:
+            callbacks.append(cls(**(kwargs or {})))
+        except (TypeError, ValueError) as error:
+            raise TrainingError(f"hyperparameter callback {path}: {error}") from None
+    return callbacks
 
 
 class TrainingPolicy:

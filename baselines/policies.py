@@ -8,7 +8,7 @@ single and batched observations.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 
@@ -147,7 +147,9 @@ class ReferencePolicy(Controller):
             "attitude": attitude,
             "none": NoThrusters(),
             "stationkeeping": Stationkeeping(
-                station_kp, station_ko, station_kd, station_ki, station_integral_limit
+                gain(station_kp, "station_kp"), gain(station_ko, "station_ko"),
+                gain(station_kd, "station_kd"), gain(station_ki, "station_ki"),
+                gain(station_integral_limit, "station_integral_limit"),
             ),
         }[thrusters]
         super().__init__(
@@ -204,43 +206,55 @@ def as_compiled(value: object) -> bool | str:
     return as_bool(value, "compiled")
 
 
-NAMED_POLICIES: dict[str, tuple[str, Callable[[gym.Env], Controller]]] = {
-    "reference": (
+class NamedPolicy(NamedTuple):
+    """A classical controller by name: what it is, its class and its settings."""
+
+    description: str
+    cls: type[Controller]
+    kwargs: dict[str, Any]
+
+    def make(self, env: gym.Env, **overrides: Any) -> Controller:
+        """The controller on ``env``, with ``overrides`` on top of its settings."""
+        return self.cls(env, **{**self.kwargs, **overrides})
+
+
+NAMED_POLICIES: dict[str, NamedPolicy] = {
+    "reference": NamedPolicy(
         "the thesis's controller: GJM + CLIK, attitude damping after the reference",
-        lambda env: ReferencePolicy(env),
+        ReferencePolicy, {},
     ),
-    "reference-stable": (
+    "reference-stable": NamedPolicy(
         "the same with the base-rate task (stabilize=True)",
-        lambda env: ReferencePolicy(env, stabilize=True),
+        ReferencePolicy, {"stabilize": True},
     ),
-    "stable-no-thrusters": (
+    "stable-no-thrusters": NamedPolicy(
         "GJM + CLIK + base-rate task, thrusters off",
-        lambda env: ReferencePolicy(env, stabilize=True, thrusters="none"),
+        ReferencePolicy, {"stabilize": True, "thrusters": "none"},
     ),
-    "reference-station": (
+    "reference-station": NamedPolicy(
         "GJM + CLIK, the thrusters holding the base (stationkeeping)",
-        lambda env: ReferencePolicy(env, thrusters="stationkeeping"),
+        ReferencePolicy, {"thrusters": "stationkeeping"},
     ),
-    "stable-station": (
+    "stable-station": NamedPolicy(
         "GJM + CLIK (K = 8) + base-rate task, the thrusters holding the base",
-        lambda env: ReferencePolicy(
-            env, stabilize=True, thrusters="stationkeeping", position_gain=STATION_CLIK_GAIN
-        ),
+        ReferencePolicy,
+        {"stabilize": True, "thrusters": "stationkeeping", "position_gain": STATION_CLIK_GAIN},
     ),
-    "traditional": (
+    "traditional": NamedPolicy(
         "the thesis's Case 0: fixed-base IK + stationkeeping (K_p 200, K_o 400, K_d 50)",
-        lambda env: TraditionalPolicy(env),
+        TraditionalPolicy, {},
     ),
 }
-"""The classical controllers by name (``usm-gym evaluate --policy``, the frontier): a line
-saying what each is, and its factory ``env -> controller``."""
+"""The classical controllers by name (``usm-gym evaluate --policy``, the frontier, the base of
+``usm_gym/TrackResidual-v0``)."""
 
 
-def make_named_policy(name: str, env: gym.Env) -> Controller:
-    """The controller :data:`NAMED_POLICIES` calls ``name`` on ``env``.
+def make_named_policy(name: str, env: gym.Env, **overrides: Any) -> Controller:
+    """The controller :data:`NAMED_POLICIES` calls ``name`` on ``env``, with ``overrides``
+    (its class's kwargs) on top of the named settings.
 
     Raises:
         ValueError: for an unknown name (the valid ones are listed).
     """
     as_choice(name, "policy", tuple(NAMED_POLICIES))
-    return NAMED_POLICIES[name][1](env)
+    return NAMED_POLICIES[name].make(env, **overrides)

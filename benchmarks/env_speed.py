@@ -12,7 +12,8 @@ v5 MuJoCo env, some of which (:data:`GYMNASIUM_ENVS`) are timed the same way in 
 Track-v0 with ``added_mass=False`` is the row whose physics is bare MuJoCo.
 Episode resets are not timed. Then the cost of the water's inertia, a Track ``env.step``
 with the default water over one with ``added_mass=False`` (the added-mass issue's goal: at most
-1.5); the steps per second of the residual env, which runs the reference policy in every step;
+1.5); the steps per second of the residual env, which runs its base controller in every step, with
+the wrench residual (allocated through B(q) each step) and the thruster residual;
 and the time of one ``rgb_array`` frame at the default size (goal: well under 50 ms).
 """
 
@@ -88,6 +89,9 @@ def seconds_per_frame(env_id: str, frames: int = 20) -> float:
     return seconds
 
 
+RESIDUAL_SPACES_TIMED = ("wrench", "thrusters")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--chunks", type=int, default=60, help="turns per measurement")
@@ -133,12 +137,17 @@ def main() -> None:
         "\nTrack-v0 env.step with added mass over without (goal <= 1.5): "
         f"{np.median(times[:, 0] / times[:, 1]):.2f}"
     )
-    residual = gym.make("usm_gym/TrackResidual-v0")
-    zero = np.zeros((EPISODE_STEPS, *residual.action_space.shape), dtype=np.float32)
-    times = interleaved([Stepper(residual, "env", zero)], args.chunks, args.chunk)
+    steppers = []
+    for space in RESIDUAL_SPACES_TIMED:
+        residual = gym.make("usm_gym/TrackResidual-v0", residual_space=space)
+        zero = np.zeros((EPISODE_STEPS, *residual.action_space.shape), dtype=np.float32)
+        steppers.append(Stepper(residual, "env", zero))
+    times = interleaved(steppers, args.chunks, args.chunk)
+    speeds = ", ".join(f"{space} {1 / np.median(times[:, k]):,.0f}"
+                       for k, space in enumerate(RESIDUAL_SPACES_TIMED))
     print(
-        "\nTrackResidual-v0 (the reference policy in every step): "
-        f"{1 / np.median(times):,.0f} steps/s"
+        f"\nTrackResidual-v0 (its base controller in every step), steps/s: {speeds}; "
+        f"wrench over thrusters {np.median(times[:, 0] / times[:, 1]):.2f}"
     )
     frame = seconds_per_frame("usm_gym/Track-v0")
     print(f"\none rgb_array frame, 640x480, Track-v0 camera 'track': {frame * 1e3:.1f} ms")

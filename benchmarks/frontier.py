@@ -57,7 +57,7 @@ README_END = "<!-- frontier:end -->"
 
 def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
     """Every named classical controller and the stationkeeping sweep, by label."""
-    entries = {name: factory for name, (_, factory) in NAMED_POLICIES.items()}
+    entries = {name: named.make for name, named in NAMED_POLICIES.items()}
     for kp, ko, kd, ki in STATION_SWEEP:
         label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g}"
         entries[label] = _station(kp, ko, kd, ki)
@@ -162,9 +162,12 @@ def table(results: dict[str, dict[str, dict]]) -> str:
     return "\n".join(lines)
 
 
-def figure(results: dict[str, dict[str, dict]], path: Path) -> None:
-    """RMS error against energy per condition, the Pareto front joined, named controllers
-    labelled."""
+def figure(
+    results: dict[str, dict[str, dict]], path: Path, agents: Sequence[str] = ()
+) -> None:
+    """RMS error against energy per condition, the classical Pareto front joined, named
+    controllers labelled; the ``agents`` (labels of learned policies) as stars, outside the
+    front."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -173,7 +176,7 @@ def figure(results: dict[str, dict[str, dict]], path: Path) -> None:
 
     figure_, axes = plt.subplots(1, len(results), figsize=(5.2 * len(results), 4.6))
     for axis, (key, rows) in zip(np.atleast_1d(axes), results.items(), strict=True):
-        labels = list(rows)
+        labels = [label for label in rows if label not in agents]
         points = [
             (rows[label]["rms_position_error"] * 100, rows[label]["energy"]) for label in labels
         ]
@@ -189,6 +192,10 @@ def figure(results: dict[str, dict[str, dict]], path: Path) -> None:
         front = pareto_front(points)
         axis.plot([energies[i] for i in front], [errors[i] for i in front], "C3-", lw=1.2,
                   label="Pareto front")
+        for number, label in enumerate(label for label in agents if label in rows):
+            energy, error = rows[label]["energy"], rows[label]["rms_position_error"] * 100
+            axis.scatter([energy], [error], marker="*", s=140, c=f"C{number + 1}", zorder=3,
+                         label=label)
         axis.set(xscale="log", yscale="log", xlabel="energy per episode [J] (thrusters + joints)",
                  ylabel="mean RMS position error [cm]", title=f"({key}) {CONDITIONS[key][0]}")
         axis.grid(True, which="both", alpha=0.3)

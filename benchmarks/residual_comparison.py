@@ -1,113 +1,211 @@
-"""The residual-RL comparison of the README: three conditions, four policies, held-out seeds.
+"""The residual-RL comparison of the README: every shipped agent against every classical
+controller of the frontier, three conditions, held-out seeds.
 
 Run: ``python benchmarks/residual_comparison.py [--episodes 12] [--out docs/residual]
-[--readme README.md]`` (about 5 minutes on one core). Conditions, all Track-v0 with restoring
-forces: (a) still water, random reachable trajectories, realistic sensor noise; (b) the same
-with a random current of up to 0.2 m/s; (c) the thesis maneuver (ideal sensors, no current).
-Rows: the reference policy (the thesis's controller), the shipped residual agent
-(``track-residual``), PPO from scratch with the same budget (``track-scratch``) and the
-traditional policy (Case 0's stationkeeping controller). Writes one table and figure per
-condition, the goals of the residual-RL issue checked against the numbers, and with
-``--readme`` the README block between the residual markers.
+[--readme README.md]`` (about 8 minutes on one core). Conditions, all Track-v0 with restoring
+forces (:data:`baselines.evaluation.BENCHMARK_CONDITIONS`, as ``benchmarks/frontier.py``): (a)
+still water, random reachable trajectories, realistic sensor noise; (b) the same with a random
+current of up to 0.2 m/s; (c) the thesis maneuver (ideal sensors, no current).
+
+Rows: every controller of the frontier (:func:`benchmarks.frontier.controllers`: the named
+classical controllers and the stationkeeping gain sweep) and every shipped agent
+(:data:`agents.pretrained.PRETRAINED`). Writes ``comparison.md``, ``comparison.json`` and
+``frontier.png`` (the frontier with the agents on it), per condition ``error.png`` and
+``rms.png`` (each agent, its base controller and the thesis's reference), the residual-RL goals
+checked against the numbers and, with ``--readme``, the README block between the residual
+markers.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from agents.comparison import PolicyResult, compare, results_table, write_figures
-from agents.training import HELD_OUT_SEED
-from baselines.case_report import rewrite_readme_block
-from baselines.evaluation import BENCHMARK_CONDITIONS
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from frontier import controllers, evaluate_condition, figure, pareto_front  # noqa: E402
+
+from agents.comparison import PolicyResult, compare, write_figures  # noqa: E402
+from agents.pretrained import PRETRAINED, load_pretrained  # noqa: E402
+from agents.residual import RESIDUAL_DEFAULTS  # noqa: E402
+from agents.training import HELD_OUT_SEED  # noqa: E402
+from baselines.case_report import rewrite_readme_block  # noqa: E402
+from baselines.evaluation import BENCHMARK_CONDITIONS  # noqa: E402
 
 CONDITIONS = BENCHMARK_CONDITIONS
+RESIDUAL_AGENT = "track-residual"
 README_START = "<!-- residual:start (written by benchmarks/residual_comparison.py --readme) -->"
 README_END = "<!-- residual:end -->"
 
 
-def goals(results: dict[str, list[PolicyResult]]) -> list[str]:
-    """The issue's goals, each with what was measured and whether it is met."""
-
-    def by_label(condition: str) -> dict[str, PolicyResult]:
-        return {result.label: result for result in results[condition]}
-
-    still, current, thesis = by_label("a"), by_label("b"), by_label("c")
-    reference, residual = still["reference"], still["track-residual"]
-    worse = max(
-        r["rms_position_error"] - b["rms_position_error"]
-        for r, b in zip(residual.episodes, reference.episodes, strict=True)
+def agent_base(name: str) -> str:
+    """The named classical controller a shipped residual agent sits on."""
+    return load_pretrained(name).config["env_kwargs"].get(
+        "base_policy", RESIDUAL_DEFAULTS["base_policy"]
     )
 
-    def energy(result: PolicyResult) -> float:
-        return result.mean("thruster_energy") + result.mean("joint_energy")
 
-    energy_ratio = energy(residual) / energy(reference)
-    drop = 1.0 - current["track-residual"].mean("rms_position_error") / current["reference"].mean(
-        "rms_position_error"
-    )
-    thesis_rms = thesis["track-residual"].mean("rms_position_error")
-    checks = [
-        (
-            "(a) mean RMS no worse than the reference",
-            f"{residual.mean('rms_position_error') * 100:.2f} vs "
-            f"{reference.mean('rms_position_error') * 100:.2f} cm",
-            residual.mean("rms_position_error") <= reference.mean("rms_position_error"),
-        ),
-        (
-            "(a) no episode worse by more than 1 cm",
-            f"worst {worse * 100:+.2f} cm",
-            worse <= 0.01,
-        ),
-        ("(a) energy at most 1.05x", f"{energy_ratio:.3f}x", energy_ratio <= 1.05),
-        ("(b) mean RMS at least 50% lower", f"{drop * 100:.0f}% lower", drop >= 0.5),
-        ("(c) thesis maneuver at most 2 cm RMS", f"{thesis_rms * 100:.2f} cm", thesis_rms <= 0.02),
+def summary(result: PolicyResult) -> dict[str, float]:
+    """The frontier's record of a policy's episodes: mean RMS error [m] and energies [J]."""
+    thrusters, joints = result.mean("thruster_energy"), result.mean("joint_energy")
+    return {
+        "rms_position_error": result.mean("rms_position_error"),
+        "thruster_energy": thrusters,
+        "joint_energy": joints,
+        "energy": thrusters + joints,
+        "episodes": len(result.episodes),
+    }
+
+
+def dominating(rows: dict[str, dict], label: str, classical: Sequence[str]) -> list[str]:
+    """The classical controllers with both a lower mean RMS error and a lower mean energy."""
+    mine = rows[label]
+    return [
+        other for other in classical
+        if rows[other]["rms_position_error"] < mine["rms_position_error"]
+        and rows[other]["energy"] < mine["energy"]
     ]
+
+
+def goals(
+    rows: dict[str, dict[str, dict]],
+    episodes: dict[str, dict[str, PolicyResult]],
+    classical: Sequence[str],
+    base: str,
+) -> list[str]:
+    """The residual-RL issue's goals for the shipped residual agent, each with what was
+    measured and whether it is met."""
+    agent = RESIDUAL_AGENT
+    checks = []
+    for key, (name, _) in CONDITIONS.items():
+        mine, theirs = rows[key][agent], rows[key][base]
+        better = mine["rms_position_error"] < theirs["rms_position_error"]
+        checks.append((
+            f"1. ({key}) {name}: mean RMS below its base `{base}`",
+            f"{mine['rms_position_error'] * 100:.2f} vs "
+            f"{theirs['rms_position_error'] * 100:.2f} cm",
+            better,
+        ))
+    worst = max(
+        mine["rms_position_error"] - theirs["rms_position_error"]
+        for mine, theirs in zip(episodes["a"][agent].episodes, episodes["a"][base].episodes,
+                                strict=True)
+    )
+    checks.append(("1. (a) no episode worse than the base by more than 1 cm",
+                   f"worst {worst * 100:+.2f} cm", worst <= 0.01))
+    for key, (name, _) in CONDITIONS.items():
+        better_and_cheaper = dominating(rows[key], agent, classical)
+        shown = ", ".join(f"`{label}`" for label in better_and_cheaper[:3])
+        more = len(better_and_cheaper) - 3
+        shown += f" and {more} more" if more > 0 else ""
+        checks.append((
+            f"2. ({key}) {name}: no classical controller both more accurate and cheaper",
+            f"dominated by {shown}" if better_and_cheaper else "not dominated",
+            not better_and_cheaper,
+        ))
+    current = rows["b"]
+    most_accurate = min(classical, key=lambda label: current[label]["rms_position_error"])
+    best = current[most_accurate]
+    mine = current[agent]
+    checks.append((
+        "3. (b) more accurate than every classical controller, at less energy than the most "
+        "accurate of them",
+        f"{mine['rms_position_error'] * 100:.2f} cm at {mine['energy']:.0f} J; `{most_accurate}` "
+        f"{best['rms_position_error'] * 100:.2f} cm at {best['energy']:.0f} J",
+        mine["rms_position_error"] < best["rms_position_error"]
+        and mine["energy"] < best["energy"],
+    ))
     lines = ["| goal | measured | met |", "| --- | --- | --- |"]
     lines += [f"| {goal} | {value} | {'yes' if met else 'no'} |" for goal, value, met in checks]
     return lines
 
 
-def main() -> None:
+def table(rows: dict[str, dict[str, dict]], classical: Sequence[str], agents: Sequence[str]) -> str:
+    """Markdown: the agents and the classical controllers of each condition's Pareto front, mean
+    RMS error and energy; * marks the classical front (of the classical controllers alone)."""
+    fronts = {}
+    for key, by_label in rows.items():
+        points = [(by_label[label]["rms_position_error"], by_label[label]["energy"])
+                  for label in classical]
+        fronts[key] = {classical[i] for i in pareto_front(points)}
+    shown = [*agents, *[label for label in classical if any(label in f for f in fronts.values())]]
+    header = ["policy"] + [f"({key}) {CONDITIONS[key][0]}" for key in rows]
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    for label in shown:
+        cells = [f"**{label}**" if label in agents else f"`{label}`"]
+        for key, by_label in rows.items():
+            row = by_label[label]
+            mark = " *" if label in fronts[key] else ""
+            cells.append(f"{row['rms_position_error'] * 100:.2f} cm, {row['energy']:.0f} J{mark}")
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--seed", type=int, default=HELD_OUT_SEED)
     parser.add_argument("--out", default="docs/residual", help="folder for tables and figures")
     parser.add_argument("--readme", default=None, help="README whose residual block to rewrite")
-    args = parser.parse_args()
+    parser.add_argument("--episode-seconds", type=float, default=None,
+                        help="shorter episodes (quick checks)")
+    parser.add_argument("--only", nargs="*", default=None,
+                        help="classical controllers to run (quick checks; the agent's base and "
+                        "the reference always run)")
+    args = parser.parse_args(argv)
+    from tqdm import tqdm
+
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    results, sections, record = {}, [], {}
+    entries = controllers()
+    base = agent_base(RESIDUAL_AGENT)
+    if args.only is not None:
+        unknown = sorted(set(args.only) - set(entries))
+        if unknown:
+            raise SystemExit(f"unknown controllers {unknown}; valid: {list(entries)}")
+        kept = {"reference", base, *args.only}
+        entries = {label: factory for label, factory in entries.items() if label in kept}
+    classical = list(entries)
+    extra = {} if args.episode_seconds is None else {"episode_seconds": args.episode_seconds}
+    rows: dict[str, dict[str, dict]] = {key: {} for key in CONDITIONS}
+    episodes: dict[str, dict[str, PolicyResult]] = {}
     for key, (name, kwargs) in CONDITIONS.items():
-        results[key] = compare(
-            ["reference"],
-            ["track-residual", "track-scratch"],
-            "usm_gym/Track-v0",
-            kwargs,
-            args.episodes,
-            args.seed,
-        )
-        results[key] += compare(
-            ["traditional"], [], "usm_gym/Track-v0", kwargs, args.episodes, args.seed
-        )
-        figures = write_figures(results[key], out / key, title=f"({key}) {name}")
-        table = results_table(results[key])
-        print(f"\n({key}) {name}: {kwargs}\n{table}")
-        links = "\n".join(f"![{key} {f.stem}]({f.as_posix()})" for f in figures)
-        sections.append(f"({key}) {name}, `{kwargs}`:\n\n{table}\n\n{links}")
-        record[key] = {r.label: r.episodes for r in results[key]}
-    checks = "\n".join(goals(results))
-    print("\n" + checks)
-    (out / "comparison.json").write_text(json.dumps(record, indent=2) + "\n")
+        for label in tqdm(classical, desc=f"({key}) classical", unit="controller"):
+            rows[key][label] = evaluate_condition(
+                entries[label], kwargs, args.episodes, args.seed, args.episode_seconds
+            )
+        results = compare(sorted({"reference", base}), list(PRETRAINED), "usm_gym/Track-v0",
+                          {**kwargs, **extra}, args.episodes, args.seed)
+        episodes[key] = {result.label: result for result in results}
+        for label in PRETRAINED:
+            rows[key][label] = summary(episodes[key][label])
+        shown = [episodes[key][label] for label in ("reference", base, *PRETRAINED)
+                 if label in episodes[key]]
+        write_figures(list({r.label: r for r in shown}.values()), out / key,
+                      title=f"({key}) {name}")
+    figure(rows, out / "frontier.png", agents=PRETRAINED)
+    text = table(rows, classical, PRETRAINED)
+    checks = "\n".join(goals(rows, episodes, classical, base))
     seeds = f"seeds {args.seed}-{args.seed + args.episodes - 1}"
+    record = {"seed": args.seed, "episodes": args.episodes, "base": base, "results": rows,
+              "agent_episodes": {key: {label: by_label[label].episodes for label in by_label}
+                                 for key, by_label in episodes.items()}}
+    (out / "comparison.json").write_text(json.dumps(record, indent=2) + "\n")
     body = (
-        f"Held-out episodes ({args.episodes} per condition, {seeds}), means.\n\n"
-        + "\n\n".join(sections)
-        + f"\n\nThe residual-RL issue's goals, checked on these numbers:\n\n{checks}"
+        f"Held-out episodes ({args.episodes} per condition, {seeds}): mean RMS position error "
+        f"and energy (thrusters + joints) per episode, the shipped agents and the classical "
+        f"controllers on a condition's Pareto front (* : on it; the full list is "
+        f"`docs/frontier`). `{RESIDUAL_AGENT}` sits on `{base}`. Command: "
+        f"`python benchmarks/residual_comparison.py`.\n\n{text}\n\n"
+        f"![The agents on the classical frontier]({(out / 'frontier.png').as_posix()})\n\n"
+        f"The residual-RL issue's goals, checked on these numbers:\n\n{checks}"
     )
+    print(body)
     (out / "comparison.md").write_text(f"{README_START}\n{body}\n{README_END}\n")
     if args.readme:
         rewrite_readme_block(Path(args.readme), README_START, README_END, body)

@@ -12,9 +12,14 @@ import pytest
 import usm_gym  # noqa: F401  (registers the environments)
 from agents import load_pretrained
 from agents.pretrained import Agent, load_agent
-from agents.residual import RESIDUAL_DEFAULTS
+from agents.residual import (
+    OFFSET_FEATURES,
+    RESIDUAL_DEFAULTS,
+    TRACK_RESIDUAL_DEFAULTS,
+    ResidualWrapper,
+)
 from agents.training import TrainConfig, TrainingError, train, zero_output_layer
-from baselines import ReferencePolicy
+from baselines.policies import make_named_policy
 from usm_gym.cli import main
 from usm_gym.envs import TrackEnv
 
@@ -36,10 +41,24 @@ TINY_PPO = {
 REPO = Path(__file__).resolve().parents[1]
 
 
-def test_zero_residual_reproduces_the_base_policy_bit_for_bit():
-    plain = TrackEnv(**KWARGS, episode_seconds=2.0)
-    policy = ReferencePolicy(plain)
-    residual_env = gym.make("usm_gym/TrackResidual-v0", **KWARGS, episode_seconds=2.0)
+@pytest.mark.parametrize(
+    ("space", "base"),
+    [
+        ("thrusters", "stable-no-thrusters"),
+        ("wrench", "stable-no-thrusters"),
+        ("joints", "reference"),
+        ("all", "stable-station"),
+        ("wrench", "traditional"),
+    ],
+)
+def test_zero_residual_reproduces_the_base_policy_bit_for_bit(space, base):
+    weight = TRACK_RESIDUAL_DEFAULTS["energy_weight"]
+    plain = TrackEnv(**KWARGS, episode_seconds=2.0, energy_weight=weight)
+    policy = make_named_policy(base, plain)
+    residual_env = gym.make(
+        "usm_gym/TrackResidual-v0", **KWARGS, episode_seconds=2.0,
+        base_policy=base, residual_space=space,
+    )
     observation, _ = plain.reset(seed=7)
     wrapped_observation, _ = residual_env.reset(seed=7)
     start = True
@@ -54,30 +73,111 @@ def test_zero_residual_reproduces_the_base_policy_bit_for_bit():
         np.testing.assert_array_equal(wrapped_observation[:49], observation)
         assert wrapped_reward == reward  # residual penalty is zero for a zero residual
     assert info["reward_terms"]["residual"] == 0.0
+    holding = base in ("stable-station", "traditional")  # the others thrust later or never
+    assert (np.abs(info["thrusts"]).max() > 0) == holding
 
 
-def test_spaces_and_the_appended_base_action():
-    env = gym.make("usm_gym/TrackResidual-v0")  # by default the residual acts on the thrusters
+def test_spaces_and_the_appended_base_action_and_offsets():
+    env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", residual_space="thrusters")
     assert env.action_space == gym.spaces.Box(-1, 1, (7,), np.float32)
-    assert env.observation_space.shape == (49 + 15,)
+    assert env.observation_space.shape == (49 + 15 + OFFSET_FEATURES,)
     observation, _ = env.reset(seed=0)
+    structure = env.unwrapped.observation_structure
+    start = observation[structure["base_pos"]]
     residual = np.full(7, 0.5, dtype=np.float32)
-    _, _, _, _, info = env.step(residual)
-    np.testing.assert_array_equal(observation[49:], info["base_action"])
-    scale = RESIDUAL_DEFAULTS["residual_scale"]
-    expected = info["base_action"].copy()
-    expected[8:] = np.clip(expected[8:] + scale * residual, -1, 1)
-    np.testing.assert_allclose(info["applied_action"], expected, atol=1e-7)
+    integral = np.zeros(3)
+    for _ in range(5):
+        previous = observation
+        observation, _, _, _, info = env.step(residual)
+        np.testing.assert_array_equal(previous[49:64], info["base_action"])
+        scale = RESIDUAL_DEFAULTS["residual_scale"]
+        expected = info["base_action"].copy()
+        expected[8:] = np.clip(expected[8:] + scale * residual, -1, 1)
+        np.testing.assert_allclose(info["applied_action"], expected, atol=1e-7)
+        drift = observation[structure["base_pos"]] - start
+        integral += drift * env.unwrapped.dt
+        np.testing.assert_allclose(observation[64:67], drift, atol=1e-6)
+        np.testing.assert_allclose(observation[67:70], integral, atol=1e-6)
+        error = observation[structure["ref_pos"]] - observation[structure["ee_pos"]]
+        np.testing.assert_allclose(observation[70:73], error, atol=1e-6)
+    assert np.linalg.norm(drift) > 1e-4  # 50 % thrust on every thruster moves the base
     weight = RESIDUAL_DEFAULTS["residual_weight"]
     assert info["reward_terms"]["residual"] == pytest.approx(-weight * 7 * 0.25)
-    everything = gym.make("usm_gym/TrackResidual-v0", residual_actions="all")
-    assert everything.action_space.shape == (15,)
-    bare = gym.make("usm_gym/TrackResidual-v0", observe_base_action=False)
+    assert gym.make("usm_gym/TrackResidual-v0", residual_space="all").action_space.shape == (15,)
+    assert gym.make("usm_gym/TrackResidual-v0").action_space.shape == (6,)  # wrench by default
+    bare = gym.make(
+        "usm_gym/TrackResidual-v0", observe_base_action=False, observe_offsets=False
+    )
     assert bare.observation_space.shape == (49,)
     with pytest.raises(ValueError, match="residual_scale"):
         gym.make("usm_gym/TrackResidual-v0", residual_scale=-1.0)
-    with pytest.raises(ValueError, match="valid: \\['all', 'thrusters', 'joints'\\]"):
-        gym.make("usm_gym/TrackResidual-v0", residual_actions="fins")
+    with pytest.raises(ValueError, match="valid: \\['thrusters', 'joints', 'all', 'wrench'\\]"):
+        gym.make("usm_gym/TrackResidual-v0", residual_space="fins")
+    with pytest.raises(ValueError, match="valid: \\['reference', 'reference-stable'"):
+        gym.make("usm_gym/TrackResidual-v0", base_policy="oracle")
+    with pytest.raises(ValueError, match="unknown base_policy_kwargs \\['gain'\\]"):
+        gym.make("usm_gym/TrackResidual-v0", base_policy_kwargs={"gain": 3.0})
+    with pytest.raises(ValueError, match="wrench_limits"):
+        gym.make("usm_gym/TrackResidual-v0", wrench_limits=(40.0,))
+
+
+def test_drift_shaping_is_the_potential_difference_of_the_base_drift():
+    kwargs = {"sensor_noise": "ideal", "residual_space": "wrench", "episode_seconds": 1.0}
+    shaped = gym.make("usm_gym/TrackResidual-v0", **kwargs, drift_shaping=50.0,
+                      shaping_gamma=0.9)
+    plain = gym.make("usm_gym/TrackResidual-v0", **kwargs)
+    observation, _ = shaped.reset(seed=4)
+    plain.reset(seed=4)
+    base_pos = shaped.unwrapped.observation_structure["base_pos"]
+    start = observation[base_pos].astype(np.float64)
+    potential = 0.0  # Phi = -w |d|, and d = 0 at the start
+    for _ in range(40):
+        residual = np.full(6, 0.4, np.float32)
+        observation, reward, _, _, info = shaped.step(residual)
+        _, plain_reward, *_ = plain.step(residual)
+        after = -50.0 * np.linalg.norm(observation[base_pos] - start)
+        assert info["reward_drift_shaping"] == pytest.approx(0.9 * after - potential, abs=1e-6)
+        assert reward - plain_reward == pytest.approx(info["reward_drift_shaping"], abs=1e-9)
+        potential = after
+    assert potential < -0.5  # the push moved the base by more than 1 cm: the test has a drift
+
+
+def test_the_wrench_residual_realises_the_requested_wrench_through_b_of_q():
+    """Where B(q) has full rank (a bent USM), the thrust change equals B(q)^+ w exactly, so
+    B(q) times it is the requested wrench; B is the numpy reference of eq. 3.55-3.58."""
+    from usm_gym.kinematics import thrust_configuration_matrix
+
+    env = gym.make(
+        "usm_gym/TrackResidual-v0", sensor_noise="ideal", residual_space="wrench",
+        residual_scale=1.0,
+    )
+    wrapper = env.get_wrapper_attr("requested_wrench").__self__
+    robot = env.unwrapped.robot
+    q = np.array([0.8, 0.0, -0.8, 0.0, 0.8, 0.0, -0.8, 0.0])  # yaw-bent: it can roll
+    env.reset(seed=1, options={"joint_pos": q})
+    observed = wrapper._observation[env.unwrapped.observation_structure["joint_pos"]]
+    B = thrust_configuration_matrix(robot, observed)
+    assert np.linalg.svd(B, compute_uv=False).min() > 0.05  # full rank, no filtering
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        residual = rng.uniform(-0.05, 0.05, 6).astype(np.float32)  # no thruster saturates
+        requested = wrapper.requested_wrench(residual)
+        _, _, _, _, info = env.step(residual)
+        thrust_change = (info["applied_action"][8:] - info["base_action"][8:]) * robot.max_thrust
+        tolerance = 1e-4 * np.abs(requested).max()
+        np.testing.assert_allclose(B @ thrust_change, requested, atol=tolerance)
+        observed = wrapper._observation[env.unwrapped.observation_structure["joint_pos"]]
+        B = thrust_configuration_matrix(robot, observed)
+    with pytest.raises(ValueError, match="must be a baselines Controller"):
+        ResidualWrapper(TrackEnv(), base_policy=_ZeroPolicy(), residual_space="wrench")
+
+
+class _ZeroPolicy:
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return np.zeros(15, np.float32), None
+
+    def reset(self):
+        pass
 
 
 def test_the_base_policy_sees_raw_observations_under_normalize_observation():
@@ -86,8 +186,8 @@ def test_the_base_policy_sees_raw_observations_under_normalize_observation():
     normalized.reset(seed=3)
     plain.reset(seed=3)
     for _ in range(30):
-        observation, _, _, _, info = normalized.step(np.zeros(7))
-        _, _, _, _, expected = plain.step(np.zeros(7))
+        observation, _, _, _, info = normalized.step(np.zeros(6))
+        _, _, _, _, expected = plain.step(np.zeros(6))
         np.testing.assert_array_equal(info["base_action"], expected["base_action"])
     assert np.abs(observation).max() < 20  # the agent does see normalised observations
 
@@ -141,6 +241,78 @@ def test_zero_output_layer_makes_the_first_residual_exactly_zero(tmp_path):
     observation, _ = env.reset(seed=0)
     action, _ = model.predict(observation, deterministic=True)
     np.testing.assert_array_equal(action, 0.0)
+
+
+def test_the_actor_warmup_keeps_the_residual_exactly_zero_until_it_ends(tmp_path):
+    import torch
+
+    out = tmp_path / "warmup"
+    config = tiny_config(tmp_path, "sac", timesteps=160)
+    warmup = [{"agents.schedules.ActorWarmup": {"steps": 200}}]
+    hyperparameters = {**config.hyperparameters, "learning_starts": 32, "callback": warmup}
+    config = TrainConfig(**{**config.__dict__, "hyperparameters": hyperparameters})
+    train(config, out, progress=False)
+    frozen = Agent(out).model
+    head = frozen.policy.actor.mu
+    assert not head.weight.detach().any() and not head.bias.detach().any()
+    observations = torch.randn(64, frozen.observation_space.shape[0])
+    assert not frozen.policy.actor(observations, deterministic=True).any()  # exactly zero
+    assert frozen._n_updates > 100  # the critic has learned meanwhile
+    train(TrainConfig(**{**config.__dict__, "timesteps": 320}), out, resume=True, progress=False)
+    moved = Agent(out).model
+    assert moved.policy.actor.mu.weight.detach().abs().max() > 0  # it learns once it ends
+    assert moved.policy.actor(observations, deterministic=True).abs().max() > 0
+
+
+def test_the_residual_ramp_and_the_current_curriculum_reach_the_envs(tmp_path, monkeypatch):
+    import agents.schedules
+    import agents.training
+
+    seen = []
+
+    def record(model, venv, config):
+        seen.append((model.num_timesteps, *venv.get_attr("residual_scale"),
+                     *venv.get_attr("max_current_speed")))
+        return {"mean_return": 0.0, "mean_rms_error": 0.0}
+
+    monkeypatch.setattr(agents.training, "periodic_evaluation", record)
+    monkeypatch.setattr(agents.schedules, "UPDATE_STEPS", 1)
+    config = tiny_config(tmp_path, "sac", timesteps=256)
+    schedules = [{"agents.schedules.ResidualRamp": {"steps": 128}},
+                 {"agents.schedules.CurrentCurriculum": {"steps": 256}}]
+    hyperparameters = {**config.hyperparameters, "callback": schedules}
+    config = TrainConfig(**{**config.__dict__, "hyperparameters": hyperparameters,
+                            "eval_every": 64})
+    train(config, tmp_path / "ramp", progress=False)
+    scale, speed = RESIDUAL_DEFAULTS["residual_scale"], TRACK_RESIDUAL_DEFAULTS["max_current_speed"]
+    expected = [(t, scale * min(1.0, t / 128), speed * t / 256) for t in (64, 128, 192, 256)]
+    np.testing.assert_allclose(seen, expected)
+    with pytest.raises(TrainingError, match="need usm_gym/TrackResidual-v0"):
+        TrainConfig("sac", "usm_gym/Track-v0", 10, hyperparameters=hyperparameters).resolved()
+    for callback, message in [
+        ({"agents.schedules.ActorWarmup": {"steps": 10}}, "works with \\['sac', 'td3'\\], not ppo"),
+        ({"agents.schedules.ActorWarmup": {"steps": -1}}, "steps must be an integer >= 0"),
+        ({"agents.schedules.ActorWarmup": {"step": 1}}, "unexpected keyword"),
+        ("agents.schedules.Warmup", "no class 'agents.schedules.Warmup'"),
+        ("agents.residual.ResidualWrapper", "is not an SB3 callback class"),
+        ([3], "is neither"),
+    ]:
+        with pytest.raises(TrainingError, match=message):
+            TrainConfig("ppo", "usm_gym/TrackResidual-v0", 10,
+                        hyperparameters={**TINY_PPO, "callback": callback}).resolved()
+
+
+def test_an_off_policy_resume_keeps_its_replay_buffer(tmp_path):
+    from stable_baselines3 import SAC
+
+    out = tmp_path / "sac"
+    config = tiny_config(tmp_path, "sac", timesteps=128)
+    train(config, out, progress=False)
+    train(TrainConfig(**{**config.__dict__, "timesteps": 192}), out, resume=True, progress=False)
+    model = SAC.load(out / "checkpoint.zip", device="cpu")
+    model.load_replay_buffer(out / "checkpoint_replay_buffer.pkl")
+    assert model.num_timesteps == 192
+    assert model.replay_buffer.size() == 192  # the first run's 128 transitions came back
 
 
 def test_train_is_interrupted_resumed_and_guards_its_checkpoint(tmp_path, monkeypatch):
@@ -233,12 +405,19 @@ def test_the_shipped_agent_acts_on_track_residual():
         load_pretrained("track-champion")
 
 
-def test_rl_zoo3_trains_with_the_shipped_hyperparameters(tmp_path):
-    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo"]
+@pytest.mark.parametrize(
+    ("algo", "small"),
+    [
+        ("ppo", ["n_envs:1", "n_steps:64", "batch_size:32", "n_epochs:1"]),
+        ("sac", ["learning_starts:32", "batch_size:32", "buffer_size:1000"]),  # with callbacks
+    ],
+)
+def test_rl_zoo3_trains_with_the_shipped_hyperparameters(algo, small, tmp_path):
+    command = [sys.executable, "-m", "rl_zoo3.train", "--algo", algo]
     command += ["--env", "usm_gym/TrackResidual-v0", "--gym-packages", "usm_gym"]
-    command += ["--conf-file", str(REPO / "agents" / "hyperparams" / "ppo.yml")]
+    command += ["--conf-file", str(REPO / "agents" / "hyperparams" / f"{algo}.yml")]
     command += ["-n", "128", "--eval-freq", "-1", "--log-folder", str(tmp_path), "--seed", "0"]
-    command += ["--hyperparams", "n_envs:1", "n_steps:64", "batch_size:32", "n_epochs:1"]
+    command += ["--hyperparams", *small]
     command += ["--env-kwargs", "episode_seconds:1.0"]
     result = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-2000:]

@@ -290,7 +290,8 @@ def test_reward_terms_are_also_flat_info_keys_that_monitor_logs():
     env.reset(seed=0)
     done = False
     while not done:
-        _, reward, terminated, truncated, info = env.step(np.full(7, 0.2, dtype=np.float32))
+        residual = np.full(env.action_space.shape, 0.2, dtype=np.float32)
+        _, reward, terminated, truncated, info = env.step(residual)
         done = terminated or truncated
     terms = info["reward_terms"]
     assert {f"reward_{name}" for name in terms} <= set(info)

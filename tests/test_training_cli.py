@@ -47,20 +47,20 @@ def tiny_run(tmp_path_factory):
 @pytest.mark.parametrize(
     ("observation", "match"),
     [
-        (np.zeros(1), "observation must have shape \\(64,\\) or \\(n_envs, 64\\), got \\(1,\\)"),
-        (np.float32(0.0), "shape \\(64,\\) or \\(n_envs, 64\\), got \\(\\)"),
-        (np.zeros((2, 3, 64)), "got \\(2, 3, 64\\)"),
-        (np.full(64, np.nan), "must be finite"),
-        (np.array(["0"] * 64), "numeric array of shape \\(64,\\)"),
-        ([[0.0] * 64, [0.0] * 3], "array of shape \\(64,\\)"),
+        (np.zeros(1), "observation must have shape \\(73,\\) or \\(n_envs, 73\\), got \\(1,\\)"),
+        (np.float32(0.0), "shape \\(73,\\) or \\(n_envs, 73\\), got \\(\\)"),
+        (np.zeros((2, 3, 73)), "got \\(2, 3, 73\\)"),
+        (np.full(73, np.nan), "must be finite"),
+        (np.array(["0"] * 73), "numeric array of shape \\(73,\\)"),
+        ([[0.0] * 73, [0.0] * 3], "array of shape \\(73,\\)"),
     ],
 )
 def test_agent_predict_refuses_bad_observations_naming_the_shape(observation, match):
     agent = load_pretrained("track-residual")
     with pytest.raises(ValueError, match=match):
         agent.predict(observation)
-    batch, _ = agent.predict(np.zeros((3, 64)))  # a batch is fine
-    assert batch.shape == (3, 7)
+    batch, _ = agent.predict(np.zeros((3, 73)))  # a batch is fine
+    assert batch.shape == (3, 6)
 
 
 def test_missing_rl_extra_is_named_before_anything_slow(monkeypatch):
@@ -105,11 +105,15 @@ def test_track_residual_without_hydrodynamics_drops_its_default_current():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"reference_policy_kwargs": {"stabilize": "yes"}}, "stabilize must be True or False"),
-        ({"reference_policy_kwargs": {"gain": 3}}, "unknown reference_policy_kwargs \\['gain'\\]"),
-        ({"reference_policy_kwargs": "stabilize"}, "reference_policy_kwargs must be a dict"),
-        ({"residual_actions": ["thrusters"]}, "unknown residual_actions \\['thrusters'\\]"),
+        ({"base_policy_kwargs": {"stabilize": "yes"}}, "stabilize must be True or False"),
+        ({"base_policy_kwargs": {"gain": 3}}, "unknown base_policy_kwargs \\['gain'\\]"),
+        ({"base_policy_kwargs": "stabilize"}, "base_policy_kwargs must be a dict"),
+        ({"base_policy": "reference-stabel"}, "valid: \\['reference', 'reference-stable'"),
+        ({"residual_actions": "thrusters"}, "residual kwargs: \\['base_policy'"),
+        ({"residual_space": ["thrusters"]}, "unknown residual_space \\['thrusters'\\]"),
+        ({"wrench_limits": (40.0, float("nan"))}, "wrench_limits moment"),
         ({"observe_base_action": "yes"}, "observe_base_action must be True or False"),
+        ({"observe_offsets": 1}, "observe_offsets must be True or False"),
     ],
 )
 def test_track_residual_refuses_bad_kwargs(kwargs, match):
@@ -119,8 +123,13 @@ def test_track_residual_refuses_bad_kwargs(kwargs, match):
 
 def test_the_readme_states_the_residual_defaults():
     readme = (REPO / "README.md").read_text()
-    assert f"`-residual_weight |r|^2` ({RESIDUAL_DEFAULTS['residual_weight']})" in readme
-    assert f"(`residual_scale` {RESIDUAL_DEFAULTS['residual_scale']};" in readme
+    for key, value in RESIDUAL_DEFAULTS.items():
+        if key in ("drift_shaping", "shaping_gamma"):
+            continue
+        shown = f'`"{value}"`' if isinstance(value, str) else str(value)
+        assert f"| `{key}` | {shown} |" in readme, key
+    shaping = (RESIDUAL_DEFAULTS["drift_shaping"], RESIDUAL_DEFAULTS["shaping_gamma"])
+    assert f"| `drift_shaping`, `shaping_gamma` | {shaping[0]}, {shaping[1]} |" in readme
 
 
 # --- evaluate --------------------------------------------------------------------------------

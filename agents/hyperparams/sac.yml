@@ -1,7 +1,30 @@
 # rl-zoo3 hyperparameters for usm-gym, also read by `usm-gym train --algo sac`.
 # python -m rl_zoo3.train --algo sac --env usm_gym/TrackResidual-v0 --gym-packages usm_gym \
 #   --conf-file "$(usm-gym hyperparams sac)"
-usm_gym/TrackResidual-v0: &usm
+# The schedules are SB3 callbacks in rl-zoo3's format (agents.schedules): the actor takes no
+# gradient for 30k steps while the critic learns, and the residual scale grows over 100k.
+usm_gym/TrackResidual-v0:
+  n_envs: 1
+  n_timesteps: !!float 3e5
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': False, 'clip_obs': 10.0}"
+  learning_starts: 5000
+  buffer_size: 300000
+  batch_size: 256
+  gamma: 0.99
+  tau: 0.005
+  learning_rate: !!float 3e-4
+  train_freq: 4
+  gradient_steps: 1
+  ent_coef: 'auto_0.01'
+  policy_kwargs: "dict(log_std_init=-2.0, net_arch=[256, 256])"
+  callback:
+    - agents.schedules.ActorWarmup: {steps: 30000}
+    - agents.schedules.ResidualRamp: {steps: 100000}
+
+# The same settings for the other envs (one section per env id, as rl-zoo3 reads them),
+# without the residual schedules.
+usm_gym/Track-v0: &plain
   n_envs: 1
   n_timesteps: !!float 2e5
   policy: 'MlpPolicy'
@@ -16,12 +39,7 @@ usm_gym/TrackResidual-v0: &usm
   gradient_steps: 1
   ent_coef: 'auto_0.01'
   policy_kwargs: "dict(log_std_init=-3.0, net_arch=[128, 128])"
-
-# The same settings for the other envs (one section per env id, as rl-zoo3 reads them):
-# PPO from scratch on Track-v0 is the track-scratch agent.
-usm_gym/Track-v0:
-  <<: *usm
 usm_gym/Reach-v0:
-  <<: *usm
+  <<: *plain
 usm_gym/PoseTrack-v0:
-  <<: *usm
+  <<: *plain
