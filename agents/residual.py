@@ -82,8 +82,9 @@ TRACK_RESIDUAL_DEFAULTS = {
 (random reachable trajectories, restoring forces, realistic sensor noise, and in 70 % of the
 episodes a horizontal current of 0-0.2 m/s, in 30 % still water), and an energy weight of
 0.05 per joule, 50 times Track-v0's: at 10 per metre of tracking error per step, 1 cm of RMS
-error over a 16 s episode (800 steps) is worth 1,600 J, the price the classical frontier pays
-for it in a current (``docs/frontier``)."""
+error over a 16 s episode (800 steps) is worth 1,600 J, between the prices the classical
+frontier pays in a current (about 200 J per cm near 3 cm, 4,000 J per cm near 1.5 cm;
+``docs/frontier``)."""
 
 
 class ResidualWrapper(gym.Wrapper):
