@@ -142,18 +142,25 @@ def select_defaults(results: dict[str, dict[str, dict]]) -> str | None:
     return min(affordable, key=lambda label: mean(label, "rms_position_error"), default=None)
 
 
-def table(results: dict[str, dict[str, dict]]) -> str:
+def table(
+    results: dict[str, dict[str, dict]], agents: Sequence[str] = (), front_only: bool = False
+) -> str:
     """Markdown: a row per controller, RMS error [cm] and energy [J] per condition; the
-    controllers on a condition's Pareto front are marked."""
-    labels = list(next(iter(results.values())))
+    controllers on a condition's Pareto front (of the classical controllers alone) are marked.
+    ``agents`` (labels of learned policies, in bold) come first and stay off the front; with
+    ``front_only`` the other rows are those on some condition's front."""
+    labels = [label for label in next(iter(results.values())) if label not in agents]
     fronts = {}
     for key, rows in results.items():
         points = [(rows[label]["rms_position_error"], rows[label]["energy"]) for label in labels]
         fronts[key] = {labels[i] for i in pareto_front(points)}
-    header = ["controller"] + [f"({key}) {CONDITIONS[key][0]}" for key in results]
+    if front_only:
+        labels = [label for label in labels if any(label in f for f in fronts.values())]
+    header = ["policy" if agents else "controller"]
+    header += [f"({key}) {CONDITIONS[key][0]}" for key in results]
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-    for label in labels:
-        cells = [f"`{label}`"]
+    for label in [*agents, *labels]:
+        cells = [f"**{label}**" if label in agents else f"`{label}`"]
         for key, rows in results.items():
             row = rows[label]
             mark = " *" if label in fronts[key] else ""

@@ -28,7 +28,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from frontier import controllers, evaluate_condition, figure, pareto_front  # noqa: E402
+from frontier import controllers, evaluate_condition, figure, table  # noqa: E402
 
 from agents.comparison import PolicyResult, compare, write_figures  # noqa: E402
 from agents.pretrained import PRETRAINED, load_pretrained  # noqa: E402
@@ -125,27 +125,6 @@ def goals(
     return lines
 
 
-def table(rows: dict[str, dict[str, dict]], classical: Sequence[str], agents: Sequence[str]) -> str:
-    """Markdown: the agents and the classical controllers of each condition's Pareto front, mean
-    RMS error and energy; * marks the classical front (of the classical controllers alone)."""
-    fronts = {}
-    for key, by_label in rows.items():
-        points = [(by_label[label]["rms_position_error"], by_label[label]["energy"])
-                  for label in classical]
-        fronts[key] = {classical[i] for i in pareto_front(points)}
-    shown = [*agents, *[label for label in classical if any(label in f for f in fronts.values())]]
-    header = ["policy"] + [f"({key}) {CONDITIONS[key][0]}" for key in rows]
-    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-    for label in shown:
-        cells = [f"**{label}**" if label in agents else f"`{label}`"]
-        for key, by_label in rows.items():
-            row = by_label[label]
-            mark = " *" if label in fronts[key] else ""
-            cells.append(f"{row['rms_position_error'] * 100:.2f} cm, {row['energy']:.0f} J{mark}")
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=12)
@@ -189,7 +168,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         write_figures(list({r.label: r for r in shown}.values()), out / key,
                       title=f"({key}) {name}")
     figure(rows, out / "frontier.png", agents=PRETRAINED)
-    text = table(rows, classical, PRETRAINED)
+    text = table(rows, agents=PRETRAINED, front_only=True)
     checks = "\n".join(goals(rows, episodes, classical, base))
     seeds = f"seeds {args.seed}-{args.seed + args.episodes - 1}"
     record = {"seed": args.seed, "episodes": args.episodes, "base": base, "results": rows,
