@@ -140,6 +140,7 @@ class ResidualWrapper(gym.Wrapper):
         self.base_policy = base_policy
         self.set_residual_scale(residual_scale)
         self.wrench_limits = _wrench_limits(wrench_limits)
+        self._wrench_scale = np.repeat(self.wrench_limits, 3)  # (f, f, f, m, m, m)
         self.residual_weight = as_finite_number(residual_weight, "residual_weight", minimum=0.0)
         self.observe_base_action = as_bool(observe_base_action, "observe_base_action")
         self.observe_offsets = as_bool(observe_offsets, "observe_offsets")
@@ -207,7 +208,7 @@ class ResidualWrapper(gym.Wrapper):
         action = base.copy()
         part = self._part
         action[part] = np.clip(base[part] + self._change(residual), -1.0, 1.0)
-        before = self._potential()
+        before = self._potential() if self.drift_shaping else 0.0
         observation, reward, terminated, truncated, info = self.env.step(action)
         self._remember(observation, episode_start=False)
         penalty = -self.residual_weight * float(residual @ residual)
@@ -232,9 +233,7 @@ class ResidualWrapper(gym.Wrapper):
 
     def requested_wrench(self, residual: np.ndarray) -> np.ndarray:
         """The base wrench (6,) [N, N m] in F_0 that a wrench-space residual asks for."""
-        force, moment = self.wrench_limits
-        limits = np.array([force] * 3 + [moment] * 3)
-        return self.residual_scale * limits * np.asarray(residual, dtype=np.float64)
+        return self.residual_scale * self._wrench_scale * np.asarray(residual, dtype=np.float64)
 
     def _change(self, residual: np.ndarray) -> np.ndarray:
         """The residual's change of the action components it acts on."""
