@@ -8,6 +8,7 @@ The agent's action is a residual r in [-1, 1]^k. Where it goes is the residual s
 | ``"joints"`` | 8 | joint setpoints ``clip(a_base + s r, -1, 1)``, thrusts ``a_base`` |
 | ``"all"`` | 15 | every component ``clip(a_base + s r, -1, 1)`` |
 | ``"wrench"`` | 6 | thrusts ``clip(a_base + B(q)^+ w / u_max, -1, 1)``, w below |
+| ``"gate"`` | 1 | thrusts ``clip(a_base + g (a_gate - a_base), -1, 1)``, g = s max(r, 0) |
 
 with s = ``residual_scale``, the base wrench w = s (f r_1:3, m r_4:6) in F_0 (f, m:
 ``wrench_limits``) and ``a_base`` the base controller's action for the raw observation of the
@@ -16,7 +17,11 @@ wrapped environment. So observation normalisation applied *outside* this wrapper
 reproduces the base bit for bit. The wrench space allocates through the base controller's own
 allocation (the thrust configuration matrix B(q) of eq. 3.55-3.58 at the measured joint
 positions, its numerical filtering, eq. 3.46, and the pseudoinverse of eq. 3.60, compiled):
-six meaningful directions instead of seven thrusters, whose B(q) couples them.
+six meaningful directions instead of seven thrusters, whose B(q) couples them. The gate space
+blends the thrusts of a second classical controller (``gate_policy``, its own design and
+state, on the same raw observation) into the base's: a learned gain schedule between, say, no
+thrust and stationkeeping, with g = 0 (any r <= 0) the base alone and g = 1 the second
+controller's thrusts; the joints stay the base's.
 """
 
 from __future__ import annotations
@@ -40,9 +45,12 @@ RESIDUAL_SPACES = {
     "joints": slice(0, 8),
     "all": slice(0, 15),
     "wrench": slice(8, 15),
+    "gate": slice(8, 15),
 }
 """The residual spaces and the components of the action each changes."""
 WRENCH_SIZE = 6
+ACTION_SIZES = {"wrench": WRENCH_SIZE, "gate": 1}
+"""The residual's size where it is not the number of components it changes."""
 
 OFFSET_FEATURES = 9
 """Observation features of ``observe_offsets``: the base's displacement from its first
@@ -57,6 +65,8 @@ MAX_DRIFT_SHAPING = 1e4
 RESIDUAL_DEFAULTS = {
     "base_policy": "stable-no-thrusters",
     "base_policy_kwargs": None,
+    "gate_policy": "stable-station",
+    "gate_policy_kwargs": None,
     "residual_space": "wrench",
     "residual_scale": 0.5,
     "wrench_limits": (40.0, 20.0),
@@ -96,9 +106,12 @@ class ResidualWrapper(gym.Wrapper):
             (a :class:`~baselines.controller.Controller` for ``residual_space="wrench"``); the
             named ``"stable-no-thrusters"`` controller on ``env`` when None.
         residual_space: one of :data:`RESIDUAL_SPACES` (see the module's table).
+        gate_policy: for ``residual_space="gate"``, the controller whose thrusts the gate
+            blends in (an SB3-style policy on ``env``'s observations, with ``reset()``); the
+            named ``"stable-station"`` controller on ``env`` when None; refused by other spaces.
         residual_scale: s, the largest change of each action component the residual can make
-            (of the wrench, the share of ``wrench_limits``); 0-2. :meth:`set_residual_scale`
-            changes it during training (a growing residual).
+            (of the wrench, the share of ``wrench_limits``; of the gate, its largest g); 0-2.
+            :meth:`set_residual_scale` changes it during training (a growing residual).
         wrench_limits: (force [N], moment [N m]) of a residual of 1 in the wrench space.
         residual_weight: the reward gets ``-residual_weight * |r|^2`` (term ``"residual"`` in
             ``info["reward_terms"]``), so that the agent leaves alone what needs no fixing.
@@ -124,6 +137,7 @@ class ResidualWrapper(gym.Wrapper):
         env: gym.Env,
         base_policy: Any = None,
         residual_space: str = RESIDUAL_DEFAULTS["residual_space"],
+        gate_policy: Any = None,
         residual_scale: float = RESIDUAL_DEFAULTS["residual_scale"],
         wrench_limits: tuple[float, float] = RESIDUAL_DEFAULTS["wrench_limits"],
         residual_weight: float = RESIDUAL_DEFAULTS["residual_weight"],
@@ -138,6 +152,13 @@ class ResidualWrapper(gym.Wrapper):
         if base_policy is None:
             base_policy = make_named_policy(RESIDUAL_DEFAULTS["base_policy"], env)
         self.base_policy = base_policy
+        if self.residual_space == "gate" and gate_policy is None:
+            gate_policy = make_named_policy(RESIDUAL_DEFAULTS["gate_policy"], env)
+        elif self.residual_space != "gate" and gate_policy is not None:
+            raise ValueError(
+                f"gate_policy is for residual_space='gate', not {self.residual_space!r}"
+            )
+        self.gate_policy = gate_policy
         self.set_residual_scale(residual_scale)
         self.wrench_limits = _wrench_limits(wrench_limits)
         self._wrench_scale = np.repeat(self.wrench_limits, 3)  # (f, f, f, m, m, m)
@@ -156,7 +177,7 @@ class ResidualWrapper(gym.Wrapper):
         if self.residual_space == "wrench":
             self._allocation = _WrenchAllocation(base_policy)
         part = self._part
-        size = WRENCH_SIZE if self.residual_space == "wrench" else part.stop - part.start
+        size = ACTION_SIZES.get(self.residual_space, part.stop - part.start)
         self.action_space = spaces.Box(-1.0, 1.0, (size,), np.float32)
         inner = env.action_space
         low, high = [env.observation_space.low], [env.observation_space.high]
@@ -169,6 +190,7 @@ class ResidualWrapper(gym.Wrapper):
         self.observation_space = spaces.Box(np.concatenate(low), np.concatenate(high),
                                             dtype=np.float32)
         self._base_action = np.zeros(inner.shape, dtype=np.float32)
+        self._gate_action = np.zeros(inner.shape, dtype=np.float32)
         self._observation = np.zeros(env.observation_space.shape)
         self._start = np.zeros(3)
         self._integral = np.zeros(3)
@@ -191,6 +213,8 @@ class ResidualWrapper(gym.Wrapper):
     def reset(self, *, seed: int | None = None, options: Mapping | None = None):
         observation, info = self.env.reset(seed=seed, options=options)
         self.base_policy.reset()
+        if self.gate_policy is not None:
+            self.gate_policy.reset()
         self._start = observation[self._structure["base_pos"]].astype(np.float64)
         self._integral = np.zeros(3)
         self._remember(observation, episode_start=True)
@@ -237,13 +261,17 @@ class ResidualWrapper(gym.Wrapper):
 
     def _change(self, residual: np.ndarray) -> np.ndarray:
         """The residual's change of the action components it acts on."""
+        if self.residual_space == "gate":
+            gate = np.float32(self.residual_scale * max(float(residual[0]), 0.0))
+            part = self._part
+            return gate * (self._gate_action[part] - self._base_action[part])
         if self.residual_space != "wrench":
             return np.float32(self.residual_scale) * residual
         q = self._observation[self._structure["joint_pos"]]
         return self._allocation(q, self.requested_wrench(residual)).astype(np.float32)
 
     def _remember(self, observation: np.ndarray, episode_start: bool) -> None:
-        """Keep the observation, the offsets' state and the base action for it."""
+        """Keep the observation, the offsets' state and the base (and gate) action for it."""
         self._observation = observation
         if not episode_start:
             drift = observation[self._structure["base_pos"]] - self._start
@@ -252,6 +280,11 @@ class ResidualWrapper(gym.Wrapper):
             )
         action, _ = self.base_policy.predict(observation, episode_start=np.array([episode_start]))
         self._base_action = np.asarray(action, dtype=np.float32)
+        if self.gate_policy is not None:
+            action, _ = self.gate_policy.predict(
+                observation, episode_start=np.array([episode_start])
+            )
+            self._gate_action = np.asarray(action, dtype=np.float32)
 
     def _observe(self) -> np.ndarray:
         parts = [self._observation]
@@ -301,22 +334,25 @@ def _wrench_limits(value: object) -> tuple[float, float]:
     )
 
 
-def make_base_policy(env: gym.Env, name: str, overrides: object = None) -> Controller:
+def make_base_policy(
+    env: gym.Env, name: str, overrides: object = None, role: str = "base_policy"
+) -> Controller:
     """The classical controller ``name`` (:data:`baselines.policies.NAMED_POLICIES`) on
-    ``env``, with ``overrides`` (a dict of its class's kwargs) on top of the named settings.
+    ``env``, with ``overrides`` (a dict of its class's kwargs) on top of the named settings;
+    ``role`` (``"base_policy"`` or ``"gate_policy"``) names the kwarg in error messages.
 
     Raises:
         ValueError: for an unknown name or kwarg (the valid ones listed), or a non-dict.
     """
-    as_choice(name, "base_policy", tuple(NAMED_POLICIES))
+    as_choice(name, role, tuple(NAMED_POLICIES))
     overrides = {} if overrides is None else overrides
     if not isinstance(overrides, Mapping):
-        raise ValueError(f"base_policy_kwargs must be a dict, got {overrides!r}")
+        raise ValueError(f"{role}_kwargs must be a dict, got {overrides!r}")
     named = NAMED_POLICIES[name]
     valid = [key for key in inspect.signature(named.cls).parameters if key != "env"]
     unknown = sorted(set(overrides) - set(valid))
     if unknown:
-        raise ValueError(f"unknown base_policy_kwargs {unknown} of {name!r}; valid: {valid}")
+        raise ValueError(f"unknown {role}_kwargs {unknown} of {name!r}; valid: {valid}")
     return named.make(env, **overrides)
 
 
@@ -328,14 +364,18 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
     controller (:data:`baselines.policies.NAMED_POLICIES`; default ``"stable-no-thrusters"``, the
     GJM arm with the base-rate task and the thrusters off, on the classical frontier in every
     condition and spending no thrust, so every joule of thrust is the agent's choice),
-    ``base_policy_kwargs`` (a dict) change its settings. With ``hydrodynamics=False`` and no
-    ``current`` given, the default current is dropped (a current needs the water's forces).
+    ``base_policy_kwargs`` (a dict) change its settings; ``gate_policy`` and
+    ``gate_policy_kwargs`` name the gate space's second controller the same way. With
+    ``hydrodynamics=False`` and no ``current`` given, the default current is dropped (a current
+    needs the water's forces).
     """
     from usm_gym.envs import TrackEnv
 
     residual = {key: kwargs.pop(key) for key in list(kwargs) if key in RESIDUAL_DEFAULTS}
     name = residual.pop("base_policy", RESIDUAL_DEFAULTS["base_policy"])
     overrides = residual.pop("base_policy_kwargs", None)
+    gate_name = residual.pop("gate_policy", RESIDUAL_DEFAULTS["gate_policy"])
+    gate_overrides = residual.pop("gate_policy_kwargs", None)
     defaults = dict(TRACK_RESIDUAL_DEFAULTS)
     if kwargs.get("hydrodynamics") is False and "current" not in kwargs:
         defaults["current"] = None
@@ -345,4 +385,11 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
         if str(error).startswith("unknown kwargs"):
             raise ValueError(f"{error}; residual kwargs: {list(RESIDUAL_DEFAULTS)}") from None
         raise
-    return ResidualWrapper(env, make_base_policy(env, name, overrides), **residual)
+    gate = None
+    if residual.get("residual_space") == "gate":
+        gate = make_base_policy(env, gate_name, gate_overrides, "gate_policy")
+    elif gate_name != RESIDUAL_DEFAULTS["gate_policy"] or gate_overrides is not None:
+        raise ValueError("gate_policy and gate_policy_kwargs are for residual_space='gate'")
+    return ResidualWrapper(
+        env, make_base_policy(env, name, overrides), gate_policy=gate, **residual
+    )

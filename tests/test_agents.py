@@ -49,6 +49,7 @@ REPO = Path(__file__).resolve().parents[1]
         ("joints", "reference"),
         ("all", "stable-station"),
         ("wrench", "traditional"),
+        ("gate", "stable-no-thrusters"),
     ],
 )
 def test_zero_residual_reproduces_the_base_policy_bit_for_bit(space, base):
@@ -111,7 +112,8 @@ def test_spaces_and_the_appended_base_action_and_offsets():
     assert bare.observation_space.shape == (49,)
     with pytest.raises(ValueError, match="residual_scale"):
         gym.make("usm_gym/TrackResidual-v0", residual_scale=-1.0)
-    with pytest.raises(ValueError, match="valid: \\['thrusters', 'joints', 'all', 'wrench'\\]"):
+    spaces_named = "valid: \\['thrusters', 'joints', 'all', 'wrench', 'gate'\\]"
+    with pytest.raises(ValueError, match=spaces_named):
         gym.make("usm_gym/TrackResidual-v0", residual_space="fins")
     with pytest.raises(ValueError, match="valid: \\['reference', 'reference-stable'"):
         gym.make("usm_gym/TrackResidual-v0", base_policy="oracle")
@@ -170,6 +172,43 @@ def test_the_wrench_residual_realises_the_requested_wrench_through_b_of_q():
         B = thrust_configuration_matrix(robot, observed)
     with pytest.raises(ValueError, match="must be a baselines Controller"):
         ResidualWrapper(TrackEnv(), base_policy=_ZeroPolicy(), residual_space="wrench")
+
+
+def test_the_gate_blends_the_second_controllers_thrusts_into_the_base():
+    """g = s max(r, 0): thrusts (1 - g) a_base + g a_gate, joints a_base's; the gate
+    controller runs on the same raw observations as a plain copy of it does."""
+    kwargs = {**KWARGS, "episode_seconds": 2.0}
+    env = gym.make(
+        "usm_gym/TrackResidual-v0", **kwargs, residual_space="gate", residual_scale=0.8,
+        gate_policy_kwargs={"station_kp": 150.0},
+    )
+    assert env.action_space == gym.spaces.Box(-1, 1, (1,), np.float32)
+    plain = TrackEnv(**kwargs)
+    gate = make_named_policy("stable-station", plain, station_kp=150.0)
+    base = make_named_policy("stable-no-thrusters", plain)
+    observation, _ = env.reset(seed=3)
+    start = True
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        raw = observation[:49]
+        gate_action, _ = gate.predict(raw, episode_start=np.array([start]))
+        base_action, _ = base.predict(raw, episode_start=np.array([start]))
+        start = False
+        r = rng.uniform(-1.0, 1.0, 1).astype(np.float32)
+        observation, _, _, _, info = env.step(r)
+        g = 0.8 * max(float(r[0]), 0.0)
+        np.testing.assert_array_equal(info["applied_action"][:8], base_action[:8])
+        expected = np.clip(base_action[8:] + np.float32(g) * (gate_action[8:] - base_action[8:]),
+                           -1, 1)
+        np.testing.assert_allclose(info["applied_action"][8:], expected, atol=1e-6)
+    assert np.abs(gate_action[8:]).max() > 0.01  # the gate controller is thrusting
+    with pytest.raises(ValueError, match="unknown gate_policy_kwargs \\['gain'\\]"):
+        gym.make("usm_gym/TrackResidual-v0", residual_space="gate",
+                 gate_policy_kwargs={"gain": 1.0})
+    with pytest.raises(ValueError, match="valid: \\['reference'"):
+        gym.make("usm_gym/TrackResidual-v0", residual_space="gate", gate_policy="oracle")
+    with pytest.raises(ValueError, match="for residual_space='gate'"):
+        gym.make("usm_gym/TrackResidual-v0", gate_policy="traditional")
 
 
 class _ZeroPolicy:
