@@ -7,8 +7,10 @@ model without restoring forces and last 8 s; cases 5-8 use the full model and la
 water (:mod:`usm_gym.water`: MuJoCo's fluid model plus implicit added mass) stands in for
 Vortex's. Beyond the thesis: "7-stable" and "8-stable" add the base-rate damping task,
 "1-hydro", "5-hydro" and "7-hydro" use the hydrodynamic GJM (zero momentum of the robot plus
-the water it entrains), and "8-station" has the stabilised arm with the thrusters holding the
-base (stationkeeping) instead of damping its attitude.
+the water it entrains), "8-station" has the stabilised arm with the thrusters holding the
+base (stationkeeping) instead of damping its attitude, and "7-stable-hydro" is Case 7 with both
+the base-rate task and the hydrodynamic GJM, at the higher CLIK gain that GJM tolerates (the
+named ``stable-hydro-no-thrusters`` controller).
 """
 
 from __future__ import annotations
@@ -19,7 +21,12 @@ from collections.abc import Iterable
 import numpy as np
 
 from baselines.evaluation import Rollout, rollout, tracking_metrics
-from baselines.policies import STATION_CLIK_GAIN, ReferencePolicy, TraditionalPolicy
+from baselines.policies import (
+    HYDRO_CLIK_GAIN,
+    STATION_CLIK_GAIN,
+    ReferencePolicy,
+    TraditionalPolicy,
+)
 from usm_gym import trajectories
 from usm_gym.envs import TrackEnv
 
@@ -37,7 +44,7 @@ class Case:
     Attributes:
         key: "0" to "8", "4-slow" and "4-fast"; "7-stable", "8-stable" (the same settings with
             ``ReferencePolicy(stabilize=True)``) and "1-hydro", "5-hydro", "7-hydro" (with
-            ``gjm="hydrodynamic"``) go beyond the thesis.
+            ``gjm="hydrodynamic"``), "8-station" and "7-stable-hydro" go beyond the thesis.
         title: what the case tests.
         policy: "traditional" (Case 0) or "reference" (the GJM controller).
         feedback: "none", "velocity" or "position".
@@ -242,6 +249,12 @@ CASES += tuple(
              stationkeeping=True, position_gain=STATION_CLIK_GAIN)
     for case in CASES
     if case.key == "8"
+)
+CASES += tuple(
+    _variant(case, "stable-hydro", f"stabilised, hydrodynamic GJM (K = {HYDRO_CLIK_GAIN:g})",
+             stabilize=True, gjm="hydrodynamic", position_gain=HYDRO_CLIK_GAIN)
+    for case in CASES
+    if case.key == "7"
 )
 CASE_KEYS = tuple(case.key for case in CASES)
 

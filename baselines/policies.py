@@ -40,6 +40,13 @@ over its three conditions at no more mean energy than the thesis's controller (i
 ``select_defaults``), at K = 3 (1.20 / 1.74 / 0.32 cm at 1451 / 1539 / 1193 J there) and at
 K = 8 (1.21 / 1.39 / 0.12 cm at 2906 / 3083 / 1137 J), the sweep's best overall."""
 
+HYDRO_CLIK_GAIN = 6.0
+"""The CLIK gain K [1/s] of the named "stable-hydro-no-thrusters" controller: of K = 3, 5, 6, 7,
+8 with the hydrodynamic GJM, the base-rate task and no thrusters, the lowest mean RMS error over
+the frontier's three conditions on validation seeds (10000-10011; 1.07 / 30.71 / 1.06 cm). The
+GJM that knows the water's added mass predicts the base's reaction better, so CLIK needs less
+correction and tolerates a higher gain than the rigid GJM's 3."""
+
 IK_METHODS = SOLVERS
 """The ``ik`` methods (:mod:`baselines.ik`'s solvers)."""
 
@@ -85,6 +92,9 @@ class ReferencePolicy(Controller):
         station_kp, station_ko, station_kd, station_ki, station_integral_limit: the
             stationkeeping gains [N/m, N m, N s/m and N m s, N/(m s), m s]; the defaults
             (:data:`STATION_DEFAULTS`) come from the sweep of ``benchmarks/frontier.py``.
+        station_restoring: the share of the restoring forces the stationkeeping compensates
+            (1: all of them, 0: none); with every gain it scales the whole thrust command, so
+            that gains and share times c are c times the thrust (before saturation).
         jacobian: "generalized" (the GJM, the thesis) or "equilibrium" (the GJM blended with the
             equilibrium-aware Jacobian, weight ``blend``: :class:`~baselines.EndEffectorTask`).
         compiled: True, False or "auto" (see :class:`~baselines.controller.Controller`).
@@ -118,6 +128,7 @@ class ReferencePolicy(Controller):
         station_kd: float = STATION_DEFAULTS.kd,
         station_ki: float = STATION_DEFAULTS.ki,
         station_integral_limit: float = STATION_DEFAULTS.integral_limit,
+        station_restoring: float = STATION_DEFAULTS.restoring,
         jacobian: str = "generalized",
         blend: float = 1.0,
         compiled: bool | str = True,
@@ -150,6 +161,7 @@ class ReferencePolicy(Controller):
                 gain(station_kp, "station_kp"), gain(station_ko, "station_ko"),
                 gain(station_kd, "station_kd"), gain(station_ki, "station_ki"),
                 gain(station_integral_limit, "station_integral_limit"),
+                gain(station_restoring, "station_restoring"),
             ),
         }[thrusters]
         super().__init__(
@@ -230,6 +242,12 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
     "stable-no-thrusters": NamedPolicy(
         "GJM + CLIK + base-rate task, thrusters off",
         ReferencePolicy, {"stabilize": True, "thrusters": "none"},
+    ),
+    "stable-hydro-no-thrusters": NamedPolicy(
+        "hydrodynamic GJM (added mass) + CLIK (K = 6) + base-rate task, thrusters off",
+        ReferencePolicy,
+        {"stabilize": True, "thrusters": "none", "gjm": "hydrodynamic",
+         "position_gain": HYDRO_CLIK_GAIN},
     ),
     "reference-station": NamedPolicy(
         "GJM + CLIK, the thrusters holding the base (stationkeeping)",

@@ -1,5 +1,6 @@
 """The classical energy-accuracy frontier: every classical controller and a sweep of the
-stationkeeping gains, three conditions, held-out seeds.
+stationkeeping gains (rigid and hydrodynamic GJM, and constant thrust shares), three
+conditions, held-out seeds.
 
 Run: ``python benchmarks/frontier.py [--episodes 12] [--seed 20000] [--out docs/frontier]
 [--readme README.md]`` (about 5 minutes on one core). Conditions, all Track-v0 with restoring
@@ -28,7 +29,7 @@ import usm_gym  # noqa: F401  (registers the environments)
 from baselines import Controller, ReferencePolicy
 from baselines.case_report import rewrite_readme_block
 from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
-from baselines.policies import NAMED_POLICIES
+from baselines.policies import HYDRO_CLIK_GAIN, NAMED_POLICIES, STATION_DEFAULTS
 
 CONDITIONS = BENCHMARK_CONDITIONS
 STATION_SWEEP = (
@@ -51,6 +52,15 @@ CLIK_SWEEP = (5.0, 8.0)
 """Higher CLIK gains K [1/s] tried with two of the gain sets: with the thrusters holding the
 base the hydrostatic pendulum that limits K (``benchmarks/stability.py``) is held down."""
 CLIK_SETS = ((50.0, 100.0, 40.0, 5.0), (100.0, 200.0, 100.0, 30.0))
+HYDRO = "hydro"
+"""Label suffix of the controllers with the hydrodynamic GJM (``gjm="hydrodynamic"``) at
+K = :data:`baselines.policies.HYDRO_CLIK_GAIN`: the whole stationkeeping sweep again."""
+THRUST_SHARES = (0.25, 0.5, 0.75)
+"""Shares c of the default stationkeeping (:data:`baselines.policies.STATION_DEFAULTS`): every
+gain and the restoring-force compensation times c, so c times its thrust (before saturation),
+on the arm of ``stable-no-thrusters`` (K = 3) and of ``stable-hydro-no-thrusters``: a constant
+blend of the arm without thrusters and the stationkeeping, the classical counterpart of the
+residual agents' learned gate (``residual_space="gate"``)."""
 README_START = "<!-- frontier:start (written by benchmarks/frontier.py --readme) -->"
 README_END = "<!-- frontier:end -->"
 
@@ -65,11 +75,25 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
         for kp, ko, kd, ki in CLIK_SETS:
             label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g} K {gain:g}"
             entries[label] = _station(kp, ko, kd, ki, gain)
+    hydro = {"position_gain": HYDRO_CLIK_GAIN, "gjm": "hydrodynamic"}
+    suffix = f"K {HYDRO_CLIK_GAIN:g} {HYDRO}"
+    for kp, ko, kd, ki in STATION_SWEEP:
+        label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g} {suffix}"
+        entries[label] = _station(kp, ko, kd, ki, **hydro)
+    d = STATION_DEFAULTS
+    for c in THRUST_SHARES:
+        kp, ko, kd, ki = c * d.kp, c * d.ko, c * d.kd, c * d.ki
+        label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g} c {c:g}"
+        entries[label] = _station(kp, ko, kd, ki, restoring=c)
+        entries[f"{label} {suffix}"] = _station(
+            kp, ko, kd, ki, restoring=c, **hydro
+        )
     return entries
 
 
 def _station(
-    kp: float, ko: float, kd: float, ki: float, position_gain: float = 3.0
+    kp: float, ko: float, kd: float, ki: float, position_gain: float = 3.0,
+    restoring: float = 1.0, gjm: str = "rigid",
 ) -> Callable[[gym.Env], Controller]:
     def make(env: gym.Env) -> Controller:
         return ReferencePolicy(
@@ -82,6 +106,8 @@ def _station(
             station_kd=kd,
             station_ki=ki,
             station_integral_limit=0.5,
+            station_restoring=restoring,
+            gjm=gjm,
         )
 
     return make
@@ -190,8 +216,11 @@ def figure(
         errors, energies = zip(*points, strict=True)
         swept = [i for i, label in enumerate(labels) if label not in NAMED_POLICIES]
         named = [i for i, label in enumerate(labels) if label in NAMED_POLICIES]
-        axis.scatter([energies[i] for i in swept], [errors[i] for i in swept], c="0.6", s=18,
-                     label="stable-station, gain sweep")
+        for hydro, colour, name in ((False, "0.6", "stable-station, gain sweep"),
+                                    (True, "C2", "the same, hydrodynamic GJM")):
+            chosen = [i for i in swept if labels[i].endswith(HYDRO) == hydro]
+            axis.scatter([energies[i] for i in chosen], [errors[i] for i in chosen], c=colour,
+                         s=18, alpha=0.7, label=name)
         axis.scatter([energies[i] for i in named], [errors[i] for i in named], c="C0", s=30)
         for i in named:
             axis.annotate(labels[i], (energies[i], errors[i]), fontsize=7,
@@ -252,7 +281,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         "Command: `python benchmarks/frontier.py`."
     )
     (out / "frontier.md").write_text(f"{summary}\n\n{text}\n")
-    record = {"seed": args.seed, "episodes": args.episodes, "results": results}
+    record = {"seed": args.seed, "episodes": args.episodes,
+              "episode_seconds": args.episode_seconds, "results": results}
     (out / "frontier.json").write_text(json.dumps(record, indent=2) + "\n")
     figure(results, out / "frontier.png")
     print(f"{summary}\n\n{text}")

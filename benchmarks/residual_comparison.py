@@ -2,10 +2,12 @@
 controller of the frontier, three conditions, held-out seeds.
 
 Run: ``python benchmarks/residual_comparison.py [--episodes 12] [--out docs/residual]
-[--readme README.md]`` (about 8 minutes on one core). Conditions, all Track-v0 with restoring
-forces (:data:`baselines.evaluation.BENCHMARK_CONDITIONS`, as ``benchmarks/frontier.py``): (a)
-still water, random reachable trajectories, realistic sensor noise; (b) the same with a random
-current of up to 0.2 m/s; (c) the thesis maneuver (ideal sensors, no current).
+[--readme README.md] [--classical-from docs/frontier/frontier.json]`` (about 15 minutes on
+one core; a few with the frontier's record of the same seeds). Conditions, all Track-v0 with
+restoring forces (:data:`baselines.evaluation.BENCHMARK_CONDITIONS`, as
+``benchmarks/frontier.py``): (a) still water, random reachable trajectories, realistic sensor
+noise; (b) the same with a random current of up to 0.2 m/s; (c) the thesis maneuver (ideal
+sensors, no current).
 
 Rows: every controller of the frontier (:func:`benchmarks.frontier.controllers`: the named
 classical controllers and the stationkeeping gain sweep) and every shipped agent
@@ -125,6 +127,24 @@ def goals(
     return lines
 
 
+def recorded_rows(
+    path: Path, classical: Sequence[str], args: argparse.Namespace
+) -> dict[str, dict[str, dict]]:
+    """The classical rows of a ``benchmarks/frontier.py`` record, refused unless it ran the same
+    seeds, number of episodes and episode length and holds every controller asked for."""
+    record = json.loads(path.read_text())
+    ran = (record["seed"], record["episodes"], record.get("episode_seconds"))
+    asked = (args.seed, args.episodes, args.episode_seconds)
+    if ran != asked:
+        raise SystemExit(f"{path} ran (seed, episodes, episode seconds) = {ran}, not {asked}")
+    missing = sorted({label for label in classical for key in CONDITIONS
+                      if label not in record["results"].get(key, {})})
+    if missing:
+        raise SystemExit(f"{path} lacks {missing}: run benchmarks/frontier.py again")
+    return {key: {label: record["results"][key][label] for label in classical}
+            for key in CONDITIONS}
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=12)
@@ -133,6 +153,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--readme", default=None, help="README whose residual block to rewrite")
     parser.add_argument("--episode-seconds", type=float, default=None,
                         help="shorter episodes (quick checks)")
+    parser.add_argument("--classical-from", default=None, metavar="FRONTIER_JSON",
+                        help="take the classical rows from this frontier.json (written by "
+                        "benchmarks/frontier.py with the same seeds, episodes and episode "
+                        "length) instead of running them again")
     parser.add_argument("--only", nargs="*", default=None,
                         help="classical controllers to run (quick checks; the agent's base and "
                         "the reference always run)")
@@ -152,9 +176,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     classical = list(entries)
     extra = {} if args.episode_seconds is None else {"episode_seconds": args.episode_seconds}
     rows: dict[str, dict[str, dict]] = {key: {} for key in CONDITIONS}
+    if args.classical_from:
+        rows = recorded_rows(Path(args.classical_from), classical, args)
     episodes: dict[str, dict[str, PolicyResult]] = {}
     for key, (name, kwargs) in CONDITIONS.items():
-        for label in tqdm(classical, desc=f"({key}) classical", unit="controller"):
+        for label in tqdm([c for c in classical if c not in rows[key]],
+                          desc=f"({key}) classical", unit="controller"):
             rows[key][label] = evaluate_condition(
                 entries[label], kwargs, args.episodes, args.seed, args.episode_seconds
             )

@@ -1,5 +1,5 @@
-"""Closed-loop stability of the thesis controller, ``ReferencePolicy(stabilize=True)`` and the
-equilibrium-aware Jacobian (``jacobian="equilibrium"``).
+"""Closed-loop stability of the thesis controller, ``ReferencePolicy(stabilize=True)``, the
+equilibrium-aware Jacobian (``jacobian="equilibrium"``) and ``stable-hydro-no-thrusters``.
 
 Run: ``python benchmarks/stability.py [--random 20] [--out docs/stability]`` (a few minutes;
 ``> docs/stability/stability.md`` keeps the output). The default water (added mass included).
@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from baselines import ReferencePolicy, evaluate, rollout
+from baselines.policies import HYDRO_CLIK_GAIN
 from baselines.stability import NEUTRAL_TOLERANCE, hold_env, linearize, modes
 from usm_gym import mjcf, trajectories
 from usm_gym.envs import TrackEnv
@@ -31,6 +32,9 @@ VARIANTS = {
     "hydrodynamic GJM (CLIK K = 3)": {"gjm": "hydrodynamic"},
     "equilibrium-aware Jacobian (CLIK K = 3)": {"jacobian": "equilibrium"},
     "stabilize=True + equilibrium-aware Jacobian": {"stabilize": True, "jacobian": "equilibrium"},
+    "stable-hydro-no-thrusters (stabilize, hydrodynamic GJM, K = 6)": {
+        "stabilize": True, "gjm": "hydrodynamic", "position_gain": HYDRO_CLIK_GAIN,
+    },
 }
 
 

@@ -306,6 +306,28 @@ def test_stationkeeping_s_integral_removes_the_steady_offset_of_a_constant_push(
     assert abs(pid[0]) < 0.005 and np.abs(pid).max() < 0.01
 
 
+def test_stationkeeping_scaled_by_c_commands_c_times_the_thrust(rng):
+    """Every gain and the restoring share times c: c times the thrust of the unscaled
+    stationkeeping (the allocation is linear), as long as no thruster saturates; the
+    frontier's constant blends (``benchmarks/frontier.py`` THRUST_SHARES) rest on this."""
+    env = TrackEnv(trajectory="random")
+    full = Stationkeeping(100.0, 200.0, 100.0, ki=30.0, integral_limit=0.5)
+    c = 0.4
+    scaled = Stationkeeping(c * 100.0, c * 200.0, c * 100.0, ki=c * 30.0, integral_limit=0.5,
+                            restoring=c)
+    one, other = Controller(env, thrusters=full), Controller(env, thrusters=scaled)
+    batch = observations(env, rng, 16)
+    compared = 0
+    for _ in range(4):
+        batch[:, env.observation_structure["base_pos"]] += rng.normal(0, 0.02, (16, 3))
+        action, scaled_action = one.predict(batch)[0], other.predict(batch)[0]
+        free = np.abs(action[:, 8:]).max(axis=1) < 0.999  # no thruster saturated
+        np.testing.assert_allclose(scaled_action[free, 8:], c * action[free, 8:], atol=1e-6)
+        np.testing.assert_array_equal(scaled_action[:, :8], action[:, :8])
+        compared += int((np.abs(action[free, 8:]).max(axis=1) > 0.05).sum())
+    assert compared >= 8  # rows that thrust without saturating
+
+
 def test_stationkeeping_with_zero_gains_is_the_controller_without_thrusters(rng):
     env = TrackEnv(trajectory="random")
     zero = Controller(env, thrusters=Stationkeeping(0.0, 0.0, 0.0, ki=0.0, restoring=0.0))

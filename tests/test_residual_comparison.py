@@ -75,3 +75,31 @@ def test_the_comparison_command_runs_end_to_end(tmp_path):
     assert "old" not in text and "| **track-residual** |" in text and text.endswith("tail\n")
     assert "3. (b) more accurate than every classical controller" in text
     assert (tmp_path / "r" / "frontier.png").stat().st_size > 10_000
+
+
+def test_the_classical_rows_can_come_from_the_frontiers_record(tmp_path):
+    """With --classical-from, the classical rows are the record's (here marked by an energy no
+    run gives); a record of other seeds is refused."""
+    comparison = load_comparison()
+    base = comparison.agent_base(comparison.RESIDUAL_AGENT)
+    marked = {"rms_position_error": 0.5, "thruster_energy": 1.0, "joint_energy": 2.0,
+              "energy": 12345.0, "episodes": 1}
+    labels = ("reference", base, "traditional")
+    results = {key: {label: marked for label in labels} for key in comparison.CONDITIONS}
+    record = {"seed": 20000, "episodes": 1, "episode_seconds": 0.5, "results": results}
+    path = tmp_path / "frontier.json"
+    path.write_text(json.dumps(record))
+    args = ["--episodes", "1", "--episode-seconds", "0.5", "--only", "traditional",
+            "--classical-from", str(path)]
+    comparison.main([*args, "--out", str(tmp_path / "r")])
+    rows = json.loads((tmp_path / "r" / "comparison.json").read_text())["results"]
+    for key in comparison.CONDITIONS:
+        assert all(rows[key][label]["energy"] == 12345.0 for label in labels)
+        assert rows[key]["track-residual"]["energy"] != 12345.0
+    path.write_text(json.dumps({**record, "seed": 10000}))
+    with pytest.raises(SystemExit, match="not \\(20000, 1, 0.5\\)"):
+        comparison.main([*args, "--out", str(tmp_path / "s")])
+    del results["a"]["traditional"]
+    path.write_text(json.dumps(record))
+    with pytest.raises(SystemExit, match="lacks \\['traditional'\\]"):
+        comparison.main([*args, "--out", str(tmp_path / "t")])
