@@ -93,6 +93,11 @@ def _add_train(commands: argparse._SubParsersAction) -> None:
         "--checkpoint-every", type=int, default=None, help="steps between checkpoints (50000)"
     )
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
+    train.add_argument(
+        "--torch-threads", type=int, default=1,
+        help="torch's CPU threads (default: %(default)s; small networks train fastest on one, "
+        "and several runs sharing a machine slow each other down tenfold with more)",
+    )
     train.set_defaults(handler=train_command)
 
 
@@ -257,6 +262,13 @@ def train_command(args: argparse.Namespace) -> int:
         from agents.training import TrainingError, train
     except ImportError as error:
         return _missing_extra("train", "rl", error)
+    if args.torch_threads < 1:
+        print(f"usm-gym train: --torch-threads must be >= 1, got {args.torch_threads}",
+              file=sys.stderr)
+        return 2
+    import torch
+
+    torch.set_num_threads(args.torch_threads)
     try:
         config = train_config(args)
         start = time.perf_counter()

@@ -168,6 +168,7 @@ def test_evaluate_refuses_an_out_that_is_a_file_before_evaluating(capsys, monkey
         (["--checkpoint-every", "0"], "checkpoint_every must be an integer >= 1"),
         (["--eval-every", "-1"], "eval_every must be an integer >= 0"),
         (["--algo", "a2c"], "unknown algorithm 'a2c'"),
+        (["--torch-threads", "0"], "--torch-threads must be >= 1, got 0"),
     ],
 )
 def test_train_user_errors_are_one_line_and_write_nothing(arguments, message, capsys, tmp_path):
@@ -175,6 +176,17 @@ def test_train_user_errors_are_one_line_and_write_nothing(arguments, message, ca
     assert main(["train", "--timesteps", "64", "--out", str(out), *arguments]) == 2
     one_line_error(capsys, message)
     assert not out.exists()
+
+
+def test_train_sets_torchs_threads_before_anything_else(monkeypatch, capsys, tmp_path):
+    import torch
+
+    calls = []
+    monkeypatch.setattr(torch, "set_num_threads", calls.append)
+    out = tmp_path / "run"
+    arguments = ["train", "--timesteps", "64", "--out", str(out), "--env-kwargs", "gravity=0"]
+    assert main(arguments) == 2 and calls == [1]  # the default
+    assert main([*arguments, "--torch-threads", "3"]) == 2 and calls == [1, 3]
 
 
 def test_train_refuses_an_out_that_is_a_file_and_a_missing_budget(capsys, tmp_path):
