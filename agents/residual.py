@@ -63,21 +63,23 @@ MAX_DRIFT_SHAPING = 1e4
 """Largest drift-shaping weight accepted [1/m] (100 m of drift would cost 1e6 per step)."""
 
 RESIDUAL_DEFAULTS = {
-    "base_policy": "stable-no-thrusters",
+    "base_policy": "stable-hydro-no-thrusters",
     "base_policy_kwargs": None,
     "gate_policy": "stable-station",
     "gate_policy_kwargs": None,
-    "residual_space": "wrench",
-    "residual_scale": 0.5,
+    "residual_space": "gate",
+    "residual_scale": 1.0,
     "wrench_limits": (40.0, 20.0),
-    "residual_weight": 0.05,
+    "residual_weight": 0.0,
     "observe_base_action": True,
     "observe_offsets": True,
     "drift_shaping": 0.0,
     "shaping_gamma": 0.99,
 }
 """Residual kwargs of :func:`make_track_residual` and their defaults (see
-:class:`ResidualWrapper`)."""
+:class:`ResidualWrapper`): the shipped agent's, a gate (g in [0, 1]) between the arm without
+thrusters and the default stationkeeping, with no penalty on the residual itself (the energy
+weight prices what the gate spends)."""
 
 TRACK_RESIDUAL_DEFAULTS = {
     "trajectory": "random",
@@ -86,15 +88,18 @@ TRACK_RESIDUAL_DEFAULTS = {
     "current": "random",
     "max_current_speed": 0.2,
     "still_water_probability": 0.3,
-    "energy_weight": 0.05,
+    "energy_weight": 0.01,
 }
 """Track-v0 kwargs that ``usm_gym/TrackResidual-v0`` sets differently: the training conditions
 (random reachable trajectories, restoring forces, realistic sensor noise, and in 70 % of the
 episodes a horizontal current of 0-0.2 m/s, in 30 % still water), and an energy weight of
-0.05 per joule, 50 times Track-v0's: at 10 per metre of tracking error per step, 1 cm of RMS
-error over a 16 s episode (800 steps) is worth 1,600 J, between the prices the classical
-frontier pays in a current (about 200 J per cm near 3 cm, 4,000 J per cm near 1.5 cm;
-``docs/frontier``)."""
+0.01 per joule, 10 times Track-v0's: at 10 per metre of tracking error per step, 1 cm of RMS
+error over a 16 s episode (800 steps) is worth 8,000 J. That price is set where the gate's
+choices turn (validation seeds, constant gates on the default base): in still water half the
+stationkeeping buys 0.11 cm for 570 J (worth it at up to 0.015 per joule), in a current full
+stationkeeping buys 0.33 cm over three quarters of it for 850 J (worth it at up to 0.03 per
+joule),
+so that the agent has a reason both to thrust and to stop."""
 
 
 class ResidualWrapper(gym.Wrapper):
@@ -104,7 +109,7 @@ class ResidualWrapper(gym.Wrapper):
         env: a usm-gym environment, with its raw observations (no observation wrapper).
         base_policy: an SB3-style policy acting on ``env``'s observations, with ``reset()``
             (a :class:`~baselines.controller.Controller` for ``residual_space="wrench"``); the
-            named ``"stable-no-thrusters"`` controller on ``env`` when None.
+            named ``RESIDUAL_DEFAULTS["base_policy"]`` controller on ``env`` when None.
         residual_space: one of :data:`RESIDUAL_SPACES` (see the module's table).
         gate_policy: for ``residual_space="gate"``, the controller whose thrusts the gate
             blends in (an SB3-style policy on ``env``'s observations, with ``reset()``); the
@@ -361,9 +366,10 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
 
     Takes every Track-v0 kwarg (defaults: :data:`TRACK_RESIDUAL_DEFAULTS`, the training
     conditions) and the residual's (:data:`RESIDUAL_DEFAULTS`): ``base_policy`` names the base
-    controller (:data:`baselines.policies.NAMED_POLICIES`; default ``"stable-no-thrusters"``, the
-    GJM arm with the base-rate task and the thrusters off, on the classical frontier in every
-    condition and spending no thrust, so every joule of thrust is the agent's choice),
+    controller (:data:`baselines.policies.NAMED_POLICIES`; default
+    ``"stable-hydro-no-thrusters"``, the hydrodynamic GJM arm with the base-rate task and the
+    thrusters off, the best arm without thrust on the thesis maneuver, so every joule of thrust
+    is the agent's choice),
     ``base_policy_kwargs`` (a dict) change its settings; ``gate_policy`` and
     ``gate_policy_kwargs`` name the gate space's second controller the same way. With
     ``hydrodynamics=False`` and no ``current`` given, the default current is dropped (a current

@@ -89,7 +89,7 @@ def seconds_per_frame(env_id: str, frames: int = 20) -> float:
     return seconds
 
 
-RESIDUAL_SPACES_TIMED = ("wrench", "thrusters")
+RESIDUAL_SPACES_TIMED = ("gate", "wrench", "thrusters")
 
 
 def main() -> None:
@@ -145,9 +145,11 @@ def main() -> None:
     times = interleaved(steppers, args.chunks, args.chunk)
     speeds = ", ".join(f"{space} {1 / np.median(times[:, k]):,.0f}"
                        for k, space in enumerate(RESIDUAL_SPACES_TIMED))
+    ratios = ", ".join(f"{space} {np.median(times[:, k] / times[:, -1]):.2f}"
+                       for k, space in enumerate(RESIDUAL_SPACES_TIMED[:-1]))
     print(
         f"\nTrackResidual-v0 (its base controller in every step), steps/s: {speeds}; "
-        f"wrench over thrusters {np.median(times[:, 0] / times[:, 1]):.2f}"
+        f"step time over the thruster residual's: {ratios}"
     )
     frame = seconds_per_frame("usm_gym/Track-v0")
     print(f"\none rgb_array frame, 640x480, Track-v0 camera 'track': {frame * 1e3:.1f} ms")

@@ -240,8 +240,9 @@ def figure(
             ticks.set_major_formatter(ScalarFormatter())
             ticks.set_minor_formatter(NullFormatter())
     handles, names = np.atleast_1d(axes)[0].get_legend_handles_labels()
-    figure_.legend(handles, names, loc="lower center", ncol=2, fontsize=8, frameon=False)
-    figure_.tight_layout(rect=(0, 0.06, 1, 1))
+    figure_.legend(handles, names, loc="lower center", ncol=min(len(handles), 5), fontsize=8,
+                   frameon=False)
+    figure_.tight_layout(rect=(0, 0.05, 1, 1))
     figure_.savefig(path, dpi=110)
     plt.close(figure_)
 

@@ -79,7 +79,8 @@ def test_zero_residual_reproduces_the_base_policy_bit_for_bit(space, base):
 
 
 def test_spaces_and_the_appended_base_action_and_offsets():
-    env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", residual_space="thrusters")
+    env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", residual_space="thrusters",
+                   residual_scale=0.5, residual_weight=0.05)
     assert env.action_space == gym.spaces.Box(-1, 1, (7,), np.float32)
     assert env.observation_space.shape == (49 + 15 + OFFSET_FEATURES,)
     observation, _ = env.reset(seed=0)
@@ -91,7 +92,7 @@ def test_spaces_and_the_appended_base_action_and_offsets():
         previous = observation
         observation, _, _, _, info = env.step(residual)
         np.testing.assert_array_equal(previous[49:64], info["base_action"])
-        scale = RESIDUAL_DEFAULTS["residual_scale"]
+        scale = 0.5
         expected = info["base_action"].copy()
         expected[8:] = np.clip(expected[8:] + scale * residual, -1, 1)
         np.testing.assert_allclose(info["applied_action"], expected, atol=1e-7)
@@ -102,10 +103,10 @@ def test_spaces_and_the_appended_base_action_and_offsets():
         error = observation[structure["ref_pos"]] - observation[structure["ee_pos"]]
         np.testing.assert_allclose(observation[70:73], error, atol=1e-6)
     assert np.linalg.norm(drift) > 1e-4  # 50 % thrust on every thruster moves the base
-    weight = RESIDUAL_DEFAULTS["residual_weight"]
-    assert info["reward_terms"]["residual"] == pytest.approx(-weight * 7 * 0.25)
+    assert info["reward_terms"]["residual"] == pytest.approx(-0.05 * 7 * 0.25)
     assert gym.make("usm_gym/TrackResidual-v0", residual_space="all").action_space.shape == (15,)
-    assert gym.make("usm_gym/TrackResidual-v0").action_space.shape == (6,)  # wrench by default
+    assert gym.make("usm_gym/TrackResidual-v0").action_space.shape == (1,)  # gate by default
+    assert gym.make("usm_gym/TrackResidual-v0", residual_space="wrench").action_space.shape == (6,)
     bare = gym.make(
         "usm_gym/TrackResidual-v0", observe_base_action=False, observe_offsets=False
     )
@@ -185,7 +186,7 @@ def test_the_gate_blends_the_second_controllers_thrusts_into_the_base():
     assert env.action_space == gym.spaces.Box(-1, 1, (1,), np.float32)
     plain = TrackEnv(**kwargs)
     gate = make_named_policy("stable-station", plain, station_kp=150.0)
-    base = make_named_policy("stable-no-thrusters", plain)
+    base = make_named_policy(RESIDUAL_DEFAULTS["base_policy"], plain)
     observation, _ = env.reset(seed=3)
     start = True
     rng = np.random.default_rng(0)
@@ -225,8 +226,8 @@ def test_the_base_policy_sees_raw_observations_under_normalize_observation():
     normalized.reset(seed=3)
     plain.reset(seed=3)
     for _ in range(30):
-        observation, _, _, _, info = normalized.step(np.zeros(6))
-        _, _, _, _, expected = plain.step(np.zeros(6))
+        observation, _, _, _, info = normalized.step(np.zeros(1))
+        _, _, _, _, expected = plain.step(np.zeros(1))
         np.testing.assert_array_equal(info["base_action"], expected["base_action"])
     assert np.abs(observation).max() < 20  # the agent does see normalised observations
 
@@ -433,7 +434,11 @@ def test_bad_names_get_errors_that_list_the_valid_ones(arguments, message, capsy
 
 
 def test_the_shipped_agent_acts_on_track_residual():
+    """...and was trained on its defaults: every env kwarg it saved is the default."""
     agent = load_pretrained("track-residual")
+    defaults = {**RESIDUAL_DEFAULTS, **TRACK_RESIDUAL_DEFAULTS}
+    for key, value in agent.config["env_kwargs"].items():
+        assert defaults[key] == value, key
     env = gym.make("usm_gym/TrackResidual-v0")
     observation, _ = env.reset(seed=20_000)
     for _ in range(20):

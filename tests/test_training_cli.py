@@ -60,7 +60,7 @@ def test_agent_predict_refuses_bad_observations_naming_the_shape(observation, ma
     with pytest.raises(ValueError, match=match):
         agent.predict(observation)
     batch, _ = agent.predict(np.zeros((3, 73)))  # a batch is fine
-    assert batch.shape == (3, 6)
+    assert batch.shape == (3, 1)
 
 
 def test_missing_rl_extra_is_named_before_anything_slow(monkeypatch):

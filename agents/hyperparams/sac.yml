@@ -1,8 +1,9 @@
 # rl-zoo3 hyperparameters for usm-gym, also read by `usm-gym train --algo sac`.
 # python -m rl_zoo3.train --algo sac --env usm_gym/TrackResidual-v0 --gym-packages usm_gym \
 #   --conf-file "$(usm-gym hyperparams sac)"
-# The schedules are SB3 callbacks in rl-zoo3's format (agents.schedules): the actor takes no
-# gradient for 30k steps while the critic learns, and the residual scale grows over 100k.
+# The schedule is an SB3 callback in rl-zoo3's format (agents.schedules): the actor takes no
+# gradient for 10k steps while the critic learns (the gate stays at the base). The wrench
+# recipe of the earlier agent: log_std_init=-2.0, ActorWarmup 30000 and ResidualRamp 100000.
 usm_gym/TrackResidual-v0:
   n_envs: 1
   n_timesteps: !!float 3e5
@@ -17,10 +18,9 @@ usm_gym/TrackResidual-v0:
   train_freq: 4
   gradient_steps: 1
   ent_coef: 'auto_0.01'
-  policy_kwargs: "dict(log_std_init=-2.0, net_arch=[256, 256])"
+  policy_kwargs: "dict(log_std_init=-1.0, net_arch=[256, 256])"
   callback:
-    - agents.schedules.ActorWarmup: {steps: 30000}
-    - agents.schedules.ResidualRamp: {steps: 100000}
+    - agents.schedules.ActorWarmup: {steps: 10000}
 
 # The same settings for the other envs (one section per env id, as rl-zoo3 reads them),
 # without the residual schedules.
