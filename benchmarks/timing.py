@@ -25,6 +25,7 @@ from baselines import (
     Stationkeeping,
     TraditionalPolicy,
 )
+from baselines.policies import make_named_policy
 from usm_gym import kinematics, mjcf
 from usm_gym.design_kinematics import DesignKinematics
 from usm_gym.envs import TrackEnv
@@ -52,6 +53,7 @@ def main() -> None:
     traditional = TraditionalPolicy(env)
     stabilized = ReferencePolicy(env, stabilize=True)
     station = Controller(env, JointPart(base_rate=BaseRateTask()), Stationkeeping())
+    hydro = make_named_policy("stable-hydro-no-thrusters", env)
     design = DesignKinematics(robot)
     data = copy.copy(env.data)
 
@@ -84,6 +86,9 @@ def main() -> None:
         "ReferencePolicy(stabilize=True).predict": lambda: stabilized.predict(observation),
         "TraditionalPolicy.predict": lambda: traditional.predict(observation),
         "GJM + base-rate task + stationkeeping .predict": lambda: station.predict(observation),
+        "stable-hydro-no-thrusters .predict (hydrodynamic GJM)": (
+            lambda: hydro.predict(observation)
+        ),
     }
     per_env = {"ReferencePolicy.predict, 8 envs batched, per env": 8}
     goals = {
@@ -92,6 +97,7 @@ def main() -> None:
         "ReferencePolicy(stabilize=True).predict": ("env.step", 0.4),
         "TraditionalPolicy.predict": ("env.step", 0.4),
         "GJM + base-rate task + stationkeeping .predict": ("env.step", 0.4),
+        "stable-hydro-no-thrusters .predict (hydrodynamic GJM)": ("env.step", 0.4),
     }
     single = "ReferencePolicy.predict, attitude damping on"
     rows: dict[str, list[tuple[float, ...]]] = {name: [] for name in calls}

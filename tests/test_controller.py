@@ -79,7 +79,16 @@ COMPOSITIONS = [
     ("servo compensation", TrackEnv, JointPart(servo_compensation=True),
      Stationkeeping(50, 100, 25)),
     ("lambda_min 0", TrackEnv, JointPart(solver=JointSolver(lambda_min=0.0)), NoThrusters()),
+    ("hydrodynamic GJM, stabilised, K = 6", TrackEnv,
+     JointPart(GJM._replace(position_gain=6.0), base_rate=BaseRateTask()), NoThrusters()),
+    ("hydrodynamic GJM + stationkeeping share", TrackEnv, JointPart(base_rate=BaseRateTask()),
+     Stationkeeping(50.0, 100.0, 50.0, ki=15.0, restoring=0.5)),
 ]
+CONTROLLER_KWARGS = {
+    "hydrodynamic GJM, stabilised, K = 6": {"gjm": "hydrodynamic"},
+    "hydrodynamic GJM + stationkeeping share": {"gjm": "hydrodynamic"},
+}
+"""Controller settings beyond the parts (the design model's GJM)."""
 TOLERANCES = {"lambda_min 0": 1e-6}
 """Without the damping floor the normal matrix J^T J + D has a condition number up to about 1e8
 (the reason the floor exists, baselines.ik), so two correct solvers differ at 1e-8 there."""
@@ -94,8 +103,9 @@ def test_every_composition_equals_the_numpy_oracle_compiled_and_from_python(
     kernels from Python and the numpy modules agree (float64 actions), and the episode state
     (attitude switch, joint-limit history, base setpoint, servo setpoint) evolves the same."""
     env = env_class()
-    compiled = Controller(env, joints, thrusters)
-    python = Controller(env, joints, thrusters, compiled=False)
+    settings = CONTROLLER_KWARGS.get(name, {})
+    compiled = Controller(env, joints, thrusters, **settings)
+    python = Controller(env, joints, thrusters, compiled=False, **settings)
     assert compiled.is_compiled and not python.is_compiled
     states = [OracleState() for _ in range(6)]
     joint_part, robot = env.observation_structure["joint_pos"], env.robot
