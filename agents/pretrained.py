@@ -8,10 +8,12 @@ import importlib.util
 import json
 from importlib import resources
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
+from agents.hold import HeldPolicy
 from agents.residual import RESIDUAL_DEFAULTS
 
 PRETRAINED = ("track-residual", "track-scratch")
@@ -66,6 +68,9 @@ class Agent:
         statistics = folder / f"{prefix}normalization.npz"
         if statistics.is_file():
             self._normalization = _vec_normalize(statistics, self.model)
+        steps = self.config["env_kwargs"].get("decision_steps", 1)
+        network = SimpleNamespace(predict=self._network_predict)
+        self._hold = HeldPolicy(network, steps) if steps > 1 else None
 
     @property
     def env_id(self) -> str:
@@ -79,9 +84,10 @@ class Agent:
 
     def condition_kwargs(self, **condition: Any) -> dict:
         """The kwargs of its env for an evaluation condition: the residual kwargs it was
-        trained with and the given Track-v0 kwargs."""
+        trained with (but ``decision_steps``: :meth:`predict` holds its actions itself, so that
+        the env records every control step) and the given Track-v0 kwargs."""
         trained = self.config["env_kwargs"]
-        kept = {k: v for k, v in trained.items() if k in TRAINED_KWARGS}
+        kept = {k: v for k, v in trained.items() if k in TRAINED_KWARGS and k != "decision_steps"}
         return {**kept, **condition}
 
     def make_env(self, **condition: Any):
@@ -104,20 +110,28 @@ class Agent:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """SB3's ``predict`` on raw observations, (obs_dim,) or (n_envs, obs_dim).
+        """SB3's ``predict`` on raw observations, (obs_dim,) or (n_envs, obs_dim); an agent
+        trained with ``decision_steps`` k decides every k calls per episode and holds that
+        action in between (:class:`~agents.hold.HeldPolicy`).
 
         Raises:
             ValueError: for another shape, a non-numeric dtype or a non-finite entry.
         """
-        return self.model.predict(
-            self.normalize(self._check_observation(observation)),
-            state=state,
-            episode_start=episode_start,
-            deterministic=deterministic,
+        observation = self._check_observation(observation)
+        policy = self._hold if self._hold is not None else SimpleNamespace(
+            predict=self._network_predict
         )
+        return policy.predict(observation, state=state, episode_start=episode_start,
+                              deterministic=deterministic)
+
+    def _network_predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self.model.predict(self.normalize(observation), state=state,
+                                  episode_start=episode_start, deterministic=deterministic)
 
     def reset(self) -> None:
-        """Nothing to forget: the networks are feed-forward."""
+        """Forget held actions (the networks are feed-forward)."""
+        if self._hold is not None:
+            self._hold.reset()
 
     @property
     def observation_size(self) -> int:

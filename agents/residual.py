@@ -34,6 +34,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from agents.hold import ActionHold, decision_steps
 from baselines.controller import Controller
 from baselines.controller_kernels import allocate
 from baselines.policies import NAMED_POLICIES, make_named_policy
@@ -75,6 +76,7 @@ RESIDUAL_DEFAULTS = {
     "observe_offsets": True,
     "drift_shaping": 0.0,
     "shaping_gamma": 0.99,
+    "decision_steps": 1,
 }
 """Residual kwargs of :func:`make_track_residual` and their defaults (see
 :class:`ResidualWrapper`): the shipped agent's, a gate (g in [0, 1]) between the arm without
@@ -371,7 +373,8 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
     thrusters off, the best arm without thrust on the thesis maneuver, so every joule of thrust
     is the agent's choice),
     ``base_policy_kwargs`` (a dict) change its settings; ``gate_policy`` and
-    ``gate_policy_kwargs`` name the gate space's second controller the same way. With
+    ``gate_policy_kwargs`` name the gate space's second controller the same way;
+    ``decision_steps`` > 1 holds each action that many control steps (:mod:`agents.hold`). With
     ``hydrodynamics=False`` and no ``current`` given, the default current is dropped (a current
     needs the water's forces).
     """
@@ -380,6 +383,7 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
     residual = {key: kwargs.pop(key) for key in list(kwargs) if key in RESIDUAL_DEFAULTS}
     name = residual.pop("base_policy", RESIDUAL_DEFAULTS["base_policy"])
     overrides = residual.pop("base_policy_kwargs", None)
+    steps = decision_steps(residual.pop("decision_steps", RESIDUAL_DEFAULTS["decision_steps"]))
     gate_name = residual.pop("gate_policy", RESIDUAL_DEFAULTS["gate_policy"])
     gate_overrides = residual.pop("gate_policy_kwargs", None)
     defaults = dict(TRACK_RESIDUAL_DEFAULTS)
@@ -396,6 +400,7 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
         gate = make_base_policy(env, gate_name, gate_overrides, "gate_policy")
     elif gate_name != RESIDUAL_DEFAULTS["gate_policy"] or gate_overrides is not None:
         raise ValueError("gate_policy and gate_policy_kwargs are for residual_space='gate'")
-    return ResidualWrapper(
+    wrapper = ResidualWrapper(
         env, make_base_policy(env, name, overrides), gate_policy=gate, **residual
     )
+    return wrapper if steps == 1 else ActionHold(wrapper, steps)

@@ -719,10 +719,15 @@ def periodic_evaluation(model, venv, config: TrainConfig) -> dict:
     that the two agree to the digit on the same agent and seeds."""
     import gymnasium as gym
 
+    from agents.hold import HeldPolicy
     from baselines.evaluation import rollout, tracking_metrics
 
-    env = gym.make(f"usm_gym:{config.env_id}", **config.env_kwargs)
+    kwargs = {k: v for k, v in config.env_kwargs.items() if k != "decision_steps"}
+    env = gym.make(f"usm_gym:{config.env_id}", **kwargs)
+    steps = config.env_kwargs.get("decision_steps", 1)
     policy = TrainingPolicy(model, venv)
+    if steps > 1:  # the agent's decisions held, every control step recorded (agents.hold)
+        policy = HeldPolicy(policy, steps)
     metrics = [tracking_metrics(rollout(policy, env, seed)) for seed in PERIODIC_EVAL_SEEDS]
     env.close()
     return {
