@@ -81,7 +81,8 @@ RESIDUAL_DEFAULTS = {
 """Residual kwargs of :func:`make_track_residual` and their defaults (see
 :class:`ResidualWrapper`): the shipped agent's, a gate (g in [0, 1]) between the arm without
 thrusters and the default stationkeeping, with no penalty on the residual itself (the energy
-weight prices what the gate spends)."""
+weight prices what the gate spends); the agent was trained with ``decision_steps=10`` and holds
+its decisions itself on this per-step env (:mod:`agents.hold`)."""
 
 TRACK_RESIDUAL_DEFAULTS = {
     "trajectory": "random",
@@ -90,18 +91,16 @@ TRACK_RESIDUAL_DEFAULTS = {
     "current": "random",
     "max_current_speed": 0.2,
     "still_water_probability": 0.3,
-    "energy_weight": 0.01,
+    "energy_weight": 0.05,
 }
 """Track-v0 kwargs that ``usm_gym/TrackResidual-v0`` sets differently: the training conditions
 (random reachable trajectories, restoring forces, realistic sensor noise, and in 70 % of the
 episodes a horizontal current of 0-0.2 m/s, in 30 % still water), and an energy weight of
-0.01 per joule, 10 times Track-v0's: at 10 per metre of tracking error per step, 1 cm of RMS
-error over a 16 s episode (800 steps) is worth 8,000 J. That price is set where the gate's
-choices turn (validation seeds, constant gates on the default base): in still water half the
-stationkeeping buys 0.11 cm for 570 J (worth it at up to 0.015 per joule), in a current full
-stationkeeping buys 0.33 cm over three quarters of it for 850 J (worth it at up to 0.03 per
-joule),
-so that the agent has a reason both to thrust and to stop."""
+0.05 per joule, 50 times Track-v0's: at 10 per metre of tracking error per step, 1 cm of RMS
+error over a 16 s episode (800 steps) is worth 1,600 J. At that price no constant gate is
+worth full stationkeeping (validation seeds, the default base: the gate held at 0.75 scores
+-202, at 1 -219, at 0.5 -259), so a schedule that thrusts where it pays has something to win
+(the shipped agent: -182)."""
 
 
 class ResidualWrapper(gym.Wrapper):

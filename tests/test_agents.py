@@ -434,10 +434,13 @@ def test_bad_names_get_errors_that_list_the_valid_ones(arguments, message, capsy
 
 
 def test_the_shipped_agent_acts_on_track_residual():
-    """...and was trained on its defaults: every env kwarg it saved is the default."""
+    """...and was trained on its defaults: every env kwarg it saved is the default, but the
+    decision interval, which it applies itself on the per-step env."""
     agent = load_pretrained("track-residual")
     defaults = {**RESIDUAL_DEFAULTS, **TRACK_RESIDUAL_DEFAULTS}
-    for key, value in agent.config["env_kwargs"].items():
+    trained = dict(agent.config["env_kwargs"])
+    assert trained.pop("decision_steps") == 10 and agent.condition_kwargs() == {}
+    for key, value in trained.items():
         assert defaults[key] == value, key
     env = gym.make("usm_gym/TrackResidual-v0")
     observation, _ = env.reset(seed=20_000)

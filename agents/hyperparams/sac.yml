@@ -2,8 +2,10 @@
 # python -m rl_zoo3.train --algo sac --env usm_gym/TrackResidual-v0 --gym-packages usm_gym \
 #   --conf-file "$(usm-gym hyperparams sac)"
 # The schedule is an SB3 callback in rl-zoo3's format (agents.schedules): the actor takes no
-# gradient for 10k steps while the critic learns (the gate stays at the base). The wrench
-# recipe of the earlier agent: log_std_init=-2.0, ActorWarmup 30000 and ResidualRamp 100000.
+# gradient for 10k steps while the critic learns (the gate stays at the base). The shipped
+# agent trained on held decisions with overrides of this section (its model card: gamma 0.98,
+# learning_starts 1000, train_freq 1, ActorWarmup 2000, env kwarg decision_steps=10); the wrench
+# recipe of an earlier agent: log_std_init=-2.0, ActorWarmup 30000 and ResidualRamp 100000.
 usm_gym/TrackResidual-v0:
   n_envs: 1
   n_timesteps: !!float 3e5
