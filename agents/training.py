@@ -41,10 +41,11 @@ import numpy as np
 ALGORITHMS = ("ppo", "sac", "td3")
 PERIODIC_EVAL_SEEDS = tuple(range(10_000, 10_006))
 HELD_OUT_SEED = 20_000
+"""First seed of held-out evaluation episodes."""
 RESIDUAL_ENV_ID = "usm_gym/TrackResidual-v0"
 """The residual env, which the residual schedules of :mod:`agents.schedules` need."""
 REPLAY_BUFFER_FILE = "checkpoint_replay_buffer.pkl"
-"""First seed of held-out evaluation episodes."""
+"""An off-policy run's replay buffer beside its checkpoint."""
 
 RUN_KEYS = (
     "n_envs", "n_timesteps", "policy", "normalize", "noise_type", "noise_std", "callback"
@@ -54,8 +55,6 @@ envs, the budget (``usm-gym train`` takes it from ``--timesteps``), the policy c
 options, action noise and callbacks (rl-zoo3's ``callback``: a ``module.Class`` path, a
 ``{path: kwargs}`` dict or a list of them; usm-gym's schedules are in :mod:`agents.schedules`).
 Every other key must be an argument of the SB3 algorithm."""
-
-
 
 NOT_CONSTRUCTOR_ARGUMENTS = ("self", "env", "seed", "device", "verbose", "tensorboard_log")
 """Constructor arguments that ``usm-gym train`` sets itself."""
@@ -125,11 +124,7 @@ class TrainConfig:
         )
         hyperparameters.pop("n_timesteps", None)
         check_hyperparameters(self.algo, hyperparameters)
-        callbacks = make_callbacks(hyperparameters.get("callback"))
-        scheduled = [type(c).__name__ for c in callbacks if getattr(c, "residual_env", False)]
-        if scheduled and self.env_id != RESIDUAL_ENV_ID:
-            raise TrainingError(f"callbacks {scheduled} need {RESIDUAL_ENV_ID}, "
-                                f"not {self.env_id}")
+        check_callbacks(self.algo, self.env_id, hyperparameters.get("callback"))
         n_envs = self.n_envs or int(hyperparameters.get("n_envs", 1))
         resolved = dataclasses.replace(self, hyperparameters=hyperparameters, n_envs=n_envs)
         rollout = rollout_steps(resolved)
@@ -180,11 +175,6 @@ def check_hyperparameters(algo: str, hyperparameters: dict) -> None:
             raise TrainingError(f"hyperparameter {key} must be an integer, got {value!r}")
         if not (number and np.isfinite(value)):
             raise TrainingError(f"hyperparameter {key} must be a finite number, got {value!r}")
-    for callback in make_callbacks(hyperparameters.get("callback")):
-        algorithms = getattr(callback, "algorithms", None)
-        if algorithms is not None and algo not in algorithms:
-            name = type(callback).__name__
-            raise TrainingError(f"callback {name} works with {list(algorithms)}, not {algo}")
     if hyperparameters.get("n_envs", 1) < 1:
         raise TrainingError(f"hyperparameter n_envs must be >= 1, got {hyperparameters['n_envs']}")
     noise = hyperparameters.get("noise_type")
@@ -660,6 +650,19 @@ def _callbacks(config: TrainConfig, out: Path, venv, progress: bool, on_evaluati
     schedules = make_callbacks(config.hyperparameters.get("callback"))  # first: the others see
     callbacks = [*schedules, Checkpoint(), PeriodicEvaluation(), FinalLog()]  # this step's
     return CallbackList(callbacks + ([Progress()] if progress else []))
+
+
+def check_callbacks(algo: str, env_id: str, spec: object) -> None:
+    """Refuse a ``callback`` entry that does not build (:func:`make_callbacks`), a schedule for
+    another algorithm (its ``algorithms``) or a residual schedule on another env."""
+    for callback in make_callbacks(spec):
+        name = type(callback).__name__
+        algorithms = getattr(callback, "algorithms", None)
+        if algorithms is not None and algo not in algorithms:
+            raise TrainingError(f"callback {name} works with {list(algorithms)}, not {algo}")
+        if getattr(callback, "residual_env", False) and env_id != RESIDUAL_ENV_ID:
+            raise TrainingError(f"callback {name}: its schedules need {RESIDUAL_ENV_ID}, "
+                                f"not {env_id}")
 
 
 def make_callbacks(spec: object) -> list:
