@@ -33,6 +33,15 @@ def decision_steps(value: object) -> int:
     return steps
 
 
+def per_step(policy: Any, env_kwargs: dict) -> tuple[Any, dict]:
+    """A trained policy and its env kwargs for evaluation on the per-step env: ``policy``
+    wrapped in :class:`HeldPolicy` if ``env_kwargs`` held its decisions (``decision_steps``
+    > 1), and the kwargs without ``decision_steps``."""
+    kwargs = {key: value for key, value in env_kwargs.items() if key != "decision_steps"}
+    steps = env_kwargs.get("decision_steps", 1)
+    return (HeldPolicy(policy, steps) if steps > 1 else policy), kwargs
+
+
 class ActionHold(gym.Wrapper):
     """Hold each action for ``steps`` control steps (fewer where the episode ends) and return
     the last observation, the sum of the rewards and the last step's ``info`` (with
@@ -55,7 +64,8 @@ class ActionHold(gym.Wrapper):
 class HeldPolicy:
     """``policy`` deciding every ``steps`` calls of :meth:`predict` per env row (at the episode's
     first step and every ``steps`` after it: ``episode_start`` restarts the count) and repeating
-    that action in between. ``policy`` has SB3's ``predict`` (single or batched observations)."""
+    that action in between; ``policy`` (SB3's ``predict``, single or batched observations) is
+    asked only on calls where some row decides."""
 
     def __init__(self, policy: Any, steps: int) -> None:
         self.policy = policy
@@ -75,17 +85,20 @@ class HeldPolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         single = np.ndim(observation) == 1
-        action, state = self.policy.predict(
-            observation, state=state, episode_start=episode_start, deterministic=deterministic
-        )
-        action = np.array(action, ndmin=2)
-        rows = action.shape[0]
+        rows = 1 if single else len(observation)
         if self._count is None or self._count.shape[0] != rows:
-            self._count, self._action = np.zeros(rows, dtype=int), action.copy()
+            self._count, self._action = np.zeros(rows, dtype=int), None
         if episode_start is not None:
             self._count[np.broadcast_to(np.asarray(episode_start, dtype=bool), (rows,))] = 0
         decide = self._count % self.steps == 0
-        self._action[decide] = action[decide]
+        if decide.any():
+            action, state = self.policy.predict(
+                observation, state=state, episode_start=episode_start, deterministic=deterministic
+            )
+            action = np.array(action, ndmin=2)
+            if self._action is None:
+                self._action = action.copy()
+            self._action[decide] = action[decide]
         self._count += 1
         held = self._action.copy()
         return (held[0] if single else held), state

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.hold import HeldPolicy
+from agents.hold import HeldPolicy, per_step
 from agents.residual import RESIDUAL_DEFAULTS
 
 PRETRAINED = ("track-residual", "track-scratch")
@@ -68,9 +68,8 @@ class Agent:
         statistics = folder / f"{prefix}normalization.npz"
         if statistics.is_file():
             self._normalization = _vec_normalize(statistics, self.model)
-        steps = self.config["env_kwargs"].get("decision_steps", 1)
         network = SimpleNamespace(predict=self._network_predict)
-        self._hold = HeldPolicy(network, steps) if steps > 1 else None
+        self._policy, _ = per_step(network, self.config["env_kwargs"])
 
     @property
     def env_id(self) -> str:
@@ -86,8 +85,8 @@ class Agent:
         """The kwargs of its env for an evaluation condition: the residual kwargs it was
         trained with (but ``decision_steps``: :meth:`predict` holds its actions itself, so that
         the env records every control step) and the given Track-v0 kwargs."""
-        trained = self.config["env_kwargs"]
-        kept = {k: v for k, v in trained.items() if k in TRAINED_KWARGS and k != "decision_steps"}
+        _, trained = per_step(None, self.config["env_kwargs"])
+        kept = {k: v for k, v in trained.items() if k in TRAINED_KWARGS}
         return {**kept, **condition}
 
     def make_env(self, **condition: Any):
@@ -117,12 +116,8 @@ class Agent:
         Raises:
             ValueError: for another shape, a non-numeric dtype or a non-finite entry.
         """
-        observation = self._check_observation(observation)
-        policy = self._hold if self._hold is not None else SimpleNamespace(
-            predict=self._network_predict
-        )
-        return policy.predict(observation, state=state, episode_start=episode_start,
-                              deterministic=deterministic)
+        return self._policy.predict(self._check_observation(observation), state=state,
+                                    episode_start=episode_start, deterministic=deterministic)
 
     def _network_predict(self, observation, state=None, episode_start=None, deterministic=True):
         return self.model.predict(self.normalize(observation), state=state,
@@ -130,8 +125,8 @@ class Agent:
 
     def reset(self) -> None:
         """Forget held actions (the networks are feed-forward)."""
-        if self._hold is not None:
-            self._hold.reset()
+        if isinstance(self._policy, HeldPolicy):
+            self._policy.reset()
 
     @property
     def observation_size(self) -> int:

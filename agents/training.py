@@ -722,15 +722,12 @@ def periodic_evaluation(model, venv, config: TrainConfig) -> dict:
     that the two agree to the digit on the same agent and seeds."""
     import gymnasium as gym
 
-    from agents.hold import HeldPolicy
+    from agents.hold import per_step
     from baselines.evaluation import rollout, tracking_metrics
 
-    kwargs = {k: v for k, v in config.env_kwargs.items() if k != "decision_steps"}
+    # held decisions on the per-step env, so that every control step is recorded (agents.hold)
+    policy, kwargs = per_step(TrainingPolicy(model, venv), config.env_kwargs)
     env = gym.make(f"usm_gym:{config.env_id}", **kwargs)
-    steps = config.env_kwargs.get("decision_steps", 1)
-    policy = TrainingPolicy(model, venv)
-    if steps > 1:  # the agent's decisions held, every control step recorded (agents.hold)
-        policy = HeldPolicy(policy, steps)
     metrics = [tracking_metrics(rollout(policy, env, seed)) for seed in PERIODIC_EVAL_SEEDS]
     env.close()
     return {

@@ -38,28 +38,29 @@ def test_one_held_step_is_k_control_steps_with_the_rewards_summed():
 
 
 class _Counter:
-    """Answers call n with action n (per row), so that holding is visible."""
+    """Answers observation k with action k + 1 (per row), so that holding is visible; counts
+    its calls."""
 
     def __init__(self):
         self.calls = 0
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         self.calls += 1
-        if np.ndim(observation) == 1:
-            return np.full(1, float(self.calls)), state
-        return np.full((len(observation), 1), float(self.calls)), state
+        return np.asarray(observation)[..., :1] + 1.0, state
 
 
 def test_the_held_policy_decides_every_k_calls_and_restarts_with_an_episode():
-    policy = HeldPolicy(_Counter(), 3)
-    actions = [float(policy.predict(np.zeros(4), episode_start=np.array([k == 0]))[0][0])
+    counter = _Counter()
+    policy = HeldPolicy(counter, 3)
+    actions = [float(policy.predict(np.full(4, float(k)), episode_start=np.array([k == 0]))[0][0])
                for k in range(7)]
     assert actions == [1, 1, 1, 4, 4, 4, 7]
-    restarted = policy.predict(np.zeros(4), episode_start=np.array([True]))[0]
+    assert counter.calls == 3  # asked on the deciding calls only
+    restarted = policy.predict(np.full(4, 7.0), episode_start=np.array([True]))[0]
     assert float(restarted[0]) == 8  # a new episode decides at once
     batched = HeldPolicy(_Counter(), 2)
     first, _ = batched.predict(np.zeros((2, 4)), episode_start=np.array([True, True]))
-    second, _ = batched.predict(np.zeros((2, 4)), episode_start=np.array([False, True]))
+    second, _ = batched.predict(np.ones((2, 4)), episode_start=np.array([False, True]))
     np.testing.assert_array_equal(second[:, 0], [1.0, 2.0])  # row 1 restarted, row 0 holds
 
 
