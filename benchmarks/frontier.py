@@ -126,6 +126,12 @@ def evaluate_condition(
     policy = factory(env)
     metrics = [tracking_metrics(rollout(policy, env, seed + k)) for k in range(episodes)]
     env.close()
+    return condition_row(metrics)
+
+
+def condition_row(metrics: Sequence[dict]) -> dict[str, float]:
+    """The frontier's row of a condition from per-episode :func:`tracking_metrics`: mean RMS
+    error [m], mean thruster, joint and total energy [J], and the number of episodes."""
     thrusters = float(np.mean([m["thruster_energy"] for m in metrics]))
     joints = float(np.mean([m["joint_energy"] for m in metrics]))
     return {
@@ -133,7 +139,7 @@ def evaluate_condition(
         "thruster_energy": thrusters,
         "joint_energy": joints,
         "energy": thrusters + joints,
-        "episodes": episodes,
+        "episodes": len(metrics),
     }
 
 

@@ -30,7 +30,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from frontier import controllers, evaluate_condition, figure, table  # noqa: E402
+from frontier import condition_row, controllers, evaluate_condition, figure, table  # noqa: E402
 
 from agents.comparison import PolicyResult, compare, write_figures  # noqa: E402
 from agents.pretrained import PRETRAINED, load_pretrained  # noqa: E402
@@ -50,18 +50,6 @@ def agent_base(name: str) -> str:
     return load_pretrained(name).config["env_kwargs"].get(
         "base_policy", RESIDUAL_DEFAULTS["base_policy"]
     )
-
-
-def summary(result: PolicyResult) -> dict[str, float]:
-    """The frontier's record of a policy's episodes: mean RMS error [m] and energies [J]."""
-    thrusters, joints = result.mean("thruster_energy"), result.mean("joint_energy")
-    return {
-        "rms_position_error": result.mean("rms_position_error"),
-        "thruster_energy": thrusters,
-        "joint_energy": joints,
-        "energy": thrusters + joints,
-        "episodes": len(result.episodes),
-    }
 
 
 def dominating(rows: dict[str, dict], label: str, classical: Sequence[str]) -> list[str]:
@@ -189,7 +177,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                           {**kwargs, **extra}, args.episodes, args.seed)
         episodes[key] = {result.label: result for result in results}
         for label in PRETRAINED:
-            rows[key][label] = summary(episodes[key][label])
+            rows[key][label] = condition_row(episodes[key][label].episodes)
         shown = [episodes[key][label] for label in ("reference", base, *PRETRAINED)
                  if label in episodes[key]]
         write_figures(list({r.label: r for r in shown}.values()), out / key,
