@@ -5,9 +5,10 @@ The closed loop is the map x_{k+1} = F(x_k) of one env step with the policy's ac
 from the observation of x_k. Its state (36 for the USM) is MuJoCo's position in tangent
 coordinates (base position, base rotation vector, 8 joints: 14), its velocity (14) and the
 servo setpoints (8). :func:`linearize` takes the Jacobian A = dF/dx by central differences
-about a hold (the robot at rest in configuration q, the base at its predicted hydrostatic
-equilibrium, eq. 3.24, the reference held at the end-effector), and :func:`modes` turns A's
-eigenvalues lambda into continuous-time rates s = ln(lambda) / dt: a mode grows when Re(s) > 0.
+at the closed loop's fixed point next to a hold (the robot at rest in configuration q, the base
+at its predicted hydrostatic equilibrium, eq. 3.24, the reference held at the end-effector),
+and :func:`modes` turns A's eigenvalues lambda into continuous-time rates s = ln(lambda) / dt:
+a mode grows when Re(s) > 0.
 
 Quadratic drag has zero slope at rest, so the water does not damp small motions here; it only
 caps how far a growing mode gets. The policy is linearised as a memoryless map: its joint-limit
@@ -45,6 +46,9 @@ STATE_NAMES = (
 
 NEUTRAL_TOLERANCE = 0.01
 """Rates within +-0.01/s are neutral modes as far as the finite differences resolve them."""
+FIXED_POINT_ITERATIONS = 8
+FIXED_POINT_TOLERANCE = 1e-12
+"""Newton steps toward the hold's fixed point, and the residual |F(x) - x| that ends them."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,21 +74,42 @@ def hold_env(hydrostatics: bool = True, **kwargs) -> TrackEnv:
 
 
 def linearize(
-    env: TrackEnv, policy, q: np.ndarray, epsilon: float = 1e-4
+    env: TrackEnv, policy, q: np.ndarray, epsilon: float = 1e-4, fixed_point: bool = True
 ) -> tuple[np.ndarray, float]:
-    """A = dF/dx (36, 36) about the hold at ``q``, and |F(x0) - x0| (how close to a fixed
-    point the hold is: the servos sag a little under the links' weight)."""
+    """A = dF/dx (36, 36) about the hold at ``q``, and |F(x) - x| there (how far from a fixed
+    point the linearisation is taken).
+
+    The hold itself is close to but not exactly a fixed point: the servos sag under the links'
+    hydrostatic torques and the base's predicted equilibrium (eq. 3.24, the design model at the
+    commanded q) is not the plant's at the sagged q, so the robot starts to swing (|F(x0) - x0|
+    about 1e-3 at random holds). With ``fixed_point`` the state is first moved to the closed
+    loop's fixed point near the hold by Newton steps x <- x - (A - I)^+ (F(x) - x), the
+    pseudo-inverse because the neutral modes make A - I singular (a least-squares step in them),
+    and A is taken there.
+    """
     R_eq = equilibrium_orientation(env.robot, q, np.eye(3))
     env.reset(seed=0, options={"joint_pos": q, "base_quat": matrix_to_quat(R_eq)})
     qpos0, qvel0, servo0 = env.unwrapped.physics_state()
     closed_loop = _closed_loop_map(env, policy, qpos0, qvel0, servo0)
-    size = len(STATE_NAMES)
-    jacobian = np.empty((size, size))
-    for i in range(size):
-        step = np.zeros(size)
-        step[i] = epsilon
-        jacobian[:, i] = (closed_loop(step) - closed_loop(-step)) / (2 * epsilon)
-    return jacobian, float(np.linalg.norm(closed_loop(np.zeros(size))))
+    x = np.zeros(len(STATE_NAMES))
+    jacobian = _jacobian(closed_loop, x, epsilon)
+    for _ in range(FIXED_POINT_ITERATIONS if fixed_point else 0):
+        residual = closed_loop(x) - x
+        if np.linalg.norm(residual) < FIXED_POINT_TOLERANCE:
+            break
+        step = np.linalg.lstsq(jacobian - np.eye(len(x)), residual, rcond=1e-6)[0]
+        x = x - step
+        jacobian = _jacobian(closed_loop, x, epsilon)
+    return jacobian, float(np.linalg.norm(closed_loop(x) - x))
+
+
+def _jacobian(closed_loop: Callable[[np.ndarray], np.ndarray], x: np.ndarray, epsilon: float):
+    """Central differences of the closed-loop map at ``x``."""
+    columns = [
+        (closed_loop(x + step) - closed_loop(x - step)) / (2 * epsilon)
+        for step in epsilon * np.eye(len(x))
+    ]
+    return np.column_stack(columns)
 
 
 def modes(jacobian: np.ndarray, dt: float, top: int = 4) -> list[Mode]:

@@ -3,12 +3,14 @@ equilibrium-aware Jacobian (``jacobian="equilibrium"``) and ``stable-hydro-no-th
 
 Run: ``python benchmarks/stability.py [--random 20] [--out docs/stability]`` (a few minutes;
 ``> docs/stability/stability.md`` keeps the output). The default water (added mass included).
-Linearises physics plus controller (36 states, :mod:`baselines.stability`) about hold
-configurations with restoring forces: q0 (eq. 4.3), the end configurations of the thesis
-maneuver at half and full size (run with position feedback in the model without restoring
-forces, Cases 3), and ``--random`` random configurations (seeded). Prints, per configuration and
-controller, the largest growth rate, its period and its dominant states; then the largest
-growth rate against the CLIK gain K; writes ``eigenvalues.png`` and ``gain.png``; then both
+Linearises physics plus controller (36 states, :mod:`baselines.stability`) at the closed
+loop's fixed point next to hold configurations with restoring forces: q0 (eq. 4.3), the end
+configurations of the thesis maneuver at half and full size (run with position feedback in the
+model without restoring forces, Cases 3), and ``--random`` random configurations (seeded).
+Prints, per configuration and controller, the largest growth rate, its period and its dominant
+states; per controller the largest and median rate and how many configurations have a mode
+above +0.02/s; then the largest growth rate against the CLIK gain K; writes
+``eigenvalues.png`` and ``gain.png``; then both
 controllers on ``--episodes`` random reachable trajectories.
 """
 
@@ -76,13 +78,13 @@ def main() -> None:
         "| configuration | controller | largest growth rate [1/s] | period [s] | dominant states |"
     )
     print("| --- | --- | --- | --- | --- |")
-    worst = {name: -np.inf for name in VARIANTS}
+    rates = {name: [] for name in VARIANTS}
     spectra = {}
     for config_name, q in configs.items():
         for variant, kwargs in VARIANTS.items():
             result = largest(env, q, **kwargs)
             top = result[0]
-            worst[variant] = max(worst[variant], top.growth_rate)
+            rates[variant].append(top.growth_rate)
             if config_name == "end of half-size maneuver":
                 spectra[variant] = result
             if config_name.startswith("random") and config_name != "random 0":
@@ -92,10 +94,13 @@ def main() -> None:
                 f"| {config_name} | {variant} | {top.growth_rate:+.3f} | {top.period:.2f} | "
                 f"{states} |"
             )
-    print(f"\nLargest growth rate over all {len(configs)} configurations (neutral: within")
-    print(f"+-{NEUTRAL_TOLERANCE}/s):")
-    for variant, rate in worst.items():
-        print(f"- {variant}: {rate:+.3f}/s")
+    print(f"\nOver all {len(configs)} configurations (neutral: within +-{NEUTRAL_TOLERANCE}/s):")
+    print("| controller | largest growth rate [1/s] | median | configurations above +0.02/s |")
+    print("| --- | --- | --- | --- |")
+    for variant, values in rates.items():
+        values = np.array(values)
+        print(f"| {variant} | {values.max():+.3f} | {np.median(values):+.3f} | "
+              f"{int((values > 0.02).sum())} of {len(values)} |")
     gains = (0.3, 1.0, 3.0, 10.0)
     half = configs["end of half-size maneuver"]
     print("\n| K [1/s] | thesis | stabilize=True |\n| --- | --- | --- |")

@@ -37,7 +37,7 @@ def test_without_restoring_forces_nothing_turns_the_base_in_water_with_added_mas
 
 def test_the_thesis_controller_has_a_growing_roll_oscillation_at_q0():
     """The hydrostatic roll pendulum: a complex pair, base roll rate dominant, period near the
-    0.81 s of the uncontrolled roll (tests/test_envs.py), growing at about 0.07/s."""
+    0.81 s of the uncontrolled roll (tests/test_envs.py), growing at about 0.04/s."""
     result, _ = fastest(hold_env(hydrostatics=True), Q0)
     roll = [mode for mode in result if mode.shape[0][0] == "base_rate_x"]
     assert roll and 0.03 < roll[0].growth_rate < 0.2
@@ -48,6 +48,18 @@ def test_stabilize_removes_the_growing_modes_at_q0():
     result, _ = fastest(hold_env(hydrostatics=True), Q0, stabilize=True)
     assert result[0].growth_rate < NEUTRAL_TOLERANCE
     assert not any(mode.shape[0][0].startswith("base_rate") for mode in result[:6])
+
+
+def test_linearisation_is_taken_at_the_closed_loops_fixed_point():
+    """At a random hold with restoring forces the hold drifts (servo sag, the design model's
+    equilibrium): without the Newton steps |F(x) - x| is about 1e-3, with them rounding."""
+    env = hold_env(hydrostatics=True)
+    q = np.random.default_rng(0).uniform(-0.4, 0.4, (2, 8))[1]
+    policy = ReferencePolicy(env, attitude_damping=False, stabilize=True)
+    _, drift = linearize(env, policy, q, fixed_point=False)
+    _, residual = linearize(env, policy, q)
+    assert drift > 1e-4
+    assert residual < 1e-10
 
 
 def test_linearisation_predicts_the_simulated_growth():
