@@ -10,6 +10,10 @@ The agent's action is a residual r in [-1, 1]^k. Where it goes is the residual s
 | ``"wrench"`` | 6 | thrusts ``clip(a_base + B(q)^+ w / u_max, -1, 1)``, w below |
 | ``"gate"`` | 1 | thrusts ``clip(a_base + g (a_gate - a_base), -1, 1)``, g = s max(r, 0) |
 
+(with several gate controllers a_1, ..., a_n, rungs of a ladder above a_0 = a_base, the thrusts
+are ``a_k + (g - k) (a_k+1 - a_k)`` for k = min(floor(g), n - 1): the gate walks up the ladder,
+g = 1 the first rung's thrusts, g = n the last's)
+
 with s = ``residual_scale``, the base wrench w = s (f r_1:3, m r_4:6) in F_0 (f, m:
 ``wrench_limits``) and ``a_base`` the base controller's action for the raw observation of the
 wrapped environment. So observation normalisation applied *outside* this wrapper
@@ -21,7 +25,9 @@ six meaningful directions instead of seven thrusters, whose B(q) couples them. T
 blends the thrusts of a second classical controller (``gate_policy``, its own design and
 state, on the same raw observation) into the base's: a learned gain schedule between, say, no
 thrust and stationkeeping, with g = 0 (any r <= 0) the base alone and g = 1 the second
-controller's thrusts; the joints stay the base's.
+controller's thrusts; the joints stay the base's. Several gate controllers make a ladder: say
+no thrust, soft stationkeeping, stiff stationkeeping, each blend between neighbours keeping
+the restoring-force compensation of the stationkeeping rungs whole.
 """
 
 from __future__ import annotations
@@ -113,10 +119,12 @@ class ResidualWrapper(gym.Wrapper):
             named ``RESIDUAL_DEFAULTS["base_policy"]`` controller on ``env`` when None.
         residual_space: one of :data:`RESIDUAL_SPACES` (see the module's table).
         gate_policy: for ``residual_space="gate"``, the controller whose thrusts the gate
-            blends in (an SB3-style policy on ``env``'s observations, with ``reset()``); the
-            named ``"stable-station"`` controller on ``env`` when None; refused by other spaces.
+            blends in (an SB3-style policy on ``env``'s observations, with ``reset()``), or a
+            sequence of them (the ladder's rungs, in order); the named ``"stable-station"``
+            controller on ``env`` when None; refused by other spaces.
         residual_scale: s, the largest change of each action component the residual can make
-            (of the wrench, the share of ``wrench_limits``; of the gate, its largest g); 0-2.
+            (of the wrench, the share of ``wrench_limits``; of the gate, its largest g); 0-2,
+            for the gate up to its number of rungs + 1.
             :meth:`set_residual_scale` changes it during training (a growing residual).
         wrench_limits: (force [N], moment [N m]) of a residual of 1 in the wrench space.
         residual_weight: the reward gets ``-residual_weight * |r|^2`` (term ``"residual"`` in
@@ -164,7 +172,7 @@ class ResidualWrapper(gym.Wrapper):
             raise ValueError(
                 f"gate_policy is for residual_space='gate', not {self.residual_space!r}"
             )
-        self.gate_policy = gate_policy
+        self.gate_policies = _rungs(gate_policy)
         self.set_residual_scale(residual_scale)
         self.wrench_limits = _wrench_limits(wrench_limits)
         self._wrench_scale = np.repeat(self.wrench_limits, 3)  # (f, f, f, m, m, m)
@@ -196,16 +204,17 @@ class ResidualWrapper(gym.Wrapper):
         self.observation_space = spaces.Box(np.concatenate(low), np.concatenate(high),
                                             dtype=np.float32)
         self._base_action = np.zeros(inner.shape, dtype=np.float32)
-        self._gate_action = np.zeros(inner.shape, dtype=np.float32)
+        self._gate_actions = np.zeros((len(self.gate_policies), *inner.shape), np.float32)
         self._observation = np.zeros(env.observation_space.shape)
         self._start = np.zeros(3)
         self._integral = np.zeros(3)
 
     def set_residual_scale(self, residual_scale: float) -> None:
-        """Set s (0-2): a growing residual lets a critic learn before the actor's changes
-        are large."""
+        """Set s (0-2; a gate's up to its rungs + 1): a growing residual lets a critic learn
+        before the actor's changes are large."""
         self.residual_scale = as_finite_number(
-            residual_scale, "residual_scale", minimum=0.0, maximum=2.0
+            residual_scale, "residual_scale", minimum=0.0,
+            maximum=max(2.0, len(self.gate_policies) + 1.0),
         )
 
     def set_max_current_speed(self, speed: float) -> None:
@@ -219,8 +228,8 @@ class ResidualWrapper(gym.Wrapper):
     def reset(self, *, seed: int | None = None, options: Mapping | None = None):
         observation, info = self.env.reset(seed=seed, options=options)
         self.base_policy.reset()
-        if self.gate_policy is not None:
-            self.gate_policy.reset()
+        for policy in self.gate_policies:
+            policy.reset()
         self._start = observation[self._structure["base_pos"]].astype(np.float64)
         self._integral = np.zeros(3)
         self._remember(observation, episode_start=True)
@@ -268,13 +277,21 @@ class ResidualWrapper(gym.Wrapper):
     def _change(self, residual: np.ndarray) -> np.ndarray:
         """The residual's change of the action components it acts on."""
         if self.residual_space == "gate":
-            gate = np.float32(self.residual_scale * max(float(residual[0]), 0.0))
-            part = self._part
-            return gate * (self._gate_action[part] - self._base_action[part])
+            return self._gate_change(self.residual_scale * max(float(residual[0]), 0.0))
         if self.residual_space != "wrench":
             return np.float32(self.residual_scale) * residual
         q = self._observation[self._structure["joint_pos"]]
         return self._allocation(q, self.requested_wrench(residual)).astype(np.float32)
+
+    def _gate_change(self, gate: float) -> np.ndarray:
+        """The thrusts' change at gate g: up the ladder base, rung 1, ..., rung n."""
+        part, base = self._part, self._base_action[self._part]
+        rung = min(int(gate), len(self.gate_policies) - 1)
+        upper = self._gate_actions[rung, part]
+        if rung == 0:
+            return np.float32(gate) * (upper - base)
+        lower = self._gate_actions[rung - 1, part]
+        return (lower - base) + np.float32(gate - rung) * (upper - lower)
 
     def _remember(self, observation: np.ndarray, episode_start: bool) -> None:
         """Keep the observation, the offsets' state and the base (and gate) action for it."""
@@ -286,11 +303,9 @@ class ResidualWrapper(gym.Wrapper):
             )
         action, _ = self.base_policy.predict(observation, episode_start=np.array([episode_start]))
         self._base_action = np.asarray(action, dtype=np.float32)
-        if self.gate_policy is not None:
-            action, _ = self.gate_policy.predict(
-                observation, episode_start=np.array([episode_start])
-            )
-            self._gate_action = np.asarray(action, dtype=np.float32)
+        for k, policy in enumerate(self.gate_policies):
+            action, _ = policy.predict(observation, episode_start=np.array([episode_start]))
+            self._gate_actions[k] = action
 
     def _observe(self) -> np.ndarray:
         parts = [self._observation]
@@ -302,6 +317,17 @@ class ResidualWrapper(gym.Wrapper):
             error = observation[s["ref_pos"]] - observation[s["ee_pos"]]
             parts += [drift, self._integral, error]
         return np.concatenate(parts).astype(np.float32)
+
+
+def _rungs(gate_policy: Any) -> tuple:
+    """The gate's controllers as a tuple (none, one or a sequence of them)."""
+    if gate_policy is None:
+        return ()
+    if isinstance(gate_policy, list | tuple):
+        if not gate_policy:
+            raise ValueError("gate_policy: give at least one controller")
+        return tuple(gate_policy)
+    return (gate_policy,)
 
 
 class _WrenchAllocation:
@@ -362,6 +388,28 @@ def make_base_policy(
     return named.make(env, **overrides)
 
 
+def make_gate_policies(env: gym.Env, names: object, overrides: object = None) -> list[Controller]:
+    """The gate's controllers: one name (and a dict of its kwargs) or a list of names (and a
+    list of dicts or None, one per name), the ladder's rungs in order.
+
+    Raises:
+        ValueError: for an unknown name or kwarg, an empty list, or kwargs that do not pair
+            with the names.
+    """
+    if isinstance(names, str):
+        return [make_base_policy(env, names, overrides, "gate_policy")]
+    if not isinstance(names, list | tuple) or not names:
+        raise ValueError(f"gate_policy must be a name or a non-empty list of names, got {names!r}")
+    overrides = [None] * len(names) if overrides is None else overrides
+    if not isinstance(overrides, list | tuple) or len(overrides) != len(names):
+        raise ValueError(
+            f"gate_policy_kwargs for {len(names)} gate policies must be a list of {len(names)} "
+            f"dicts (or None), got {overrides!r}"
+        )
+    return [make_base_policy(env, name, kwargs, "gate_policy")
+            for name, kwargs in zip(names, overrides, strict=True)]
+
+
 def make_track_residual(**kwargs: Any) -> ResidualWrapper:
     """``usm_gym/TrackResidual-v0``: Track-v0 under a classical base controller plus a residual.
 
@@ -372,7 +420,8 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
     thrusters off, the best arm without thrust on the thesis maneuver, so every joule of thrust
     is the agent's choice),
     ``base_policy_kwargs`` (a dict) change its settings; ``gate_policy`` and
-    ``gate_policy_kwargs`` name the gate space's second controller the same way;
+    ``gate_policy_kwargs`` name the gate space's second controller the same way, or a list of
+    names and a list of dicts (or None) its ladder's rungs (:func:`make_gate_policies`);
     ``decision_steps`` > 1 holds each action that many control steps (:mod:`agents.hold`). With
     ``hydrodynamics=False`` and no ``current`` given, the default current is dropped (a current
     needs the water's forces).
@@ -395,8 +444,8 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
             raise ValueError(f"{error}; residual kwargs: {list(RESIDUAL_DEFAULTS)}") from None
         raise
     gate = None
-    if residual.get("residual_space") == "gate":
-        gate = make_base_policy(env, gate_name, gate_overrides, "gate_policy")
+    if residual.get("residual_space", RESIDUAL_DEFAULTS["residual_space"]) == "gate":
+        gate = make_gate_policies(env, gate_name, gate_overrides)
     elif gate_name != RESIDUAL_DEFAULTS["gate_policy"] or gate_overrides is not None:
         raise ValueError("gate_policy and gate_policy_kwargs are for residual_space='gate'")
     wrapper = ResidualWrapper(

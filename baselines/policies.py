@@ -40,6 +40,11 @@ over its three conditions at no more mean energy than the thesis's controller (i
 ``select_defaults``), at K = 3 (1.20 / 1.74 / 0.32 cm at 1451 / 1539 / 1193 J there) and at
 K = 8 (1.21 / 1.39 / 0.12 cm at 2906 / 3083 / 1137 J), the sweep's best overall."""
 
+SOFT_STATION = {"station_kp": 25.0, "station_ko": 50.0, "station_kd": 15.0, "station_ki": 0.0}
+"""The softest stationkeeping gains of the frontier's sweep (``benchmarks/frontier.py``): on the
+hydrodynamic arm at K = 6, the cheapest of its points on the still-water and thesis-maneuver
+fronts (held-out 1.14 cm at 272 J and 0.20 cm at 221 J), but 6.7 cm in a current."""
+
 HYDRO_CLIK_GAIN = 6.0
 """The CLIK gain K [1/s] of the named "stable-hydro-no-thrusters" controller: of K = 3, 5, 6, 7,
 8 with the hydrodynamic GJM, the base-rate task and no thrusters, the lowest mean RMS error over
@@ -257,6 +262,12 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
         "GJM + CLIK (K = 8) + base-rate task, the thrusters holding the base",
         ReferencePolicy,
         {"stabilize": True, "thrusters": "stationkeeping", "position_gain": STATION_CLIK_GAIN},
+    ),
+    "stable-hydro-soft-station": NamedPolicy(
+        "the arm of stable-hydro-no-thrusters, soft stationkeeping (K_p 25, K_o 50, K_d 15)",
+        ReferencePolicy,
+        {"stabilize": True, "gjm": "hydrodynamic", "position_gain": HYDRO_CLIK_GAIN,
+         "thrusters": "stationkeeping", **SOFT_STATION},
     ),
     "traditional": NamedPolicy(
         "the thesis's Case 0: fixed-base IK + stationkeeping (K_p 200, K_o 400, K_d 50)",

@@ -209,7 +209,49 @@ def test_the_gate_blends_the_second_controllers_thrusts_into_the_base():
     with pytest.raises(ValueError, match="valid: \\['reference'"):
         gym.make("usm_gym/TrackResidual-v0", residual_space="gate", gate_policy="oracle")
     with pytest.raises(ValueError, match="for residual_space='gate'"):
-        gym.make("usm_gym/TrackResidual-v0", gate_policy="traditional")
+        gym.make("usm_gym/TrackResidual-v0", residual_space="thrusters",
+                 gate_policy="traditional")
+    # the gate is the default space: its kwargs apply without naming it
+    default = gym.make("usm_gym/TrackResidual-v0", gate_policy_kwargs={"station_kp": 150.0})
+    assert default.get_wrapper_attr("gate_policies")[0].thrusters.kp == 150.0
+
+
+def test_a_gate_ladder_walks_from_the_base_through_its_rungs():
+    """Two rungs: g in [0, 1] blends base and rung 1, g in [1, 2] rung 1 and rung 2, so
+    g = 1 is rung 1's thrusts and g = 2 rung 2's; each rung runs as a plain copy of it."""
+    kwargs = {**KWARGS, "episode_seconds": 2.0}
+    soft = {"station_kp": 25.0, "station_ko": 50.0, "station_kd": 15.0, "station_ki": 0.0}
+    env = gym.make(
+        "usm_gym/TrackResidual-v0", **kwargs, residual_scale=2.0,
+        gate_policy=["stable-station", "stable-station"], gate_policy_kwargs=[soft, None],
+    )
+    plain = TrackEnv(**kwargs)
+    rungs = [make_named_policy("stable-station", plain, **soft),
+             make_named_policy("stable-station", plain)]
+    base = make_named_policy(RESIDUAL_DEFAULTS["base_policy"], plain)
+    observation, _ = env.reset(seed=4)
+    start = True
+    for r in np.linspace(-0.2, 1.0, 40):
+        raw = observation[:49]
+        ladder = [base.predict(raw, episode_start=np.array([start]))[0][8:]]
+        ladder += [rung.predict(raw, episode_start=np.array([start]))[0][8:] for rung in rungs]
+        start = False
+        observation, _, _, _, info = env.step(np.array([r], np.float32))
+        g = 2.0 * max(r, 0.0)
+        k = min(int(g), 1)
+        expected = ladder[k] + np.float32(g - k) * (ladder[k + 1] - ladder[k])
+        np.testing.assert_allclose(info["applied_action"][8:], np.clip(expected, -1, 1),
+                                   atol=1e-6)
+    np.testing.assert_allclose(info["applied_action"][8:], np.clip(ladder[2], -1, 1), atol=1e-6)
+    assert np.abs(ladder[2] - ladder[1]).max() > 0.01  # the rungs differ
+    with pytest.raises(ValueError, match="must be a list of 2 dicts"):
+        gym.make("usm_gym/TrackResidual-v0", gate_policy=["stable-station", "traditional"],
+                 gate_policy_kwargs=soft)
+    with pytest.raises(ValueError, match="non-empty list"):
+        gym.make("usm_gym/TrackResidual-v0", gate_policy=[])
+    with pytest.raises(ValueError, match="residual_scale"):
+        gym.make("usm_gym/TrackResidual-v0", gate_policy=["stable-station"] * 2,
+                 residual_scale=3.5)
 
 
 class _ZeroPolicy:
