@@ -1,6 +1,6 @@
 """The classical energy-accuracy frontier: every classical controller and a sweep of the
-stationkeeping gains (rigid and hydrodynamic GJM, and constant thrust shares), three
-conditions, held-out seeds.
+stationkeeping gains (rigid and hydrodynamic GJM, constant thrust shares and constant gates of
+the soft-to-stiff ladder), three conditions, held-out seeds.
 
 Run: ``python benchmarks/frontier.py [--episodes 12] [--seed 20000] [--out docs/frontier]
 [--readme README.md]`` (about 5 minutes on one core). Conditions, all Track-v0 with restoring
@@ -29,7 +29,7 @@ import usm_gym  # noqa: F401  (registers the environments)
 from baselines import Controller, ReferencePolicy
 from baselines.case_report import rewrite_readme_block
 from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
-from baselines.policies import HYDRO_CLIK_GAIN, NAMED_POLICIES, STATION_DEFAULTS
+from baselines.policies import HYDRO_CLIK_GAIN, NAMED_POLICIES, SOFT_STATION, STATION_DEFAULTS
 
 CONDITIONS = BENCHMARK_CONDITIONS
 STATION_SWEEP = (
@@ -61,6 +61,12 @@ gain and the restoring-force compensation times c, so c times its thrust (before
 on the arm of ``stable-no-thrusters`` (K = 3) and of ``stable-hydro-no-thrusters``: a constant
 blend of the arm without thrusters and the stationkeeping, the classical counterpart of the
 residual agents' learned gate (``residual_space="gate"``)."""
+LADDER_GATES = (0.5, 1.25, 1.5, 1.75)
+"""Constant gates g of the ladder no thrust -> ``stable-hydro-soft-station`` -> the default
+stationkeeping on the arm of ``stable-hydro-no-thrusters`` (``gate_policy`` a list): g <= 1 the
+soft gains and the restoring compensation times g, g = 1 + t the gains (1 - t) soft + t default
+with the restoring forces compensated; the classical counterparts of a ladder agent held at one
+g (g = 1 and 2 are in the hydrodynamic sweep already)."""
 README_START = "<!-- frontier:start (written by benchmarks/frontier.py --readme) -->"
 README_END = "<!-- frontier:end -->"
 
@@ -88,7 +94,25 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
         entries[f"{label} {suffix}"] = _station(
             kp, ko, kd, ki, restoring=c, **hydro
         )
+    for g in LADDER_GATES:
+        kp, ko, kd, ki, c = ladder_gains(g)
+        share = f" c {c:g}" if c < 1.0 else ""
+        entries[f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g}{share} {suffix}"] = (
+            _station(kp, ko, kd, ki, restoring=c, **hydro)
+        )
     return entries
+
+
+def ladder_gains(gate: float) -> tuple[float, float, float, float, float]:
+    """(K_p, K_o, K_d, K_i, restoring share) of the ladder held at ``gate`` (0-2)."""
+    soft = np.array([SOFT_STATION[f"station_{k}"] for k in ("kp", "ko", "kd", "ki")])
+    stiff = np.array([STATION_DEFAULTS.kp, STATION_DEFAULTS.ko, STATION_DEFAULTS.kd,
+                      STATION_DEFAULTS.ki])
+    if gate <= 1.0:
+        gains, share = gate * soft, gate
+    else:
+        gains, share = soft + (gate - 1.0) * (stiff - soft), 1.0
+    return (*(float(value) for value in gains), float(share))
 
 
 def _station(

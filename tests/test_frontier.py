@@ -49,3 +49,30 @@ def test_the_frontier_command_runs_end_to_end(tmp_path):
     assert chosen == (only[2] if swept <= budget else None)
     with pytest.raises(SystemExit, match="unknown controllers"):
         frontier.main(["--only", "oracle", "--out", str(tmp_path / "g")])
+
+
+@pytest.mark.parametrize("gate", [0.5, 1.5])
+def test_a_ladder_held_at_one_gate_is_its_frontier_controller(gate):
+    """The frontier's constant-gate ladder controllers thrust what a ladder gate held at g
+    does (stationkeeping is linear in its gains and restoring share; no saturation here)."""
+    import gymnasium as gym
+    import numpy as np
+
+    frontier = load_frontier()
+    kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
+    ladder = gym.make("usm_gym/TrackResidual-v0", **kwargs, residual_scale=2.0,
+                      gate_policy=["stable-hydro-soft-station", "stable-station"])
+    kp, ko, kd, ki, c = frontier.ladder_gains(gate)
+    label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g}"
+    label += (f" c {c:g}" if c < 1 else "") + " K 6 hydro"
+    plain = gym.make("usm_gym/Track-v0", **kwargs)
+    classical = frontier.controllers()[label](plain)
+    observation, _ = ladder.reset(seed=5)
+    start = True
+    for _ in range(30):
+        action, _ = classical.predict(observation[:49], episode_start=np.array([start]))
+        start = False
+        observation, _, _, _, info = ladder.step(np.array([gate / 2.0], np.float32))
+        assert np.abs(action[8:]).max() < 1.0
+        np.testing.assert_allclose(info["applied_action"], action, atol=1e-5)
+    assert np.abs(action[8:]).max() > 0.01  # the thrusters work
