@@ -68,8 +68,24 @@ def goals(
     classical: Sequence[str],
     base: str,
 ) -> list[str]:
-    """The residual-RL issue's goals for the shipped residual agent, each with what was
-    measured and whether it is met."""
+    """The residual-RL issue's goals for the shipped residual agent as table lines: each goal,
+    what was measured and whether it is met (:func:`goal_checks`)."""
+    checks = goal_checks(rows, episodes, classical, base)
+    lines = ["| goal | measured | met |", "| --- | --- | --- |"]
+    lines += [f"| {goal} | {value} | {'yes' if met else 'no'} |" for goal, value, met in checks]
+    return lines
+
+
+def goal_checks(
+    rows: dict[str, dict[str, dict]],
+    episodes: dict[str, dict[str, PolicyResult]],
+    classical: Sequence[str],
+    base: str,
+) -> list[tuple[str, str, bool]]:
+    """(goal, what was measured, met) for the agent labelled :data:`RESIDUAL_AGENT` in
+    ``rows`` (per condition, label -> :func:`frontier.condition_row`) against its base and the
+    classical controllers; ``episodes["a"]`` holds the agent's and the base's still-water
+    episodes (for the per-episode bound)."""
     agent = RESIDUAL_AGENT
     checks = []
     for key, (name, _) in CONDITIONS.items():
@@ -110,9 +126,7 @@ def goals(
         mine["rms_position_error"] < best["rms_position_error"]
         and mine["energy"] < best["energy"],
     ))
-    lines = ["| goal | measured | met |", "| --- | --- | --- |"]
-    lines += [f"| {goal} | {value} | {'yes' if met else 'no'} |" for goal, value, met in checks]
-    return lines
+    return checks
 
 
 def recorded_rows(

@@ -8,21 +8,37 @@ it), evaluated on held-out seeds in the three conditions of the comparison
 deviation over the runs, the mean RMS position error and energy (thrusters + joints) per
 condition, and names the run with the best validation return: the one to ship (never chosen
 by the held-out numbers printed here).
+
+With ``--seed 10000 --frontier FRONTIER_JSON`` (``benchmarks/frontier.py --seed 10000``, the
+same seeds and episodes) the runs are checked against the residual-RL goals on validation
+seeds (``benchmarks/residual_comparison.py``'s checks, each run in the shipped agent's place):
+how recipes and runs are compared on the benchmark's conditions without touching the held-out
+seeds. The runs' base must be a named controller without ``base_policy_kwargs`` (a row of the
+frontier).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
-from agents.comparison import condition_kwargs
-from agents.pretrained import Agent
-from agents.training import HELD_OUT_SEED
-from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from frontier import condition_row  # noqa: E402
+from residual_comparison import RESIDUAL_AGENT, goal_checks, recorded_rows  # noqa: E402
+
+from agents.comparison import PolicyResult, condition_kwargs  # noqa: E402
+from agents.pretrained import Agent  # noqa: E402
+from agents.residual import RESIDUAL_DEFAULTS  # noqa: E402
+from agents.training import HELD_OUT_SEED  # noqa: E402
+from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics  # noqa: E402
+from baselines.policies import make_named_policy  # noqa: E402
 
 
 def validation_return(run: Path) -> float:
@@ -31,15 +47,47 @@ def validation_return(run: Path) -> float:
     return max(record["mean_return"] for record in records)
 
 
-def held_out(agent: Agent, kwargs: dict, episodes: int, seed: int) -> dict[str, float]:
-    """Mean RMS error [m] and energy [J] of ``agent`` over held-out episodes of a condition."""
-    env = agent.make_env(**condition_kwargs(kwargs))
-    metrics = [tracking_metrics(rollout(agent, env, seed + k)) for k in range(episodes)]
+def episodes_of(policy, env, episodes: int, seed: int) -> list[dict[str, float]]:
+    """:func:`tracking_metrics` of ``policy`` on seeded episodes of ``env``."""
+    metrics = [tracking_metrics(rollout(policy, env, seed + k)) for k in range(episodes)]
     env.close()
-    return {
-        "rms_position_error": float(np.mean([m["rms_position_error"] for m in metrics])),
-        "energy": float(np.mean([m["thruster_energy"] + m["joint_energy"] for m in metrics])),
-    }
+    return metrics
+
+
+def agent_episodes(agent: Agent, kwargs: dict, episodes: int, seed: int) -> list[dict]:
+    """The agent's episodes of a condition (its own env with the condition's kwargs)."""
+    return episodes_of(agent, agent.make_env(**condition_kwargs(kwargs)), episodes, seed)
+
+
+def base_name(run: Path) -> str:
+    """The named base controller of a run, refused when the run changed its settings."""
+    env_kwargs = json.loads((run / "config.json").read_text())["env_kwargs"]
+    if env_kwargs.get("base_policy_kwargs"):
+        raise SystemExit(f"{run}: a base with base_policy_kwargs is no row of the frontier")
+    return env_kwargs.get("base_policy", RESIDUAL_DEFAULTS["base_policy"])
+
+
+def goals_met(run: Path, results: dict[str, list[dict]], classical: dict, args) -> str:
+    """The residual-RL goals of ``run``'s agent against ``classical`` (the frontier's rows of
+    the same seeds): the goals met and the ones missed, as one table cell each."""
+    base = base_name(run)
+    name, kwargs = BENCHMARK_CONDITIONS["a"]
+    env = gym.make("usm_gym/Track-v0", **condition_kwargs(kwargs))
+    base_episodes = episodes_of(make_named_policy(base, env), env, args.episodes, args.seed)
+    rows = {key: {**classical[key], RESIDUAL_AGENT: condition_row(results[key])}
+            for key in BENCHMARK_CONDITIONS}
+    still = {RESIDUAL_AGENT: PolicyResult(RESIDUAL_AGENT, results["a"], None),
+             base: PolicyResult(base, base_episodes, None)}
+    checks = goal_checks(rows, {"a": still}, list(classical["a"]), base)
+    met = [goal_id(goal) for goal, _, ok in checks if ok]
+    missed = [goal_id(goal) for goal, _, ok in checks if not ok]
+    return f"{len(met)} of {len(checks)}: " + ", ".join(met) + " | " + ", ".join(missed)
+
+
+def goal_id(goal: str) -> str:
+    """A goal's short name: its number and condition ("1. (a) ..." -> "1a"), "-episodes" for
+    the still-water per-episode bound."""
+    return goal[0] + goal[4] + ("-episodes" if "no episode" in goal else "")
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -48,20 +96,32 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--seed", type=int, default=HELD_OUT_SEED)
     parser.add_argument("--out", type=Path, default=None, help="write the table here too")
+    parser.add_argument("--frontier", type=Path, default=None, metavar="FRONTIER_JSON",
+                        help="check the goals against this benchmarks/frontier.py record (same "
+                        "seeds and episodes)")
     args = parser.parse_args(argv)
-    results = {}
+    args.episode_seconds = None
+    classical = None
+    if args.frontier is not None:
+        labels = json.loads(args.frontier.read_text())["results"]["a"]
+        classical = recorded_rows(args.frontier, list(labels), args)
+    episodes, results = {}, {}
     for run in args.runs:
         agent = Agent(run, which="best")
-        results[run] = {key: held_out(agent, kwargs, args.episodes, args.seed)
-                        for key, (_, kwargs) in BENCHMARK_CONDITIONS.items()}
+        episodes[run] = {key: agent_episodes(agent, kwargs, args.episodes, args.seed)
+                         for key, (_, kwargs) in BENCHMARK_CONDITIONS.items()}
+        results[run] = {key: condition_row(metrics) for key, metrics in episodes[run].items()}
     header = ["run", "seed", "validation return"]
     header += [f"({key}) {name}" for key, (name, _) in BENCHMARK_CONDITIONS.items()]
+    header += ["goals met", "goals missed"] if classical is not None else []
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
     for run, rows in results.items():
         config = json.loads((run / "config.json").read_text())
         cells = [f"`{run.name}`", str(config["seed"]), f"{validation_return(run):.0f}"]
         cells += [f"{rows[key]['rms_position_error'] * 100:.2f} cm, {rows[key]['energy']:.0f} J"
                   for key in BENCHMARK_CONDITIONS]
+        if classical is not None:
+            cells.append(goals_met(run, episodes[run], classical, args))
         lines.append("| " + " | ".join(cells) + " |")
     cells = ["mean +- std", "", ""]
     for key in BENCHMARK_CONDITIONS:
@@ -69,9 +129,11 @@ def main(argv: Sequence[str] | None = None) -> None:
         energies = [rows[key]["energy"] for rows in results.values()]
         cells.append(f"{np.mean(errors):.2f} +- {np.std(errors):.2f} cm, "
                      f"{np.mean(energies):.0f} +- {np.std(energies):.0f} J")
+    cells += ["", ""] if classical is not None else []
     lines.append("| " + " | ".join(cells) + " |")
     best = max(args.runs, key=validation_return)
-    seeds = f"held-out seeds {args.seed}-{args.seed + args.episodes - 1}"
+    kind = "held-out" if args.seed >= HELD_OUT_SEED else "validation"
+    seeds = f"{kind} seeds {args.seed}-{args.seed + args.episodes - 1}"
     text = (f"Each run's best-validation agent, {args.episodes} episodes per condition "
             f"({seeds}), means; std over the runs.\n\n" + "\n".join(lines)
             + f"\n\nBest validation return: `{best.name}` (the one to ship).\n")

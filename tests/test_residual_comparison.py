@@ -103,3 +103,46 @@ def test_the_classical_rows_can_come_from_the_frontiers_record(tmp_path):
     path.write_text(json.dumps(record))
     with pytest.raises(SystemExit, match="lacks \\['traditional'\\]"):
         comparison.main([*args, "--out", str(tmp_path / "t")])
+
+
+def load_seeds():
+    sys.path.insert(0, str(REPO / "benchmarks"))
+    path = REPO / "benchmarks" / "residual_seeds.py"
+    spec = importlib.util.spec_from_file_location("residual_seeds", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_a_runs_goals_are_checked_against_a_frontier_of_its_seeds(tmp_path):
+    """residual_seeds --frontier: the run's agent in the shipped agent's place, its base run on
+    the same still-water seed for the per-episode bound; a base with kwargs is refused."""
+    import argparse
+
+    seeds = load_seeds()
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "config.json").write_text(json.dumps({"env_kwargs": {}}))
+    base = seeds.RESIDUAL_DEFAULTS["base_policy"]
+    args = argparse.Namespace(episodes=1, seed=10000)
+    env_rows = {key: {base: row(e, 50.0), "cheap": row(c, 20.0)}
+                for key, e, c in (("a", 1.5, 1.4), ("b", 27.0, 30.0), ("c", 1.0, 2.0))}
+
+    def episode(error_cm, energy):
+        return [{"rms_position_error": error_cm / 100, "thruster_energy": energy,
+                 "joint_energy": 0.0}]
+
+    # (a) better than the base but dominated by "cheap"; (b), (c) better and not dominated;
+    # (b) the most accurate, but dearer than the most accurate classical (the base at 50 J)
+    results = {"a": episode(1.45, 30.0), "b": episode(2.0, 1000.0), "c": episode(0.5, 300.0)}
+    cell = seeds.goals_met(run, results, env_rows, args)
+    met, missed = cell.split(" | ")
+    assert met == "6 of 8: 1a, 1b, 1c, 1a-episodes, 2b, 2c"
+    assert missed == "2a, 3b"  # 1.45 cm at 30 J against "cheap" 1.40 cm at 20 J
+    # the still-water bound compares with the base's own episode on seed 10000
+    results["a"] = episode(50.0, 30.0)
+    assert "1a-episodes" in seeds.goals_met(run, results, env_rows, args).split(" | ")[1]
+    (run / "config.json").write_text(json.dumps(
+        {"env_kwargs": {"base_policy_kwargs": {"position_gain": 5.0}}}))
+    with pytest.raises(SystemExit, match="no row of the frontier"):
+        seeds.goals_met(run, results, env_rows, args)
