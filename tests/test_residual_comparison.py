@@ -12,13 +12,17 @@ from agents.comparison import PolicyResult
 REPO = Path(__file__).resolve().parents[1]
 
 
-def load_comparison():
+def load_benchmark(name: str):
+    """A benchmarks/ script as a module (its folder on the path for its own imports)."""
     sys.path.insert(0, str(REPO / "benchmarks"))
-    path = REPO / "benchmarks" / "residual_comparison.py"
-    spec = importlib.util.spec_from_file_location("residual_comparison", path)
+    spec = importlib.util.spec_from_file_location(name, REPO / "benchmarks" / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
+
+
+def load_comparison():
+    return load_benchmark("residual_comparison")
 
 
 def row(error_cm: float, energy: float) -> dict:
@@ -105,21 +109,12 @@ def test_the_classical_rows_can_come_from_the_frontiers_record(tmp_path):
         comparison.main([*args, "--out", str(tmp_path / "t")])
 
 
-def load_seeds():
-    sys.path.insert(0, str(REPO / "benchmarks"))
-    path = REPO / "benchmarks" / "residual_seeds.py"
-    spec = importlib.util.spec_from_file_location("residual_seeds", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_a_runs_goals_are_checked_against_a_frontier_of_its_seeds(tmp_path):
     """residual_seeds --frontier: the run's agent in the shipped agent's place, its base run on
     the same still-water seed for the per-episode bound; a base with kwargs is refused."""
     import argparse
 
-    seeds = load_seeds()
+    seeds = load_benchmark("residual_seeds")
     run = tmp_path / "run"
     run.mkdir()
     (run / "config.json").write_text(json.dumps({"env_kwargs": {}}))
