@@ -25,6 +25,7 @@ import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -72,8 +73,19 @@ def goals(
     what was measured and whether it is met (:func:`goal_checks`)."""
     checks = goal_checks(rows, episodes, classical, base)
     lines = ["| goal | measured | met |", "| --- | --- | --- |"]
-    lines += [f"| {goal} | {value} | {'yes' if met else 'no'} |" for goal, value, met in checks]
+    lines += [f"| {check.goal} | {check.measured} | {'yes' if check.met else 'no'} |"
+              for check in checks]
     return lines
+
+
+class GoalCheck(NamedTuple):
+    """One goal of the residual-RL issue: its short name (``"1a"``, ``"1a-episodes"``,
+    ``"2b"``, ``"3b"``), its text, what was measured and whether it is met."""
+
+    name: str
+    goal: str
+    measured: str
+    met: bool
 
 
 def goal_checks(
@@ -81,8 +93,8 @@ def goal_checks(
     episodes: dict[str, dict[str, PolicyResult]],
     classical: Sequence[str],
     base: str,
-) -> list[tuple[str, str, bool]]:
-    """(goal, what was measured, met) for the agent labelled :data:`RESIDUAL_AGENT` in
+) -> list[GoalCheck]:
+    """The goals checked for the agent labelled :data:`RESIDUAL_AGENT` in
     ``rows`` (per condition, label -> :func:`frontier.condition_row`) against its base and the
     classical controllers; ``episodes["a"]`` holds the agent's and the base's still-water
     episodes (for the per-episode bound)."""
@@ -91,8 +103,8 @@ def goal_checks(
     for key, (name, _) in CONDITIONS.items():
         mine, theirs = rows[key][agent], rows[key][base]
         better = mine["rms_position_error"] < theirs["rms_position_error"]
-        checks.append((
-            f"1. ({key}) {name}: mean RMS below its base `{base}`",
+        checks.append(GoalCheck(
+            f"1{key}", f"1. ({key}) {name}: mean RMS below its base `{base}`",
             f"{mine['rms_position_error'] * 100:.2f} vs "
             f"{theirs['rms_position_error'] * 100:.2f} cm",
             better,
@@ -102,15 +114,17 @@ def goal_checks(
         for mine, theirs in zip(episodes["a"][agent].episodes, episodes["a"][base].episodes,
                                 strict=True)
     )
-    checks.append(("1. (a) no episode worse than the base by more than 1 cm",
-                   f"worst {worst * 100:+.2f} cm", worst <= 0.01))
+    checks.append(GoalCheck(
+        "1a-episodes", "1. (a) no episode worse than the base by more than 1 cm",
+        f"worst {worst * 100:+.2f} cm", worst <= 0.01,
+    ))
     for key, (name, _) in CONDITIONS.items():
         better_and_cheaper = dominating(rows[key], agent, classical)
         shown = ", ".join(f"`{label}`" for label in better_and_cheaper[:3])
         more = len(better_and_cheaper) - 3
         shown += f" and {more} more" if more > 0 else ""
-        checks.append((
-            f"2. ({key}) {name}: no classical controller both more accurate and cheaper",
+        checks.append(GoalCheck(
+            f"2{key}", f"2. ({key}) {name}: no classical controller both more accurate and cheaper",
             f"dominated by {shown}" if better_and_cheaper else "not dominated",
             not better_and_cheaper,
         ))
@@ -118,8 +132,8 @@ def goal_checks(
     most_accurate = min(classical, key=lambda label: current[label]["rms_position_error"])
     best = current[most_accurate]
     mine = current[agent]
-    checks.append((
-        "3. (b) more accurate than every classical controller, at less energy than the most "
+    checks.append(GoalCheck(
+        "3b", "3. (b) more accurate than every classical controller, at less energy than the most "
         "accurate of them",
         f"{mine['rms_position_error'] * 100:.2f} cm at {mine['energy']:.0f} J; `{most_accurate}` "
         f"{best['rms_position_error'] * 100:.2f} cm at {best['energy']:.0f} J",

@@ -79,15 +79,9 @@ def goals_met(run: Path, results: dict[str, list[dict]], classical: dict, args) 
     still = {RESIDUAL_AGENT: PolicyResult(RESIDUAL_AGENT, results["a"], None),
              base: PolicyResult(base, base_episodes, None)}
     checks = goal_checks(rows, {"a": still}, list(classical["a"]), base)
-    met = [goal_id(goal) for goal, _, ok in checks if ok]
-    missed = [goal_id(goal) for goal, _, ok in checks if not ok]
+    met = [check.name for check in checks if check.met]
+    missed = [check.name for check in checks if not check.met]
     return f"{len(met)} of {len(checks)}: " + ", ".join(met) + " | " + ", ".join(missed)
-
-
-def goal_id(goal: str) -> str:
-    """A goal's short name: its number and condition ("1. (a) ..." -> "1a"), "-episodes" for
-    the still-water per-episode bound."""
-    return goal[0] + goal[4] + ("-episodes" if "no episode" in goal else "")
 
 
 def main(argv: Sequence[str] | None = None) -> None:
