@@ -144,13 +144,14 @@ def goal_checks(
 
 
 def recorded_rows(
-    path: Path, classical: Sequence[str], args: argparse.Namespace
+    path: Path, classical: Sequence[str], seed: int, episodes: int,
+    episode_seconds: float | None = None,
 ) -> dict[str, dict[str, dict]]:
     """The classical rows of a ``benchmarks/frontier.py`` record, refused unless it ran the same
     seeds, number of episodes and episode length and holds every controller asked for."""
     record = json.loads(path.read_text())
     ran = (record["seed"], record["episodes"], record.get("episode_seconds"))
-    asked = (args.seed, args.episodes, args.episode_seconds)
+    asked = (seed, episodes, episode_seconds)
     if ran != asked:
         raise SystemExit(f"{path} ran (seed, episodes, episode seconds) = {ran}, not {asked}")
     missing = sorted({label for label in classical for key in CONDITIONS
@@ -193,7 +194,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     extra = {} if args.episode_seconds is None else {"episode_seconds": args.episode_seconds}
     rows: dict[str, dict[str, dict]] = {key: {} for key in CONDITIONS}
     if args.classical_from:
-        rows = recorded_rows(Path(args.classical_from), classical, args)
+        rows = recorded_rows(Path(args.classical_from), classical, args.seed, args.episodes,
+                             args.episode_seconds)
     episodes: dict[str, dict[str, PolicyResult]] = {}
     for key, (name, kwargs) in CONDITIONS.items():
         for label in tqdm([c for c in classical if c not in rows[key]],

@@ -20,6 +20,7 @@ frontier).
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import sys
 from collections.abc import Sequence
@@ -67,13 +68,18 @@ def base_name(run: Path) -> str:
     return env_kwargs.get("base_policy", RESIDUAL_DEFAULTS["base_policy"])
 
 
+@functools.cache
+def still_water_episodes(name: str, episodes: int, seed: int) -> list[dict[str, float]]:
+    """The named controller's still-water episodes (once per name, for every run on it)."""
+    env = gym.make("usm_gym/Track-v0", **condition_kwargs(BENCHMARK_CONDITIONS["a"][1]))
+    return episodes_of(make_named_policy(name, env), env, episodes, seed)
+
+
 def goals_met(run: Path, results: dict[str, list[dict]], classical: dict, args) -> str:
     """The residual-RL goals of ``run``'s agent against ``classical`` (the frontier's rows of
     the same seeds): the goals met and the ones missed, as one table cell each."""
     base = base_name(run)
-    name, kwargs = BENCHMARK_CONDITIONS["a"]
-    env = gym.make("usm_gym/Track-v0", **condition_kwargs(kwargs))
-    base_episodes = episodes_of(make_named_policy(base, env), env, args.episodes, args.seed)
+    base_episodes = still_water_episodes(base, args.episodes, args.seed)
     rows = {key: {**classical[key], RESIDUAL_AGENT: condition_row(results[key])}
             for key in BENCHMARK_CONDITIONS}
     still = {RESIDUAL_AGENT: PolicyResult(RESIDUAL_AGENT, results["a"], None),
@@ -94,11 +100,10 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help="check the goals against this benchmarks/frontier.py record (same "
                         "seeds and episodes)")
     args = parser.parse_args(argv)
-    args.episode_seconds = None
     classical = None
     if args.frontier is not None:
         labels = json.loads(args.frontier.read_text())["results"]["a"]
-        classical = recorded_rows(args.frontier, list(labels), args)
+        classical = recorded_rows(args.frontier, list(labels), args.seed, args.episodes)
     episodes, results = {}, {}
     for run in args.runs:
         agent = Agent(run, which="best")
