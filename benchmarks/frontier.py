@@ -96,11 +96,16 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
         )
     for g in LADDER_GATES:
         kp, ko, kd, ki, c = ladder_gains(g)
-        share = f" c {c:g}" if c < 1.0 else ""
-        entries[f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g}{share} {suffix}"] = (
-            _station(kp, ko, kd, ki, restoring=c, **hydro)
-        )
+        entries[ladder_label(g)] = _station(kp, ko, kd, ki, restoring=c, **hydro)
     return entries
+
+
+def ladder_label(gate: float) -> str:
+    """The frontier's label of the ladder held at ``gate`` (:func:`ladder_gains`)."""
+    kp, ko, kd, ki, c = ladder_gains(gate)
+    share = f" c {c:g}" if c < 1.0 else ""
+    return (f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g}{share} "
+            f"K {HYDRO_CLIK_GAIN:g} {HYDRO}")
 
 
 def ladder_gains(gate: float) -> tuple[float, float, float, float, float]:

@@ -62,11 +62,8 @@ def test_a_ladder_held_at_one_gate_is_its_frontier_controller(gate):
     kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
     ladder = gym.make("usm_gym/TrackResidual-v0", **kwargs, residual_scale=2.0,
                       gate_policy=["stable-hydro-soft-station", "stable-station"])
-    kp, ko, kd, ki, c = frontier.ladder_gains(gate)
-    label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g}"
-    label += (f" c {c:g}" if c < 1 else "") + " K 6 hydro"
     plain = gym.make("usm_gym/Track-v0", **kwargs)
-    classical = frontier.controllers()[label](plain)
+    classical = frontier.controllers()[frontier.ladder_label(gate)](plain)
     observation, _ = ladder.reset(seed=5)
     start = True
     for _ in range(30):
