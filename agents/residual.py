@@ -45,6 +45,7 @@ from baselines.controller import Controller
 from baselines.controller_kernels import allocate
 from baselines.policies import NAMED_POLICIES, make_named_policy
 from usm_gym.design_kinematics import DesignKinematics
+from usm_gym.spatial import quat_to_matrix
 from usm_gym.validation import as_bool, as_choice, as_finite_number
 
 RESIDUAL_SPACES = {
@@ -65,7 +66,16 @@ measured position (3) [m], its time integral (3) [m s], clamped to +-``OFFSET_IN
 per axis, and the end-effector's position error ref_pos - ee_pos (3) [m], all in F_I (the
 network has the base's orientation beside them to turn them into F_0, where the wrench acts)."""
 OFFSET_INTEGRAL_LIMIT = 5.0
-"""Clamp of the displacement integral [m s] per axis."""
+"""Clamp of the displacement integrals [m s] per axis (the base's and the mass centre's)."""
+MASS_CENTER_FEATURES = 6
+"""Observation features of ``observe_mass_center``: the robot's centre of mass (eq. 3.17-3.20,
+from the measured base pose and joints through the design model) displaced from its first
+measured position (3) [m] and its time integral (3) [m s], clamped to
++-``OFFSET_INTEGRAL_LIMIT`` per axis, in F_I. Without thrust and current the total momentum
+stays about zero, so the centre of mass stays about where it was however the arm swings the
+base (in still water under the default base controller within 7 cm over 16 s, with realistic
+sensor noise, while the base drifts up to 35 cm); a current carries it away (about 0.5 m in
+8 s at 0.12 m/s): a current detector that the base's own drift is not."""
 MAX_DRIFT_SHAPING = 1e4
 """Largest drift-shaping weight accepted [1/m] (100 m of drift would cost 1e6 per step)."""
 
@@ -80,6 +90,7 @@ RESIDUAL_DEFAULTS = {
     "residual_weight": 0.0,
     "observe_base_action": True,
     "observe_offsets": True,
+    "observe_mass_center": False,
     "drift_shaping": 0.0,
     "shaping_gamma": 0.99,
     "decision_steps": 1,
@@ -133,6 +144,8 @@ class ResidualWrapper(gym.Wrapper):
         observe_offsets: append :data:`OFFSET_FEATURES` (the base's drift and its integral,
             the end-effector's error): what a current shows of itself, since the agent sees
             nothing of the water's velocity.
+        observe_mass_center: append :data:`MASS_CENTER_FEATURES` (the centre of mass's drift
+            and its integral), which the arm's reaction alone hardly moves.
         drift_shaping: w [1/m] of potential-based reward shaping (Ng, Harada and Russell 1999)
             with the potential Phi = -w |d|, d the base's measured drift from its start: the
             reward gets ``shaping_gamma * Phi(s') - Phi(s)`` (term ``"drift_shaping"``), which
@@ -142,8 +155,9 @@ class ResidualWrapper(gym.Wrapper):
         shaping_gamma: that discount.
 
     The observation is ``[env observation, base action (15) if observed, offsets (9) if
-    observed]``. ``info`` gains ``base_action``, ``residual_action`` (the agent's r, clipped to
-    [-1, 1]) and ``applied_action`` (what the environment received).
+    observed, mass-centre features (6) if observed]``. ``info`` gains ``base_action``,
+    ``residual_action`` (the agent's r, clipped to [-1, 1]) and ``applied_action`` (what the
+    environment received).
     """
 
     def __init__(
@@ -157,6 +171,7 @@ class ResidualWrapper(gym.Wrapper):
         residual_weight: float = RESIDUAL_DEFAULTS["residual_weight"],
         observe_base_action: bool = RESIDUAL_DEFAULTS["observe_base_action"],
         observe_offsets: bool = RESIDUAL_DEFAULTS["observe_offsets"],
+        observe_mass_center: bool = RESIDUAL_DEFAULTS["observe_mass_center"],
         drift_shaping: float = RESIDUAL_DEFAULTS["drift_shaping"],
         shaping_gamma: float = RESIDUAL_DEFAULTS["shaping_gamma"],
     ) -> None:
@@ -179,6 +194,7 @@ class ResidualWrapper(gym.Wrapper):
         self.residual_weight = as_finite_number(residual_weight, "residual_weight", minimum=0.0)
         self.observe_base_action = as_bool(observe_base_action, "observe_base_action")
         self.observe_offsets = as_bool(observe_offsets, "observe_offsets")
+        self.observe_mass_center = as_bool(observe_mass_center, "observe_mass_center")
         self.drift_shaping = as_finite_number(
             drift_shaping, "drift_shaping", minimum=0.0, maximum=MAX_DRIFT_SHAPING
         )
@@ -201,6 +217,10 @@ class ResidualWrapper(gym.Wrapper):
         if self.observe_offsets:
             low.append(np.full(OFFSET_FEATURES, -np.inf, np.float32))
             high.append(np.full(OFFSET_FEATURES, np.inf, np.float32))
+        if self.observe_mass_center:
+            self._mass_center = _MassCenter(raw.robot, self._structure)
+            low.append(np.full(MASS_CENTER_FEATURES, -np.inf, np.float32))
+            high.append(np.full(MASS_CENTER_FEATURES, np.inf, np.float32))
         self.observation_space = spaces.Box(np.concatenate(low), np.concatenate(high),
                                             dtype=np.float32)
         self._base_action = np.zeros(inner.shape, dtype=np.float32)
@@ -208,6 +228,9 @@ class ResidualWrapper(gym.Wrapper):
         self._observation = np.zeros(env.observation_space.shape)
         self._start = np.zeros(3)
         self._integral = np.zeros(3)
+        self._center_start = np.zeros(3)
+        self._center_drift = np.zeros(3)
+        self._center_integral = np.zeros(3)
 
     def set_residual_scale(self, residual_scale: float) -> None:
         """Set s (0-2; a gate's up to its rungs + 1): a growing residual lets a critic learn
@@ -232,6 +255,9 @@ class ResidualWrapper(gym.Wrapper):
             policy.reset()
         self._start = observation[self._structure["base_pos"]].astype(np.float64)
         self._integral = np.zeros(3)
+        if self.observe_mass_center:
+            self._center_start = self._mass_center(observation)
+            self._center_integral = np.zeros(3)
         self._remember(observation, episode_start=True)
         return self._observe(), info
 
@@ -301,6 +327,14 @@ class ResidualWrapper(gym.Wrapper):
             self._integral = np.clip(
                 self._integral + drift * self._dt, -OFFSET_INTEGRAL_LIMIT, OFFSET_INTEGRAL_LIMIT
             )
+            if self.observe_mass_center:
+                self._center_drift = self._mass_center(observation) - self._center_start
+                self._center_integral = np.clip(
+                    self._center_integral + self._center_drift * self._dt,
+                    -OFFSET_INTEGRAL_LIMIT, OFFSET_INTEGRAL_LIMIT,
+                )
+        else:
+            self._center_drift = np.zeros(3)
         action, _ = self.base_policy.predict(observation, episode_start=np.array([episode_start]))
         self._base_action = np.asarray(action, dtype=np.float32)
         for k, policy in enumerate(self.gate_policies):
@@ -316,6 +350,8 @@ class ResidualWrapper(gym.Wrapper):
             drift = observation[s["base_pos"]] - self._start
             error = observation[s["ref_pos"]] - observation[s["ee_pos"]]
             parts += [drift, self._integral, error]
+        if self.observe_mass_center:
+            parts += [self._center_drift, self._center_integral]
         return np.concatenate(parts).astype(np.float32)
 
 
@@ -328,6 +364,22 @@ def _rungs(gate_policy: Any) -> tuple:
             raise ValueError("gate_policy: give at least one controller")
         return tuple(gate_policy)
     return (gate_policy,)
+
+
+class _MassCenter:
+    """The robot's centre of mass in F_I [m] from an observation: base position plus ^IR_0
+    times the design model's COM in F_0 at the measured joints (eq. 3.17-3.20)."""
+
+    def __init__(self, robot: Any, structure: Mapping[str, slice]) -> None:
+        self.design = DesignKinematics(robot)
+        self.structure = structure
+
+    def __call__(self, observation: np.ndarray) -> np.ndarray:
+        s = self.structure
+        self.design.set_configuration(np.asarray(observation[s["joint_pos"]], dtype=np.float64))
+        center, _ = self.design.mass_and_buoyancy_centers()
+        rotation = quat_to_matrix(np.asarray(observation[s["base_quat"]], dtype=np.float64))
+        return observation[s["base_pos"]].astype(np.float64) + rotation @ center
 
 
 class _WrenchAllocation:

@@ -13,6 +13,7 @@ import usm_gym  # noqa: F401  (registers the environments)
 from agents import load_pretrained
 from agents.pretrained import Agent, load_agent
 from agents.residual import (
+    MASS_CENTER_FEATURES,
     OFFSET_FEATURES,
     RESIDUAL_DEFAULTS,
     TRACK_RESIDUAL_DEFAULTS,
@@ -20,8 +21,10 @@ from agents.residual import (
 )
 from agents.training import TrainConfig, TrainingError, train, zero_output_layer
 from baselines.policies import make_named_policy
+from usm_gym import frames
 from usm_gym.cli import main
 from usm_gym.envs import TrackEnv
+from usm_gym.mjcf import LINK_NAMES
 
 KWARGS = {
     "trajectory": "random",
@@ -122,6 +125,41 @@ def test_spaces_and_the_appended_base_action_and_offsets():
         gym.make("usm_gym/TrackResidual-v0", base_policy_kwargs={"gain": 3.0})
     with pytest.raises(ValueError, match="wrench_limits"):
         gym.make("usm_gym/TrackResidual-v0", wrench_limits=(40.0,))
+
+
+def _plant_mass_center(env) -> np.ndarray:
+    """The plant's centre of mass in F_I, from MuJoCo's own subtree COM of the base."""
+    raw = env.unwrapped
+    return frames.world_vector_to_inertial(raw.data.subtree_com[raw.model.body(LINK_NAMES[0]).id])
+
+
+def test_the_mass_center_stays_put_without_external_force_and_follows_the_plants():
+    # In vacuum, with no restoring forces and no thrust, momentum is conserved from rest: the
+    # arm swings the base about, the centre of mass stays where it was (to the integrator's
+    # precision), and the feature is MuJoCo's own subtree COM, not the design model's guess.
+    env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", hydrodynamics=False,
+                   hydrostatics=False, observe_mass_center=True, episode_seconds=4.0)
+    assert env.observation_space.shape == (49 + 15 + OFFSET_FEATURES + MASS_CENTER_FEATURES,)
+    observation, _ = env.reset(seed=2)
+    base_pos = env.unwrapped.observation_structure["base_pos"]
+    base_start, center_start = observation[base_pos].copy(), _plant_mass_center(env)
+    np.testing.assert_array_equal(observation[-6:], 0.0)
+    integral = np.zeros(3)
+    for _ in range(150):
+        observation, *_ = env.step(np.zeros(1, np.float32))
+        drift = _plant_mass_center(env) - center_start
+        integral += drift * env.unwrapped.dt
+        np.testing.assert_allclose(observation[-6:-3], drift, atol=2e-6)
+        np.testing.assert_allclose(observation[-3:], integral, atol=2e-6)
+    assert np.linalg.norm(observation[base_pos] - base_start) > 0.01
+    assert np.linalg.norm(observation[-6:-3]) < 1e-4
+    # a current carries the centre of mass downstream
+    env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", current=[0.0, 0.15, 0.0],
+                   observe_mass_center=True, episode_seconds=4.0)
+    env.reset(seed=2)
+    for _ in range(150):
+        observation, *_ = env.step(np.zeros(1, np.float32))
+    assert observation[-5] > 0.1 > abs(observation[-6])
 
 
 def test_drift_shaping_is_the_potential_difference_of_the_base_drift():
