@@ -259,6 +259,13 @@ class Controller:
         actions = self._batch_actions(batch, starts).astype(np.float32)
         return (actions[0] if single else actions), None
 
+    def exact_action(self, observation: np.ndarray) -> np.ndarray:
+        """The action (action_size,) for one observation in float64, not rounded to float32
+        as :meth:`predict` rounds it (for analysis: central differences of the closed loop
+        resolve what the rounding would drown)."""
+        observation = np.asarray(observation, dtype=np.float64)
+        return self._batch_actions(observation[None], None)[0]
+
     @property
     def is_compiled(self) -> bool:
         """Whether ``predict`` runs the compiled step (else the kernels from Python)."""

@@ -11,17 +11,32 @@ and :func:`modes` turns A's eigenvalues lambda into continuous-time rates s = ln
 a mode grows when Re(s) > 0.
 
 Quadratic drag has zero slope at rest, so the water does not damp small motions here; it only
-caps how far a growing mode gets. The policy is linearised as a memoryless map: its joint-limit
-history is reset before each evaluation (every joint counts as approaching its limit).
+caps how far a growing mode gets. Its exact Jacobian at the (resting) fixed point is zero, and
+the linearisation takes it so, with the drag and lift coefficients switched off: central
+differences of a force like |v| v give a slope of order epsilon, and on the neutral modes of a
+free-floating robot (a drifting position and its velocity, a Jordan block) a perturbation of
+order epsilon shifts the eigenvalues by order sqrt(epsilon) (measured before this: a real
+"mode" of +0.129, +0.046, +0.016/s at steps 1e-3, 1e-4, 1e-5 at one hold, gone without drag).
+The water's viscous (linear) resistance and its inertia stay. The policy is linearised as a
+memoryless map: its joint-limit history is reset before each evaluation (every joint counts as
+approaching its limit).
 
 A free-floating redundant robot has neutral modes (s = 0): its position, its heading (every yaw
-is a hydrostatic equilibrium) and the arm's null space. The differences (step 1e-4 in every
-state, observations in float32) resolve rates to about +-0.01/s, so "stable" below means no
-rate above :data:`NEUTRAL_TOLERANCE`.
+is a hydrostatic equilibrium) and the arm's null space, some of them Jordan pairs (a drift and
+its rate). A perturbation delta of A splits a Jordan pair into rates of about +-sqrt(delta) /
+dt, so the differences are taken in full precision: the observation noise-free in float64
+(``set_physics_state(..., exact=True)``) and the action unrounded (:func:`exact_action`).
+Rounded to float32, as an agent sees them, they left a real "mode" of +0.013/s at q0 without
+restoring forces whatever the step, which a kick along it shows to be a linear drift (the
+state's projection on it grows by the same 0.27 every 20 s, where +0.013/s would multiply
+it by 1.3). With a step of 1e-5 the neutral modes come out within +-0.001/s (+0.005/s at
+1e-4: the step's own second-order error), so "stable" below means no rate above
+:data:`NEUTRAL_TOLERANCE`.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from collections.abc import Callable
 
@@ -32,6 +47,7 @@ from baselines.hydrostatics import equilibrium_orientation
 from usm_gym import trajectories
 from usm_gym.envs import TrackEnv
 from usm_gym.spatial import matrix_to_quat
+from usm_gym.water import DRAG_AND_LIFT_COEFFICIENTS
 
 STATE_NAMES = (
     *(f"base_pos_{a}" for a in "xyz"),
@@ -44,8 +60,8 @@ STATE_NAMES = (
 )
 """Names of the 36 closed-loop states (MuJoCo's world axes for the base)."""
 
-NEUTRAL_TOLERANCE = 0.01
-"""Rates within +-0.01/s are neutral modes as far as the finite differences resolve them."""
+NEUTRAL_TOLERANCE = 0.005
+"""Rates within +-0.005/s are neutral modes as far as the finite differences resolve them."""
 FIXED_POINT_ITERATIONS = 8
 FIXED_POINT_TOLERANCE = 1e-12
 """Newton steps toward the hold's fixed point, and the residual |F(x) - x| that ends them."""
@@ -74,7 +90,7 @@ def hold_env(hydrostatics: bool = True, **kwargs) -> TrackEnv:
 
 
 def linearize(
-    env: TrackEnv, policy, q: np.ndarray, epsilon: float = 1e-4, fixed_point: bool = True
+    env: TrackEnv, policy, q: np.ndarray, epsilon: float = 1e-5, fixed_point: bool = True
 ) -> tuple[np.ndarray, float]:
     """A = dF/dx (36, 36) about the hold at ``q``, and |F(x) - x| there (how far from a fixed
     point the linearisation is taken).
@@ -85,8 +101,25 @@ def linearize(
     about 1e-3 at random holds). With ``fixed_point`` the state is first moved to the closed
     loop's fixed point near the hold by Newton steps x <- x - (A - I)^+ (F(x) - x), the
     pseudo-inverse because the neutral modes make A - I singular (a least-squares step in them),
-    and A is taken there.
+    and A is taken there. The water's drag and lift are off meanwhile: quadratic in the
+    velocity, their slope at rest is zero (see the module docstring).
     """
+    with _without_drag_and_lift(env.unwrapped.model):
+        return _linearize(env, policy, q, epsilon, fixed_point)
+
+
+@contextlib.contextmanager
+def _without_drag_and_lift(model: mujoco.MjModel):
+    """Zero the model's quadratic fluid coefficients while the context runs."""
+    saved = model.geom_fluid[:, DRAG_AND_LIFT_COEFFICIENTS].copy()
+    model.geom_fluid[:, DRAG_AND_LIFT_COEFFICIENTS] = 0.0
+    try:
+        yield
+    finally:
+        model.geom_fluid[:, DRAG_AND_LIFT_COEFFICIENTS] = saved
+
+
+def _linearize(env, policy, q, epsilon, fixed_point) -> tuple[np.ndarray, float]:
     R_eq = equilibrium_orientation(env.robot, q, np.eye(3))
     env.reset(seed=0, options={"joint_pos": q, "base_quat": matrix_to_quat(R_eq)})
     qpos0, qvel0, servo0 = env.unwrapped.physics_state()
@@ -128,6 +161,14 @@ def modes(jacobian: np.ndarray, dt: float, top: int = 4) -> list[Mode]:
     return result
 
 
+def exact_action(policy, observation: np.ndarray) -> np.ndarray:
+    """The policy's action in full precision where it offers one (``exact_action``, as
+    :class:`~baselines.controller.Controller` does), else its ``predict``."""
+    if hasattr(policy, "exact_action"):
+        return policy.exact_action(observation)
+    return policy.predict(observation)[0]
+
+
 def _closed_loop_map(env, policy, qpos0, qvel0, servo0) -> Callable[[np.ndarray], np.ndarray]:
     unwrapped = env.unwrapped
     model = unwrapped.model
@@ -137,10 +178,10 @@ def _closed_loop_map(env, policy, qpos0, qvel0, servo0) -> Callable[[np.ndarray]
         qpos = qpos0.copy()
         mujoco.mj_integratePos(model, qpos, dx[:nv], 1.0)
         observation = unwrapped.set_physics_state(
-            qpos, qvel0 + dx[nv : 2 * nv], servo0 + dx[2 * nv :]
+            qpos, qvel0 + dx[nv : 2 * nv], servo0 + dx[2 * nv :], exact=True
         )
         policy.reset()
-        action, _ = policy.predict(observation)
+        action = exact_action(policy, observation)
         unwrapped.step(action)
         qpos1, qvel1, servo1 = unwrapped.physics_state()
         tangent = np.empty(nv)

@@ -222,6 +222,19 @@ def test_reset_forgets_the_attitude_damping_switch(rng):
     np.testing.assert_array_equal(policy.predict(observation)[0][8:], 0.0)
 
 
+def test_the_exact_action_is_predict_before_its_float32_rounding(rng):
+    env = TrackEnv()
+    policy = ReferencePolicy(env, stabilize=True, thrusters="stationkeeping")
+    for observation in observations(env, rng, 3):
+        policy.reset()
+        exact = policy.exact_action(observation.astype(np.float64))
+        policy.reset()
+        rounded, _ = policy.predict(observation)
+        assert exact.dtype == np.float64
+        np.testing.assert_array_equal(exact.astype(np.float32), rounded)
+        assert np.abs(exact).max() > 1e-3  # the controller acts
+
+
 def test_batched_predict_equals_one_predict_per_environment(rng):
     env = TrackEnv()
     batched, single = ReferencePolicy(env), [ReferencePolicy(env) for _ in range(4)]

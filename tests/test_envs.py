@@ -458,3 +458,20 @@ def test_observation_equals_the_simulation_state_in_f_i(env_class):
     np.testing.assert_allclose(quat_to_matrix(group("ee_quat")), R_IE, atol=1e-6)
     np.testing.assert_allclose(group("ee_twist"), physics.ee_twist(), atol=1e-5)
     assert group("base_quat")[0] >= 0.0 and group("ee_quat")[0] >= 0.0
+
+
+def test_an_exact_state_observation_is_the_noise_free_one_in_float64():
+    env = TrackEnv(sensor_noise="realistic")
+    env.reset(seed=1)
+    for _ in range(10):
+        env.step(np.full(15, 0.3))
+    state = env.physics_state()
+    noisy = env.set_physics_state(*state)
+    exact = env.set_physics_state(*state, exact=True)
+    assert noisy.dtype == np.float32 and exact.dtype == np.float64
+    structure = env.observation_structure
+    position = env.physics.base_position()
+    np.testing.assert_allclose(exact[structure["base_pos"]], position, atol=1e-12)
+    np.testing.assert_allclose(exact[structure["joint_pos"]], env.physics.joint_positions(),
+                               atol=1e-12)
+    assert np.abs(noisy[structure["base_pos"]] - position).max() > 1e-5  # the noise is there

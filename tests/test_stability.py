@@ -26,13 +26,24 @@ def test_without_restoring_forces_no_mode_grows():
 
 
 @pytest.mark.parametrize("gjm", ["rigid", "hydrodynamic"])
-def test_without_restoring_forces_nothing_turns_the_base_in_water_with_added_mass(gjm):
-    """With added mass a slow joint drift in the arm's null space remains (joints 8 and 6,
-    about 0.012/s with either GJM), but no mode of the base grows."""
+def test_without_restoring_forces_nothing_grows_in_water_with_added_mass(gjm):
     result, residual = fastest(hold_env(hydrostatics=False), Q0, gjm=gjm)
     assert residual < 1e-12
-    growing = [mode for mode in result if mode.growth_rate > NEUTRAL_TOLERANCE]
-    assert all(mode.shape[0][0].startswith(("servo", "q")) for mode in growing)
+    assert result[0].growth_rate < NEUTRAL_TOLERANCE
+
+
+@pytest.mark.parametrize("epsilon", [3e-4, 3e-5])
+def test_the_rates_do_not_depend_on_the_difference_step(epsilon):
+    """Central differences of the water's |v| v drag and of float32-rounded observations and
+    actions split the neutral Jordan pairs by about sqrt(perturbation) / dt: at this hold
+    without restoring forces the drag made a real mode of +0.082/s at a step of 3e-4 and
+    +0.027/s at 3e-5 (the rounding, at q0, +0.013/s whatever the step). Taken at rest without
+    the drag (whose slope there is zero) and in full precision, nothing grows at either step."""
+    env = hold_env(hydrostatics=False)
+    q = np.random.default_rng(0).uniform(-0.4, 0.4, (8, 8))[7]
+    policy = ReferencePolicy(env, attitude_damping=False, stabilize=True, position_gain=6.0)
+    jacobian, _ = linearize(env, policy, q, epsilon=epsilon)
+    assert modes(jacobian, env.dt)[0].growth_rate < 2 * NEUTRAL_TOLERANCE
 
 
 def test_the_thesis_controller_has_a_growing_roll_oscillation_at_q0():

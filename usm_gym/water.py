@@ -47,6 +47,9 @@ DEFAULT_ADDED_MASS_COEFFICIENT = 1.0
 DEFAULT_DRAG_COEFFICIENT = 1.2
 """Cross-flow C_D of a circular cylinder at subcritical Reynolds numbers (White, Fig. 7.16)."""
 _BLUNT = 0  # index of the blunt drag coefficient in fluidcoef / geom_fluid[1:6]
+DRAG_AND_LIFT_COEFFICIENTS = slice(1, 6)
+"""geom_fluid's drag and lift coefficients (blunt, slender and angular drag, Kutta and Magnus
+lift): forces quadratic in the velocity through the water, so with zero slope at rest."""
 _FLUID_VIRTUAL = slice(6, 12)  # geom_fluid's virtual mass (3) and inertia (3) per unit density
 
 
@@ -117,7 +120,7 @@ def apply_water_model(
     geoms = [model.geom(name).id for name in geom_names]
     model.geom_fluid[geoms, 1 + _BLUNT] = blunt_coefficient(water.drag_coefficient)
     if not water.drag_and_lift:
-        model.geom_fluid[geoms, 1:6] = 0.0
+        model.geom_fluid[geoms, DRAG_AND_LIFT_COEFFICIENTS] = 0.0
         model.opt.viscosity = 0.0
     virtual = np.zeros((len(geoms), 6))
     if water.added_mass and model.opt.density > 0.0:

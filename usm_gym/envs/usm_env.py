@@ -329,11 +329,12 @@ class USMEnv(MujocoEnv, EzPickle):
         return self.data.qpos.copy(), self.data.qvel.copy(), self._servo_target.copy()
 
     def set_physics_state(
-        self, qpos: np.ndarray, qvel: np.ndarray, servo_target: np.ndarray
+        self, qpos: np.ndarray, qvel: np.ndarray, servo_target: np.ndarray, exact: bool = False
     ) -> np.ndarray:
         """Put the simulation in a given state within the current episode (for analysis such
-        as linearising the closed loop) and return its observation. The reference, time and
-        energy counters carry on."""
+        as linearising the closed loop) and return its observation; with ``exact`` the
+        noise-free one in float64 (the sensors' readings before noise and float32 rounding).
+        The reference, time and energy counters carry on."""
         if not self._ready:
             raise ResetNeeded("call reset() before set_physics_state()")
         self.data.qpos[:] = as_finite_array(qpos, (self.model.nq,), "qpos")
@@ -342,7 +343,7 @@ class USMEnv(MujocoEnv, EzPickle):
         self.physics.set_servo_targets(self._servo_target)
         mujoco.mj_forward(self.model, self.data)
         self._observation = self._observe(self._step_index)
-        return self._observation.copy()
+        return self._true.copy() if exact else self._observation.copy()
 
     # --- copies and pickles ----------------------------------------------------------------
     def __getstate__(self) -> dict:
