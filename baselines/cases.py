@@ -22,6 +22,8 @@ import numpy as np
 
 from baselines.evaluation import Rollout, rollout, tracking_metrics
 from baselines.policies import (
+    DAMPED_BASE_RATE_GAIN,
+    DAMPED_VELOCITY_GAIN,
     HYDRO_CLIK_GAIN,
     STATION_CLIK_GAIN,
     ReferencePolicy,
@@ -44,7 +46,8 @@ class Case:
     Attributes:
         key: "0" to "8", "4-slow" and "4-fast"; "7-stable", "8-stable" (the same settings with
             ``ReferencePolicy(stabilize=True)``) and "1-hydro", "5-hydro", "7-hydro" (with
-            ``gjm="hydrodynamic"``), "8-station" and "7-stable-hydro" go beyond the thesis.
+            ``gjm="hydrodynamic"``), "8-station", "7-stable-hydro" and "7-damped" go beyond the
+            thesis.
         title: what the case tests.
         policy: "traditional" (Case 0) or "reference" (the GJM controller).
         feedback: "none", "velocity" or "position".
@@ -57,6 +60,8 @@ class Case:
             attitude (``ReferencePolicy(thrusters="stationkeeping")``, not in the thesis).
         position_gain: the CLIK gain K [1/s] (the thesis's 3).
         gjm: "rigid" (the thesis's GJM) or "hydrodynamic" (:data:`~baselines.policies.GJM_MODELS`).
+        velocity_gain: D of the end-effector velocity damping added to CLIK (0 in the thesis).
+        stabilize_gain: the base-rate task's k [1/s] when ``stabilize``.
         metric: the :func:`~baselines.evaluation.tracking_metrics` key the thesis reports.
         thesis_value: the thesis's value of ``metric`` (SI units), or None if only described.
         thesis_text: the thesis's result in words.
@@ -78,6 +83,8 @@ class Case:
     gjm: str = "rigid"
     stationkeeping: bool = False
     position_gain: float = 3.0
+    velocity_gain: float = 0.0
+    stabilize_gain: float = 1.0
 
     @property
     def setting(self) -> str:
@@ -100,8 +107,11 @@ class Case:
             control += " + attitude damping"
         if self.gjm == "hydrodynamic":
             control = control.replace("GJM", "hydrodynamic GJM")
+        if self.velocity_gain:
+            control += f" + velocity damping (D = {self.velocity_gain:g})"
         if self.stabilize:
-            control += " + base-rate damping (stabilize=True)"
+            control += " + base-rate damping (stabilize=True"
+            control += f", k = {self.stabilize_gain:g})" if self.stabilize_gain != 1.0 else ")"
         return f"{control}, {model}, {self.seconds:g} s"
 
 
@@ -256,6 +266,13 @@ CASES += tuple(
     for case in CASES
     if case.key == "7"
 )
+CASES += tuple(
+    _variant(case, "damped", f"the arm of stable-hydro-damped (D = {DAMPED_VELOCITY_GAIN:g})",
+             stabilize=True, gjm="hydrodynamic", position_gain=HYDRO_CLIK_GAIN,
+             velocity_gain=DAMPED_VELOCITY_GAIN, stabilize_gain=DAMPED_BASE_RATE_GAIN)
+    for case in CASES
+    if case.key == "7"
+)
 CASE_KEYS = tuple(case.key for case in CASES)
 
 
@@ -335,6 +352,8 @@ def make_policy(case: Case, env: TrackEnv) -> ReferencePolicy | TraditionalPolic
         gjm=case.gjm,
         thrusters=thrusters,
         position_gain=case.position_gain,
+        velocity_gain=case.velocity_gain,
+        stabilize_gain=case.stabilize_gain,
     )
 
 

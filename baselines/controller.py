@@ -56,7 +56,9 @@ class EndEffectorTask(NamedTuple):
     its hydrostatic equilibrium, :func:`usm_gym.kinematics.equilibrium_aware_jacobian`,
     J = (1 - ``blend``) J* + ``blend`` J_eq; not in the thesis); ``feedback``: "none",
     "velocity" (eq. 3.27) or "position" (CLIK, eq. 3.29, K = ``position_gain`` I [1/s], and
-    ``orientation_gain`` for 6-DOF tasks); ``task_dof``: 3 or 6, the env's task when None."""
+    ``orientation_gain`` for 6-DOF tasks, plus ``velocity_gain`` D times the velocity error of
+    eq. 3.27, position and orientation, not in the thesis); ``task_dof``: 3 or 6, the env's task
+    when None."""
 
     jacobian: str = "generalized"
     feedback: str = "position"
@@ -64,6 +66,7 @@ class EndEffectorTask(NamedTuple):
     orientation_gain: float = 1.0
     task_dof: int | None = None
     blend: float = 1.0
+    velocity_gain: float = 0.0
 
 
 class BaseRateTask(NamedTuple):
@@ -383,6 +386,7 @@ class Controller:
             numerical_lambda_n=ik.LAMBDA_N,
             numerical_lambda_d=ik.LAMBDA_MIN,
             equilibrium_blend=task.blend,
+            velocity_gain=task.velocity_gain,
         )
         return (fields, composition, gains, robot.joint_lower, robot.joint_upper,
                 robot.max_thrust)
@@ -443,6 +447,7 @@ def _check_joint_part(joints: JointPart) -> JointPart:
         gain(task.orientation_gain, "orientation_gain"),
         task_dof,
         as_finite_number(task.blend, "blend", minimum=0.0, maximum=1.0),
+        gain(task.velocity_gain, "velocity_gain"),
     )
     solver = JointSolver(
         as_choice(solver.method, "ik", SOLVERS),

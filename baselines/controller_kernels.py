@@ -90,7 +90,8 @@ class Gains(NamedTuple):
     servo_time_constant [s]. weight g m_tot, buoyancy rho g V_tot [N]. allocation_epsilon,
     allocation_lambda_n: numerical filtering of B(q) (eq. 3.46). numerical_lambda_n,
     numerical_lambda_d: the numerical-filtering solver's damping (eq. 3.46). equilibrium_blend:
-    b in J = (1 - b) J* + b J_eq of the "equilibrium" Jacobian.
+    b in J = (1 - b) J* + b J_eq of the "equilibrium" Jacobian. velocity_gain: D of the
+    velocity error added to CLIK (dimensionless).
     """
 
     position_gain: float
@@ -120,6 +121,7 @@ class Gains(NamedTuple):
     numerical_lambda_n: float
     numerical_lambda_d: float
     equilibrium_blend: float
+    velocity_gain: float
 
 
 # --- the design model's quantities ----------------------------------------------------------
@@ -197,17 +199,17 @@ def end_effector_task(
         b = gains.equilibrium_blend
         J[:3] = (1.0 - b) * J[:3] + b * J_eq
     t_dot = task_velocity(observation, fields, composition.feedback, task_dof,
-                          gains.position_gain, gains.orientation_gain)
+                          gains.position_gain, gains.orientation_gain, gains.velocity_gain)
     return J, t_dot
 
 
 @numba.njit(cache=True, error_model="numpy")
 def task_velocity(
-    observation, fields, feedback, task_dof, gain, gain_o
+    observation, fields, feedback, task_dof, gain, gain_o, gain_v
 ):  # pragma: no cover - compiled
     """Commanded task velocity: the reference (feedback 0), velocity feedback t_d + (t_d - t_m)
     (1, eq. 3.27) or CLIK t_d_dot + K (t_d - t_m) (2, eq. 3.29; orientation by the rotation
-    vector of ^IR_d ^IR_E^T)."""
+    vector of ^IR_d ^IR_E^T) plus D (t_d_dot - t_m_dot), D = ``gain_v``."""
     t_dot = np.empty(task_dof)
     ref_vel, twist = fields[REF_VEL], fields[EE_TWIST]
     for c in range(3):
@@ -217,7 +219,7 @@ def task_velocity(
         elif feedback == 2:
             t_dot[c] = desired + gain * (
                 observation[fields[REF_POS] + c] - observation[fields[EE_POS] + c]
-            )
+            ) + gain_v * (desired - observation[twist + c])
         else:
             t_dot[c] = desired
     if task_dof == 6:
@@ -230,8 +232,12 @@ def task_velocity(
             desired = observation[fields[REF_ANG_VEL] + c]
             if feedback == 1:
                 t_dot[3 + c] = 2.0 * desired - observation[twist + 3 + c]
+            elif feedback == 2:
+                t_dot[3 + c] = desired + gain_o * error[c] + gain_v * (
+                    desired - observation[twist + 3 + c]
+                )
             else:
-                t_dot[3 + c] = desired + gain_o * error[c]
+                t_dot[3 + c] = desired
     return t_dot
 
 

@@ -52,6 +52,21 @@ the frontier's three conditions on validation seeds (10000-10011; 1.07 / 30.71 /
 GJM that knows the water's added mass predicts the base's reaction better, so CLIK needs less
 correction and tolerates a higher gain than the rigid GJM's 3."""
 
+DAMPED_VELOCITY_GAIN = 8.0
+DAMPED_BASE_RATE_GAIN = 0.15
+"""D (``velocity_gain``) and the base-rate task's k (``stabilize_gain`` [1/s]) of the named
+"stable-hydro-damped" controller: the arm of "stable-hydro-no-thrusters" with the measured
+end-effector velocity's error added to CLIK. Of D = 2, 3, 4, 6, 8, 10 and k = 0.15, 0.2, 0.3,
+0.5 (``python benchmarks/velocity_damping.py``), the lowest mean RMS error over the frontier's
+three conditions on validation seeds (10000-10011) among the settings with no closed-loop mode
+above +0.01/s at any of ``benchmarks/stability.py``'s 23 holds (half the +0.02/s the
+no-thruster controller is asked for, a margin for holds outside them): +0.004/s, 0.79 / 30.59 /
+0.56 cm at 28 / 107 / 68 J (k = 1, D = 0: +0.273/s, 1.07 / 30.71 / 1.06 cm;
+``docs/stability/velocity_damping.md``). CLIK alone sees
+the end-effector's position only; the servos' lag and the base's swing show in its velocity
+first, and damping that velocity error takes the phase lag out of the loop that made the
+slow oscillations grow; the weaker base-rate task leaves less of the arm to it."""
+
 IK_METHODS = SOLVERS
 """The ``ik`` methods (:mod:`baselines.ik`'s solvers)."""
 
@@ -76,6 +91,8 @@ class ReferencePolicy(Controller):
         ik: one of :data:`IK_METHODS`.
         position_gain: K of the CLIK law [1/s].
         orientation_gain: the same for orientation, 6-DOF tasks [1/s].
+        velocity_gain: D, the measured end-effector velocity's error added to CLIK, t_c =
+            t_d_dot + K (t_d - t_m) + D (t_d_dot - t_m_dot) (dimensionless; 0 in the thesis).
         attitude_damping: switch the attitude controller on when the reference ends.
         attitude_kp: K_p of eq. 3.33 [N m].
         attitude_kd: K_d of eq. 3.33 [N m s].
@@ -136,6 +153,7 @@ class ReferencePolicy(Controller):
         station_restoring: float = STATION_DEFAULTS.restoring,
         jacobian: str = "generalized",
         blend: float = 1.0,
+        velocity_gain: float = 0.0,
         compiled: bool | str = True,
     ) -> None:
         if jacobian == "fixed_base":
@@ -148,7 +166,8 @@ class ReferencePolicy(Controller):
             gain(attitude_kp, "attitude_kp"), gain(attitude_kd, "attitude_kd")
         )
         joints = JointPart(
-            EndEffectorTask(jacobian, feedback, position_gain, orientation_gain, task_dof, blend),
+            EndEffectorTask(jacobian, feedback, position_gain, orientation_gain, task_dof, blend,
+                            velocity_gain),
             base_rate if as_bool(stabilize, "stabilize") else None,
             JointSolver(ik, epsilon, lambda_max, lambda_w, lambda_min, limit_alpha),
             servo_compensation,
@@ -235,6 +254,12 @@ class NamedPolicy(NamedTuple):
         return self.cls(env, **{**self.kwargs, **overrides})
 
 
+DAMPED_ARM = {
+    "stabilize": True, "gjm": "hydrodynamic", "position_gain": HYDRO_CLIK_GAIN,
+    "velocity_gain": DAMPED_VELOCITY_GAIN, "stabilize_gain": DAMPED_BASE_RATE_GAIN,
+}
+"""ReferencePolicy settings of the damped arm (:data:`DAMPED_VELOCITY_GAIN`)."""
+
 NAMED_POLICIES: dict[str, NamedPolicy] = {
     "reference": NamedPolicy(
         "the thesis's controller: GJM + CLIK, attitude damping after the reference",
@@ -253,6 +278,15 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
         ReferencePolicy,
         {"stabilize": True, "thrusters": "none", "gjm": "hydrodynamic",
          "position_gain": HYDRO_CLIK_GAIN},
+    ),
+    "stable-hydro-damped": NamedPolicy(
+        "the arm of stable-hydro-no-thrusters with end-effector velocity damping (D = 8, base-rate"
+        " k = 0.15), thrusters off",
+        ReferencePolicy, {**DAMPED_ARM, "thrusters": "none"},
+    ),
+    "stable-hydro-damped-station": NamedPolicy(
+        "the arm of stable-hydro-damped, the default stationkeeping",
+        ReferencePolicy, {**DAMPED_ARM, "thrusters": "stationkeeping"},
     ),
     "reference-station": NamedPolicy(
         "GJM + CLIK, the thrusters holding the base (stationkeeping)",

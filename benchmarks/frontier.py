@@ -1,6 +1,6 @@
 """The classical energy-accuracy frontier: every classical controller and a sweep of the
-stationkeeping gains (rigid and hydrodynamic GJM, constant thrust shares and constant gates of
-the soft-to-stiff ladder), three conditions, held-out seeds.
+stationkeeping gains (rigid and hydrodynamic GJM, the damped arm, constant thrust shares and
+constant gates of the soft-to-stiff ladder), three conditions, held-out seeds.
 
 Run: ``python benchmarks/frontier.py [--episodes 12] [--seed 20000] [--out docs/frontier]
 [--readme README.md]`` (about 5 minutes on one core). Conditions, all Track-v0 with restoring
@@ -29,7 +29,13 @@ import usm_gym  # noqa: F401  (registers the environments)
 from baselines import Controller, ReferencePolicy
 from baselines.case_report import rewrite_readme_block
 from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
-from baselines.policies import HYDRO_CLIK_GAIN, NAMED_POLICIES, SOFT_STATION, STATION_DEFAULTS
+from baselines.policies import (
+    DAMPED_ARM,
+    HYDRO_CLIK_GAIN,
+    NAMED_POLICIES,
+    SOFT_STATION,
+    STATION_DEFAULTS,
+)
 
 CONDITIONS = BENCHMARK_CONDITIONS
 STATION_SWEEP = (
@@ -55,6 +61,9 @@ CLIK_SETS = ((50.0, 100.0, 40.0, 5.0), (100.0, 200.0, 100.0, 30.0))
 HYDRO = "hydro"
 """Label suffix of the controllers with the hydrodynamic GJM (``gjm="hydrodynamic"``) at
 K = :data:`baselines.policies.HYDRO_CLIK_GAIN`: the whole stationkeeping sweep again."""
+DAMPED = "damped"
+"""Label suffix of the stationkeeping sweep on the arm of ``stable-hydro-damped``
+(:data:`baselines.policies.DAMPED_ARM`: end-effector velocity damping)."""
 THRUST_SHARES = (0.25, 0.5, 0.75)
 """Shares c of the default stationkeeping (:data:`baselines.policies.STATION_DEFAULTS`): every
 gain and the restoring-force compensation times c, so c times its thrust (before saturation),
@@ -97,6 +106,10 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
     for g in LADDER_GATES:
         kp, ko, kd, ki, c = ladder_gains(g)
         entries[ladder_label(g)] = _station(kp, ko, kd, ki, restoring=c, **hydro)
+    damped = {key: value for key, value in DAMPED_ARM.items() if key != "stabilize"}
+    for kp, ko, kd, ki in STATION_SWEEP:
+        label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g} {DAMPED}"
+        entries[label] = _station(kp, ko, kd, ki, **damped)
     return entries
 
 
@@ -122,13 +135,13 @@ def ladder_gains(gate: float) -> tuple[float, float, float, float, float]:
 
 def _station(
     kp: float, ko: float, kd: float, ki: float, position_gain: float = 3.0,
-    restoring: float = 1.0, gjm: str = "rigid",
+    restoring: float = 1.0, gjm: str = "rigid", **arm: float,
 ) -> Callable[[gym.Env], Controller]:
     def make(env: gym.Env) -> Controller:
         return ReferencePolicy(
             env,
+            **{"stabilize": True, **arm},
             position_gain=position_gain,
-            stabilize=True,
             thrusters="stationkeeping",
             station_kp=kp,
             station_ko=ko,

@@ -1,5 +1,6 @@
 """Closed-loop stability of the thesis controller, ``ReferencePolicy(stabilize=True)``, the
-equilibrium-aware Jacobian (``jacobian="equilibrium"``) and ``stable-hydro-no-thrusters``.
+equilibrium-aware Jacobian (``jacobian="equilibrium"``), ``stable-hydro-no-thrusters`` and
+``stable-hydro-damped``.
 
 Run: ``python benchmarks/stability.py [--random 20] [--out docs/stability]`` (a few minutes;
 ``> docs/stability/stability.md`` keeps the output). The default water (added mass included).
@@ -22,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from baselines import ReferencePolicy, evaluate, rollout
-from baselines.policies import HYDRO_CLIK_GAIN
+from baselines.policies import DAMPED_ARM, HYDRO_CLIK_GAIN
 from baselines.stability import NEUTRAL_TOLERANCE, hold_env, linearize, modes
 from usm_gym import mjcf, trajectories
 from usm_gym.envs import TrackEnv
@@ -37,6 +38,7 @@ VARIANTS = {
     "stable-hydro-no-thrusters (stabilize, hydrodynamic GJM, K = 6)": {
         "stabilize": True, "gjm": "hydrodynamic", "position_gain": HYDRO_CLIK_GAIN,
     },
+    "stable-hydro-damped (the same, velocity damping D = 8, k = 0.15)": DAMPED_ARM,
 }
 
 

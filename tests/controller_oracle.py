@@ -87,8 +87,8 @@ def task_velocity(controller: Controller, get: dict) -> np.ndarray:
     if task.feedback == "velocity":
         linear = velocity_feedback(get["ref_vel"], get["ee_twist"][:3])
     elif task.feedback == "position":
-        gain = task.position_gain
-        linear = position_feedback(get["ref_vel"], get["ref_pos"], get["ee_pos"], gain)
+        linear = position_feedback(get["ref_vel"], get["ref_pos"], get["ee_pos"],
+                                   task.position_gain, get["ee_twist"][:3], task.velocity_gain)
     else:
         linear = get["ref_vel"]
     if controller.task_dof == 3:
@@ -98,6 +98,7 @@ def task_velocity(controller: Controller, get: dict) -> np.ndarray:
     elif task.feedback == "position":
         R_d, R_E = quat_to_matrix(get["ref_quat"]), quat_to_matrix(get["ee_quat"])
         angular = get["ref_ang_vel"] + task.orientation_gain * rotation_vector(R_d @ R_E.T)
+        angular += task.velocity_gain * (get["ref_ang_vel"] - get["ee_twist"][3:])
     else:
         angular = get["ref_ang_vel"]
     return np.concatenate([linear, angular])

@@ -15,7 +15,7 @@ from usm_gym import trajectories
 def test_case_list_parsing():
     assert [c.key for c in select_cases("0,3,5-6")] == ["0", "3", "5", "6", "5-hydro"]
     assert [c.key for c in select_cases("7-8")] == [
-        "7", "8", "7-stable", "8-stable", "7-hydro", "8-station", "7-stable-hydro"
+        "7", "8", "7-stable", "8-stable", "7-hydro", "8-station", "7-stable-hydro", "7-damped"
     ]
     assert [c.key for c in select_cases("1")] == ["1"]  # a key: that case alone
     assert [c.key for c in select_cases("4")] == ["4-slow", "4-fast"]
@@ -33,16 +33,23 @@ def test_case_definitions_follow_the_thesis():
     by_key = {case.key: case for case in CASES}
     assert CASE_KEYS[:10] == ("0", "1", "2", "3", "4-slow", "4-fast", "5", "6", "7", "8")
     assert CASE_KEYS[10:] == (
-        "7-stable", "8-stable", "1-hydro", "5-hydro", "7-hydro", "8-station", "7-stable-hydro"
+        "7-stable", "8-stable", "1-hydro", "5-hydro", "7-hydro", "8-station", "7-stable-hydro",
+        "7-damped",
     )
     assert by_key["8-station"].stationkeeping and by_key["8-station"].stabilize
     assert by_key["8-station"].position_gain == 8.0
-    assert not any(by_key[k].position_gain != 3.0 for k in CASE_KEYS[:-2])
+    assert not any(by_key[k].position_gain != 3.0 for k in CASE_KEYS[:-3])
     stable_hydro = by_key["7-stable-hydro"]
     assert stable_hydro.position_gain == 6.0 and not stable_hydro.stationkeeping
     assert dataclasses.replace(stable_hydro, key="7", gjm="rigid", stabilize=False,
                                position_gain=3.0, title="", thesis_text="") == (
         dataclasses.replace(by_key["7"], title="", thesis_text="")
+    )
+    damped = by_key["7-damped"]  # the arm of stable-hydro-damped, otherwise Case 7
+    assert damped.velocity_gain == 8.0 and damped.stabilize_gain == 0.15
+    assert dataclasses.replace(damped, key="7-stable-hydro", velocity_gain=0.0,
+                               stabilize_gain=1.0, title="", thesis_text="") == (
+        dataclasses.replace(stable_hydro, title="", thesis_text="")
     )
     assert all(not by_key[k].hydrostatics and by_key[k].seconds == 8.0 for k in CASE_KEYS[:6])
     assert all(by_key[k].hydrostatics and by_key[k].seconds == 16.0 for k in CASE_KEYS[6:12])

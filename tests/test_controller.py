@@ -83,6 +83,11 @@ COMPOSITIONS = [
      JointPart(GJM._replace(position_gain=6.0), base_rate=BaseRateTask()), NoThrusters()),
     ("hydrodynamic GJM + stationkeeping share", TrackEnv, JointPart(base_rate=BaseRateTask()),
      Stationkeeping(50.0, 100.0, 50.0, ki=15.0, restoring=0.5)),
+    ("CLIK with velocity damping", TrackEnv,
+     JointPart(GJM._replace(position_gain=6.0, velocity_gain=2.0), base_rate=BaseRateTask()),
+     NoThrusters()),
+    ("CLIK with velocity damping 6-DOF", PoseTrackEnv,
+     JointPart(GJM._replace(velocity_gain=1.5)), AttitudeDamping()),
 ]
 CONTROLLER_KWARGS = {
     "hydrodynamic GJM, stabilised, K = 6": {"gjm": "hydrodynamic"},

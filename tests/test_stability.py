@@ -6,6 +6,7 @@ import pytest
 
 from baselines import ReferencePolicy, rollout, tracking_metrics
 from baselines.cases import CASES, make_environment
+from baselines.policies import make_named_policy
 from baselines.stability import NEUTRAL_TOLERANCE, hold_env, linearize, modes
 from usm_gym import mjcf
 
@@ -110,3 +111,20 @@ def test_stabilised_cases_halve_the_thesis_controller_error(key):
         for stable in (False, True)
     ]
     assert errors[1] < 0.5 * errors[0]
+
+
+def test_velocity_damping_takes_out_the_slow_oscillation_of_the_arm_without_thrusters():
+    """At the hold where stable-hydro-no-thrusters is least stable (an 11 s oscillation of the
+    arm and the base's roll, +0.27/s), the damped arm of stable-hydro-damped (the measured
+    end-effector velocity error in CLIK, a gentler base-rate task) lets nothing grow."""
+    env = hold_env(hydrostatics=True)
+    q = np.random.default_rng(0).uniform(-0.4, 0.4, (2, 8))[1]
+    rates = {}
+    for name in ("stable-hydro-no-thrusters", "stable-hydro-damped"):
+        policy = make_named_policy(name, env)
+        jacobian, residual = linearize(env, policy, q)
+        assert residual < 1e-10
+        rates[name] = modes(jacobian, env.dt)[0]
+    assert rates["stable-hydro-no-thrusters"].growth_rate > 0.2
+    assert 5.0 < rates["stable-hydro-no-thrusters"].period < 20.0
+    assert rates["stable-hydro-damped"].growth_rate < 0.02
