@@ -3,7 +3,7 @@ stationkeeping gains (rigid and hydrodynamic GJM, the damped arm, constant thrus
 constant gates of the soft-to-stiff ladder), three conditions, held-out seeds.
 
 Run: ``python benchmarks/frontier.py [--episodes 12] [--seed 20000] [--out docs/frontier]
-[--readme README.md]`` (about 5 minutes on one core). Conditions, all Track-v0 with restoring
+[--readme README.md]`` (about 20 minutes on one core). Conditions, all Track-v0 with restoring
 forces: (a) still water, random reachable trajectories, realistic sensor noise; (b) the same
 with a random current of up to 0.2 m/s; (c) the thesis maneuver (ideal sensors, no current), as
 ``benchmarks/residual_comparison.py``. Each controller's mean RMS position error is drawn
