@@ -54,6 +54,7 @@ def main() -> None:
     stabilized = ReferencePolicy(env, stabilize=True)
     station = Controller(env, JointPart(base_rate=BaseRateTask()), Stationkeeping())
     hydro = make_named_policy("stable-hydro-no-thrusters", env)
+    damped = make_named_policy("stable-hydro-damped-station", env)
     design = DesignKinematics(robot)
     data = copy.copy(env.data)
 
@@ -89,6 +90,9 @@ def main() -> None:
         "stable-hydro-no-thrusters .predict (hydrodynamic GJM)": (
             lambda: hydro.predict(observation)
         ),
+        "stable-hydro-damped-station .predict (velocity damping, stationkeeping)": (
+            lambda: damped.predict(observation)
+        ),
     }
     per_env = {"ReferencePolicy.predict, 8 envs batched, per env": 8}
     goals = {
@@ -98,6 +102,9 @@ def main() -> None:
         "TraditionalPolicy.predict": ("env.step", 0.4),
         "GJM + base-rate task + stationkeeping .predict": ("env.step", 0.4),
         "stable-hydro-no-thrusters .predict (hydrodynamic GJM)": ("env.step", 0.4),
+        "stable-hydro-damped-station .predict (velocity damping, stationkeeping)": (
+            "env.step", 0.4
+        ),
     }
     single = "ReferencePolicy.predict, attitude damping on"
     rows: dict[str, list[tuple[float, ...]]] = {name: [] for name in calls}
