@@ -73,9 +73,10 @@ from the measured base pose and joints through the design model) displaced from 
 measured position (3) [m] and its time integral (3) [m s], clamped to
 +-``OFFSET_INTEGRAL_LIMIT`` per axis, in F_I. Without thrust and current the total momentum
 stays about zero, so the centre of mass stays about where it was however the arm swings the
-base (in still water under the default base controller within 7 cm over 16 s, with realistic
-sensor noise, while the base drifts up to 35 cm); a current carries it away (about 0.5 m in
-8 s at 0.12 m/s): a current detector that the base's own drift is not."""
+base (in still water under the default base controller it moved at most 7.3 cm horizontally
+over 16 s in six episodes, with realistic sensor noise, while the base drifted up to 35 cm);
+a current carries it away (about 0.5 m in 8 s at 0.12 m/s): a current detector that the base's
+own drift is not."""
 MAX_DRIFT_SHAPING = 1e4
 """Largest drift-shaping weight accepted [1/m] (100 m of drift would cost 1e6 per step)."""
 
