@@ -65,7 +65,9 @@ no-thruster controller is asked for, a margin for holds outside them): +0.004/s,
 ``docs/stability/velocity_damping.md``). CLIK alone sees
 the end-effector's position only; the servos' lag and the base's swing show in its velocity
 first, and damping that velocity error takes the phase lag out of the loop that made the
-slow oscillations grow; the weaker base-rate task leaves less of the arm to it."""
+slow oscillations grow; the weaker base-rate task leaves less of the arm to it. Chosen on those
+23 holds, it is not stable everywhere: with ``--random 100`` 6 of 103 holds have a joint drift
+above +0.02/s (largest +0.22/s; 17 of 103 without the damping)."""
 
 IK_METHODS = SOLVERS
 """The ``ik`` methods (:mod:`baselines.ik`'s solvers)."""
