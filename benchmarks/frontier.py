@@ -106,10 +106,9 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
     for g in LADDER_GATES:
         kp, ko, kd, ki, c = ladder_gains(g)
         entries[ladder_label(g)] = _station(kp, ko, kd, ki, restoring=c, **hydro)
-    damped = {key: value for key, value in DAMPED_ARM.items() if key != "stabilize"}
     for kp, ko, kd, ki in STATION_SWEEP:
         label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g} {DAMPED}"
-        entries[label] = _station(kp, ko, kd, ki, **damped)
+        entries[label] = _station(kp, ko, kd, ki, **DAMPED_ARM)
     return entries
 
 

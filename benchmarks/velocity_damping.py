@@ -20,11 +20,11 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from frontier import CONDITIONS, evaluate_condition  # noqa: E402
-from stability import configurations  # noqa: E402
+from stability import configurations, largest  # noqa: E402
 
 from baselines import ReferencePolicy  # noqa: E402
-from baselines.policies import HYDRO_CLIK_GAIN  # noqa: E402
-from baselines.stability import hold_env, linearize, modes  # noqa: E402
+from baselines.policies import DAMPED_ARM  # noqa: E402
+from baselines.stability import hold_env  # noqa: E402
 
 VELOCITY_GAINS = (2.0, 3.0, 4.0, 6.0, 8.0, 10.0)
 BASE_RATE_GAINS = (0.15, 0.2, 0.3, 0.5)
@@ -34,20 +34,14 @@ controller, a margin for holds outside the 23."""
 
 
 def settings(velocity_gain: float, base_rate_gain: float) -> dict:
-    """ReferencePolicy kwargs of the damped arm at (D, k)."""
-    return {
-        "stabilize": True, "gjm": "hydrodynamic", "position_gain": HYDRO_CLIK_GAIN,
-        "thrusters": "none", "velocity_gain": velocity_gain, "stabilize_gain": base_rate_gain,
-    }
+    """ReferencePolicy kwargs of the damped arm at (D, k), thrusters off."""
+    return {**DAMPED_ARM, "thrusters": "none", "velocity_gain": velocity_gain,
+            "stabilize_gain": base_rate_gain}
 
 
 def largest_rate(env, holds: dict[str, np.ndarray], kwargs: dict) -> float:
     """The largest growth rate [1/s] over the holds."""
-    rates = []
-    for q in holds.values():
-        jacobian, _ = linearize(env, ReferencePolicy(env, **kwargs), q)
-        rates.append(modes(jacobian, env.dt, top=1)[0].growth_rate)
-    return max(rates)
+    return max(largest(env, q, **kwargs)[0].growth_rate for q in holds.values())
 
 
 def main() -> None:
