@@ -227,11 +227,8 @@ class ResidualWrapper(gym.Wrapper):
         self._base_action = np.zeros(inner.shape, dtype=np.float32)
         self._gate_actions = np.zeros((len(self.gate_policies), *inner.shape), np.float32)
         self._observation = np.zeros(env.observation_space.shape)
-        self._start = np.zeros(3)
-        self._integral = np.zeros(3)
-        self._center_start = np.zeros(3)
-        self._center_drift = np.zeros(3)
-        self._center_integral = np.zeros(3)
+        self._base_drift = _Drift(self._dt)
+        self._center_drift = _Drift(self._dt)
 
     def set_residual_scale(self, residual_scale: float) -> None:
         """Set s (0-2; a gate's up to its rungs + 1): a growing residual lets a critic learn
@@ -254,11 +251,9 @@ class ResidualWrapper(gym.Wrapper):
         self.base_policy.reset()
         for policy in self.gate_policies:
             policy.reset()
-        self._start = observation[self._structure["base_pos"]].astype(np.float64)
-        self._integral = np.zeros(3)
+        self._base_drift.restart(observation[self._structure["base_pos"]])
         if self.observe_mass_center:
-            self._center_start = self._mass_center(observation)
-            self._center_integral = np.zeros(3)
+            self._center_drift.restart(self._mass_center(observation))
         self._remember(observation, episode_start=True)
         return self._observe(), info
 
@@ -294,8 +289,7 @@ class ResidualWrapper(gym.Wrapper):
 
     def _potential(self) -> float:
         """Phi = -drift_shaping |d| of the latest observation."""
-        drift = self._observation[self._structure["base_pos"]] - self._start
-        return -self.drift_shaping * float(np.linalg.norm(drift))
+        return -self.drift_shaping * float(np.linalg.norm(self._base_drift.drift))
 
     def requested_wrench(self, residual: np.ndarray) -> np.ndarray:
         """The base wrench (6,) [N, N m] in F_0 that a wrench-space residual asks for."""
@@ -324,18 +318,9 @@ class ResidualWrapper(gym.Wrapper):
         """Keep the observation, the offsets' state and the base (and gate) action for it."""
         self._observation = observation
         if not episode_start:
-            drift = observation[self._structure["base_pos"]] - self._start
-            self._integral = np.clip(
-                self._integral + drift * self._dt, -OFFSET_INTEGRAL_LIMIT, OFFSET_INTEGRAL_LIMIT
-            )
+            self._base_drift.update(observation[self._structure["base_pos"]])
             if self.observe_mass_center:
-                self._center_drift = self._mass_center(observation) - self._center_start
-                self._center_integral = np.clip(
-                    self._center_integral + self._center_drift * self._dt,
-                    -OFFSET_INTEGRAL_LIMIT, OFFSET_INTEGRAL_LIMIT,
-                )
-        else:
-            self._center_drift = np.zeros(3)
+                self._center_drift.update(self._mass_center(observation))
         action, _ = self.base_policy.predict(observation, episode_start=np.array([episode_start]))
         self._base_action = np.asarray(action, dtype=np.float32)
         for k, policy in enumerate(self.gate_policies):
@@ -348,11 +333,10 @@ class ResidualWrapper(gym.Wrapper):
             parts.append(self._base_action)
         if self.observe_offsets:
             s, observation = self._structure, self._observation
-            drift = observation[s["base_pos"]] - self._start
             error = observation[s["ref_pos"]] - observation[s["ee_pos"]]
-            parts += [drift, self._integral, error]
+            parts += [self._base_drift.drift, self._base_drift.integral, error]
         if self.observe_mass_center:
-            parts += [self._center_drift, self._center_integral]
+            parts += [self._center_drift.drift, self._center_drift.integral]
         return np.concatenate(parts).astype(np.float32)
 
 
@@ -365,6 +349,27 @@ def _rungs(gate_policy: Any) -> tuple:
             raise ValueError("gate_policy: give at least one controller")
         return tuple(gate_policy)
     return (gate_policy,)
+
+
+class _Drift:
+    """A point's displacement from where the episode started [m] and its time integral [m s],
+    clamped to +-:data:`OFFSET_INTEGRAL_LIMIT` per axis."""
+
+    def __init__(self, dt: float) -> None:
+        self.dt = dt
+        self.restart(np.zeros(3))
+
+    def restart(self, position: np.ndarray) -> None:
+        """A new episode starts at ``position`` (3,)."""
+        self.start = np.asarray(position, dtype=np.float64).copy()
+        self.drift = np.zeros(3)
+        self.integral = np.zeros(3)
+
+    def update(self, position: np.ndarray) -> None:
+        """The point is at ``position`` one step later."""
+        self.drift = position - self.start
+        self.integral = np.clip(self.integral + self.drift * self.dt,
+                                -OFFSET_INTEGRAL_LIMIT, OFFSET_INTEGRAL_LIMIT)
 
 
 class _MassCenter:
