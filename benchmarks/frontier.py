@@ -112,6 +112,22 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
     return entries
 
 
+def same_controllers(entries: dict[str, Callable[[gym.Env], Controller]]) -> dict[str, str]:
+    """Each label mapped to the first label whose controller is the same (equal parts, design
+    model and GJM): the named controllers and the sweeps overlap (``stable-station`` is the
+    sweep's K = 8 default, ``stable-hydro-soft-station`` its softest hydrodynamic point), and one
+    evaluation serves them all."""
+    env = gym.make("usm_gym/Track-v0")
+    first: dict[tuple, str] = {}
+    same = {}
+    for label, make in entries.items():
+        controller = make(env)
+        key = (controller.joints, controller.thrusters, controller.kinematics, controller.gjm)
+        same[label] = first.setdefault(key, label)
+    env.close()
+    return same
+
+
 def ladder_label(gate: float) -> str:
     """The frontier's label of the ladder held at ``gate`` (:func:`ladder_gains`)."""
     kp, ko, kd, ki, c = ladder_gains(gate)
@@ -314,11 +330,14 @@ def main(argv: Sequence[str] | None = None) -> None:
             raise SystemExit(f"unknown controllers {unknown}; valid: {list(entries)}")
         entries = {label: entries[label] for label in args.only}
     results: dict[str, dict[str, dict]] = {key: {} for key in CONDITIONS}
-    jobs = [(key, label) for label in entries for key in CONDITIONS]
+    same = same_controllers(entries)
+    jobs = [(key, label) for label in entries if same[label] == label for key in CONDITIONS]
     for key, label in tqdm(jobs, desc="frontier", unit="run"):
         results[key][label] = evaluate_condition(
             entries[label], CONDITIONS[key][1], args.episodes, args.seed, args.episode_seconds
         )
+    for key in CONDITIONS:  # in the controllers' order, each with its evaluated twin's row
+        results[key] = {label: results[key][same[label]] for label in entries}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     text = table(results)

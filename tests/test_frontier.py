@@ -23,6 +23,23 @@ def test_the_pareto_front_keeps_exactly_the_undominated_points():
     assert frontier.pareto_front(points) == [0, 5, 2, 1]
 
 
+def test_the_same_controller_under_two_labels_is_evaluated_once():
+    frontier = load_frontier()
+    entries = frontier.controllers()
+    same = frontier.same_controllers(entries)
+    assert same["stable-station kp 100 ko 200 kd 100 ki 30 K 8"] == "stable-station"
+    assert same["stable-station kp 25 ko 50 kd 15 ki 0 K 6 hydro"] == "stable-hydro-soft-station"
+    assert same["stable-station kp 100 ko 200 kd 100 ki 30 damped"] == (
+        "stable-hydro-damped-station"
+    )
+    # different gains, GJM or arm stay apart
+    assert same["stable-station kp 100 ko 200 kd 100 ki 30 K 6 hydro"] == (
+        "stable-station kp 100 ko 200 kd 100 ki 30 K 6 hydro"
+    )
+    assert same["stable-hydro-damped"] == "stable-hydro-damped"
+    assert len(set(same.values())) < len(entries)
+
+
 def test_the_frontier_command_runs_end_to_end(tmp_path):
     frontier = load_frontier()
     readme = tmp_path / "README.md"
