@@ -12,6 +12,7 @@ from baselines.controller import (
     EndEffectorTask,
     JointPart,
     JointSolver,
+    MassCenterKeeping,
     NoThrusters,
     Stationkeeping,
 )
@@ -25,6 +26,7 @@ __all__ = [
     "EndEffectorTask",
     "JointPart",
     "JointSolver",
+    "MassCenterKeeping",
     "NoThrusters",
     "ReferencePolicy",
     "Stationkeeping",

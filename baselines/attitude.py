@@ -1,5 +1,6 @@
 """Quaternion PD control of the base: attitude (thesis section 3.2.7) and full-pose
-stationkeeping (Case 0), after Fjellstad and Fossen's singularity-free controller. Pure numpy."""
+stationkeeping (Case 0), after Fjellstad and Fossen's singularity-free controller; and keeping
+the robot's momentum centre (not in the thesis). Pure numpy."""
 
 from __future__ import annotations
 
@@ -69,3 +70,32 @@ def stationkeeping_pd(
     moment = attitude_pd(R_I0, R_desired, np.zeros(3), ko, 0.0)
     wrench = np.concatenate([force, moment]) - kd * body_velocity
     return wrench if restoring is None else wrench + restoring
+
+
+def mass_center_keeping(
+    R_I0: np.ndarray,
+    offset: np.ndarray,
+    momentum_velocity: np.ndarray,
+    mass_center: np.ndarray,
+    angular_velocity: np.ndarray,
+    kp: float,
+    kd: float,
+    ki: float = 0.0,
+    integral: np.ndarray | None = None,
+    rate_kd: float = 0.0,
+) -> np.ndarray:
+    """A force on the robot's momentum centre back to where it started, as a base wrench in the
+    base frame [N, N m] (not in the thesis; :class:`baselines.MassCenterKeeping`):
+
+        f = -^IR_0^T (K_p e + K_i int e dt) - K_d P / m,   m = ^0r_c x f - K_w omega,
+
+    ``offset`` e and ``integral`` [m, m s] in F_I; ``momentum_velocity`` P / m [m/s] in F_0,
+    the robot's linear momentum (:func:`usm_gym.kinematics.momentum_matrix`'s linear rows) over its
+    mass; ``mass_center`` ^0r_c [m] in F_0, where the force acts (so it turns nothing);
+    ``angular_velocity`` omega [rad/s] in F_0, damped by ``rate_kd`` K_w [N m s].
+    """
+    force = -R_I0.T @ (kp * offset) - kd * momentum_velocity
+    if integral is not None:
+        force = force - ki * (R_I0.T @ integral)
+    moment = np.cross(mass_center, force) - rate_kd * angular_velocity
+    return np.concatenate([force, moment])

@@ -46,8 +46,8 @@ class Case:
     Attributes:
         key: "0" to "8", "4-slow" and "4-fast"; "7-stable", "8-stable" (the same settings with
             ``ReferencePolicy(stabilize=True)``) and "1-hydro", "5-hydro", "7-hydro" (with
-            ``gjm="hydrodynamic"``), "8-station", "7-stable-hydro" and "7-damped" go beyond the
-            thesis.
+            ``gjm="hydrodynamic"``), "8-station", "7-stable-hydro", "7-damped" and
+            "8-mass-center" go beyond the thesis.
         title: what the case tests.
         policy: "traditional" (Case 0) or "reference" (the GJM controller).
         feedback: "none", "velocity" or "position".
@@ -58,6 +58,8 @@ class Case:
         stabilize: the arm also damps the base's rotation (not in the thesis).
         stationkeeping: the thrusters hold the base at its start pose instead of damping its
             attitude (``ReferencePolicy(thrusters="stationkeeping")``, not in the thesis).
+        mass_center: the thrusters hold the robot's momentum centre instead
+            (``ReferencePolicy(thrusters="mass_center")``, not in the thesis).
         position_gain: the CLIK gain K [1/s] (the thesis's 3).
         gjm: "rigid" (the thesis's GJM) or "hydrodynamic" (:data:`~baselines.policies.GJM_MODELS`).
         velocity_gain: D of the end-effector velocity damping added to CLIK (0 in the thesis).
@@ -82,6 +84,7 @@ class Case:
     stabilize: bool = False
     gjm: str = "rigid"
     stationkeeping: bool = False
+    mass_center: bool = False
     position_gain: float = 3.0
     velocity_gain: float = 0.0
     stabilize_gain: float = 1.0
@@ -103,6 +106,8 @@ class Case:
             control = control.replace("position feedback", gain)
         if self.stationkeeping:
             control += " + stationkeeping thrusters"
+        elif self.mass_center:
+            control += " + mass-centre keeping thrusters"
         elif self.attitude_damping:
             control += " + attitude damping"
         if self.gjm == "hydrodynamic":
@@ -273,6 +278,14 @@ CASES += tuple(
     for case in CASES
     if case.key == "7"
 )
+CASES += tuple(
+    _variant(case, "mass-center", "the arm of stable-hydro-damped, mass-centre keeping thrusters",
+             stabilize=True, gjm="hydrodynamic", position_gain=HYDRO_CLIK_GAIN,
+             velocity_gain=DAMPED_VELOCITY_GAIN, stabilize_gain=DAMPED_BASE_RATE_GAIN,
+             mass_center=True)
+    for case in CASES
+    if case.key == "8"
+)
 CASE_KEYS = tuple(case.key for case in CASES)
 
 
@@ -344,6 +357,7 @@ def make_policy(case: Case, env: TrackEnv) -> ReferencePolicy | TraditionalPolic
     if case.policy == "traditional":
         return TraditionalPolicy(env, feedback=case.feedback)
     thrusters = "stationkeeping" if case.stationkeeping else None
+    thrusters = "mass_center" if case.mass_center else thrusters
     return ReferencePolicy(
         env,
         feedback=case.feedback,

@@ -119,9 +119,11 @@ def _batch_actions(
     :class:`DesignModel`."""
     d = design
     n_joints = d.joint_qpos.shape[0]
-    # the equilibrium-aware Jacobian's ingredients (zero and unread by the other Jacobians)
+    # the equilibrium-aware Jacobian's ingredients (zero and unread by the other Jacobians;
+    # mass-centre keeping reads the centre of mass's Jacobian)
     com_jacobian, cob_jacobian = np.zeros((3, n_joints)), np.zeros((3, n_joints))
     ee = np.zeros(3)
+    momentum = np.zeros((6, 6 + n_joints))
     for row in range(batch.shape[0]):
         observation = batch[row]
         for i in range(n_joints):
@@ -138,7 +140,7 @@ def _batch_actions(
             d.full, d.jacp, d.jacr, d.base_dof, d.joint_dofs, d.subtree_com, d.site_xmat,
             d.site_xpos, d.base_body, d.cob_sites, d.volume_weights, d.thruster_sites,
         )
-        if composition.jacobian == 2:
+        if composition.jacobian == 2 or composition.thrusters == 3:
             cob_jacobian[:] = 0.0
             mujoco_c.call_jac_subtree_com(d.jac_subtree_com, d.model_address, d.data_address,
                                           d.com_full.ctypes.data, d.base_body)
@@ -152,8 +154,14 @@ def _batch_actions(
                 ee[r] = d.site_xpos[d.ee_site, r]
                 for j in range(n_joints):
                     com_jacobian[r, j] = d.com_full[r, d.joint_dofs[j]]
+            for r in range(6):
+                for j in range(6):
+                    momentum[r, j] = d.full[d.base_dof + r, d.base_dof + j]
+                for j in range(n_joints):
+                    momentum[r, 6 + j] = d.full[d.base_dof + r, d.joint_dofs[j]]
         control_step(
             observation, fields, composition, gains, gjm, base_angular, fixed, com, cob, B,
-            com_jacobian, cob_jacobian, ee, joint_lower, joint_upper, max_thrust, switches[row],
-            limit_magnitude[row], base_state[row], servo_setpoint[row], actions[row],
+            com_jacobian, cob_jacobian, ee, momentum, joint_lower, joint_upper, max_thrust,
+            switches[row], limit_magnitude[row], base_state[row], servo_setpoint[row],
+            actions[row],
         )

@@ -8,8 +8,9 @@ A :class:`Controller` has a joint part and a thruster part:
   (weighted damped least squares with adaptive damping and joint-limit weights, eq. 3.43-3.54,
   or another solver of :mod:`baselines.ik`); optional servo compensation.
 - a thruster part: :class:`NoThrusters`, :class:`AttitudeDamping` toward the predicted
-  hydrostatic equilibrium (eq. 3.24, 3.33) or :class:`Stationkeeping` of the base pose (Case 0),
-  each allocated through B(q) (eq. 3.55-3.61).
+  hydrostatic equilibrium (eq. 3.24, 3.33), :class:`Stationkeeping` of the base pose (Case 0) or
+  :class:`MassCenterKeeping` of the robot's centre of mass, each allocated through B(q) (eq.
+  3.55-3.61).
 
 Every composition runs the kernels of :mod:`baselines.controller_kernels`: compiled, one call
 per ``predict`` (``compiled=True``), or from Python with the design model's Python queries
@@ -137,12 +138,30 @@ class Stationkeeping(NamedTuple):
     restoring: float = 1.0
 
 
-ThrusterPart = NoThrusters | AttitudeDamping | Stationkeeping
+class MassCenterKeeping(NamedTuple):
+    """PID of the robot's centre of mass (eq. 3.17-3.20, from the measured base pose and joints)
+    toward where it was at the episode's first step, the force applied at the centre of mass
+    (not in the thesis; :func:`baselines.attitude.mass_center_keeping`): K_p = ``kp`` [N/m],
+    K_d = ``kd`` [N s/m] on its velocity, K_i = ``ki`` [N/(m s)] with the integral clamped to
+    +-``integral_limit`` [m s] per axis, and a damping moment -K_w omega, K_w = ``rate_kd``
+    [N m s]. Without thrust the GJM's zero momentum keeps the centre of mass where it is however
+    the arm swings the base; a current carries it away. So the thrust answers the outside push
+    and leaves the arm's reactions (which the GJM plans with) alone, where stationkeeping holds
+    the base's pose against them too."""
+
+    kp: float = 100.0
+    kd: float = 40.0
+    ki: float = 15.0
+    integral_limit: float = 0.5
+    rate_kd: float = 0.0
+
+
+ThrusterPart = NoThrusters | AttitudeDamping | Stationkeeping | MassCenterKeeping
 DEFAULT_JOINTS = JointPart()
 """The thesis's joint part: GJM, CLIK (K = 3 I), weighted DLS with joint-limit weights."""
 DEFAULT_THRUSTERS = AttitudeDamping()
 """The thesis's thruster part (Case 8): attitude damping once the reference has ended."""
-THRUSTER_CODES = {NoThrusters: 0, AttitudeDamping: 1, Stationkeeping: 2}
+THRUSTER_CODES = {NoThrusters: 0, AttitudeDamping: 1, Stationkeeping: 2, MassCenterKeeping: 3}
 
 
 @dataclasses.dataclass
@@ -156,7 +175,7 @@ class ControllerState:
     limit_magnitude: np.ndarray = dataclasses.field(
         default_factory=lambda: np.zeros((0, mjcf.N_JOINTS))
     )
-    base_state: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 15)))
+    base_state: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 18)))
     servo_setpoint: np.ndarray = dataclasses.field(
         default_factory=lambda: np.zeros((0, mjcf.N_JOINTS))
     )
@@ -185,7 +204,8 @@ class Controller:
     Args:
         env: a usm-gym environment (wrapped or not, with its raw observations).
         joints: the :class:`JointPart`.
-        thrusters: :class:`NoThrusters`, :class:`AttitudeDamping` or :class:`Stationkeeping`.
+        thrusters: :class:`NoThrusters`, :class:`AttitudeDamping`, :class:`Stationkeeping` or
+            :class:`MassCenterKeeping`.
         kinematics: "mujoco" (:class:`~usm_gym.design_kinematics.DesignKinematics`, a private
             MuJoCo copy of the design model) or "numpy" (the reference implementation).
         gjm: "rigid" (the thesis: zero momentum of the robot) or "hydrodynamic" (of the robot
@@ -308,9 +328,13 @@ class Controller:
         com, cob = design.mass_and_buoyancy_centers()
         n = self.robot.n_joints
         com_jacobian, cob_jacobian, ee = np.zeros((3, n)), np.zeros((3, n)), np.zeros(3)
-        if self.joints.task.jacobian == "equilibrium":
+        momentum = np.zeros((6, 6 + n))
+        if self.joints.task.jacobian == "equilibrium" or isinstance(
+            self.thrusters, MassCenterKeeping
+        ):
             com_jacobian, cob_jacobian = design.center_jacobians()
             ee = design.end_effector_position()
+            momentum = design.momentum_matrix()
         state = self.state
         control_step(
             observation, *self.kernel_settings[:3],
@@ -319,7 +343,7 @@ class Controller:
             np.ascontiguousarray(design.base_jacobian()), np.array(com), np.array(cob),
             np.ascontiguousarray(design.thrust_configuration_matrix()),
             np.ascontiguousarray(com_jacobian), np.ascontiguousarray(cob_jacobian),
-            np.array(ee, dtype=np.float64),
+            np.array(ee, dtype=np.float64), np.ascontiguousarray(momentum),
             *self.kernel_settings[3:], state.switches[row], state.limit_magnitude[row],
             state.base_state[row], state.servo_setpoint[row], action,
         )
@@ -358,6 +382,7 @@ class Controller:
         base_rate = base_rate or BaseRateTask()
         attitude = thrusters if isinstance(thrusters, AttitudeDamping) else AttitudeDamping()
         station = thrusters if isinstance(thrusters, Stationkeeping) else Stationkeeping()
+        center = thrusters if isinstance(thrusters, MassCenterKeeping) else MassCenterKeeping()
         gains = Gains(
             position_gain=task.position_gain,
             orientation_gain=task.orientation_gain,
@@ -387,6 +412,12 @@ class Controller:
             numerical_lambda_d=ik.LAMBDA_MIN,
             equilibrium_blend=task.blend,
             velocity_gain=task.velocity_gain,
+            center_kp=center.kp,
+            center_kd=center.kd,
+            center_ki=center.ki,
+            center_integral_limit=center.integral_limit,
+            center_rate_kd=center.rate_kd,
+            total_mass=float(robot.total_mass),
         )
         return (fields, composition, gains, robot.joint_lower, robot.joint_upper,
                 robot.max_thrust)
@@ -486,7 +517,16 @@ def _check_thruster_part(thrusters: ThrusterPart) -> ThrusterPart:
             gain(thrusters.integral_limit, "integral_limit"),
             as_finite_number(thrusters.restoring, "restoring", minimum=0.0, maximum=1.0),
         )
+    if isinstance(thrusters, MassCenterKeeping):
+        return MassCenterKeeping(
+            gain(thrusters.kp, "kp"),
+            gain(thrusters.kd, "kd"),
+            gain(thrusters.ki, "ki"),
+            gain(thrusters.integral_limit, "integral_limit"),
+            gain(thrusters.rate_kd, "rate_kd"),
+        )
     raise ValueError(
-        "thrusters must be NoThrusters(), AttitudeDamping(...) or Stationkeeping(...), "
+        "thrusters must be NoThrusters(), AttitudeDamping(...), Stationkeeping(...) or "
+        "MassCenterKeeping(...), "
         f"got {thrusters!r}"
     )

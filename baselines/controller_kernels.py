@@ -3,7 +3,8 @@
 A controller (:class:`baselines.controller.Controller`) composes a joint part (an end-effector
 task on the generalized or the fixed-base Jacobian, an optional base-rate task, a solver with
 joint-limit weights and damping, optional servo compensation) and a thruster part (none,
-attitude damping toward the predicted equilibrium, or base stationkeeping). :func:`control_step`
+attitude damping toward the predicted equilibrium, base stationkeeping, or keeping the robot's
+centre of mass where it started). :func:`control_step`
 computes one observation's action from the design model's quantities in F_0
 (:func:`design_quantities`); both the compiled path (one call per ``predict``, with the design
 kinematics through MuJoCo's C functions: :mod:`baselines.compiled_controller`) and the Python
@@ -43,12 +44,12 @@ from usm_gym.design_kernels import (
 
 FIELDS = (
     "joint_pos", "base_pos", "base_quat", "base_lin_vel", "base_ang_vel", "ee_pos", "ee_quat",
-    "ee_twist", "ref_pos", "ref_vel", "ref_quat", "ref_ang_vel", "phase",
+    "ee_twist", "ref_pos", "ref_vel", "ref_quat", "ref_ang_vel", "phase", "joint_vel",
 )
 """The observation entries the kernels read, passed as start indices (-1: not in this env)."""
 (
     JOINT_POS, BASE_POS, BASE_QUAT, BASE_LIN_VEL, BASE_ANG_VEL, EE_POS, EE_QUAT, EE_TWIST,
-    REF_POS, REF_VEL, REF_QUAT, REF_ANG_VEL, PHASE,
+    REF_POS, REF_VEL, REF_QUAT, REF_ANG_VEL, PHASE, JOINT_VEL,
 ) = range(len(FIELDS))
 
 FEEDBACK_MODES = ("none", "velocity", "position")
@@ -74,7 +75,7 @@ class Composition(NamedTuple):
     base_rate: bool
     solver: int
     servo_compensation: bool
-    thrusters: int  # 0 none, 1 attitude damping, 2 stationkeeping
+    thrusters: int  # 0 none, 1 attitude damping, 2 stationkeeping, 3 mass-centre keeping
     attitude_after_reference: bool
 
 
@@ -91,7 +92,9 @@ class Gains(NamedTuple):
     allocation_lambda_n: numerical filtering of B(q) (eq. 3.46). numerical_lambda_n,
     numerical_lambda_d: the numerical-filtering solver's damping (eq. 3.46). equilibrium_blend:
     b in J = (1 - b) J* + b J_eq of the "equilibrium" Jacobian. velocity_gain: D of the
-    velocity error added to CLIK (dimensionless).
+    velocity error added to CLIK (dimensionless). center_kp [N/m], center_kd [N s/m],
+    center_ki [N/(m s)], center_integral_limit [m s], center_rate_kd [N m s]: mass-centre
+    keeping; total_mass [kg].
     """
 
     position_gain: float
@@ -122,6 +125,12 @@ class Gains(NamedTuple):
     numerical_lambda_d: float
     equilibrium_blend: float
     velocity_gain: float
+    center_kp: float
+    center_kd: float
+    center_ki: float
+    center_integral_limit: float
+    center_rate_kd: float
+    total_mass: float
 
 
 # --- the design model's quantities ----------------------------------------------------------
@@ -144,19 +153,22 @@ def design_quantities(
 @numba.njit(cache=True, error_model="numpy")
 def control_step(
     observation, fields, composition, gains, gjm_0, base_angular_0, fixed_0, com, cob, B,
-    com_jacobian_0, cob_jacobian_0, ee_0, joint_lower, joint_upper, max_thrust, switches,
-    limit_magnitude, base_state, servo_setpoint, action,
+    com_jacobian_0, cob_jacobian_0, ee_0, momentum_0, joint_lower, joint_upper, max_thrust,
+    switches, limit_magnitude, base_state, servo_setpoint, action,
 ):  # pragma: no cover - compiled; the numpy modules are the reference it is tested against
     """The action (n_q + n_t,) for one observation into ``action``, updating this
-    environment's state (``switches`` (4,), ``limit_magnitude`` (8,), ``base_state`` (15,):
-    the base setpoint ^IR_0 row-major and position, and the integral of the position error,
-    ``servo_setpoint`` (8,)). ``com_jacobian_0``, ``cob_jacobian_0`` (3, 8) and ``ee_0`` (3,),
-    in F_0, are read by the "equilibrium" Jacobian only."""
+    environment's state (``switches`` (4,), ``limit_magnitude`` (8,), ``base_state`` (18,):
+    the base setpoint ^IR_0 row-major and position, and the integral of the position error (or
+    mass-centre keeping's, :func:`mass_center_wrench`), ``servo_setpoint`` (8,)).
+    ``com_jacobian_0``, ``cob_jacobian_0`` (3, 8) and ``ee_0`` (3,), in F_0, are read by the
+    "equilibrium" Jacobian only, ``com_jacobian_0`` and ``momentum_0`` (6, 6 + 8: the base
+    rows of the design model's mass matrix, plus added mass for the hydrodynamic GJM) by
+    mass-centre keeping (and the "equilibrium" Jacobian) only."""
     n_joints = joint_lower.shape[0]
     q = observation[fields[JOINT_POS] : fields[JOINT_POS] + n_joints]
     R_I0 = rotation_from_quaternion(observation[fields[BASE_QUAT] : fields[BASE_QUAT] + 4])
     J, t_dot = end_effector_task(observation, fields, composition, gains, R_I0, gjm_0, fixed_0,
-                                 com_jacobian_0, cob_jacobian_0, ee_0, com, cob)
+                                 com_jacobian_0, cob_jacobian_0, ee_0, com, cob, momentum_0)
     if composition.base_rate:
         J, t_dot = with_base_rate_task(observation, fields, gains, R_I0, base_angular_0, J, t_dot)
     rates = solve_joint_rates(composition, gains, J, t_dot, q, joint_lower, joint_upper,
@@ -175,12 +187,16 @@ def control_step(
         wrench = stationkeeping_wrench(observation, fields, gains, R_I0, com, cob, switches,
                                        base_state)
         allocate(B, wrench, max_thrust, gains, action[n_joints:])
+    elif composition.thrusters == 3:
+        wrench = mass_center_wrench(observation, fields, gains, R_I0, com, com_jacobian_0,
+                                    momentum_0, switches, base_state)
+        allocate(B, wrench, max_thrust, gains, action[n_joints:])
 
 
 @numba.njit(cache=True, error_model="numpy")
 def end_effector_task(
     observation, fields, composition, gains, R_I0, gjm_0, fixed_0, com_jacobian_0,
-    cob_jacobian_0, ee_0, com, cob,
+    cob_jacobian_0, ee_0, com, cob, momentum_0,
 ):  # pragma: no cover - compiled
     """(J (task_dof, 8) in F_I, commanded task velocity (task_dof,)): the GJM or the fixed-base
     Jacobian rotated by ^IR_0, or the GJM blended with the equilibrium-aware Jacobian, and the
@@ -195,7 +211,8 @@ def end_effector_task(
                     J[3 * block + r, j] += R_I0[r, k] * J0[3 * block + k, j]
     if composition.jacobian == 2:
         J_eq = equilibrium_aware_jacobian(R_I0, np.ascontiguousarray(fixed_0[:3]),
-                                          com_jacobian_0, cob_jacobian_0, ee_0, com, cob)
+                                          com_jacobian_0, cob_jacobian_0, ee_0, com, cob,
+                                          momentum_0)
         b = gains.equilibrium_blend
         J[:3] = (1.0 - b) * J[:3] + b * J_eq
     t_dot = task_velocity(observation, fields, composition.feedback, task_dof,
@@ -362,6 +379,73 @@ def stationkeeping_wrench(
         wrench[i] = force - gains.station_kd * velocity[i] + c * g[i]
         moment = -gains.station_ko * error[1 + i] - gains.station_kd * omega[i]
         wrench[3 + i] = moment + c * g[3 + i]
+    return wrench
+
+
+@numba.njit(cache=True, error_model="numpy")
+def mass_center_wrench(
+    observation, fields, gains, R_I0, com, com_jacobian_0, momentum_0, switches, base_state
+):  # pragma: no cover - compiled
+    """PID of the robot's momentum centre toward where it was at the episode's first step
+    (:func:`baselines.attitude.mass_center_keeping`, :class:`baselines.MassCenterKeeping`):
+    f = -^IR_0^T (K_p e + K_i int e dt) - K_d P / m at the centre of mass ^0r_c, moment
+    ^0r_c x f - K_w omega, in the base frame [N, N m]. P = ``momentum_0[:3]`` (v_0, omega, qdot),
+    the linear momentum of the body (and the water the design model entrains) in F_0; the
+    momentum centre x = p_c + int ^IR_0 (P / m - ^0v_c) dt, p_c = p_0 + ^IR_0 ^0r_c the centre
+    of mass, ^0v_c = v_0 + omega x ^0r_c + J_c qdot its velocity; e = x - x(0) in F_I. The
+    integral is clamped to +-``center_integral_limit`` per axis (anti-windup). ``base_state``:
+    x(0) at 9:12, the integral at 12:15, the water's share of x at 15:18."""
+    position = observation[fields[BASE_POS] : fields[BASE_POS] + 3]
+    n = com_jacobian_0.shape[1]
+    rates = np.empty(6 + n)
+    rates[:3] = observation[fields[BASE_LIN_VEL] : fields[BASE_LIN_VEL] + 3]
+    rates[3:6] = observation[fields[BASE_ANG_VEL] : fields[BASE_ANG_VEL] + 3]
+    rates[6:] = observation[fields[JOINT_VEL] : fields[JOINT_VEL] + n]
+    omega = rates[3:6]
+    mass = gains.total_mass
+    center, momentum_velocity, water = np.empty(3), np.empty(3), np.empty(3)
+    for i in range(3):
+        center[i] = position[i] + R_I0[i, 0] * com[0] + R_I0[i, 1] * com[1] + R_I0[i, 2] * com[2]
+        momentum_velocity[i] = 0.0
+        for j in range(6 + n):
+            momentum_velocity[i] += momentum_0[i, j] * rates[j] / mass
+    center_velocity = np.empty(3)
+    center_velocity[0] = rates[0] + omega[1] * com[2] - omega[2] * com[1]
+    center_velocity[1] = rates[1] + omega[2] * com[0] - omega[0] * com[2]
+    center_velocity[2] = rates[2] + omega[0] * com[1] - omega[1] * com[0]
+    for i in range(3):
+        for j in range(n):
+            center_velocity[i] += com_jacobian_0[i, j] * rates[6 + j]
+    for i in range(3):
+        water[i] = 0.0
+        for k in range(3):
+            water[i] += R_I0[i, k] * (momentum_velocity[k] - center_velocity[k])
+    if not switches[2]:
+        for i in range(3):
+            base_state[9 + i] = center[i]
+            base_state[12 + i] = 0.0
+            base_state[15 + i] = 0.0
+        switches[2] = True
+    limit = gains.center_integral_limit
+    error = np.empty(3)
+    for i in range(3):
+        error[i] = center[i] - base_state[9 + i] + base_state[15 + i]
+        accumulated = base_state[12 + i] + error[i] * gains.control_dt
+        base_state[12 + i] = min(max(accumulated, -limit), limit)
+        base_state[15 + i] += water[i] * gains.control_dt
+    force = np.empty(3)
+    for i in range(3):
+        offset, integral = 0.0, 0.0
+        for k in range(3):
+            offset += R_I0[k, i] * error[k]
+            integral += R_I0[k, i] * base_state[12 + k]
+        force[i] = (-gains.center_kp * offset - gains.center_ki * integral
+                    - gains.center_kd * momentum_velocity[i])
+    wrench = np.empty(6)
+    wrench[:3] = force
+    wrench[3] = com[1] * force[2] - com[2] * force[1] - gains.center_rate_kd * omega[0]
+    wrench[4] = com[2] * force[0] - com[0] * force[2] - gains.center_rate_kd * omega[1]
+    wrench[5] = com[0] * force[1] - com[1] * force[0] - gains.center_rate_kd * omega[2]
     return wrench
 
 

@@ -20,6 +20,7 @@ from baselines.controller import (
     EndEffectorTask,
     JointPart,
     JointSolver,
+    MassCenterKeeping,
     NoThrusters,
     Stationkeeping,
     gain,
@@ -28,7 +29,7 @@ from baselines.controller_kernels import SOLVERS
 from baselines.joint_limits import DEFAULT_ALPHA
 from usm_gym.validation import as_bool, as_choice
 
-THRUSTER_MODES = ("attitude", "stationkeeping", "none")
+THRUSTER_MODES = ("attitude", "stationkeeping", "mass_center", "none")
 STATION_CLIK_GAIN = 8.0
 """The CLIK gain K [1/s] of the named "stable-station" controller: with the thrusters holding
 the base, the hydrostatic pendulum that limits K to the thesis's 3 is held down; chosen with
@@ -39,6 +40,15 @@ STATION_DEFAULTS = Stationkeeping(100.0, 200.0, 100.0, 30.0, 0.5)
 over its three conditions at no more mean energy than the thesis's controller (its
 ``select_defaults``), at K = 3 (1.20 / 1.74 / 0.32 cm at 1451 / 1539 / 1193 J there) and at
 K = 8 (1.21 / 1.39 / 0.12 cm at 2906 / 3083 / 1137 J), the sweep's best overall."""
+
+MASS_CENTER_DEFAULTS = MassCenterKeeping(100.0, 100.0, 5.0, 0.5, 200.0)
+"""ReferencePolicy's mass-centre keeping gains (thrusters="mass_center"): of the sweep in
+``benchmarks/frontier.py`` (``MASS_CENTER_SWEEP``, on the arm of ``stable-hydro-damped``) on
+validation seeds (``--seed 10000``), the lowest mean RMS error over its three conditions at no
+more mean energy than the thesis's controller, the rule of :data:`STATION_DEFAULTS`: 0.53 /
+0.48 / 0.28 cm at 2541 / 3327 / 380 J. The rate damping K_w carries the accuracy (K_w = 0:
+1.16 / 1.19 / 0.59 cm at 131 / 228 / 67 J); cheaper points of the sweep (K_p 50, K_d 100,
+K_w 100: 0.55 / 0.54 / 0.26 cm at 967 / 1644 / 164 J) are on the frontier too."""
 
 SOFT_STATION = {"station_kp": 25.0, "station_ko": 50.0, "station_kd": 15.0, "station_ki": 0.0}
 """The softest stationkeeping gains of the frontier's sweep (``benchmarks/frontier.py``): on the
@@ -112,13 +122,18 @@ class ReferencePolicy(Controller):
         stabilize_weight, stabilize_gain: its weight w and rate k [1/s].
         thrusters: "attitude" (the thesis's attitude damping), "stationkeeping" (the thrusters
             hold the base at its start pose: :class:`~baselines.controller.Stationkeeping`,
-            not in the thesis) or "none"; when None, ``attitude_damping`` decides.
+            not in the thesis), "mass_center" (they hold the robot's momentum centre where it
+            started: :class:`~baselines.controller.MassCenterKeeping`, not in the thesis) or
+            "none"; when None, ``attitude_damping`` decides.
         station_kp, station_ko, station_kd, station_ki, station_integral_limit: the
             stationkeeping gains [N/m, N m, N s/m and N m s, N/(m s), m s]; the defaults
             (:data:`STATION_DEFAULTS`) come from the sweep of ``benchmarks/frontier.py``.
         station_restoring: the share of the restoring forces the stationkeeping compensates
             (1: all of them, 0: none); with every gain it scales the whole thrust command, so
             that gains and share times c are c times the thrust (before saturation).
+        center_kp, center_kd, center_ki, center_integral_limit, center_rate_kd: the
+            mass-centre keeping gains [N/m, N s/m, N/(m s), m s, N m s]; the defaults
+            (:data:`MASS_CENTER_DEFAULTS`) come from ``benchmarks/mass_center_keeping.py``.
         jacobian: "generalized" (the GJM, the thesis) or "equilibrium" (the GJM blended with the
             equilibrium-aware Jacobian, weight ``blend``: :class:`~baselines.EndEffectorTask`).
         compiled: True, False or "auto" (see :class:`~baselines.controller.Controller`).
@@ -153,6 +168,11 @@ class ReferencePolicy(Controller):
         station_ki: float = STATION_DEFAULTS.ki,
         station_integral_limit: float = STATION_DEFAULTS.integral_limit,
         station_restoring: float = STATION_DEFAULTS.restoring,
+        center_kp: float = MASS_CENTER_DEFAULTS.kp,
+        center_kd: float = MASS_CENTER_DEFAULTS.kd,
+        center_ki: float = MASS_CENTER_DEFAULTS.ki,
+        center_integral_limit: float = MASS_CENTER_DEFAULTS.integral_limit,
+        center_rate_kd: float = MASS_CENTER_DEFAULTS.rate_kd,
         jacobian: str = "generalized",
         blend: float = 1.0,
         velocity_gain: float = 0.0,
@@ -188,6 +208,12 @@ class ReferencePolicy(Controller):
                 gain(station_kd, "station_kd"), gain(station_ki, "station_ki"),
                 gain(station_integral_limit, "station_integral_limit"),
                 gain(station_restoring, "station_restoring"),
+            ),
+            "mass_center": MassCenterKeeping(
+                gain(center_kp, "center_kp"), gain(center_kd, "center_kd"),
+                gain(center_ki, "center_ki"),
+                gain(center_integral_limit, "center_integral_limit"),
+                gain(center_rate_kd, "center_rate_kd"),
             ),
         }[thrusters]
         super().__init__(
@@ -289,6 +315,10 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
     "stable-hydro-damped-station": NamedPolicy(
         "the arm of stable-hydro-damped, the default stationkeeping",
         ReferencePolicy, {**DAMPED_ARM, "thrusters": "stationkeeping"},
+    ),
+    "stable-hydro-damped-mass-center": NamedPolicy(
+        "the arm of stable-hydro-damped, the thrusters holding the robot's momentum centre",
+        ReferencePolicy, {**DAMPED_ARM, "thrusters": "mass_center"},
     ),
     "reference-station": NamedPolicy(
         "GJM + CLIK, the thrusters holding the base (stationkeeping)",

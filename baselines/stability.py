@@ -46,8 +46,9 @@ import numpy as np
 from baselines.hydrostatics import equilibrium_orientation
 from usm_gym import trajectories
 from usm_gym.envs import TrackEnv
+from usm_gym.kinematics import equilibrium_aware_jacobian
 from usm_gym.spatial import matrix_to_quat
-from usm_gym.water import DRAG_AND_LIFT_COEFFICIENTS
+from usm_gym.water import DEFAULT_ADDED_MASS_COEFFICIENT, DRAG_AND_LIFT_COEFFICIENTS
 
 STATE_NAMES = (
     *(f"base_pos_{a}" for a in "xyz"),
@@ -159,6 +160,40 @@ def modes(jacobian: np.ndarray, dt: float, top: int = 4) -> list[Mode]:
         period = 2 * np.pi / frequency if frequency > 1e-9 else np.inf
         result.append(Mode(float(rates[index].real), float(period), shape))
     return result
+
+
+def quasi_static_loop_gains(env: TrackEnv, policy, q: np.ndarray, step: float = 1e-4) -> np.ndarray:
+    """Eigenvalues (3,) of J_eq J#: the end-effector's motion, once the base has settled at its
+    hydrostatic equilibrium, per end-effector velocity the policy commands, at the hold ``q``.
+
+    J# (8, 3) is the policy's joint rates per reference velocity at rest (central differences
+    of its action in ``ref_vel``, divided by 1 + D for its velocity damping D, so that it maps
+    a commanded task velocity), J_eq the plant's quasi-static Jacobian
+    (:func:`usm_gym.kinematics.equilibrium_aware_jacobian` with the plant's water). CLIK
+    integrates the position error through J_eq J# at low frequency: an eigenvalue with a
+    negative real part turns a correction into a drift away (a slow real mode), where the
+    GJM's J* J# (the fast response) is about the identity.
+    """
+    unwrapped = env.unwrapped
+    R_eq = equilibrium_orientation(unwrapped.robot, q, np.eye(3))
+    env.reset(seed=0, options={"joint_pos": q, "base_quat": matrix_to_quat(R_eq)})
+    qpos, qvel, servo = unwrapped.physics_state()
+    observation = unwrapped.set_physics_state(qpos, qvel, servo, exact=True)
+    reference = unwrapped.observation_structure["ref_vel"]
+    n = unwrapped.robot.n_joints
+    columns = []
+    for axis in range(3):
+        actions = []
+        for sign in (1.0, -1.0):
+            shifted = observation.copy()
+            shifted[reference.start + axis] += sign * step
+            policy.reset()
+            actions.append(exact_action(policy, shifted)[:n])
+        columns.append((actions[0] - actions[1]) / (2.0 * step))
+    damping = 1.0 + policy.joints.task.velocity_gain
+    inverse = np.array(columns).T * unwrapped.robot.max_joint_speed / damping
+    J_eq = equilibrium_aware_jacobian(unwrapped.robot, q, R_eq, DEFAULT_ADDED_MASS_COEFFICIENT)
+    return np.linalg.eigvals(J_eq @ inverse)
 
 
 def exact_action(policy, observation: np.ndarray) -> np.ndarray:

@@ -1,6 +1,7 @@
-"""The classical energy-accuracy frontier: every classical controller and a sweep of the
+"""The classical energy-accuracy frontier: every classical controller, a sweep of the
 stationkeeping gains (rigid and hydrodynamic GJM, the damped arm, constant thrust shares and
-constant gates of the soft-to-stiff ladder), three conditions, held-out seeds.
+constant gates of the soft-to-stiff ladder) and one of the mass-centre keeping gains (the
+damped arm), three conditions, held-out seeds.
 
 Run: ``python benchmarks/frontier.py [--episodes 12] [--seed 20000] [--out docs/frontier]
 [--readme README.md]`` (about 20 minutes on one core). Conditions, all Track-v0 with restoring
@@ -12,7 +13,8 @@ the Pareto front (no other controller both more accurate and cheaper). Writes
 ``frontier.md``, ``frontier.json`` and ``frontier.png`` to ``--out`` and, with ``--readme``,
 the README block between the frontier markers. The default stationkeeping gains of
 ``ReferencePolicy`` were chosen by running this sweep on validation seeds (``--seed 10000``),
-by the lowest mean of the three conditions' RMS errors; the README's table is on held-out seeds.
+by the lowest mean of the three conditions' RMS errors, and so were its mass-centre keeping
+gains among :data:`MASS_CENTER_SWEEP`; the README's table is on held-out seeds.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
 from baselines.policies import (
     DAMPED_ARM,
     HYDRO_CLIK_GAIN,
+    MASS_CENTER_DEFAULTS,
     NAMED_POLICIES,
     SOFT_STATION,
     STATION_DEFAULTS,
@@ -76,6 +79,23 @@ stationkeeping on the arm of ``stable-hydro-no-thrusters`` (``gate_policy`` a li
 soft gains and the restoring compensation times g, g = 1 + t the gains (1 - t) soft + t default
 with the restoring forces compensated; the classical counterparts of a ladder agent held at one
 g (g = 1 and 2 are in the hydrodynamic sweep already)."""
+MASS_CENTER_SWEEP = (
+    (100.0, 40.0, 5.0, 0.0),
+    (25.0, 40.0, 5.0, 10.0),
+    (50.0, 40.0, 5.0, 10.0),
+    (50.0, 100.0, 5.0, 30.0),
+    (100.0, 100.0, 5.0, 30.0),
+    (50.0, 100.0, 5.0, 60.0),
+    (100.0, 40.0, 5.0, 60.0),
+    (50.0, 100.0, 5.0, 100.0),
+    (100.0, 40.0, 5.0, 100.0),
+    (50.0, 100.0, 5.0, 200.0),
+    (100.0, 100.0, 5.0, 200.0),
+)
+"""(K_p, K_d, K_i, K_w) of mass-centre keeping (``thrusters="mass_center"``) on the damped arm,
+integral limit :data:`~baselines.policies.MASS_CENTER_DEFAULTS`'s."""
+MASS_CENTER = "mass-center"
+"""Label prefix of the mass-centre keeping sweep."""
 README_START = "<!-- frontier:start (written by benchmarks/frontier.py --readme) -->"
 README_END = "<!-- frontier:end -->"
 
@@ -109,6 +129,9 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
     for kp, ko, kd, ki in STATION_SWEEP:
         label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g} {DAMPED}"
         entries[label] = _station(kp, ko, kd, ki, **DAMPED_ARM)
+    for kp, kd, ki, kw in MASS_CENTER_SWEEP:
+        label = f"{MASS_CENTER} kp {kp:g} kd {kd:g} ki {ki:g} kw {kw:g} {DAMPED}"
+        entries[label] = _mass_center(kp, kd, ki, kw)
     return entries
 
 
@@ -200,6 +223,17 @@ def condition_row(metrics: Sequence[dict]) -> dict[str, float]:
     }
 
 
+def _mass_center(kp: float, kd: float, ki: float, kw: float) -> Callable[[gym.Env], Controller]:
+    def make(env: gym.Env) -> Controller:
+        return ReferencePolicy(
+            env, **DAMPED_ARM, thrusters="mass_center", center_kp=kp, center_kd=kd,
+            center_ki=ki, center_rate_kd=kw,
+            center_integral_limit=MASS_CENTER_DEFAULTS.integral_limit,
+        )
+
+    return make
+
+
 def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
     """Indices of the points (error, energy) that no other point dominates (both no larger,
     one smaller), in order of increasing energy."""
@@ -215,11 +249,14 @@ def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
     return sorted(front, key=lambda i: points[i][1])
 
 
-def select_defaults(results: dict[str, dict[str, dict]]) -> str | None:
-    """The swept stationkeeping gains with the lowest mean of the conditions' RMS errors among
-    those whose mean energy is at most the thesis controller's (``reference``): the rule that
-    chose ``ReferencePolicy``'s defaults on validation seeds. None without the reference."""
-    labels = [label for label in next(iter(results.values())) if label not in NAMED_POLICIES]
+def select_defaults(results: dict[str, dict[str, dict]], family: str = "stable-station"
+                    ) -> str | None:
+    """The swept gains of ``family`` (a label prefix: "stable-station" or
+    :data:`MASS_CENTER`) with the lowest mean of the conditions' RMS errors among those whose
+    mean energy is at most the thesis controller's (``reference``): the rule that chose
+    ``ReferencePolicy``'s defaults on validation seeds. None without the reference."""
+    labels = [label for label in next(iter(results.values()))
+              if label not in NAMED_POLICIES and label.startswith(family)]
     if "reference" not in next(iter(results.values())) or not labels:
         return None
 
@@ -353,9 +390,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     (out / "frontier.json").write_text(json.dumps(record, indent=2) + "\n")
     figure(results, out / "frontier.png")
     print(f"{summary}\n\n{text}")
-    chosen = select_defaults(results)
-    if chosen is not None:
-        print(f"\nlowest mean RMS at no more mean energy than `reference`: {chosen}")
+    for family in ("stable-station", MASS_CENTER):
+        chosen = select_defaults(results, family)
+        if chosen is not None:
+            print(f"\nlowest mean RMS at no more mean energy than `reference`: {chosen}")
     if args.readme:
         figure_link = f"![The classical frontier]({(out / 'frontier.png').as_posix()})"
         body = f"{summary}\n\n{text}\n\n{figure_link}"

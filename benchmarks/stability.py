@@ -10,7 +10,9 @@ configurations of the thesis maneuver at half and full size (run with position f
 model without restoring forces, Cases 3), and ``--random`` random configurations (seeded).
 Prints, per configuration and controller, the largest growth rate, its period and its dominant
 states; per controller the largest and median rate and how many configurations have a mode
-above +0.02/s; then the largest growth rate against the CLIK gain K; writes
+above +0.02/s; for ``stable-hydro-damped`` the holds whose quasi-static loop gain J_eq J# has
+an eigenvalue with a negative real part (:func:`baselines.stability.quasi_static_loop_gains`)
+against those that grow; then the largest growth rate against the CLIK gain K; writes
 ``eigenvalues.png`` and ``gain.png``; then both
 controllers on ``--episodes`` random reachable trajectories.
 """
@@ -24,7 +26,13 @@ import numpy as np
 
 from baselines import ReferencePolicy, evaluate, rollout
 from baselines.policies import DAMPED_ARM, HYDRO_CLIK_GAIN
-from baselines.stability import NEUTRAL_TOLERANCE, hold_env, linearize, modes
+from baselines.stability import (
+    NEUTRAL_TOLERANCE,
+    hold_env,
+    linearize,
+    modes,
+    quasi_static_loop_gains,
+)
 from usm_gym import mjcf, trajectories
 from usm_gym.envs import TrackEnv
 
@@ -40,6 +48,7 @@ VARIANTS = {
     },
     "stable-hydro-damped (the same, velocity damping D = 8, k = 0.15)": DAMPED_ARM,
 }
+DAMPED = "stable-hydro-damped (the same, velocity damping D = 8, k = 0.15)"
 
 
 def maneuver_end(size_scale: float) -> np.ndarray:
@@ -103,6 +112,7 @@ def main() -> None:
         values = np.array(values)
         print(f"| {variant} | {values.max():+.3f} | {np.median(values):+.3f} | "
               f"{int((values > 0.02).sum())} of {len(values)} |")
+    loop_gain_report(env, configs, rates[DAMPED])
     gains = (0.3, 1.0, 3.0, 10.0)
     half = configs["end of half-size maneuver"]
     print("\n| K [1/s] | thesis | stabilize=True |\n| --- | --- | --- |")
@@ -114,6 +124,23 @@ def main() -> None:
         print(f"| {gain:g} | {thesis:+.3f} | {stable:+.3f} |")
     write_figures(Path(args.out), spectra, by_gain)
     random_trajectories(args.episodes)
+
+
+def loop_gain_report(env, configs: dict[str, np.ndarray], rates: list[float]) -> None:
+    """The damped arm's growing holds against the sign of its quasi-static loop gains."""
+    policy = ReferencePolicy(env, **{"attitude_damping": False, **VARIANTS[DAMPED]})
+    smallest = {name: float(quasi_static_loop_gains(env, policy, q).real.min())
+                for name, q in configs.items()}
+    growing = {name for name, rate in zip(configs, rates, strict=True) if rate > 0.02}
+    negative = {name for name, gain in smallest.items() if gain < 0.0}
+    print(f"\n{DAMPED}: {len(negative)} of {len(configs)} holds have a quasi-static loop gain "
+          f"J_eq J# with a negative real part, {len(negative & growing)} of them grow "
+          f"(> +0.02/s); {len(growing - negative)} growing holds have none.")
+    print("| configuration | largest growth rate [1/s] | smallest Re eig(J_eq J#) |")
+    print("| --- | --- | --- |")
+    for name in sorted(negative | growing, key=lambda n: smallest[n]):
+        rate = rates[list(configs).index(name)]
+        print(f"| {name} | {rate:+.3f} | {smallest[name]:+.3f} |")
 
 
 def random_trajectories(episodes: int) -> None:

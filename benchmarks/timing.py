@@ -55,6 +55,7 @@ def main() -> None:
     station = Controller(env, JointPart(base_rate=BaseRateTask()), Stationkeeping())
     hydro = make_named_policy("stable-hydro-no-thrusters", env)
     damped = make_named_policy("stable-hydro-damped-station", env)
+    mass_center = make_named_policy("stable-hydro-damped-mass-center", env)
     design = DesignKinematics(robot)
     data = copy.copy(env.data)
 
@@ -93,6 +94,9 @@ def main() -> None:
         "stable-hydro-damped-station .predict (velocity damping, stationkeeping)": (
             lambda: damped.predict(observation)
         ),
+        "stable-hydro-damped-mass-center .predict (mass-centre keeping)": (
+            lambda: mass_center.predict(observation)
+        ),
     }
     per_env = {"ReferencePolicy.predict, 8 envs batched, per env": 8}
     goals = {
@@ -105,6 +109,7 @@ def main() -> None:
         "stable-hydro-damped-station .predict (velocity damping, stationkeeping)": (
             "env.step", 0.4
         ),
+        "stable-hydro-damped-mass-center .predict (mass-centre keeping)": ("env.step", 0.4),
     }
     single = "ReferencePolicy.predict, attitude damping on"
     rows: dict[str, list[tuple[float, ...]]] = {name: [] for name in calls}

@@ -11,8 +11,8 @@ import numpy as np
 
 from baselines import ik
 from baselines.allocation import allocate_thrust
-from baselines.attitude import attitude_pd, stationkeeping_pd
-from baselines.controller import AttitudeDamping, Controller, Stationkeeping
+from baselines.attitude import attitude_pd, mass_center_keeping, stationkeeping_pd
+from baselines.controller import AttitudeDamping, Controller, MassCenterKeeping, Stationkeeping
 from baselines.feedback import position_feedback, velocity_feedback
 from baselines.hydrostatics import equilibrium_from_centers
 from baselines.joint_limits import joint_limit_weights
@@ -26,6 +26,8 @@ class OracleState:
     base_setpoint: tuple[np.ndarray, np.ndarray] | None = None
     position_integral: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
     servo_setpoint: np.ndarray | None = None
+    center_start: np.ndarray | None = None
+    water_share: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
 
 
 def oracle_action(controller: Controller, observation: np.ndarray, state: OracleState):
@@ -79,7 +81,32 @@ def oracle_action(controller: Controller, observation: np.ndarray, state: Oracle
             state.position_integral,
         )
         action[robot.n_joints :] = thrust(controller, wrench)
+    elif isinstance(thrusters, MassCenterKeeping):
+        action[robot.n_joints :] = thrust(controller, center_wrench(controller, get, R_I0, state))
     return action
+
+
+def center_wrench(controller: Controller, get: dict, R_I0, state: OracleState) -> np.ndarray:
+    """Mass-centre keeping from the numpy modules: the momentum centre x = p_c + the water's
+    share int ^IR_0 (P / m - v_c) dt, its PID (:func:`baselines.attitude.mass_center_keeping`)."""
+    thrusters, robot, design = controller.thrusters, controller.robot, controller.design
+    com = design.mass_and_buoyancy_centers()[0]
+    rates = np.concatenate([get["base_lin_vel"], get["base_ang_vel"], get["joint_vel"]])
+    momentum_velocity = design.momentum_matrix()[:3] @ rates / robot.total_mass
+    center = get["base_pos"] + R_I0 @ com
+    center_velocity = (get["base_lin_vel"] + np.cross(get["base_ang_vel"], com)
+                       + design.center_jacobians()[0] @ get["joint_vel"])
+    if state.center_start is None:
+        state.center_start, state.position_integral = center.copy(), np.zeros(3)
+        state.water_share = np.zeros(3)
+    offset = center - state.center_start + state.water_share
+    limit, dt = thrusters.integral_limit, controller.control_dt
+    state.position_integral = np.clip(state.position_integral + offset * dt, -limit, limit)
+    state.water_share = state.water_share + R_I0 @ (momentum_velocity - center_velocity) * dt
+    return mass_center_keeping(
+        R_I0, offset, momentum_velocity, com, get["base_ang_vel"], thrusters.kp, thrusters.kd,
+        thrusters.ki, state.position_integral, thrusters.rate_kd,
+    )
 
 
 def task_velocity(controller: Controller, get: dict) -> np.ndarray:

@@ -15,7 +15,8 @@ from usm_gym import trajectories
 def test_case_list_parsing():
     assert [c.key for c in select_cases("0,3,5-6")] == ["0", "3", "5", "6", "5-hydro"]
     assert [c.key for c in select_cases("7-8")] == [
-        "7", "8", "7-stable", "8-stable", "7-hydro", "8-station", "7-stable-hydro", "7-damped"
+        "7", "8", "7-stable", "8-stable", "7-hydro", "8-station", "7-stable-hydro", "7-damped",
+        "8-mass-center",
     ]
     assert [c.key for c in select_cases("1")] == ["1"]  # a key: that case alone
     assert [c.key for c in select_cases("4")] == ["4-slow", "4-fast"]
@@ -34,11 +35,11 @@ def test_case_definitions_follow_the_thesis():
     assert CASE_KEYS[:10] == ("0", "1", "2", "3", "4-slow", "4-fast", "5", "6", "7", "8")
     assert CASE_KEYS[10:] == (
         "7-stable", "8-stable", "1-hydro", "5-hydro", "7-hydro", "8-station", "7-stable-hydro",
-        "7-damped",
+        "7-damped", "8-mass-center",
     )
     assert by_key["8-station"].stationkeeping and by_key["8-station"].stabilize
     assert by_key["8-station"].position_gain == 8.0
-    assert not any(by_key[k].position_gain != 3.0 for k in CASE_KEYS[:-3])
+    assert not any(by_key[k].position_gain != 3.0 for k in CASE_KEYS[:-4])
     stable_hydro = by_key["7-stable-hydro"]
     assert stable_hydro.position_gain == 6.0 and not stable_hydro.stationkeeping
     assert dataclasses.replace(stable_hydro, key="7", gjm="rigid", stabilize=False,
@@ -50,6 +51,13 @@ def test_case_definitions_follow_the_thesis():
     assert dataclasses.replace(damped, key="7-stable-hydro", velocity_gain=0.0,
                                stabilize_gain=1.0, title="", thesis_text="") == (
         dataclasses.replace(stable_hydro, title="", thesis_text="")
+    )
+    mass_center = by_key["8-mass-center"]  # the damped arm, mass-centre keeping, else Case 8
+    assert mass_center.mass_center and not mass_center.stationkeeping
+    assert dataclasses.replace(mass_center, key="7-damped", mass_center=False,
+                               attitude_damping=False, thesis_value=damped.thesis_value,
+                               title="", thesis_text="") == (
+        dataclasses.replace(damped, title="", thesis_text="")
     )
     assert all(not by_key[k].hydrostatics and by_key[k].seconds == 8.0 for k in CASE_KEYS[:6])
     assert all(by_key[k].hydrostatics and by_key[k].seconds == 16.0 for k in CASE_KEYS[6:12])

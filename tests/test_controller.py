@@ -16,16 +16,19 @@ from baselines import (
     EndEffectorTask,
     JointPart,
     JointSolver,
+    MassCenterKeeping,
     NoThrusters,
     ReferencePolicy,
     Stationkeeping,
     TraditionalPolicy,
 )
 from baselines import controller_kernels as kernels
+from baselines.attitude import mass_center_keeping
 from baselines.compiled_controller import CompiledStep
 from usm_gym import mujoco_c
 from usm_gym.envs import PoseTrackEnv, TrackEnv
-from usm_gym.spatial import matrix_to_quat, rotation_from_vector
+from usm_gym.kinematics import center_of_mass
+from usm_gym.spatial import matrix_to_quat, quat_to_matrix, rotation_from_vector
 
 
 def observations(env, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -88,10 +91,15 @@ COMPOSITIONS = [
      NoThrusters()),
     ("CLIK with velocity damping 6-DOF", PoseTrackEnv,
      JointPart(GJM._replace(velocity_gain=1.5)), AttitudeDamping()),
+    ("mass-centre keeping", TrackEnv, JointPart(base_rate=BaseRateTask()),
+     MassCenterKeeping(100.0, 60.0, ki=20.0, integral_limit=0.002, rate_kd=10.0)),
+    ("hydrodynamic GJM + mass-centre keeping", PoseTrackEnv,
+     JointPart(GJM._replace(velocity_gain=2.0)), MassCenterKeeping(50.0, 40.0, ki=5.0)),
 ]
 CONTROLLER_KWARGS = {
     "hydrodynamic GJM, stabilised, K = 6": {"gjm": "hydrodynamic"},
     "hydrodynamic GJM + stationkeeping share": {"gjm": "hydrodynamic"},
+    "hydrodynamic GJM + mass-centre keeping": {"gjm": "hydrodynamic"},
 }
 """Controller settings beyond the parts (the design model's GJM)."""
 TOLERANCES = {"lambda_min 0": 1e-6}
@@ -364,3 +372,57 @@ def test_stationkeeping_with_zero_gains_is_the_controller_without_thrusters(rng)
     for _ in range(3):
         batch[:, env.observation_structure["base_pos"]] += rng.normal(0, 0.05, (4, 3))
         np.testing.assert_array_equal(zero.predict(batch)[0], plain.predict(batch)[0])
+
+
+def _held_mass_center_offset(thrusters, seconds: float) -> np.ndarray:
+    """The robot's centre of mass's final displacement [m] from its start, in F_I, under a
+    constant 20 N push along F_I's x at the base's COM, the end-effector reference at rest."""
+    env = TrackEnv(trajectory=lambda t: (np.zeros(3), np.zeros(3)), episode_seconds=seconds)
+    base = env.model.body("link0").id
+    env.add_physics_step_hook(lambda model, data: data.xfrc_applied.__setitem__(
+        (base, slice(0, 3)), [20.0, 0.0, 0.0]))
+    controller = Controller(env, JointPart(), thrusters)
+    observation, _ = env.reset(seed=0)
+    structure, robot = env.observation_structure, env.robot
+
+    def center(obs: np.ndarray) -> np.ndarray:
+        R = quat_to_matrix(obs[structure["base_quat"]])
+        return obs[structure["base_pos"]] + R @ center_of_mass(robot, obs[structure["joint_pos"]])
+
+    start, truncated = center(observation), False
+    while not truncated:
+        observation, _, terminated, truncated, _ = env.step(controller.predict(observation)[0])
+        assert not terminated
+    return center(observation) - start
+
+
+def test_mass_center_keeping_s_integral_removes_the_steady_offset_of_a_constant_push():
+    """PD alone settles where the spring balances the push (F / K_p = 0.2 m); the integral
+    brings the centre of mass back (K_d K_p / m > K_i with about 160 kg of body and water)."""
+    pd = _held_mass_center_offset(MassCenterKeeping(100.0, 100.0, 0.0), seconds=30.0)
+    pid = _held_mass_center_offset(
+        MassCenterKeeping(100.0, 100.0, ki=30.0, integral_limit=2.0), seconds=40.0
+    )
+    assert pd[0] == pytest.approx(20.0 / 100.0, rel=0.1)
+    assert abs(pid[0]) < 0.005 and np.abs(pid).max() < 0.01
+
+
+def test_mass_center_keeping_with_zero_gains_is_the_controller_without_thrusters(rng):
+    env = TrackEnv(trajectory="random")
+    zero = Controller(env, thrusters=MassCenterKeeping(0.0, 0.0, 0.0, rate_kd=0.0))
+    plain = Controller(env, thrusters=NoThrusters())
+    batch = observations(env, rng, 4)
+    for _ in range(3):
+        batch[:, env.observation_structure["base_pos"]] += rng.normal(0, 0.05, (4, 3))
+        np.testing.assert_array_equal(zero.predict(batch)[0], plain.predict(batch)[0])
+
+
+def test_mass_center_keeping_acts_at_the_mass_center_and_damps_only_the_rate():
+    """The wrench is a force through the centre of mass plus -K_w omega: its moment about
+    the centre of mass is the rate damping alone (so the force turns nothing)."""
+    R = rotation_from_vector(np.array([0.1, -0.2, 0.3]))
+    com, omega = np.array([0.9, 0.01, -0.02]), np.array([0.02, -0.01, 0.03])
+    wrench = mass_center_keeping(R, np.array([0.05, -0.02, 0.01]), np.array([0.1, 0.0, -0.1]),
+                                 com, omega, 100.0, 40.0, 5.0, np.array([0.1, 0.2, 0.0]), 10.0)
+    np.testing.assert_allclose(wrench[3:] - np.cross(com, wrench[:3]), -10.0 * omega, atol=1e-12)
+    assert np.linalg.norm(wrench[:3]) > 1.0

@@ -37,6 +37,9 @@ def test_design_kinematics_equal_the_numpy_reference(restoring, added_mass, rng)
             np.testing.assert_allclose(
                 getattr(fast, name)(), getattr(reference, name)(), atol=1e-10
             )
+        np.testing.assert_allclose(  # MuJoCo's M (+ M_A) against the numpy sums
+            fast.momentum_matrix(), reference.momentum_matrix(), atol=1e-10
+        )
         for actual, expected in zip(
             (*fast.mass_and_buoyancy_centers(), *fast.center_jacobians()),
             (*reference.mass_and_buoyancy_centers(), *reference.center_jacobians()),

@@ -312,40 +312,57 @@ def test_non_finite_rotation_is_rejected(robot):
         kinematics.generalized_jacobian(robot, np.zeros(8), rotation)
 
 
-def test_the_equilibrium_aware_jacobian_is_the_derivative_of_the_predicted_equilibrium(
-    robot, rng
-):
-    """At an equilibrium orientation, d/dq of p_E - p_cm = ^IR_0,eq(q) (^0p_E - ^0p_cm), with
-    ^IR_0,eq from eq. 3.24 (the COM fixed, no net force), by central differences."""
+def test_the_equilibrium_aware_jacobian_is_the_plant_s_slow_response_to_each_joint():
+    """A hold from benchmarks/stability.py's random set (random 70), the base at its predicted
+    equilibrium, thrusters off: each joint in turn ramps by 0.05 rad over 20 s (the base stays
+    at its equilibrium tilt), then the end-effector's mean over the next 20 s (its residual
+    swing averaged out) has moved by J_eq dq (C_a = 1, the plant's water) within 10 %
+    (measured 2-3 %). The GJM (momentum alone) and the heading held fixed (the base turning
+    only to re-tilt, the COM fixed: what an earlier version computed) miss it by far more."""
     from baselines.hydrostatics import equilibrium_orientation
+    from baselines.stability import hold_env
+    from usm_gym.spatial import matrix_to_quat
 
-    worst = 0.0
-    for _ in range(6):
-        q = rng.uniform(-0.5, 0.5, 8)
-        R_eq = equilibrium_orientation(robot, q, random_rotation(rng))
+    q = np.random.default_rng(0).uniform(-0.4, 0.4, (71, 8))[70]
+    robot = load_robot()
+    R_eq = equilibrium_orientation(robot, q, np.eye(3))
+    J_eq = kinematics.equilibrium_aware_jacobian(robot, q, R_eq, 1.0)
+    gjm = kinematics.generalized_jacobian(robot, q, R_eq, 1.0)[:3]
+    J_cm, J_cb = kinematics.center_jacobians(robot, q)
+    com, cob = kinematics.mass_and_buoyancy_centers(robot, q)
+    u = R_eq @ (cob - com) / np.linalg.norm(cob - com)
+    tilt = -np.cross(u, (R_eq @ (J_cb - J_cm)).T).T / np.linalg.norm(cob - com)
+    ee = kinematics.forward_kinematics(robot, q).ee_position
+    heading_fixed = R_eq @ (kinematics.base_jacobian(robot, q)[:3] - J_cm) - np.cross(
+        R_eq @ (ee - com), tilt.T).T
+    env = hold_env()
+    structure, steps = env.observation_structure, int(round(20.0 / env.dt))
+    for joint in (0, 2, 4):
+        observation, _ = env.reset(seed=0, options={"joint_pos": q,
+                                                    "base_quat": matrix_to_quat(R_eq)})
+        start_q, start_ee = observation[structure["joint_pos"]], observation[structure["ee_pos"]]
+        action = np.zeros(env.action_space.shape)
+        action[joint] = 0.05 / 20.0 / robot.max_joint_speed
+        held = []
+        for step in range(2 * steps):
+            observation, *_ = env.step(action if step < steps else 0.0 * action)
+            if step >= steps:
+                held.append(observation[structure["ee_pos"]])
+        dq = observation[structure["joint_pos"]] - start_q
+        moved = np.mean(held, axis=0) - start_ee
+        assert np.linalg.norm(moved - J_eq @ dq) < 0.1 * np.linalg.norm(moved)
+        assert np.linalg.norm(moved - gjm @ dq) > 0.3 * np.linalg.norm(moved)
+        assert np.linalg.norm(moved - heading_fixed @ dq) > 0.5 * np.linalg.norm(moved)
 
-        def relative(joints, R_eq=R_eq):
-            com, _ = kinematics.mass_and_buoyancy_centers(robot, joints)
-            ee = kinematics.forward_kinematics(robot, joints).ee_position
-            return equilibrium_orientation(robot, joints, R_eq) @ (ee - com)
 
-        h = 1e-6
-        numeric = np.array([(relative(q + h * e) - relative(q - h * e)) / (2 * h)
-                            for e in np.eye(8)]).T
-        J = kinematics.equilibrium_aware_jacobian(robot, q, R_eq)
-        worst = max(worst, np.abs(J - numeric).max() / np.abs(J).max())
-        # it differs from the GJM's position rows: the base re-tilts as the arm moves
-        gjm = kinematics.generalized_jacobian(robot, q, R_eq)[:3]
-        assert np.abs(J - gjm).max() > 0.05 * np.abs(gjm).max()
-    assert worst < 1e-7
-    flat = load_robot(restoring=False)  # no restoring forces: the arm about the fixed COM
-    q = rng.uniform(-0.5, 0.5, 8)
-    J_cm, _ = kinematics.center_jacobians(flat, q)
-    np.testing.assert_allclose(
-        kinematics.equilibrium_aware_jacobian(flat, q, np.eye(3)),
-        kinematics.base_jacobian(flat, q)[:3] - J_cm,
-        atol=1e-14,
-    )
+def test_without_restoring_forces_the_equilibrium_aware_jacobian_is_the_gjm(rng):
+    flat = load_robot(restoring=False)  # no equilibrium: every momentum equation holds
+    for coefficient in (None, 1.0):
+        q, R = rng.uniform(-0.5, 0.5, 8), random_rotation(rng)
+        np.testing.assert_allclose(
+            kinematics.equilibrium_aware_jacobian(flat, q, R, coefficient),
+            kinematics.generalized_jacobian(flat, q, R, coefficient)[:3], atol=1e-12,
+        )
 
 
 def test_center_jacobians_are_the_derivatives_of_the_centers(robot, rng):
@@ -358,3 +375,45 @@ def test_center_jacobians_are_the_derivatives_of_the_centers(robot, rng):
             for e in np.eye(8)
         ]).T
         np.testing.assert_allclose(jacobian, numeric, atol=1e-9)
+
+
+def test_the_plant_keeps_the_body_plus_water_momentum_and_so_its_momentum_centre():
+    """Neutral buoyancy, no current and the water's drag and lift off: nothing outside pushes
+    the robot, so the linear momentum of body plus entrained water (momentum_matrix with
+    C_a = 1, from the observation of the simulated plant) stays zero while the arm moves, and
+    the momentum centre x = p_c + int ^IR_0 (P / m - v_c) dt stays put while the centre of
+    mass p_c does not (the water's momentum moves it). The rigid body's momentum alone is not
+    kept. Measured (seed 3, 8 s): body 0.22 kg m/s, body plus water 0.010 (the plant's water is
+    MuJoCo's velocity-dependent added-mass force plus usm_gym.water's implicit term, stepped by
+    Euler: not exactly the design model's), centre of mass 2.7 mm, momentum centre 0.22 mm."""
+    from baselines.policies import make_named_policy
+    from usm_gym.envs import TrackEnv
+    from usm_gym.spatial import quat_to_matrix
+    from usm_gym.water import DRAG_AND_LIFT_COEFFICIENTS
+
+    env = TrackEnv(trajectory="random", episode_seconds=8.0)
+    env.model.geom_fluid[:, DRAG_AND_LIFT_COEFFICIENTS] = 0.0
+    policy = make_named_policy("stable-hydro-damped", env)
+    observation, _ = env.reset(seed=3)
+    structure, robot, mass = env.observation_structure, env.robot, env.robot.total_mass
+    water, start, truncated = np.zeros(3), None, False
+    body_momentum, momentum, center_moved, momentum_center_moved = [], [], 0.0, 0.0
+    while not truncated:
+        get = {name: observation[part].astype(float) for name, part in structure.items()}
+        R, q = quat_to_matrix(get["base_quat"]), get["joint_pos"]
+        rates = np.concatenate([get["base_lin_vel"], get["base_ang_vel"], get["joint_vel"]])
+        total = kinematics.momentum_matrix(robot, q, 1.0)[:3] @ rates
+        rigid = kinematics.momentum_matrix(robot, q)[:3] @ rates
+        center = get["base_pos"] + R @ kinematics.center_of_mass(robot, q)
+        start = center.copy() if start is None else start
+        center_moved = max(center_moved, np.linalg.norm(center - start))
+        momentum_center_moved = max(momentum_center_moved,
+                                    np.linalg.norm(center + water - start))
+        momentum.append(np.linalg.norm(total))
+        body_momentum.append(np.linalg.norm(rigid))
+        water += R @ (total - rigid) / mass * env.dt
+        observation, _, _, truncated, _ = env.step(policy.predict(observation)[0])
+    assert max(body_momentum) > 0.1  # kg m/s: the arm swings the body back and forth
+    assert max(momentum) < 0.1 * max(body_momentum)
+    assert center_moved > 0.002 and momentum_center_moved < 0.2 * center_moved
+

@@ -7,7 +7,13 @@ import pytest
 from baselines import ReferencePolicy, rollout, tracking_metrics
 from baselines.cases import CASES, make_environment
 from baselines.policies import make_named_policy
-from baselines.stability import NEUTRAL_TOLERANCE, hold_env, linearize, modes
+from baselines.stability import (
+    NEUTRAL_TOLERANCE,
+    hold_env,
+    linearize,
+    modes,
+    quasi_static_loop_gains,
+)
 from usm_gym import mjcf
 
 Q0 = np.array(mjcf.keyframe_joint_positions("twitch"))
@@ -128,3 +134,24 @@ def test_velocity_damping_takes_out_the_slow_oscillation_of_the_arm_without_thru
     assert rates["stable-hydro-no-thrusters"].growth_rate > 0.2
     assert 5.0 < rates["stable-hydro-no-thrusters"].period < 20.0
     assert rates["stable-hydro-damped"].growth_rate < 0.02
+
+
+def test_a_negative_quasi_static_loop_gain_marks_a_hold_that_drifts():
+    """At benchmarks/stability.py's random hold 70 the damped arm commands, for one direction
+    of end-effector correction, joint rates that move the end-effector the other way once the
+    base has settled at its equilibrium (an eigenvalue of J_eq J# at -0.11): CLIK integrates
+    that into a real, non-oscillating growth (+0.22/s). At q0 every eigenvalue is positive
+    and nothing grows."""
+    env = hold_env(hydrostatics=True)
+    drifting = np.random.default_rng(0).uniform(-0.4, 0.4, (71, 8))[70]
+    for q, drifts in ((drifting, True), (Q0, False)):
+        policy = make_named_policy("stable-hydro-damped", env)
+        gains = quasi_static_loop_gains(env, policy, q)
+        top = modes(linearize(env, make_named_policy("stable-hydro-damped", env), q)[0],
+                    env.dt)[0]
+        if drifts:
+            assert gains.real.min() < -0.05
+            assert top.growth_rate > 0.1 and top.period == np.inf
+        else:
+            assert gains.real.min() > 0.3
+            assert top.growth_rate < NEUTRAL_TOLERANCE

@@ -104,26 +104,49 @@ def restoring_forces(R_I0, com, cob, weight, buoyancy):  # pragma: no cover - co
 
 @numba.njit(cache=True, error_model="numpy")
 def equilibrium_aware_jacobian(
-    R_I0, ee_jacobian, com_jacobian, cob_jacobian, ee, com, cob
+    R_I0, ee_jacobian, com_jacobian, cob_jacobian, ee, com, cob, momentum
 ):  # pragma: no cover - compiled; usm_gym.kinematics.equilibrium_aware_jacobian is the reference
     """J_eq (3, n) in F_I of :func:`usm_gym.kinematics.equilibrium_aware_jacobian`, from the
-    fixed-base Jacobians of the end-effector, COM and COB (3, n) and their positions (3,), all
-    in F_0."""
+    fixed-base Jacobians of the end-effector, COM and COB (3, n), their positions (3,) and the
+    base rows of the mass matrix (6, 6 + n), all in F_0."""
     n = ee_jacobian.shape[1]
-    arm = matmul(R_I0, ee_jacobian - com_jacobian)
-    offset = matmul(R_I0, (cob - com).reshape(3, 1))[:, 0]
+    factor = cholesky_factor(np.ascontiguousarray(momentum[:3, :3]))
+    # P_v^-1 times P_omega's and P_q's columns, and the locked-arm I_s (3, 3), I_m (3, n)
+    eliminated = np.empty((3, 3 + n))
+    for c in range(3 + n):
+        eliminated[:, c] = cholesky_substitute(factor, np.ascontiguousarray(momentum[:3, 3 + c]))
+    reduced = momentum[3:, 3:] - matmul(np.ascontiguousarray(momentum[3:, :3]), eliminated)
+    I_s, I_m = reduced[:, :3].copy(), reduced[:, 3:].copy()
+    offset = cob - com
     length = math.sqrt(offset[0] ** 2 + offset[1] ** 2 + offset[2] ** 2)
+    rate = np.empty((3, n))
     if length < 1e-12:
-        return arm
-    u = offset / length
-    shift = matmul(R_I0, cob_jacobian - com_jacobian)
-    lever = matmul(R_I0, (ee - com).reshape(3, 1))[:, 0]
-    J = arm.copy()
+        inertia = cholesky_factor(I_s)
+        for j in range(n):
+            rate[:, j] = -cholesky_substitute(inertia, I_m[:, j].copy())
+    else:
+        u = offset / length
+        shift = cob_jacobian - com_jacobian
+        for j in range(n):
+            a = shift[:, j]
+            rate[0, j] = -(u[1] * a[2] - u[2] * a[1]) / length
+            rate[1, j] = -(u[2] * a[0] - u[0] * a[2]) / length
+            rate[2, j] = -(u[0] * a[1] - u[1] * a[0]) / length
+        column = matmul(I_s, rate) + I_m
+        Iu = matmul(I_s, u.reshape(3, 1))[:, 0]
+        denominator = u[0] * Iu[0] + u[1] * Iu[1] + u[2] * Iu[2]
+        for j in range(n):
+            spin = -(u[0] * column[0, j] + u[1] * column[1, j] + u[2] * column[2, j])
+            for r in range(3):
+                rate[r, j] += u[r] * spin / denominator
+    J0 = np.empty((3, n))
     for j in range(n):
-        a = shift[:, j]
-        w = -np.array([u[1] * a[2] - u[2] * a[1], u[2] * a[0] - u[0] * a[2],
-                       u[0] * a[1] - u[1] * a[0]]) / length
-        J[0, j] -= lever[1] * w[2] - lever[2] * w[1]
-        J[1, j] -= lever[2] * w[0] - lever[0] * w[2]
-        J[2, j] -= lever[0] * w[1] - lever[1] * w[0]
-    return J
+        for r in range(3):
+            velocity = -eliminated[r, 3 + j]
+            for k in range(3):
+                velocity -= eliminated[r, k] * rate[k, j]
+            J0[r, j] = ee_jacobian[r, j] + velocity
+        J0[0, j] -= ee[1] * rate[2, j] - ee[2] * rate[1, j]
+        J0[1, j] -= ee[2] * rate[0, j] - ee[0] * rate[2, j]
+        J0[2, j] -= ee[0] * rate[1, j] - ee[1] * rate[0, j]
+    return matmul(R_I0, J0)

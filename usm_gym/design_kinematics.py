@@ -68,6 +68,7 @@ class DesignKinematics:
         self._mass_matrix = np.zeros((model.nv, model.nv))
         self.data.qpos[self._root_qpos : self._root_qpos + 7] = [0, 0, 0, 1, 0, 0, 0]
         self._jacobians_0: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._momentum_rows = np.zeros((6, 6 + self.robot.n_joints))
         self._centers: tuple[np.ndarray, np.ndarray] | None = None
         self._thrust_matrix: np.ndarray | None = None
 
@@ -138,7 +139,17 @@ class DesignKinematics:
         return design_kernels.equilibrium_aware_jacobian(
             np.ascontiguousarray(R_I0, dtype=np.float64), self.base_jacobian()[:3],
             *self.center_jacobians(), self.end_effector_position(), com, cob,
+            self.momentum_matrix(),
         )
+
+    def momentum_matrix(self) -> np.ndarray:
+        """Momentum in F_0 per (v_0, omega_0, qdot), shape (6, 14): as
+        :func:`usm_gym.kinematics.momentum_matrix`, the base rows of MuJoCo's mass matrix M
+        (plus the added mass M_A for the hydrodynamic GJM) with the base at identity, so that
+        the world's axes are F_0's (the free joint's linear velocity is the origin's, its
+        angular velocity the body's, and its rows the momentum about the origin)."""
+        self._free_floating_jacobians()
+        return self._momentum_rows.copy()
 
     def mass_and_buoyancy_centers(self) -> tuple[np.ndarray, np.ndarray]:
         """Total COM and COB in F_0 [m], (3,) each (eq. 3.17-3.20)."""
@@ -179,6 +190,8 @@ class DesignKinematics:
             M = self._mass_matrix
             if self._added_mass is not None:
                 M = M + self._added_mass.matrix(data)
+            base = slice(self._base_dof, self._base_dof + 6)
+            self._momentum_rows = np.hstack([M[base, base], M[base][:, self._joint_dofs]])
             self._jacobians_0 = design_kernels.free_floating_jacobians(
                 np.ascontiguousarray(M), jacobian[:3], jacobian[3:], self._base_dof,
                 self._joint_dofs,
@@ -231,11 +244,18 @@ class ReferenceKinematics:
 
     def equilibrium_aware_jacobian(self, R_I0: np.ndarray) -> np.ndarray:
         """J_eq in F_I, (3, 8) (:func:`usm_gym.kinematics.equilibrium_aware_jacobian`)."""
-        return kinematics.equilibrium_aware_jacobian(self.robot, self._q, R_I0)
+        return kinematics.equilibrium_aware_jacobian(
+            self.robot, self._q, R_I0, self.added_mass_coefficient
+        )
 
     def restoring_forces(self, R_I0: np.ndarray) -> np.ndarray:
         """^0g(^IR_0, q) in F_0, shape (6,) (eq. 3.13-3.16)."""
         return kinematics.restoring_forces(self.robot, self._q, R_I0)
+
+    def momentum_matrix(self) -> np.ndarray:
+        """Momentum in F_0 per (v_0, omega_0, qdot), (6, 14)
+        (:func:`usm_gym.kinematics.momentum_matrix`)."""
+        return kinematics.momentum_matrix(self.robot, self._q, self.added_mass_coefficient)
 
     def thrust_configuration_matrix(self) -> np.ndarray:
         """B(q) in F_0, shape (6, 7) (eq. 3.55-3.58)."""

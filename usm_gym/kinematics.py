@@ -165,6 +165,23 @@ def _zero_momentum_base_motion(
         joint axes k_j (n, 3), joint positions p_j about r_0 (n, 3), r_0 (3,), v_0 per joint rate
         (3, n) and omega_0 per joint rate (3, n).
     """
+    sums = _momentum_sums(robot, frames)
+    axes, joints, base_com, m_tot, S_g, inertia, J_Tw, I_phi = sums
+    if added_mass_coefficient is not None:
+        momentum = _momentum_matrix(robot, frames, sums, added_mass_coefficient)
+        motion = -np.linalg.solve(momentum[:, :6], momentum[:, 6:])
+        return axes, joints, base_com, motion[:3], motion[3:]
+    I_s = inertia + m_tot * (S_g @ S_g)  # (3.6), (3.8)
+    I_m = I_phi - S_g @ J_Tw  # (3.7)
+    base_rate = -inverse_3x3(I_s) @ I_m
+    base_velocity = S_g @ base_rate - J_Tw / m_tot
+    return axes, joints, base_com, base_velocity, base_rate
+
+
+def _momentum_sums(robot: RobotModel, frames: LinkFrames) -> tuple:
+    """The subtree sums of eq. 3.8-3.12 about the base COM r_0 in F_0: joint axes k_j (n, 3),
+    joint positions p_j (n, 3), r_0 (3,), m_tot, S(r_0g), the whole robot's inertia about r_0
+    (3, 3), J_Tw (3, n) and I_phi (3, n)."""
     axes = joint_axes(robot, frames)
     base_com = frames.positions[0] + robot.coms[0]
     coms = link_coms(robot, frames) - base_com  # r_i = r_0i (origin at r_0)
@@ -193,24 +210,50 @@ def _zero_momentum_base_motion(
         - axes * (h * joints).sum(axis=1, keepdims=True)
         + joints * (h * axes).sum(axis=1, keepdims=True)
     ).T
-    S_g = skew(r_g)
+    return axes, joints, base_com, m_tot, skew(r_g), subtree_inertia[0], J_Tw, I_phi
+
+
+def _momentum_matrix(
+    robot: RobotModel, frames: LinkFrames, sums: tuple, added_mass_coefficient: float | None
+) -> np.ndarray:
+    """Momentum (linear; angular about r_0) per (v_0, omega_0, qdot), (6, 6 + n) in F_0, v_0
+    the base COM's velocity: the rigid body's, whose elimination of v_0 gives (3.6)-(3.7),
+    plus the entrained water's with ``added_mass_coefficient``."""
+    axes, _, base_com, m_tot, S_g, inertia, J_Tw, I_phi = sums
+    momentum = np.zeros((6, 6 + robot.n_joints))
+    momentum[:3, :3] = m_tot * _IDENTITY
+    momentum[:3, 3:6] = -m_tot * S_g
+    momentum[3:, :3] = m_tot * S_g
+    momentum[3:, 3:6] = inertia
+    momentum[:3, 6:], momentum[3:, 6:] = J_Tw, I_phi
     if added_mass_coefficient is not None:
-        # momentum (linear; angular about r_0) per (v_0, omega_0, qdot): the rigid body's, whose
-        # elimination of v_0 gives (3.6)-(3.7), plus the entrained water's
-        momentum = np.zeros((6, 6 + robot.n_joints))
-        momentum[:3, :3] = m_tot * _IDENTITY
-        momentum[:3, 3:6] = -m_tot * S_g
-        momentum[3:, :3] = m_tot * S_g
-        momentum[3:, 3:6] = subtree_inertia[0]
-        momentum[:3, 6:], momentum[3:, 6:] = J_Tw, I_phi
         momentum += _fluid_momentum(robot, frames, base_com, axes, added_mass_coefficient)
-        motion = -np.linalg.solve(momentum[:, :6], momentum[:, 6:])
-        return axes, joints, base_com, motion[:3], motion[3:]
-    I_s = subtree_inertia[0] + m_tot * (S_g @ S_g)  # (3.6), (3.8)
-    I_m = I_phi - S_g @ J_Tw  # (3.7)
-    base_rate = -inverse_3x3(I_s) @ I_m
-    base_velocity = S_g @ base_rate - J_Tw / m_tot
-    return axes, joints, base_com, base_velocity, base_rate
+    return momentum
+
+
+def momentum_matrix(
+    robot: RobotModel, q: np.ndarray, added_mass_coefficient: float | None = None
+) -> np.ndarray:
+    """Momentum of the robot in F_0 per (v_0, omega_0, qdot), shape (6, 6 + n): linear [kg,
+    kg m] and angular about F_0's origin [kg m, kg m^2]; v_0 the velocity of F_0's origin and
+    omega_0 the base's angular velocity, both in F_0 (the observation's ``base_lin_vel`` and
+    ``base_ang_vel``).
+
+    The rigid body's momentum of eq. 3.4-3.12 (:func:`_momentum_matrix`, about the base COM
+    r_0 = c_0) moved to the origin: the columns of v_0 + omega_0 x c_0, the angular rows plus
+    c_0 x the linear. With ``added_mass_coefficient`` the entrained water's is added (strip
+    theory, as the hydrodynamic GJM counts it). Without outside forces (neutral buoyancy, no
+    drag) the linear momentum stays what it was: zero for a robot that started at rest. Its
+    linear rows are m_tot (I, -S(^0r_c), J_c) for the rigid body: m_tot times the COM's
+    velocity.
+    """
+    frames = _forward_kinematics(robot, joint_positions(robot, q))
+    momentum = _momentum_matrix(robot, frames, _momentum_sums(robot, frames),
+                                added_mass_coefficient)
+    offset = skew(robot.coms[0])  # c_0: the base COM in F_0
+    momentum[:, 3:6] -= momentum[:, :3] @ offset
+    momentum[3:] += offset @ momentum[:3]
+    return momentum
 
 
 def _fluid_momentum(
@@ -383,37 +426,56 @@ def center_jacobians(robot: RobotModel, q: np.ndarray) -> tuple[np.ndarray, np.n
     return columns[0], columns[1]
 
 
-def equilibrium_aware_jacobian(robot: RobotModel, q: np.ndarray, R_I0: np.ndarray) -> np.ndarray:
+def equilibrium_aware_jacobian(
+    robot: RobotModel,
+    q: np.ndarray,
+    R_I0: np.ndarray,
+    added_mass_coefficient: float | None = None,
+) -> np.ndarray:
     """End-effector velocity in F_I per joint rate [m/s per rad/s], shape (3, n), of the robot
-    that stays at its hydrostatic equilibrium as the arm moves slowly (the quasi-static limit;
-    not in the thesis).
+    whose arm moves slowly enough that its base stays at its hydrostatic equilibrium tilt (the
+    quasi-static limit; not in the thesis).
 
-    With neutral buoyancy no net force acts, so the total COM stays put and p_E = p_cm +
-    ^IR_0 (^0p_E - ^0p_cm). The base keeps the COB straight above the COM (eq. 3.24): with
-    d = ^0p_cb - ^0p_cm and u = ^IR_0 d / |d| upright, keeping u upright as d changes needs the
-    base to turn at omega = -u x (^IR_0 d_dot) / |d| (eq. 3.24's rotation about a horizontal
-    axis, none about the vertical). So, with J_E, J_cm, J_cb the fixed-base Jacobians in F_0
-    (:func:`base_jacobian`, :func:`center_jacobians`),
+    Of the six momentum equations of the GJM (eq. 3.4-3.12), hydrostatics overrides two: the
+    restoring moment has no vertical component and no net force acts (neutral buoyancy), so the
+    linear momentum and the angular momentum about the vertical stay zero, while the base's
+    tilt follows the equilibrium of eq. 3.24 instead of the other two angular equations. The
+    equilibrium keeps the COB straight above the COM: with d = ^0p_cb - ^0p_cm and u = d / |d|
+    (the vertical, in F_0), keeping u upright as d changes turns the base at the horizontal
+    rate W qdot, W = -S(u) (J_cb - J_cm) / |d|. So, in F_0 with the momentum (linear P, angular
+    L) per (v_0, omega_0, qdot) of :func:`momentum_matrix` and its locked-arm elimination
+    I_s = L_omega - L_v P_v^-1 P_omega, I_m = L_q - L_v P_v^-1 P_q (the thesis's eq. 3.6-3.7):
 
-        J_eq = ^IR_0 (J_E - J_cm) - S(^IR_0 (^0p_E - ^0p_cm)) W,
-        W = -S(u) ^IR_0 (J_cb - J_cm) / |d|,
+        omega_0 = W qdot + u s,   s = -u^T (I_s W + I_m) qdot / (u^T I_s u)
+        v_0 = -P_v^-1 (P_omega omega_0 + P_q qdot)
+        J_eq = ^IR_0 (J_E + v_0 - S(^0p_E) omega_0)
 
-    exact where ^IR_0 is the equilibrium orientation (``tests/test_kinematics.py`` holds it to
-    finite differences of :func:`baselines.hydrostatics.equilibrium_orientation`). Without
-    restoring forces (d = 0) the equilibrium is undefined and the joints move only the arm
-    about the COM: J_eq = ^IR_0 (J_E - J_cm).
+    the heading turning as the vertical angular momentum demands (without that the yaw joints
+    would swing the whole arm about the COM: 2-17 times the plant's motion at a random hold)
+    and the base moving as the linear momentum demands (with ``added_mass_coefficient``, that
+    of body plus entrained water: the COM then moves). Exact where ^IR_0 is the equilibrium
+    orientation; the plant's slow response to each joint matches it within a few per cent
+    (``tests/test_kinematics.py``). Without restoring forces (d = 0) every momentum equation
+    holds and J_eq is the GJM's position rows.
     """
     q = joint_positions(robot, q)
-    J_E = base_jacobian(robot, q)[:3]
+    R_I0 = as_rotation_matrix(R_I0, "R_I0")
+    momentum = momentum_matrix(robot, q, added_mass_coefficient)
+    linear, angular = momentum[:3], momentum[3:]
+    P_v_inv = np.linalg.inv(linear[:, :3])
+    I_s = angular[:, 3:6] - angular[:, :3] @ P_v_inv @ linear[:, 3:6]
+    I_m = angular[:, 6:] - angular[:, :3] @ P_v_inv @ linear[:, 6:]
     J_cm, J_cb = center_jacobians(robot, q)
-    frames = _forward_kinematics(robot, q)
     com, cob = mass_and_buoyancy_centers(robot, q)
-    jacobian = R_I0 @ (J_E - J_cm)
-    offset = R_I0 @ (cob - com)
+    offset = cob - com
     length = float(np.linalg.norm(offset))
     if length < 1e-12:
-        return jacobian
-    u = offset / length
-    W = -np.cross(u, (R_I0 @ (J_cb - J_cm)).T).T / length
-    lever = R_I0 @ (frames.ee_position - com)
-    return jacobian - np.cross(lever, W.T).T
+        rate = -np.linalg.solve(I_s, I_m)
+    else:
+        u = offset / length
+        W = -np.cross(u, (J_cb - J_cm).T).T / length
+        spin = -u @ (I_s @ W + I_m) / (u @ I_s @ u)
+        rate = W + np.outer(u, spin)
+    velocity = -P_v_inv @ (linear[:, 3:6] @ rate + linear[:, 6:])
+    ee = _forward_kinematics(robot, q).ee_position
+    return R_I0 @ (base_jacobian(robot, q)[:3] + velocity - skew(ee) @ rate)
