@@ -43,7 +43,7 @@ from gymnasium import spaces
 from agents.hold import ActionHold, decision_steps
 from baselines.controller import Controller
 from baselines.controller_kernels import allocate
-from baselines.policies import NAMED_POLICIES, make_named_policy
+from baselines.policies import NAMED_POLICIES, SOFT_MASS_CENTER, make_named_policy
 from usm_gym.design_kinematics import DesignKinematics
 from usm_gym.spatial import quat_to_matrix
 from usm_gym.validation import as_bool, as_choice, as_finite_number
@@ -81,26 +81,28 @@ MAX_DRIFT_SHAPING = 1e4
 """Largest drift-shaping weight accepted [1/m] (100 m of drift would cost 1e6 per step)."""
 
 RESIDUAL_DEFAULTS = {
-    "base_policy": "stable-hydro-no-thrusters",
+    "base_policy": "stable-hydro-damped",
     "base_policy_kwargs": None,
-    "gate_policy": "stable-station",
-    "gate_policy_kwargs": None,
+    "gate_policy": ["stable-hydro-damped-mass-center", "stable-hydro-damped-mass-center"],
+    "gate_policy_kwargs": [SOFT_MASS_CENTER, None],
     "residual_space": "gate",
-    "residual_scale": 1.0,
+    "residual_scale": None,
     "wrench_limits": (40.0, 20.0),
     "residual_weight": 0.0,
     "observe_base_action": True,
     "observe_offsets": True,
-    "observe_mass_center": False,
+    "observe_mass_center": True,
     "drift_shaping": 0.0,
     "shaping_gamma": 0.99,
     "decision_steps": 1,
 }
 """Residual kwargs of :func:`make_track_residual` and their defaults (see
-:class:`ResidualWrapper`): the shipped agent's, a gate (g in [0, 1]) between the arm without
-thrusters and the default stationkeeping, with no penalty on the residual itself (the energy
-weight prices what the gate spends); the agent was trained with ``decision_steps=10`` and holds
-its decisions itself on this per-step env (:mod:`agents.hold`)."""
+:class:`ResidualWrapper`): the shipped agent's, a gate (g in [0, 2]) up a ladder from the
+damped arm without thrusters (``stable-hydro-damped``) through soft mass-centre keeping
+(:data:`baselines.policies.SOFT_MASS_CENTER`) to the default one, observing the centre of
+mass's drift, with no penalty on the residual itself (the energy weight prices what the gate
+spends); the agent was trained with ``decision_steps=10`` and holds its decisions itself on
+this per-step env (:mod:`agents.hold`). Read-only: the lists are shared."""
 
 TRACK_RESIDUAL_DEFAULTS = {
     "trajectory": "random",
@@ -115,10 +117,10 @@ TRACK_RESIDUAL_DEFAULTS = {
 (random reachable trajectories, restoring forces, realistic sensor noise, and in 70 % of the
 episodes a horizontal current of 0-0.2 m/s, in 30 % still water), and an energy weight of
 0.05 per joule, 50 times Track-v0's: at 10 per metre of tracking error per step, 1 cm of RMS
-error over a 16 s episode (800 steps) is worth 1,600 J. At that price no constant gate is
-worth full stationkeeping (validation seeds, the default base: the gate held at 0.75 scores
--202, at 1 -219, at 0.5 -259), so a schedule that thrusts where it pays has something to win
-(the shipped agent: -182)."""
+error over a 16 s episode (800 steps) is worth 1,600 J. At that price the default ladder held
+at a constant gate scores -83 at 0.5, -85 at 1, -122 at 1.5 and -217 at 2 (the periodic
+evaluation's validation seeds; no thrust -1327), and the shipped agent -90: it buys accuracy
+with joules the price does not quite repay (its agent card)."""
 
 
 class ResidualWrapper(gym.Wrapper):
@@ -132,11 +134,12 @@ class ResidualWrapper(gym.Wrapper):
         residual_space: one of :data:`RESIDUAL_SPACES` (see the module's table).
         gate_policy: for ``residual_space="gate"``, the controller whose thrusts the gate
             blends in (an SB3-style policy on ``env``'s observations, with ``reset()``), or a
-            sequence of them (the ladder's rungs, in order); the named ``"stable-station"``
-            controller on ``env`` when None; refused by other spaces.
+            sequence of them (the ladder's rungs, in order); ``RESIDUAL_DEFAULTS``'s ladder on
+            ``env`` when None; refused by other spaces.
         residual_scale: s, the largest change of each action component the residual can make
             (of the wrench, the share of ``wrench_limits``; of the gate, its largest g); 0-2,
-            for the gate up to its number of rungs + 1.
+            for the gate up to its number of rungs + 1. None: 1, and for the gate its number of
+            rungs (g reaches the top rung).
             :meth:`set_residual_scale` changes it during training (a growing residual).
         wrench_limits: (force [N], moment [N m]) of a residual of 1 in the wrench space.
         residual_weight: the reward gets ``-residual_weight * |r|^2`` (term ``"residual"`` in
@@ -167,7 +170,7 @@ class ResidualWrapper(gym.Wrapper):
         base_policy: Any = None,
         residual_space: str = RESIDUAL_DEFAULTS["residual_space"],
         gate_policy: Any = None,
-        residual_scale: float = RESIDUAL_DEFAULTS["residual_scale"],
+        residual_scale: float | None = RESIDUAL_DEFAULTS["residual_scale"],
         wrench_limits: tuple[float, float] = RESIDUAL_DEFAULTS["wrench_limits"],
         residual_weight: float = RESIDUAL_DEFAULTS["residual_weight"],
         observe_base_action: bool = RESIDUAL_DEFAULTS["observe_base_action"],
@@ -183,12 +186,17 @@ class ResidualWrapper(gym.Wrapper):
             base_policy = make_named_policy(RESIDUAL_DEFAULTS["base_policy"], env)
         self.base_policy = base_policy
         if self.residual_space == "gate" and gate_policy is None:
-            gate_policy = make_named_policy(RESIDUAL_DEFAULTS["gate_policy"], env)
+            gate_policy = make_gate_policies(
+                env, RESIDUAL_DEFAULTS["gate_policy"], RESIDUAL_DEFAULTS["gate_policy_kwargs"]
+            )
         elif self.residual_space != "gate" and gate_policy is not None:
             raise ValueError(
                 f"gate_policy is for residual_space='gate', not {self.residual_space!r}"
             )
         self.gate_policies = _rungs(gate_policy)
+        if residual_scale is None:
+            gate = self.residual_space == "gate"
+            residual_scale = float(len(self.gate_policies)) if gate else 1.0
         self.set_residual_scale(residual_scale)
         self.wrench_limits = _wrench_limits(wrench_limits)
         self._wrench_scale = np.repeat(self.wrench_limits, 3)  # (f, f, f, m, m, m)
@@ -473,13 +481,14 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
 
     Takes every Track-v0 kwarg (defaults: :data:`TRACK_RESIDUAL_DEFAULTS`, the training
     conditions) and the residual's (:data:`RESIDUAL_DEFAULTS`): ``base_policy`` names the base
-    controller (:data:`baselines.policies.NAMED_POLICIES`; default
-    ``"stable-hydro-no-thrusters"``, the hydrodynamic GJM arm with the base-rate task and the
-    thrusters off, the best arm without thrust on the thesis maneuver, so every joule of thrust
-    is the agent's choice),
+    controller (:data:`baselines.policies.NAMED_POLICIES`; default ``"stable-hydro-damped"``,
+    the hydrodynamic GJM arm with end-effector velocity damping, the base-rate task and the
+    thrusters off, the cheapest arm on the frontier, so every joule of thrust is the agent's
+    choice),
     ``base_policy_kwargs`` (a dict) change its settings; ``gate_policy`` and
     ``gate_policy_kwargs`` name the gate space's second controller the same way, or a list of
-    names and a list of dicts (or None) its ladder's rungs (:func:`make_gate_policies`);
+    names and a list of dicts (or None) its ladder's rungs (:func:`make_gate_policies`; when
+    ``gate_policy`` is given, ``gate_policy_kwargs`` defaults to None);
     ``decision_steps`` > 1 holds each action that many control steps (:mod:`agents.hold`). With
     ``hydrodynamics=False`` and no ``current`` given, the default current is dropped (a current
     needs the water's forces).
@@ -490,8 +499,12 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
     name = residual.pop("base_policy", RESIDUAL_DEFAULTS["base_policy"])
     overrides = residual.pop("base_policy_kwargs", None)
     steps = decision_steps(residual.pop("decision_steps", RESIDUAL_DEFAULTS["decision_steps"]))
-    gate_name = residual.pop("gate_policy", RESIDUAL_DEFAULTS["gate_policy"])
-    gate_overrides = residual.pop("gate_policy_kwargs", None)
+    if "gate_policy" in residual:
+        gate_name, gate_overrides = residual.pop("gate_policy"), None
+    else:
+        gate_name, gate_overrides = (RESIDUAL_DEFAULTS["gate_policy"],
+                                     RESIDUAL_DEFAULTS["gate_policy_kwargs"])
+    gate_overrides = residual.pop("gate_policy_kwargs", gate_overrides)
     defaults = dict(TRACK_RESIDUAL_DEFAULTS)
     if kwargs.get("hydrodynamics") is False and "current" not in kwargs:
         defaults["current"] = None
@@ -504,7 +517,9 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
     gate = None
     if residual.get("residual_space", RESIDUAL_DEFAULTS["residual_space"]) == "gate":
         gate = make_gate_policies(env, gate_name, gate_overrides)
-    elif gate_name != RESIDUAL_DEFAULTS["gate_policy"] or gate_overrides is not None:
+    elif gate_name != RESIDUAL_DEFAULTS["gate_policy"] or (
+        gate_overrides != RESIDUAL_DEFAULTS["gate_policy_kwargs"]
+    ):
         raise ValueError("gate_policy and gate_policy_kwargs are for residual_space='gate'")
     wrapper = ResidualWrapper(
         env, make_base_policy(env, name, overrides), gate_policy=gate, **residual

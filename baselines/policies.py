@@ -50,6 +50,13 @@ more mean energy than the thesis's controller, the rule of :data:`STATION_DEFAUL
 1.16 / 1.19 / 0.59 cm at 131 / 228 / 67 J); cheaper points of the sweep (K_p 50, K_d 100,
 K_w 100: 0.55 / 0.54 / 0.26 cm at 967 / 1644 / 164 J) are on the frontier too."""
 
+SOFT_MASS_CENTER = {
+    "center_kp": 100.0, "center_kd": 100.0, "center_ki": 5.0, "center_rate_kd": 30.0,
+}
+"""Soft mass-centre keeping (K_p 100, K_d 100, K_i 5, K_w 30) of the frontier's sweep: on the
+damped arm held-out 0.99 cm at 389 J in a current, where stationkeeping needs 1,042 J for
+1.34 cm (``docs/frontier``); the first rung of the shipped residual agent's ladder."""
+
 SOFT_STATION = {"station_kp": 25.0, "station_ko": 50.0, "station_kd": 15.0, "station_ki": 0.0}
 """The softest stationkeeping gains of the frontier's sweep (``benchmarks/frontier.py``): on the
 hydrodynamic arm at K = 6, the cheapest of its points on the still-water and thesis-maneuver
@@ -319,6 +326,11 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
     "stable-hydro-damped-mass-center": NamedPolicy(
         "the arm of stable-hydro-damped, the thrusters holding the robot's momentum centre",
         ReferencePolicy, {**DAMPED_ARM, "thrusters": "mass_center"},
+    ),
+    "stable-hydro-damped-soft-mass-center": NamedPolicy(
+        "the arm of stable-hydro-damped, soft mass-centre keeping (K_p 100, K_d 100, K_i 5,"
+        " K_w 30)",
+        ReferencePolicy, {**DAMPED_ARM, "thrusters": "mass_center", **SOFT_MASS_CENTER},
     ),
     "reference-station": NamedPolicy(
         "GJM + CLIK, the thrusters holding the base (stationkeeping)",

@@ -36,6 +36,7 @@ from baselines.policies import (
     HYDRO_CLIK_GAIN,
     MASS_CENTER_DEFAULTS,
     NAMED_POLICIES,
+    SOFT_MASS_CENTER,
     SOFT_STATION,
     STATION_DEFAULTS,
 )
@@ -94,6 +95,12 @@ MASS_CENTER_SWEEP = (
 )
 """(K_p, K_d, K_i, K_w) of mass-centre keeping (``thrusters="mass_center"``) on the damped arm,
 integral limit :data:`~baselines.policies.MASS_CENTER_DEFAULTS`'s."""
+MASS_CENTER_GATES = (0.25, 0.5, 0.75, 1.5)
+"""Constant gates g of the ladder no thrust -> ``stable-hydro-damped-soft-mass-center`` ->
+``stable-hydro-damped-mass-center`` on the damped arm (the shipped residual agent's,
+``agents.residual.RESIDUAL_DEFAULTS``): g <= 1 the soft gains times g, g = 1 + t the gains
+(1 - t) soft + t default (mass-centre keeping is linear in its gains, its states are not);
+g = 1 and 2 are named controllers already."""
 MASS_CENTER = "mass-center"
 """Label prefix of the mass-centre keeping sweep."""
 README_START = "<!-- frontier:start (written by benchmarks/frontier.py --readme) -->"
@@ -129,10 +136,23 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
     for kp, ko, kd, ki in STATION_SWEEP:
         label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g} {DAMPED}"
         entries[label] = _station(kp, ko, kd, ki, **DAMPED_ARM)
-    for kp, kd, ki, kw in MASS_CENTER_SWEEP:
-        label = f"{MASS_CENTER} kp {kp:g} kd {kd:g} ki {ki:g} kw {kw:g} {DAMPED}"
-        entries[label] = _mass_center(kp, kd, ki, kw)
+    for kp, kd, ki, kw in (*MASS_CENTER_SWEEP, *map(mass_center_ladder_gains, MASS_CENTER_GATES)):
+        entries[mass_center_label(kp, kd, ki, kw)] = _mass_center(kp, kd, ki, kw)
     return entries
+
+
+def mass_center_label(kp: float, kd: float, ki: float, kw: float) -> str:
+    """The frontier's label of mass-centre keeping on the damped arm with these gains."""
+    return f"{MASS_CENTER} kp {kp:g} kd {kd:g} ki {ki:g} kw {kw:g} {DAMPED}"
+
+
+def mass_center_ladder_gains(gate: float) -> tuple[float, float, float, float]:
+    """(K_p, K_d, K_i, K_w) of the mass-centre ladder held at ``gate`` (0-2)."""
+    soft = np.array([SOFT_MASS_CENTER[f"center_{k}"] for k in ("kp", "kd", "ki", "rate_kd")])
+    stiff = np.array([MASS_CENTER_DEFAULTS.kp, MASS_CENTER_DEFAULTS.kd, MASS_CENTER_DEFAULTS.ki,
+                      MASS_CENTER_DEFAULTS.rate_kd])
+    gains = gate * soft if gate <= 1.0 else soft + (gate - 1.0) * (stiff - soft)
+    return tuple(float(value) for value in gains)
 
 
 def same_controllers(entries: dict[str, Callable[[gym.Env], Controller]]) -> dict[str, str]:
@@ -249,14 +269,18 @@ def pareto_front(points: Sequence[tuple[float, float]]) -> list[int]:
     return sorted(front, key=lambda i: points[i][1])
 
 
-def select_defaults(results: dict[str, dict[str, dict]], family: str = "stable-station"
-                    ) -> str | None:
-    """The swept gains of ``family`` (a label prefix: "stable-station" or
-    :data:`MASS_CENTER`) with the lowest mean of the conditions' RMS errors among those whose
-    mean energy is at most the thesis controller's (``reference``): the rule that chose
-    ``ReferencePolicy``'s defaults on validation seeds. None without the reference."""
-    labels = [label for label in next(iter(results.values()))
-              if label not in NAMED_POLICIES and label.startswith(family)]
+def select_defaults(
+    results: dict[str, dict[str, dict]], candidates: Sequence[str] | None = None
+) -> str | None:
+    """Of ``candidates`` (labels; by default the swept stationkeeping gains), the one with the
+    lowest mean of the conditions' RMS errors among those whose mean energy is at most the
+    thesis controller's (``reference``): the rule that chose ``ReferencePolicy``'s defaults on
+    validation seeds. None without the reference."""
+    rows = next(iter(results.values()))
+    if candidates is None:
+        candidates = [label for label in rows
+                      if label not in NAMED_POLICIES and label.startswith("stable-station")]
+    labels = [label for label in candidates if label in rows]
     if "reference" not in next(iter(results.values())) or not labels:
         return None
 
@@ -390,8 +414,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     (out / "frontier.json").write_text(json.dumps(record, indent=2) + "\n")
     figure(results, out / "frontier.png")
     print(f"{summary}\n\n{text}")
-    for family in ("stable-station", MASS_CENTER):
-        chosen = select_defaults(results, family)
+    for candidates in (None, [mass_center_label(*gains) for gains in MASS_CENTER_SWEEP]):
+        chosen = select_defaults(results, candidates)
         if chosen is not None:
             print(f"\nlowest mean RMS at no more mean energy than `reference`: {chosen}")
     if args.readme:

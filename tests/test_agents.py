@@ -20,7 +20,7 @@ from agents.residual import (
     ResidualWrapper,
 )
 from agents.training import TrainConfig, TrainingError, train, zero_output_layer
-from baselines.policies import make_named_policy
+from baselines.policies import MASS_CENTER_DEFAULTS, make_named_policy
 from usm_gym import frames
 from usm_gym.cli import main
 from usm_gym.envs import TrackEnv
@@ -83,7 +83,7 @@ def test_zero_residual_reproduces_the_base_policy_bit_for_bit(space, base):
 
 def test_spaces_and_the_appended_base_action_and_offsets():
     env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", residual_space="thrusters",
-                   residual_scale=0.5, residual_weight=0.05)
+                   residual_scale=0.5, residual_weight=0.05, observe_mass_center=False)
     assert env.action_space == gym.spaces.Box(-1, 1, (7,), np.float32)
     assert env.observation_space.shape == (49 + 15 + OFFSET_FEATURES,)
     observation, _ = env.reset(seed=0)
@@ -111,7 +111,8 @@ def test_spaces_and_the_appended_base_action_and_offsets():
     assert gym.make("usm_gym/TrackResidual-v0").action_space.shape == (1,)  # gate by default
     assert gym.make("usm_gym/TrackResidual-v0", residual_space="wrench").action_space.shape == (6,)
     bare = gym.make(
-        "usm_gym/TrackResidual-v0", observe_base_action=False, observe_offsets=False
+        "usm_gym/TrackResidual-v0", observe_base_action=False, observe_offsets=False,
+        observe_mass_center=False,
     )
     assert bare.observation_space.shape == (49,)
     with pytest.raises(ValueError, match="residual_scale"):
@@ -219,7 +220,7 @@ def test_the_gate_blends_the_second_controllers_thrusts_into_the_base():
     kwargs = {**KWARGS, "episode_seconds": 2.0}
     env = gym.make(
         "usm_gym/TrackResidual-v0", **kwargs, residual_space="gate", residual_scale=0.8,
-        gate_policy_kwargs={"station_kp": 150.0},
+        gate_policy="stable-station", gate_policy_kwargs={"station_kp": 150.0},
     )
     assert env.action_space == gym.spaces.Box(-1, 1, (1,), np.float32)
     plain = TrackEnv(**kwargs)
@@ -242,16 +243,17 @@ def test_the_gate_blends_the_second_controllers_thrusts_into_the_base():
         np.testing.assert_allclose(info["applied_action"][8:], expected, atol=1e-6)
     assert np.abs(gate_action[8:]).max() > 0.01  # the gate controller is thrusting
     with pytest.raises(ValueError, match="unknown gate_policy_kwargs \\['gain'\\]"):
-        gym.make("usm_gym/TrackResidual-v0", residual_space="gate",
+        gym.make("usm_gym/TrackResidual-v0", residual_space="gate", gate_policy="stable-station",
                  gate_policy_kwargs={"gain": 1.0})
     with pytest.raises(ValueError, match="valid: \\['reference'"):
         gym.make("usm_gym/TrackResidual-v0", residual_space="gate", gate_policy="oracle")
     with pytest.raises(ValueError, match="for residual_space='gate'"):
         gym.make("usm_gym/TrackResidual-v0", residual_space="thrusters",
                  gate_policy="traditional")
-    # the gate is the default space: its kwargs apply without naming it
-    default = gym.make("usm_gym/TrackResidual-v0", gate_policy_kwargs={"station_kp": 150.0})
-    assert default.get_wrapper_attr("gate_policies")[0].thrusters.kp == 150.0
+    # the gate is the default space: its kwargs apply to the default ladder without naming it
+    default = gym.make("usm_gym/TrackResidual-v0", gate_policy_kwargs=[{"center_kp": 150.0}, None])
+    rungs = default.get_wrapper_attr("gate_policies")
+    assert rungs[0].thrusters.kp == 150.0 and rungs[1].thrusters == MASS_CENTER_DEFAULTS
 
 
 def test_a_gate_ladder_walks_from_the_base_through_its_rungs():
@@ -404,7 +406,8 @@ def test_the_residual_ramp_and_the_current_curriculum_reach_the_envs(tmp_path, m
     config = TrainConfig(**{**config.__dict__, "hyperparameters": hyperparameters,
                             "eval_every": 64})
     train(config, tmp_path / "ramp", progress=False)
-    scale, speed = RESIDUAL_DEFAULTS["residual_scale"], TRACK_RESIDUAL_DEFAULTS["max_current_speed"]
+    scale = float(len(RESIDUAL_DEFAULTS["gate_policy"]))  # the default None: the ladder's rungs
+    speed = TRACK_RESIDUAL_DEFAULTS["max_current_speed"]
     expected = [(t, scale * min(1.0, t / 128), speed * t / 256) for t in (64, 128, 192, 256)]
     np.testing.assert_allclose(seen, expected)
     with pytest.raises(TrainingError, match="need usm_gym/TrackResidual-v0"):
@@ -519,10 +522,14 @@ def test_the_shipped_agent_acts_on_track_residual():
     agent = load_pretrained("track-residual")
     defaults = {**RESIDUAL_DEFAULTS, **TRACK_RESIDUAL_DEFAULTS}
     trained = dict(agent.config["env_kwargs"])
-    assert trained.pop("decision_steps") == 10 and agent.condition_kwargs() == {}
+    assert trained.pop("decision_steps") == 10
+    assert "decision_steps" not in agent.condition_kwargs()
+    env = gym.make("usm_gym/TrackResidual-v0")
+    assert trained.pop("residual_scale") == (
+        env.get_wrapper_attr("residual_scale")  # the default None: the ladder's two rungs
+    )
     for key, value in trained.items():
         assert defaults[key] == value, key
-    env = gym.make("usm_gym/TrackResidual-v0")
     observation, _ = env.reset(seed=20_000)
     for _ in range(20):
         action, _ = agent.predict(observation)

@@ -78,9 +78,35 @@ def test_a_ladder_held_at_one_gate_is_its_frontier_controller(gate):
     frontier = load_frontier()
     kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
     ladder = gym.make("usm_gym/TrackResidual-v0", **kwargs, residual_scale=2.0,
+                      base_policy="stable-hydro-no-thrusters",
                       gate_policy=["stable-hydro-soft-station", "stable-station"])
     plain = gym.make("usm_gym/Track-v0", **kwargs)
     classical = frontier.controllers()[frontier.ladder_label(gate)](plain)
+    observation, _ = ladder.reset(seed=5)
+    start = True
+    for _ in range(30):
+        action, _ = classical.predict(observation[:49], episode_start=np.array([start]))
+        start = False
+        observation, _, _, _, info = ladder.step(np.array([gate / 2.0], np.float32))
+        assert np.abs(action[8:]).max() < 1.0
+        np.testing.assert_allclose(info["applied_action"], action, atol=1e-5)
+    assert np.abs(action[8:]).max() > 0.01  # the thrusters work
+
+
+@pytest.mark.parametrize("gate", [0.5, 1.5])
+def test_the_default_residual_ladder_held_at_one_gate_is_its_frontier_controller(gate):
+    """TrackResidual-v0's default ladder (no thrust -> soft -> default mass-centre keeping on
+    the damped arm) held at g thrusts what the frontier's mass-centre controller with the
+    interpolated gains does: the keeping is linear in its gains (no saturation here)."""
+    import gymnasium as gym
+    import numpy as np
+
+    frontier = load_frontier()
+    kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
+    ladder = gym.make("usm_gym/TrackResidual-v0", **kwargs)
+    plain = gym.make("usm_gym/Track-v0", **kwargs)
+    label = frontier.mass_center_label(*frontier.mass_center_ladder_gains(gate))
+    classical = frontier.controllers()[label](plain)
     observation, _ = ladder.reset(seed=5)
     start = True
     for _ in range(30):

@@ -47,19 +47,19 @@ def tiny_run(tmp_path_factory):
 @pytest.mark.parametrize(
     ("observation", "match"),
     [
-        (np.zeros(1), "observation must have shape \\(73,\\) or \\(n_envs, 73\\), got \\(1,\\)"),
-        (np.float32(0.0), "shape \\(73,\\) or \\(n_envs, 73\\), got \\(\\)"),
-        (np.zeros((2, 3, 73)), "got \\(2, 3, 73\\)"),
-        (np.full(73, np.nan), "must be finite"),
-        (np.array(["0"] * 73), "numeric array of shape \\(73,\\)"),
-        ([[0.0] * 73, [0.0] * 3], "array of shape \\(73,\\)"),
+        (np.zeros(1), "observation must have shape \\(79,\\) or \\(n_envs, 79\\), got \\(1,\\)"),
+        (np.float32(0.0), "shape \\(79,\\) or \\(n_envs, 79\\), got \\(\\)"),
+        (np.zeros((2, 3, 79)), "got \\(2, 3, 79\\)"),
+        (np.full(79, np.nan), "must be finite"),
+        (np.array(["0"] * 79), "numeric array of shape \\(79,\\)"),
+        ([[0.0] * 79, [0.0] * 3], "array of shape \\(79,\\)"),
     ],
 )
 def test_agent_predict_refuses_bad_observations_naming_the_shape(observation, match):
     agent = load_pretrained("track-residual")
     with pytest.raises(ValueError, match=match):
         agent.predict(observation)
-    batch, _ = agent.predict(np.zeros((3, 73)))  # a batch is fine
+    batch, _ = agent.predict(np.zeros((3, 79)))  # a batch is fine
     assert batch.shape == (3, 1)
 
 
