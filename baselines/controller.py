@@ -395,12 +395,7 @@ class Controller:
             base_rate_gain=base_rate.gain,
             attitude_kp=attitude.kp,
             attitude_kd=attitude.kd,
-            station_kp=station.kp,
-            station_ko=station.ko,
-            station_kd=station.kd,
-            station_ki=station.ki,
-            station_integral_limit=station.integral_limit,
-            station_restoring=station.restoring,
+            **{f"station_{name}": value for name, value in station._asdict().items()},
             max_joint_speed=float(robot.max_joint_speed),
             control_dt=float(self.control_dt),
             servo_time_constant=float(robot.servo_time_constant),
@@ -412,11 +407,7 @@ class Controller:
             numerical_lambda_d=ik.LAMBDA_MIN,
             equilibrium_blend=task.blend,
             velocity_gain=task.velocity_gain,
-            center_kp=center.kp,
-            center_kd=center.kd,
-            center_ki=center.ki,
-            center_integral_limit=center.integral_limit,
-            center_rate_kd=center.rate_kd,
+            **{f"center_{name}": value for name, value in center._asdict().items()},
             total_mass=float(robot.total_mass),
         )
         return (fields, composition, gains, robot.joint_lower, robot.joint_upper,
@@ -508,23 +499,14 @@ def _check_thruster_part(thrusters: ThrusterPart) -> ThrusterPart:
             gain(thrusters.kd, "attitude_kd"),
             as_bool(thrusters.after_reference, "after_reference"),
         )
-    if isinstance(thrusters, Stationkeeping):
-        return Stationkeeping(
-            gain(thrusters.kp, "kp"),
-            gain(thrusters.ko, "ko"),
-            gain(thrusters.kd, "kd"),
-            gain(thrusters.ki, "ki"),
-            gain(thrusters.integral_limit, "integral_limit"),
-            as_finite_number(thrusters.restoring, "restoring", minimum=0.0, maximum=1.0),
-        )
-    if isinstance(thrusters, MassCenterKeeping):
-        return MassCenterKeeping(
-            gain(thrusters.kp, "kp"),
-            gain(thrusters.kd, "kd"),
-            gain(thrusters.ki, "ki"),
-            gain(thrusters.integral_limit, "integral_limit"),
-            gain(thrusters.rate_kd, "rate_kd"),
-        )
+    if isinstance(thrusters, Stationkeeping | MassCenterKeeping):
+        checked = {name: gain(value, name) for name, value in thrusters._asdict().items()
+                   if name != "restoring"}
+        if isinstance(thrusters, Stationkeeping):
+            checked["restoring"] = as_finite_number(
+                thrusters.restoring, "restoring", minimum=0.0, maximum=1.0
+            )
+        return type(thrusters)(**checked)
     raise ValueError(
         "thrusters must be NoThrusters(), AttitudeDamping(...), Stationkeeping(...) or "
         "MassCenterKeeping(...), "

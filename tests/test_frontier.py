@@ -68,20 +68,11 @@ def test_the_frontier_command_runs_end_to_end(tmp_path):
         frontier.main(["--only", "oracle", "--out", str(tmp_path / "g")])
 
 
-@pytest.mark.parametrize("gate", [0.5, 1.5])
-def test_a_ladder_held_at_one_gate_is_its_frontier_controller(gate):
-    """The frontier's constant-gate ladder controllers thrust what a ladder gate held at g
-    does (stationkeeping is linear in its gains and restoring share; no saturation here)."""
-    import gymnasium as gym
+def assert_held_gate_is(ladder, classical, gate: float) -> None:
+    """A ladder env held at ``gate`` applies the ``classical`` controller's action, step by
+    step (30 steps, no thruster saturated, the thrusters working)."""
     import numpy as np
 
-    frontier = load_frontier()
-    kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
-    ladder = gym.make("usm_gym/TrackResidual-v0", **kwargs, residual_scale=2.0,
-                      base_policy="stable-hydro-no-thrusters",
-                      gate_policy=["stable-hydro-soft-station", "stable-station"])
-    plain = gym.make("usm_gym/Track-v0", **kwargs)
-    classical = frontier.controllers()[frontier.ladder_label(gate)](plain)
     observation, _ = ladder.reset(seed=5)
     start = True
     for _ in range(30):
@@ -90,7 +81,22 @@ def test_a_ladder_held_at_one_gate_is_its_frontier_controller(gate):
         observation, _, _, _, info = ladder.step(np.array([gate / 2.0], np.float32))
         assert np.abs(action[8:]).max() < 1.0
         np.testing.assert_allclose(info["applied_action"], action, atol=1e-5)
-    assert np.abs(action[8:]).max() > 0.01  # the thrusters work
+    assert np.abs(action[8:]).max() > 0.01
+
+
+@pytest.mark.parametrize("gate", [0.5, 1.5])
+def test_a_ladder_held_at_one_gate_is_its_frontier_controller(gate):
+    """The frontier's constant-gate ladder controllers thrust what a ladder gate held at g
+    does (stationkeeping is linear in its gains and restoring share; no saturation here)."""
+    import gymnasium as gym
+
+    frontier = load_frontier()
+    kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
+    ladder = gym.make("usm_gym/TrackResidual-v0", **kwargs, residual_scale=2.0,
+                      base_policy="stable-hydro-no-thrusters",
+                      gate_policy=["stable-hydro-soft-station", "stable-station"])
+    plain = gym.make("usm_gym/Track-v0", **kwargs)
+    assert_held_gate_is(ladder, frontier.controllers()[frontier.ladder_label(gate)](plain), gate)
 
 
 @pytest.mark.parametrize("gate", [0.5, 1.5])
@@ -99,20 +105,10 @@ def test_the_default_residual_ladder_held_at_one_gate_is_its_frontier_controller
     the damped arm) held at g thrusts what the frontier's mass-centre controller with the
     interpolated gains does: the keeping is linear in its gains (no saturation here)."""
     import gymnasium as gym
-    import numpy as np
 
     frontier = load_frontier()
     kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
     ladder = gym.make("usm_gym/TrackResidual-v0", **kwargs)
     plain = gym.make("usm_gym/Track-v0", **kwargs)
     label = frontier.mass_center_label(*frontier.mass_center_ladder_gains(gate))
-    classical = frontier.controllers()[label](plain)
-    observation, _ = ladder.reset(seed=5)
-    start = True
-    for _ in range(30):
-        action, _ = classical.predict(observation[:49], episode_start=np.array([start]))
-        start = False
-        observation, _, _, _, info = ladder.step(np.array([gate / 2.0], np.float32))
-        assert np.abs(action[8:]).max() < 1.0
-        np.testing.assert_allclose(info["applied_action"], action, atol=1e-5)
-    assert np.abs(action[8:]).max() > 0.01  # the thrusters work
+    assert_held_gate_is(ladder, frontier.controllers()[label](plain), gate)
