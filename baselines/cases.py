@@ -25,6 +25,7 @@ from baselines.policies import (
     DAMPED_BASE_RATE_GAIN,
     DAMPED_VELOCITY_GAIN,
     HYDRO_CLIK_GAIN,
+    QUASI_STATIC_WEIGHT,
     STATION_CLIK_GAIN,
     ReferencePolicy,
     TraditionalPolicy,
@@ -46,8 +47,8 @@ class Case:
     Attributes:
         key: "0" to "8", "4-slow" and "4-fast"; "7-stable", "8-stable" (the same settings with
             ``ReferencePolicy(stabilize=True)``) and "1-hydro", "5-hydro", "7-hydro" (with
-            ``gjm="hydrodynamic"``), "8-station", "7-stable-hydro", "7-damped" and
-            "8-mass-center" go beyond the thesis.
+            ``gjm="hydrodynamic"``), "8-station", "7-stable-hydro", "7-damped",
+            "7-quasi-static" and "8-mass-center" go beyond the thesis.
         title: what the case tests.
         policy: "traditional" (Case 0) or "reference" (the GJM controller).
         feedback: "none", "velocity" or "position".
@@ -64,6 +65,7 @@ class Case:
         gjm: "rigid" (the thesis's GJM) or "hydrodynamic" (:data:`~baselines.policies.GJM_MODELS`).
         velocity_gain: D of the end-effector velocity damping added to CLIK (0 in the thesis).
         stabilize_gain: the base-rate task's k [1/s] when ``stabilize``.
+        quasi_static_weight: b of the quasi-static secondary task (0 in the thesis).
         metric: the :func:`~baselines.evaluation.tracking_metrics` key the thesis reports.
         thesis_value: the thesis's value of ``metric`` (SI units), or None if only described.
         thesis_text: the thesis's result in words.
@@ -88,6 +90,7 @@ class Case:
     position_gain: float = 3.0
     velocity_gain: float = 0.0
     stabilize_gain: float = 1.0
+    quasi_static_weight: float = 0.0
 
     @property
     def setting(self) -> str:
@@ -114,6 +117,8 @@ class Case:
             control = control.replace("GJM", "hydrodynamic GJM")
         if self.velocity_gain:
             control += f" + velocity damping (D = {self.velocity_gain:g})"
+        if self.quasi_static_weight:
+            control += f" + quasi-static secondary task (b = {self.quasi_static_weight:g})"
         if self.stabilize:
             control += " + base-rate damping (stabilize=True"
             control += f", k = {self.stabilize_gain:g})" if self.stabilize_gain != 1.0 else ")"
@@ -279,6 +284,14 @@ CASES += tuple(
     if case.key == "7"
 )
 CASES += tuple(
+    _variant(case, "quasi-static", "the arm of stable-hydro-quasi-static (no thrusters)",
+             stabilize=True, gjm="hydrodynamic", position_gain=HYDRO_CLIK_GAIN,
+             velocity_gain=DAMPED_VELOCITY_GAIN, stabilize_gain=DAMPED_BASE_RATE_GAIN,
+             quasi_static_weight=QUASI_STATIC_WEIGHT)
+    for case in CASES
+    if case.key == "7"
+)
+CASES += tuple(
     _variant(case, "mass-center", "the arm of stable-hydro-damped, mass-centre keeping thrusters",
              stabilize=True, gjm="hydrodynamic", position_gain=HYDRO_CLIK_GAIN,
              velocity_gain=DAMPED_VELOCITY_GAIN, stabilize_gain=DAMPED_BASE_RATE_GAIN,
@@ -368,6 +381,7 @@ def make_policy(case: Case, env: TrackEnv) -> ReferencePolicy | TraditionalPolic
         position_gain=case.position_gain,
         velocity_gain=case.velocity_gain,
         stabilize_gain=case.stabilize_gain,
+        quasi_static_weight=case.quasi_static_weight,
     )
 
 

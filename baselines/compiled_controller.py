@@ -140,7 +140,9 @@ def _batch_actions(
             d.full, d.jacp, d.jacr, d.base_dof, d.joint_dofs, d.subtree_com, d.site_xmat,
             d.site_xpos, d.base_body, d.cob_sites, d.volume_weights, d.thruster_sites,
         )
-        if composition.jacobian == 2 or composition.thrusters == 3:
+        if composition.jacobian == 2 or composition.thrusters == 3 or (
+            gains.quasi_static_weight > 0.0
+        ):
             cob_jacobian[:] = 0.0
             mujoco_c.call_jac_subtree_com(d.jac_subtree_com, d.model_address, d.data_address,
                                           d.com_full.ctypes.data, d.base_body)

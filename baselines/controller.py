@@ -59,7 +59,9 @@ class EndEffectorTask(NamedTuple):
     "velocity" (eq. 3.27) or "position" (CLIK, eq. 3.29, K = ``position_gain`` I [1/s], and
     ``orientation_gain`` for 6-DOF tasks, plus ``velocity_gain`` D times the velocity error of
     eq. 3.27, position and orientation, not in the thesis); ``task_dof``: 3 or 6, the env's task
-    when None."""
+    when None; ``quasi_static_weight`` b > 0 adds a secondary task in the null space of the
+    end-effector task that asks the equilibrium-aware Jacobian for the same velocity
+    (:func:`baselines.ik.quasi_static_correction`, position tasks, not in the thesis)."""
 
     jacobian: str = "generalized"
     feedback: str = "position"
@@ -68,6 +70,7 @@ class EndEffectorTask(NamedTuple):
     task_dof: int | None = None
     blend: float = 1.0
     velocity_gain: float = 0.0
+    quasi_static_weight: float = 0.0
 
 
 class BaseRateTask(NamedTuple):
@@ -243,6 +246,8 @@ class Controller:
             raise ValueError("task_dof=6 needs an environment with an orientation reference")
         if self.task_dof == 6 and task.jacobian == "equilibrium":
             raise ValueError("jacobian='equilibrium' is a position Jacobian: it needs task_dof=3")
+        if self.task_dof == 6 and task.quasi_static_weight > 0.0:
+            raise ValueError("quasi_static_weight is for position tasks: it needs task_dof=3")
         self.action_size = env.action_space.shape[0]
         self.kernel_settings = self._kernel_settings()
         self.state = ControllerState()
@@ -331,7 +336,7 @@ class Controller:
         momentum = np.zeros((6, 6 + n))
         if self.joints.task.jacobian == "equilibrium" or isinstance(
             self.thrusters, MassCenterKeeping
-        ):
+        ) or self.joints.task.quasi_static_weight > 0.0:
             com_jacobian, cob_jacobian = design.center_jacobians()
             ee = design.end_effector_position()
             momentum = design.momentum_matrix()
@@ -409,6 +414,7 @@ class Controller:
             velocity_gain=task.velocity_gain,
             **{f"center_{name}": value for name, value in center._asdict().items()},
             total_mass=float(robot.total_mass),
+            quasi_static_weight=task.quasi_static_weight,
         )
         return (fields, composition, gains, robot.joint_lower, robot.joint_upper,
                 robot.max_thrust)
@@ -470,6 +476,8 @@ def _check_joint_part(joints: JointPart) -> JointPart:
         task_dof,
         as_finite_number(task.blend, "blend", minimum=0.0, maximum=1.0),
         gain(task.velocity_gain, "velocity_gain"),
+        as_finite_number(task.quasi_static_weight, "quasi_static_weight", minimum=0.0,
+                         maximum=1.0),
     )
     solver = JointSolver(
         as_choice(solver.method, "ik", SOLVERS),

@@ -26,8 +26,11 @@ import numba
 import numpy as np
 
 from baselines.compiled_attitude import _filtered_pseudoinverse, attitude_wrench
+from baselines.ik import PROJECTION_DAMPING, QUASI_STATIC_DAMPING
 from usm_gym.compiled_linalg import (
+    cholesky_factor,
     cholesky_solve,
+    cholesky_substitute,
     matmul,
     quaternion_from_matrix,
     rotation_from_quaternion,
@@ -94,7 +97,8 @@ class Gains(NamedTuple):
     b in J = (1 - b) J* + b J_eq of the "equilibrium" Jacobian. velocity_gain: D of the
     velocity error added to CLIK (dimensionless). center_kp [N/m], center_kd [N s/m],
     center_ki [N/(m s)], center_integral_limit [m s], center_rate_kd [N m s]: mass-centre
-    keeping; total_mass [kg].
+    keeping; total_mass [kg]. quasi_static_weight: b of the quasi-static secondary task
+    (:func:`baselines.ik.quasi_static_correction`, 0: none).
     """
 
     position_gain: float
@@ -131,6 +135,7 @@ class Gains(NamedTuple):
     center_integral_limit: float
     center_rate_kd: float
     total_mass: float
+    quasi_static_weight: float
 
 
 # --- the design model's quantities ----------------------------------------------------------
@@ -173,6 +178,12 @@ def control_step(
         J, t_dot = with_base_rate_task(observation, fields, gains, R_I0, base_angular_0, J, t_dot)
     rates = solve_joint_rates(composition, gains, J, t_dot, q, joint_lower, joint_upper,
                               switches, limit_magnitude)
+    if gains.quasi_static_weight > 0.0:
+        J_eq = equilibrium_aware_jacobian(R_I0, np.ascontiguousarray(fixed_0[:3]),
+                                          com_jacobian_0, cob_jacobian_0, ee_0, com, cob,
+                                          momentum_0)
+        rates = quasi_static_correction(np.ascontiguousarray(J[:3]), J_eq, t_dot[:3], rates,
+                                        gains.quasi_static_weight)
     joint_actions(composition, gains, rates, q, joint_lower, joint_upper, switches,
                   servo_setpoint, action)
     if composition.thrusters == 1:
@@ -282,6 +293,39 @@ def with_base_rate_task(
                 value += R_I0[r, c] * base_angular_0[c, j]
             stacked[m + r, j] = w * value
     return stacked, target
+
+
+@numba.njit(cache=True, error_model="numpy")
+def quasi_static_correction(J, J_eq, t_dot, rates, weight):  # pragma: no cover - compiled
+    """:func:`baselines.ik.quasi_static_correction` (its damping constants)."""
+    m, n = J.shape
+    gram = matmul(J, J.T)
+    for i in range(m):
+        gram[i, i] += PROJECTION_DAMPING
+    factor = cholesky_factor(gram)
+    projector = np.eye(n)
+    for j in range(n):
+        column = cholesky_substitute(factor, np.ascontiguousarray(J[:, j]))
+        for r in range(n):
+            for k in range(m):
+                projector[r, j] -= J[k, r] * column[k]
+    A = matmul(J_eq, projector)
+    normal = matmul(A, A.T)
+    residual = t_dot.copy()
+    for i in range(m):
+        normal[i, i] += QUASI_STATIC_DAMPING
+        for j in range(n):
+            residual[i] -= J_eq[i, j] * rates[j]
+    step = cholesky_solve(normal, residual)
+    pulled = np.zeros(n)
+    for j in range(n):
+        for i in range(m):
+            pulled[j] += A[i, j] * step[i]
+    corrected = rates.copy()
+    for r in range(n):
+        for j in range(n):
+            corrected[r] += weight * projector[r, j] * pulled[j]
+    return corrected
 
 
 @numba.njit(cache=True, error_model="numpy")

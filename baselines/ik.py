@@ -123,3 +123,29 @@ def numerical_filtering(
     damping = lambda_n**2 * poorly_conditioned @ poorly_conditioned.T
     damping.flat[:: J.shape[0] + 1] += lambda_d**2
     return J.T @ solve_spd(normal + damping, t_dot)
+
+
+QUASI_STATIC_DAMPING = 1e-3
+"""Damping lambda^2 of the quasi-static secondary task (:func:`quasi_static_correction`)."""
+PROJECTION_DAMPING = 1e-9
+"""Regulariser of J J^T in the null-space projector of :func:`quasi_static_correction`."""
+
+
+def quasi_static_correction(
+    J: np.ndarray, J_eq: np.ndarray, t_dot: np.ndarray, q_dot: np.ndarray, weight: float,
+    damping: float = QUASI_STATIC_DAMPING,
+) -> np.ndarray:
+    """Joint rates that also ask the slow response for the commanded velocity (not in the
+    thesis): q_dot + b N A^T (A A^T + lambda^2 I)^-1 (t_dot - J_eq q_dot), A = J_eq N, with
+    N = I - J^T (J J^T)^-1 J the null space of the end-effector task J (3, n) (the GJM's
+    position rows), J_eq (3, n) the equilibrium-aware Jacobian and b = ``weight``. A secondary
+    task of strict priority: J q_dot is unchanged, and in the null space the joints move so
+    that the end-effector, once the base has settled at its equilibrium, moves as commanded
+    too, which keeps the quasi-static loop gain J_eq J# positive where the GJM alone lets it
+    turn negative (the slow drifts of ``baselines.stability.quasi_static_loop_gains``)."""
+    n = J.shape[1]
+    gram = J @ J.T + PROJECTION_DAMPING * np.eye(J.shape[0])
+    N = np.eye(n) - J.T @ np.linalg.solve(gram, J)
+    A = J_eq @ N
+    step = np.linalg.solve(A @ A.T + damping * np.eye(A.shape[0]), t_dot - J_eq @ q_dot)
+    return q_dot + weight * (N @ (A.T @ step))

@@ -86,6 +86,15 @@ slow oscillations grow; the weaker base-rate task leaves less of the arm to it. 
 23 holds, it is not stable everywhere: with ``--random 100`` 6 of 103 holds have a joint drift
 above +0.02/s (largest +0.22/s; 17 of 103 without the damping)."""
 
+QUASI_STATIC_WEIGHT = 0.3
+"""b of the quasi-static secondary task (:func:`baselines.ik.quasi_static_correction`) of the
+named "stable-hydro-quasi-static" controller: of b = 0.2, 0.3, 0.5 on the arm of
+``stable-hydro-damped``, the fewest holds above +0.02/s over the 103 of ``python
+benchmarks/stability.py --random 100`` (1, largest +0.049/s; 0.2: 2, +0.071; 0.5: 1, +0.093;
+without it 6, +0.22), and on 100 holds of another seed (12345), not used to choose it, 3 of 100
+(+0.21/s) against 6 (+0.33/s). On validation seeds it tracks still water to 0.71 cm (0.79 cm
+without) and the thesis maneuver to 0.27 cm (0.56 cm) without any thruster."""
+
 IK_METHODS = SOLVERS
 """The ``ik`` methods (:mod:`baselines.ik`'s solvers)."""
 
@@ -112,6 +121,8 @@ class ReferencePolicy(Controller):
         orientation_gain: the same for orientation, 6-DOF tasks [1/s].
         velocity_gain: D, the measured end-effector velocity's error added to CLIK, t_c =
             t_d_dot + K (t_d - t_m) + D (t_d_dot - t_m_dot) (dimensionless; 0 in the thesis).
+        quasi_static_weight: b of the quasi-static secondary task (0-1; 0 in the thesis):
+            :class:`~baselines.controller.EndEffectorTask`.
         attitude_damping: switch the attitude controller on when the reference ends.
         attitude_kp: K_p of eq. 3.33 [N m].
         attitude_kd: K_d of eq. 3.33 [N m s].
@@ -183,6 +194,7 @@ class ReferencePolicy(Controller):
         jacobian: str = "generalized",
         blend: float = 1.0,
         velocity_gain: float = 0.0,
+        quasi_static_weight: float = 0.0,
         compiled: bool | str = True,
     ) -> None:
         if jacobian == "fixed_base":
@@ -196,7 +208,7 @@ class ReferencePolicy(Controller):
         )
         joints = JointPart(
             EndEffectorTask(jacobian, feedback, position_gain, orientation_gain, task_dof, blend,
-                            velocity_gain),
+                            velocity_gain, quasi_static_weight),
             base_rate if as_bool(stabilize, "stabilize") else None,
             JointSolver(ik, epsilon, lambda_max, lambda_w, lambda_min, limit_alpha),
             servo_compensation,
@@ -318,6 +330,12 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
         "the arm of stable-hydro-no-thrusters with end-effector velocity damping (D = 8, base-rate"
         " k = 0.15), thrusters off",
         ReferencePolicy, {**DAMPED_ARM, "thrusters": "none"},
+    ),
+    "stable-hydro-quasi-static": NamedPolicy(
+        "the arm of stable-hydro-damped with the quasi-static secondary task (b = 0.3), "
+        "thrusters off",
+        ReferencePolicy,
+        {**DAMPED_ARM, "thrusters": "none", "quasi_static_weight": QUASI_STATIC_WEIGHT},
     ),
     "stable-hydro-damped-station": NamedPolicy(
         "the arm of stable-hydro-damped, the default stationkeeping",

@@ -1,6 +1,6 @@
 """Closed-loop stability of the thesis controller, ``ReferencePolicy(stabilize=True)``, the
-equilibrium-aware Jacobian (``jacobian="equilibrium"``), ``stable-hydro-no-thrusters`` and
-``stable-hydro-damped``.
+equilibrium-aware Jacobian (``jacobian="equilibrium"``), ``stable-hydro-no-thrusters``,
+``stable-hydro-damped`` and ``stable-hydro-quasi-static``.
 
 Run: ``python benchmarks/stability.py [--random 20] [--out docs/stability]`` (a few minutes;
 ``> docs/stability/stability.md`` keeps the output). The default water (added mass included).
@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from baselines import ReferencePolicy, evaluate, rollout
-from baselines.policies import DAMPED_ARM, HYDRO_CLIK_GAIN
+from baselines.policies import DAMPED_ARM, HYDRO_CLIK_GAIN, QUASI_STATIC_WEIGHT
 from baselines.stability import (
     NEUTRAL_TOLERANCE,
     hold_env,
@@ -47,6 +47,9 @@ VARIANTS = {
         "stabilize": True, "gjm": "hydrodynamic", "position_gain": HYDRO_CLIK_GAIN,
     },
     "stable-hydro-damped (the same, velocity damping D = 8, k = 0.15)": DAMPED_ARM,
+    "stable-hydro-quasi-static (the same, quasi-static secondary task b = 0.3)": {
+        **DAMPED_ARM, "quasi_static_weight": QUASI_STATIC_WEIGHT,
+    },
 }
 DAMPED = "stable-hydro-damped (the same, velocity damping D = 8, k = 0.15)"
 

@@ -54,6 +54,9 @@ def oracle_action(controller: Controller, observation: np.ndarray, state: Oracle
         J, t_dot = np.vstack([J, w * J_b]), np.concatenate([t_dot, -w * k * omega])
     action = np.zeros(controller.action_size)
     rates = solve(controller, J, t_dot, q, state)
+    if task.quasi_static_weight > 0.0:
+        rates = ik.quasi_static_correction(J[:3], design.equilibrium_aware_jacobian(R_I0),
+                                           t_dot[:3], rates, task.quasi_static_weight)
     action[: robot.n_joints] = joint_action(controller, rates, q, state)
     thrusters = controller.thrusters
     if isinstance(thrusters, AttitudeDamping):

@@ -16,7 +16,7 @@ def test_case_list_parsing():
     assert [c.key for c in select_cases("0,3,5-6")] == ["0", "3", "5", "6", "5-hydro"]
     assert [c.key for c in select_cases("7-8")] == [
         "7", "8", "7-stable", "8-stable", "7-hydro", "8-station", "7-stable-hydro", "7-damped",
-        "8-mass-center",
+        "7-quasi-static", "8-mass-center",
     ]
     assert [c.key for c in select_cases("1")] == ["1"]  # a key: that case alone
     assert [c.key for c in select_cases("4")] == ["4-slow", "4-fast"]
@@ -35,11 +35,16 @@ def test_case_definitions_follow_the_thesis():
     assert CASE_KEYS[:10] == ("0", "1", "2", "3", "4-slow", "4-fast", "5", "6", "7", "8")
     assert CASE_KEYS[10:] == (
         "7-stable", "8-stable", "1-hydro", "5-hydro", "7-hydro", "8-station", "7-stable-hydro",
-        "7-damped", "8-mass-center",
+        "7-damped", "7-quasi-static", "8-mass-center",
     )
     assert by_key["8-station"].stationkeeping and by_key["8-station"].stabilize
     assert by_key["8-station"].position_gain == 8.0
-    assert not any(by_key[k].position_gain != 3.0 for k in CASE_KEYS[:-4])
+    assert not any(by_key[k].position_gain != 3.0 for k in CASE_KEYS[:-5])
+    quasi_static = by_key["7-quasi-static"]  # the damped arm with the secondary task
+    assert dataclasses.replace(quasi_static, key="7-damped", quasi_static_weight=0.0,
+                               title="", thesis_text="") == (
+        dataclasses.replace(by_key["7-damped"], title="", thesis_text="")
+    )
     stable_hydro = by_key["7-stable-hydro"]
     assert stable_hydro.position_gain == 6.0 and not stable_hydro.stationkeeping
     assert dataclasses.replace(stable_hydro, key="7", gjm="rigid", stabilize=False,

@@ -91,6 +91,9 @@ COMPOSITIONS = [
      NoThrusters()),
     ("CLIK with velocity damping 6-DOF", PoseTrackEnv,
      JointPart(GJM._replace(velocity_gain=1.5)), AttitudeDamping()),
+    ("quasi-static secondary task", TrackEnv,
+     JointPart(GJM._replace(quasi_static_weight=0.3, velocity_gain=2.0),
+               base_rate=BaseRateTask()), NoThrusters()),
     ("mass-centre keeping", TrackEnv, JointPart(base_rate=BaseRateTask()),
      MassCenterKeeping(100.0, 60.0, ki=20.0, integral_limit=0.002, rate_kd=10.0)),
     ("hydrodynamic GJM + mass-centre keeping", PoseTrackEnv,
@@ -100,6 +103,7 @@ CONTROLLER_KWARGS = {
     "hydrodynamic GJM, stabilised, K = 6": {"gjm": "hydrodynamic"},
     "hydrodynamic GJM + stationkeeping share": {"gjm": "hydrodynamic"},
     "hydrodynamic GJM + mass-centre keeping": {"gjm": "hydrodynamic"},
+    "quasi-static secondary task": {"gjm": "hydrodynamic"},
 }
 """Controller settings beyond the parts (the design model's GJM)."""
 TOLERANCES = {"lambda_min 0": 1e-6}

@@ -155,3 +155,15 @@ def test_a_negative_quasi_static_loop_gain_marks_a_hold_that_drifts():
         else:
             assert gains.real.min() > 0.3
             assert top.growth_rate < NEUTRAL_TOLERANCE
+
+
+def test_the_quasi_static_secondary_task_takes_out_the_drift_of_a_negative_loop_gain():
+    """At random hold 70 (+0.22/s on the damped arm, a negative quasi-static loop gain) the
+    secondary task that asks J_eq for the commanded velocity in the GJM's null space
+    (quasi_static_weight 0.3) leaves no mode above +0.02/s and the loop gains positive."""
+    env = hold_env(hydrostatics=True)
+    q = np.random.default_rng(0).uniform(-0.4, 0.4, (71, 8))[70]
+    policy = make_named_policy("stable-hydro-damped", env, quasi_static_weight=0.3)
+    assert quasi_static_loop_gains(env, policy, q).real.min() > 0.0
+    top = modes(linearize(env, policy, q)[0], env.dt)[0]
+    assert top.growth_rate < 0.02
