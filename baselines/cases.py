@@ -276,29 +276,24 @@ CASES += tuple(
     for case in CASES
     if case.key == "7"
 )
-CASES += tuple(
-    _variant(case, "damped", f"the arm of stable-hydro-damped (D = {DAMPED_VELOCITY_GAIN:g})",
-             stabilize=True, gjm="hydrodynamic", position_gain=HYDRO_CLIK_GAIN,
-             velocity_gain=DAMPED_VELOCITY_GAIN, stabilize_gain=DAMPED_BASE_RATE_GAIN)
-    for case in CASES
-    if case.key == "7"
+DAMPED_CASE = {
+    "stabilize": True, "gjm": "hydrodynamic", "position_gain": HYDRO_CLIK_GAIN,
+    "velocity_gain": DAMPED_VELOCITY_GAIN, "stabilize_gain": DAMPED_BASE_RATE_GAIN,
+}
+"""The Case settings of the arm of ``stable-hydro-damped``."""
+DAMPED_VARIANTS = (
+    ("7", "damped", f"the arm of stable-hydro-damped (D = {DAMPED_VELOCITY_GAIN:g})", {}),
+    ("7", "quasi-static", "the arm of stable-hydro-quasi-static (no thrusters)",
+     {"quasi_static_weight": QUASI_STATIC_WEIGHT}),
+    ("8", "mass-center", "the arm of stable-hydro-damped, mass-centre keeping thrusters",
+     {"mass_center": True}),
 )
-CASES += tuple(
-    _variant(case, "quasi-static", "the arm of stable-hydro-quasi-static (no thrusters)",
-             stabilize=True, gjm="hydrodynamic", position_gain=HYDRO_CLIK_GAIN,
-             velocity_gain=DAMPED_VELOCITY_GAIN, stabilize_gain=DAMPED_BASE_RATE_GAIN,
-             quasi_static_weight=QUASI_STATIC_WEIGHT)
-    for case in CASES
-    if case.key == "7"
-)
-CASES += tuple(
-    _variant(case, "mass-center", "the arm of stable-hydro-damped, mass-centre keeping thrusters",
-             stabilize=True, gjm="hydrodynamic", position_gain=HYDRO_CLIK_GAIN,
-             velocity_gain=DAMPED_VELOCITY_GAIN, stabilize_gain=DAMPED_BASE_RATE_GAIN,
-             mass_center=True)
-    for case in CASES
-    if case.key == "8"
-)
+for _key, _suffix, _title, _changes in DAMPED_VARIANTS:
+    CASES += tuple(
+        _variant(case, _suffix, _title, **DAMPED_CASE, **_changes)
+        for case in CASES
+        if case.key == _key
+    )
 CASE_KEYS = tuple(case.key for case in CASES)
 
 
