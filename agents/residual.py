@@ -499,12 +499,11 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
     name = residual.pop("base_policy", RESIDUAL_DEFAULTS["base_policy"])
     overrides = residual.pop("base_policy_kwargs", None)
     steps = decision_steps(residual.pop("decision_steps", RESIDUAL_DEFAULTS["decision_steps"]))
-    if "gate_policy" in residual:
-        gate_name, gate_overrides = residual.pop("gate_policy"), None
-    else:
-        gate_name, gate_overrides = (RESIDUAL_DEFAULTS["gate_policy"],
-                                     RESIDUAL_DEFAULTS["gate_policy_kwargs"])
-    gate_overrides = residual.pop("gate_policy_kwargs", gate_overrides)
+    gate_given = [key for key in ("gate_policy", "gate_policy_kwargs") if key in residual]
+    default_overrides = None if "gate_policy" in residual else RESIDUAL_DEFAULTS[
+        "gate_policy_kwargs"]
+    gate_name = residual.pop("gate_policy", RESIDUAL_DEFAULTS["gate_policy"])
+    gate_overrides = residual.pop("gate_policy_kwargs", default_overrides)
     defaults = dict(TRACK_RESIDUAL_DEFAULTS)
     if kwargs.get("hydrodynamics") is False and "current" not in kwargs:
         defaults["current"] = None
@@ -517,9 +516,7 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
     gate = None
     if residual.get("residual_space", RESIDUAL_DEFAULTS["residual_space"]) == "gate":
         gate = make_gate_policies(env, gate_name, gate_overrides)
-    elif gate_name != RESIDUAL_DEFAULTS["gate_policy"] or (
-        gate_overrides != RESIDUAL_DEFAULTS["gate_policy_kwargs"]
-    ):
+    elif gate_given:
         raise ValueError("gate_policy and gate_policy_kwargs are for residual_space='gate'")
     wrapper = ResidualWrapper(
         env, make_base_policy(env, name, overrides), gate_policy=gate, **residual

@@ -288,12 +288,12 @@ DAMPED_VARIANTS = (
     ("8", "mass-center", "the arm of stable-hydro-damped, mass-centre keeping thrusters",
      {"mass_center": True}),
 )
-for _key, _suffix, _title, _changes in DAMPED_VARIANTS:
-    CASES += tuple(
-        _variant(case, _suffix, _title, **DAMPED_CASE, **_changes)
-        for case in CASES
-        if case.key == _key
-    )
+CASES += tuple(
+    _variant(case, suffix, title, **DAMPED_CASE, **changes)
+    for key, suffix, title, changes in DAMPED_VARIANTS
+    for case in CASES
+    if case.key == key
+)
 CASE_KEYS = tuple(case.key for case in CASES)
 
 

@@ -148,11 +148,9 @@ def mass_center_label(kp: float, kd: float, ki: float, kw: float) -> str:
 
 def mass_center_ladder_gains(gate: float) -> tuple[float, float, float, float]:
     """(K_p, K_d, K_i, K_w) of the mass-centre ladder held at ``gate`` (0-2)."""
-    soft = np.array([SOFT_MASS_CENTER[f"center_{k}"] for k in ("kp", "kd", "ki", "rate_kd")])
-    stiff = np.array([MASS_CENTER_DEFAULTS.kp, MASS_CENTER_DEFAULTS.kd, MASS_CENTER_DEFAULTS.ki,
-                      MASS_CENTER_DEFAULTS.rate_kd])
-    gains = gate * soft if gate <= 1.0 else soft + (gate - 1.0) * (stiff - soft)
-    return tuple(float(value) for value in gains)
+    soft = [SOFT_MASS_CENTER[f"center_{k}"] for k in ("kp", "kd", "ki", "rate_kd")]
+    d = MASS_CENTER_DEFAULTS
+    return _ladder(gate, soft, [d.kp, d.kd, d.ki, d.rate_kd])
 
 
 def same_controllers(entries: dict[str, Callable[[gym.Env], Controller]]) -> dict[str, str]:
@@ -181,14 +179,17 @@ def ladder_label(gate: float) -> str:
 
 def ladder_gains(gate: float) -> tuple[float, float, float, float, float]:
     """(K_p, K_o, K_d, K_i, restoring share) of the ladder held at ``gate`` (0-2)."""
-    soft = np.array([SOFT_STATION[f"station_{k}"] for k in ("kp", "ko", "kd", "ki")])
-    stiff = np.array([STATION_DEFAULTS.kp, STATION_DEFAULTS.ko, STATION_DEFAULTS.kd,
-                      STATION_DEFAULTS.ki])
-    if gate <= 1.0:
-        gains, share = gate * soft, gate
-    else:
-        gains, share = soft + (gate - 1.0) * (stiff - soft), 1.0
-    return (*(float(value) for value in gains), float(share))
+    soft = [SOFT_STATION[f"station_{k}"] for k in ("kp", "ko", "kd", "ki")]
+    stiff = [STATION_DEFAULTS.kp, STATION_DEFAULTS.ko, STATION_DEFAULTS.kd, STATION_DEFAULTS.ki]
+    return (*_ladder(gate, soft, stiff), float(min(gate, 1.0)))
+
+
+def _ladder(gate: float, soft: Sequence[float], stiff: Sequence[float]) -> tuple[float, ...]:
+    """Gains of a ladder no thrust -> ``soft`` -> ``stiff`` held at ``gate`` (0-2): g <= 1 the
+    soft gains times g, g = 1 + t the gains (1 - t) soft + t stiff."""
+    soft, stiff = np.asarray(soft, dtype=float), np.asarray(stiff, dtype=float)
+    gains = gate * soft if gate <= 1.0 else soft + (gate - 1.0) * (stiff - soft)
+    return tuple(float(value) for value in gains)
 
 
 def _station(
