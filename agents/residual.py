@@ -8,13 +8,14 @@ The agent's action is a residual r in [-1, 1]^k. Where it goes is the residual s
 | ``"joints"`` | 8 | joint setpoints ``clip(a_base + s r, -1, 1)``, thrusts ``a_base`` |
 | ``"all"`` | 15 | every component ``clip(a_base + s r, -1, 1)`` |
 | ``"wrench"`` | 6 | thrusts ``clip(a_base + B(q)^+ w / u_max, -1, 1)``, w below |
-| ``"gate"`` | 1 | thrusts ``clip(a_base + g (a_gate - a_base), -1, 1)``, g = s max(r, 0) |
+| ``"gate"`` | 1 | thrusts ``clip(a_base + g (a_gate - a_base), -1, 1)``, g = max(g_0 + s r, 0) |
 
 (with several gate controllers a_1, ..., a_n, rungs of a ladder above a_0 = a_base, the thrusts
 are ``a_k + (g - k) (a_k+1 - a_k)`` for k = min(floor(g), n - 1): the gate walks up the ladder,
 g = 1 the first rung's thrusts, g = n the last's)
 
-with s = ``residual_scale``, the base wrench w = s (f r_1:3, m r_4:6) in F_0 (f, m:
+with s = ``residual_scale``, g_0 = ``gate_offset`` (0: a zero residual is the base, any
+r <= 0 too), the base wrench w = s (f r_1:3, m r_4:6) in F_0 (f, m:
 ``wrench_limits``) and ``a_base`` the base controller's action for the raw observation of the
 wrapped environment. So observation normalisation applied *outside* this wrapper
 (VecNormalize, NormalizeObservation) never reaches the base controller, and a zero residual
@@ -87,6 +88,7 @@ RESIDUAL_DEFAULTS = {
     "gate_policy_kwargs": [SOFT_MASS_CENTER, None],
     "residual_space": "gate",
     "residual_scale": None,
+    "gate_offset": 0.0,
     "wrench_limits": (40.0, 20.0),
     "residual_weight": 0.0,
     "observe_base_action": True,
@@ -141,6 +143,10 @@ class ResidualWrapper(gym.Wrapper):
             for the gate up to its number of rungs + 1. None: 1, and for the gate its number of
             rungs (g reaches the top rung).
             :meth:`set_residual_scale` changes it during training (a growing residual).
+        gate_offset: g_0, the gate of a zero residual (0 to the number of rungs; 0: the base):
+            a residual around a constant gate, so that the agent starts from that classical
+            controller (the frontier's ladder held at g_0) and learns where to leave it, with
+            no dead half of its action (with g_0 = 0 every r <= 0 is the base).
         wrench_limits: (force [N], moment [N m]) of a residual of 1 in the wrench space.
         residual_weight: the reward gets ``-residual_weight * |r|^2`` (term ``"residual"`` in
             ``info["reward_terms"]``), so that the agent leaves alone what needs no fixing.
@@ -171,6 +177,7 @@ class ResidualWrapper(gym.Wrapper):
         residual_space: str = RESIDUAL_DEFAULTS["residual_space"],
         gate_policy: Any = None,
         residual_scale: float | None = RESIDUAL_DEFAULTS["residual_scale"],
+        gate_offset: float = RESIDUAL_DEFAULTS["gate_offset"],
         wrench_limits: tuple[float, float] = RESIDUAL_DEFAULTS["wrench_limits"],
         residual_weight: float = RESIDUAL_DEFAULTS["residual_weight"],
         observe_base_action: bool = RESIDUAL_DEFAULTS["observe_base_action"],
@@ -198,6 +205,13 @@ class ResidualWrapper(gym.Wrapper):
             gate = self.residual_space == "gate"
             residual_scale = float(len(self.gate_policies)) if gate else 1.0
         self.set_residual_scale(residual_scale)
+        self.gate_offset = as_finite_number(gate_offset, "gate_offset", minimum=0.0)
+        if self.gate_offset and self.residual_space != "gate":
+            raise ValueError(
+                f"gate_offset is for residual_space='gate', not {self.residual_space!r}"
+            )
+        as_finite_number(self.gate_offset, "gate_offset", minimum=0.0,
+                         maximum=float(len(self.gate_policies)))
         self.wrench_limits = _wrench_limits(wrench_limits)
         self._wrench_scale = np.repeat(self.wrench_limits, 3)  # (f, f, f, m, m, m)
         self.residual_weight = as_finite_number(residual_weight, "residual_weight", minimum=0.0)
@@ -306,7 +320,8 @@ class ResidualWrapper(gym.Wrapper):
     def _change(self, residual: np.ndarray) -> np.ndarray:
         """The residual's change of the action components it acts on."""
         if self.residual_space == "gate":
-            return self._gate_change(self.residual_scale * max(float(residual[0]), 0.0))
+            gate = self.gate_offset + self.residual_scale * float(residual[0])
+            return self._gate_change(max(gate, 0.0))
         if self.residual_space != "wrench":
             return np.float32(self.residual_scale) * residual
         q = self._observation[self._structure["joint_pos"]]

@@ -306,6 +306,9 @@ DAMPED_ARM = {
     "velocity_gain": DAMPED_VELOCITY_GAIN, "stabilize_gain": DAMPED_BASE_RATE_GAIN,
 }
 """ReferencePolicy settings of the damped arm (:data:`DAMPED_VELOCITY_GAIN`)."""
+QUASI_STATIC_ARM = {**DAMPED_ARM, "quasi_static_weight": QUASI_STATIC_WEIGHT}
+"""ReferencePolicy settings of the damped arm with the quasi-static secondary task
+(:data:`QUASI_STATIC_WEIGHT`)."""
 
 NAMED_POLICIES: dict[str, NamedPolicy] = {
     "reference": NamedPolicy(
@@ -334,8 +337,7 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
     "stable-hydro-quasi-static": NamedPolicy(
         "the arm of stable-hydro-damped with the quasi-static secondary task (b = 0.3), "
         "thrusters off",
-        ReferencePolicy,
-        {**DAMPED_ARM, "thrusters": "none", "quasi_static_weight": QUASI_STATIC_WEIGHT},
+        ReferencePolicy, {**QUASI_STATIC_ARM, "thrusters": "none"},
     ),
     "stable-hydro-damped-station": NamedPolicy(
         "the arm of stable-hydro-damped, the default stationkeeping",
@@ -349,6 +351,15 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
         "the arm of stable-hydro-damped, soft mass-centre keeping (K_p 100, K_d 100, K_i 5,"
         " K_w 30)",
         ReferencePolicy, {**DAMPED_ARM, "thrusters": "mass_center", **SOFT_MASS_CENTER},
+    ),
+    "stable-hydro-quasi-static-mass-center": NamedPolicy(
+        "the arm of stable-hydro-quasi-static, the thrusters holding the robot's momentum centre",
+        ReferencePolicy, {**QUASI_STATIC_ARM, "thrusters": "mass_center"},
+    ),
+    "stable-hydro-quasi-static-soft-mass-center": NamedPolicy(
+        "the arm of stable-hydro-quasi-static, soft mass-centre keeping (K_p 100, K_d 100,"
+        " K_i 5, K_w 30)",
+        ReferencePolicy, {**QUASI_STATIC_ARM, "thrusters": "mass_center", **SOFT_MASS_CENTER},
     ),
     "reference-station": NamedPolicy(
         "GJM + CLIK, the thrusters holding the base (stationkeeping)",

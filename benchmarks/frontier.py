@@ -36,6 +36,7 @@ from baselines.policies import (
     HYDRO_CLIK_GAIN,
     MASS_CENTER_DEFAULTS,
     NAMED_POLICIES,
+    QUASI_STATIC_ARM,
     SOFT_MASS_CENTER,
     SOFT_STATION,
     STATION_DEFAULTS,
@@ -96,13 +97,21 @@ MASS_CENTER_SWEEP = (
 """(K_p, K_d, K_i, K_w) of mass-centre keeping (``thrusters="mass_center"``) on the damped arm,
 integral limit :data:`~baselines.policies.MASS_CENTER_DEFAULTS`'s."""
 MASS_CENTER_GATES = (0.25, 0.5, 0.75, 1.5)
-"""Constant gates g of the ladder no thrust -> ``stable-hydro-damped-soft-mass-center`` ->
-``stable-hydro-damped-mass-center`` on the damped arm (the shipped residual agent's,
+"""Constant gates g of the ladder no thrust -> soft mass-centre keeping
+(:data:`~baselines.policies.SOFT_MASS_CENTER`) -> the default one, on the damped arm
+(``stable-hydro-damped-soft-mass-center`` -> ``stable-hydro-damped-mass-center``) and on the
+quasi-static arm (``stable-hydro-quasi-static-soft-mass-center`` ->
+``stable-hydro-quasi-static-mass-center``, the ladder of the shipped residual agent,
 ``agents.residual.RESIDUAL_DEFAULTS``): g <= 1 the soft gains times g, g = 1 + t the gains
 (1 - t) soft + t default (mass-centre keeping is linear in its gains, its states are not);
 g = 1 and 2 are named controllers already."""
 MASS_CENTER = "mass-center"
 """Label prefix of the mass-centre keeping sweep."""
+QUASI_STATIC = "quasi-static"
+"""Label suffix of mass-centre keeping on the arm of ``stable-hydro-quasi-static``
+(:data:`baselines.policies.QUASI_STATIC_ARM`)."""
+MASS_CENTER_ARMS = {DAMPED: DAMPED_ARM, QUASI_STATIC: QUASI_STATIC_ARM}
+"""The arms of the mass-centre keeping entries, by label suffix."""
 README_START = "<!-- frontier:start (written by benchmarks/frontier.py --readme) -->"
 README_END = "<!-- frontier:end -->"
 
@@ -136,14 +145,17 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
     for kp, ko, kd, ki in STATION_SWEEP:
         label = f"stable-station kp {kp:g} ko {ko:g} kd {kd:g} ki {ki:g} {DAMPED}"
         entries[label] = _station(kp, ko, kd, ki, **DAMPED_ARM)
-    for kp, kd, ki, kw in (*MASS_CENTER_SWEEP, *map(mass_center_ladder_gains, MASS_CENTER_GATES)):
-        entries[mass_center_label(kp, kd, ki, kw)] = _mass_center(kp, kd, ki, kw)
+    gates = [mass_center_ladder_gains(g) for g in MASS_CENTER_GATES]
+    for arm, sweep in ((DAMPED, (*MASS_CENTER_SWEEP, *gates)), (QUASI_STATIC, gates)):
+        for kp, kd, ki, kw in sweep:
+            entries[mass_center_label(kp, kd, ki, kw, arm)] = _mass_center(kp, kd, ki, kw, arm)
     return entries
 
 
-def mass_center_label(kp: float, kd: float, ki: float, kw: float) -> str:
-    """The frontier's label of mass-centre keeping on the damped arm with these gains."""
-    return f"{MASS_CENTER} kp {kp:g} kd {kd:g} ki {ki:g} kw {kw:g} {DAMPED}"
+def mass_center_label(kp: float, kd: float, ki: float, kw: float, arm: str = DAMPED) -> str:
+    """The frontier's label of mass-centre keeping with these gains on ``arm`` (a key of
+    :data:`MASS_CENTER_ARMS`)."""
+    return f"{MASS_CENTER} kp {kp:g} kd {kd:g} ki {ki:g} kw {kw:g} {arm}"
 
 
 def mass_center_ladder_gains(gate: float) -> tuple[float, float, float, float]:
@@ -244,10 +256,12 @@ def condition_row(metrics: Sequence[dict]) -> dict[str, float]:
     }
 
 
-def _mass_center(kp: float, kd: float, ki: float, kw: float) -> Callable[[gym.Env], Controller]:
+def _mass_center(
+    kp: float, kd: float, ki: float, kw: float, arm: str = DAMPED
+) -> Callable[[gym.Env], Controller]:
     def make(env: gym.Env) -> Controller:
         return ReferencePolicy(
-            env, **DAMPED_ARM, thrusters="mass_center", center_kp=kp, center_kd=kd,
+            env, **MASS_CENTER_ARMS[arm], thrusters="mass_center", center_kp=kp, center_kd=kd,
             center_ki=ki, center_rate_kd=kw,
             center_integral_limit=MASS_CENTER_DEFAULTS.integral_limit,
         )

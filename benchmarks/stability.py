@@ -52,6 +52,7 @@ VARIANTS = {
     },
 }
 DAMPED = "stable-hydro-damped (the same, velocity damping D = 8, k = 0.15)"
+QUASI_STATIC = "stable-hydro-quasi-static (the same, quasi-static secondary task b = 0.3)"
 
 
 def maneuver_end(size_scale: float) -> np.ndarray:
@@ -63,8 +64,8 @@ def maneuver_end(size_scale: float) -> np.ndarray:
     return record.joint_positions[-1]
 
 
-def configurations(count: int) -> dict[str, np.ndarray]:
-    rng = np.random.default_rng(0)
+def configurations(count: int, seed: int = 0) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
     named = {
         "q0 (eq. 4.3)": np.array(mjcf.keyframe_joint_positions("twitch")),
         "end of half-size maneuver": maneuver_end(0.5),
@@ -85,20 +86,24 @@ def main() -> None:
     parser.add_argument("--random", type=int, default=20, help="random hold configurations")
     parser.add_argument("--out", default="docs/stability", help="folder for the figures")
     parser.add_argument("--episodes", type=int, default=12, help="random-trajectory episodes")
+    parser.add_argument("--config-seed", type=int, default=0,
+                        help="seed of the random hold configurations (0 chose the gains)")
     args = parser.parse_args()
     env = hold_env(hydrostatics=True)
-    configs = configurations(args.random)
+    configs = configurations(args.random, args.config_seed)
     print(
         "| configuration | controller | largest growth rate [1/s] | period [s] | dominant states |"
     )
     print("| --- | --- | --- | --- | --- |")
     rates = {name: [] for name in VARIANTS}
+    tops = {name: [] for name in VARIANTS}
     spectra = {}
     for config_name, q in configs.items():
         for variant, kwargs in VARIANTS.items():
             result = largest(env, q, **kwargs)
             top = result[0]
             rates[variant].append(top.growth_rate)
+            tops[variant].append(top)
             if config_name == "end of half-size maneuver":
                 spectra[variant] = result
             if config_name.startswith("random") and config_name != "random 0":
@@ -115,7 +120,8 @@ def main() -> None:
         values = np.array(values)
         print(f"| {variant} | {values.max():+.3f} | {np.median(values):+.3f} | "
               f"{int((values > 0.02).sum())} of {len(values)} |")
-    loop_gain_report(env, configs, rates[DAMPED])
+    for variant in (DAMPED, QUASI_STATIC):
+        loop_gain_report(env, configs, variant, tops[variant])
     gains = (0.3, 1.0, 3.0, 10.0)
     half = configs["end of half-size maneuver"]
     print("\n| K [1/s] | thesis | stabilize=True |\n| --- | --- | --- |")
@@ -129,21 +135,26 @@ def main() -> None:
     random_trajectories(args.episodes)
 
 
-def loop_gain_report(env, configs: dict[str, np.ndarray], rates: list[float]) -> None:
-    """The damped arm's growing holds against the sign of its quasi-static loop gains."""
-    policy = ReferencePolicy(env, **{"attitude_damping": False, **VARIANTS[DAMPED]})
+def loop_gain_report(env, configs: dict[str, np.ndarray], variant: str, tops: list) -> None:
+    """A controller's growing holds (their fastest mode: rate, period, dominant states)
+    against the sign of its quasi-static loop gains."""
+    policy = ReferencePolicy(env, **{"attitude_damping": False, **VARIANTS[variant]})
     smallest = {name: float(quasi_static_loop_gains(env, policy, q).real.min())
                 for name, q in configs.items()}
-    growing = {name for name, rate in zip(configs, rates, strict=True) if rate > 0.02}
+    top = dict(zip(configs, tops, strict=True))
+    growing = {name for name, mode in top.items() if mode.growth_rate > 0.02}
     negative = {name for name, gain in smallest.items() if gain < 0.0}
-    print(f"\n{DAMPED}: {len(negative)} of {len(configs)} holds have a quasi-static loop gain "
-          f"J_eq J# with a negative real part, {len(negative & growing)} of them grow "
+    print(f"\n{variant}: {len(negative)} of {len(configs)} holds have a quasi-static loop "
+          f"gain J_eq J# with a negative real part, {len(negative & growing)} of them grow "
           f"(> +0.02/s); {len(growing - negative)} growing holds have none.")
-    print("| configuration | largest growth rate [1/s] | smallest Re eig(J_eq J#) |")
-    print("| --- | --- | --- |")
+    print("| configuration | largest growth rate [1/s] | period [s] | dominant states | "
+          "smallest Re eig(J_eq J#) |")
+    print("| --- | --- | --- | --- | --- |")
     for name in sorted(negative | growing, key=lambda n: smallest[n]):
-        rate = rates[list(configs).index(name)]
-        print(f"| {name} | {rate:+.3f} | {smallest[name]:+.3f} |")
+        mode = top[name]
+        states = ", ".join(state for state, _ in mode.shape[:3])
+        print(f"| {name} | {mode.growth_rate:+.3f} | {mode.period:.2f} | {states} | "
+              f"{smallest[name]:+.3f} |")
 
 
 def random_trajectories(episodes: int) -> None:

@@ -68,17 +68,19 @@ def test_the_frontier_command_runs_end_to_end(tmp_path):
         frontier.main(["--only", "oracle", "--out", str(tmp_path / "g")])
 
 
-def assert_held_gate_is(ladder, classical, gate: float) -> None:
-    """A ladder env held at ``gate`` applies the ``classical`` controller's action, step by
-    step (30 steps, no thruster saturated, the thrusters working)."""
+def assert_held_gate_is(ladder, classical, gate: float, residual: float | None = None) -> None:
+    """A ladder env held at ``gate`` (by the constant ``residual``, gate / 2 by default: scale
+    2, no offset) applies the ``classical`` controller's action, step by step (30 steps, no
+    thruster saturated, the thrusters working)."""
     import numpy as np
 
+    residual = gate / 2.0 if residual is None else residual
     observation, _ = ladder.reset(seed=5)
     start = True
     for _ in range(30):
         action, _ = classical.predict(observation[:49], episode_start=np.array([start]))
         start = False
-        observation, _, _, _, info = ladder.step(np.array([gate / 2.0], np.float32))
+        observation, _, _, _, info = ladder.step(np.array([residual], np.float32))
         assert np.abs(action[8:]).max() < 1.0
         np.testing.assert_allclose(info["applied_action"], action, atol=1e-5)
     assert np.abs(action[8:]).max() > 0.01
@@ -112,3 +114,36 @@ def test_the_default_residual_ladder_held_at_one_gate_is_its_frontier_controller
     plain = gym.make("usm_gym/Track-v0", **kwargs)
     label = frontier.mass_center_label(*frontier.mass_center_ladder_gains(gate))
     assert_held_gate_is(ladder, frontier.controllers()[label](plain), gate)
+
+
+@pytest.mark.parametrize("gate", [0.5, 1.5])
+def test_a_zero_residual_around_a_gate_offset_is_the_quasi_static_ladder_held_there(gate):
+    """With ``gate_offset`` g_0 a zero residual holds the gate at g_0: on the quasi-static arm's
+    ladder that is the frontier's mass-centre controller at the interpolated gains; a residual
+    of -g_0 / s turns the thrusters off (the base alone), +(2 - g_0) / s reaches the top rung."""
+    import gymnasium as gym
+    import numpy as np
+
+    frontier = load_frontier()
+    kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
+    ladder_kwargs = {
+        "base_policy": "stable-hydro-quasi-static",
+        "gate_policy": ["stable-hydro-quasi-static-soft-mass-center",
+                        "stable-hydro-quasi-static-mass-center"],
+        "gate_policy_kwargs": [None, None], "gate_offset": gate, "residual_scale": 1.5,
+    }
+    controllers = frontier.controllers()
+    plain = gym.make("usm_gym/Track-v0", **kwargs)
+    label = frontier.mass_center_label(*frontier.mass_center_ladder_gains(gate),
+                                       frontier.QUASI_STATIC)
+    assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs, **ladder_kwargs),
+                        controllers[label](plain), gate, residual=0.0)
+    top = controllers["stable-hydro-quasi-static-mass-center"](plain)
+    assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs, **ladder_kwargs),
+                        top, 2.0, residual=(2.0 - gate) / 1.5)
+    off = gym.make("usm_gym/TrackResidual-v0", **kwargs, **ladder_kwargs)
+    off.reset(seed=5)
+    for residual in (-gate / 1.5, -1.0):
+        info = off.step(np.array([residual], np.float32))[4]
+        np.testing.assert_array_equal(info["applied_action"], info["base_action"])
+        assert not info["applied_action"][8:].any()  # the quasi-static arm has no thrust
