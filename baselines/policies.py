@@ -93,8 +93,9 @@ named "stable-hydro-quasi-static" controller: of b = 0.2, 0.3, 0.5 on the arm of
 benchmarks/stability.py --random 100`` (1, largest +0.049/s; 0.2: 2, +0.071; 0.5: 1, +0.093;
 without it 6, +0.22), and on 100 holds of another seed (12345), not used to choose it, 3 of 100
 (+0.21/s) against 6 (+0.33/s): one a drift where J_eq J# is nearly singular, two a 1.4 s roll
-oscillation it does not address (``benchmarks/stability.py --config-seed 12345``). On validation seeds it tracks still water to 0.71 cm (0.79 cm
-without) and the thesis maneuver to 0.27 cm (0.56 cm) without any thruster."""
+oscillation it does not address (``benchmarks/stability.py --config-seed 12345``). On
+validation seeds it tracks still water to 0.71 cm (0.79 cm without) and the thesis maneuver
+to 0.27 cm (0.56 cm) without any thruster."""
 
 IK_METHODS = SOLVERS
 """The ``ik`` methods (:mod:`baselines.ik`'s solvers)."""
