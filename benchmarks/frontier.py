@@ -1,7 +1,8 @@
 """The classical energy-accuracy frontier: every classical controller, a sweep of the
 stationkeeping gains (rigid and hydrodynamic GJM, the damped arm, constant thrust shares and
-constant gates of the soft-to-stiff ladder) and one of the mass-centre keeping gains (the
-damped arm), three conditions, held-out seeds.
+constant gates of the soft-to-stiff ladder), one of the mass-centre keeping gains (the
+damped arm) and the constant gates of the mass-centre ladder (the damped and the quasi-static
+arm), three conditions, held-out seeds.
 
 Run: ``python benchmarks/frontier.py [--episodes 12] [--seed 20000] [--out docs/frontier]
 [--readme README.md]`` (about 20 minutes on one core). Conditions, all Track-v0 with restoring
