@@ -205,13 +205,13 @@ class ResidualWrapper(gym.Wrapper):
             gate = self.residual_space == "gate"
             residual_scale = float(len(self.gate_policies)) if gate else 1.0
         self.set_residual_scale(residual_scale)
-        self.gate_offset = as_finite_number(gate_offset, "gate_offset", minimum=0.0)
-        if self.gate_offset and self.residual_space != "gate":
+        if self.residual_space != "gate" and gate_offset != RESIDUAL_DEFAULTS["gate_offset"]:
             raise ValueError(
                 f"gate_offset is for residual_space='gate', not {self.residual_space!r}"
             )
-        as_finite_number(self.gate_offset, "gate_offset", minimum=0.0,
-                         maximum=float(len(self.gate_policies)))
+        self.gate_offset = as_finite_number(
+            gate_offset, "gate_offset", minimum=0.0, maximum=float(len(self.gate_policies))
+        )
         self.wrench_limits = _wrench_limits(wrench_limits)
         self._wrench_scale = np.repeat(self.wrench_limits, 3)  # (f, f, f, m, m, m)
         self.residual_weight = as_finite_number(residual_weight, "residual_weight", minimum=0.0)

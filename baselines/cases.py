@@ -22,7 +22,7 @@ import numpy as np
 
 from baselines.evaluation import Rollout, rollout, tracking_metrics
 from baselines.policies import (
-    DAMPED_BASE_RATE_GAIN,
+    DAMPED_ARM,
     DAMPED_VELOCITY_GAIN,
     HYDRO_CLIK_GAIN,
     QUASI_STATIC_WEIGHT,
@@ -276,11 +276,6 @@ CASES += tuple(
     for case in CASES
     if case.key == "7"
 )
-DAMPED_CASE = {
-    "stabilize": True, "gjm": "hydrodynamic", "position_gain": HYDRO_CLIK_GAIN,
-    "velocity_gain": DAMPED_VELOCITY_GAIN, "stabilize_gain": DAMPED_BASE_RATE_GAIN,
-}
-"""The Case settings of the arm of ``stable-hydro-damped``."""
 DAMPED_VARIANTS = (
     ("7", "damped", f"the arm of stable-hydro-damped (D = {DAMPED_VELOCITY_GAIN:g})", {}),
     ("7", "quasi-static", "the arm of stable-hydro-quasi-static (no thrusters)",
@@ -289,7 +284,7 @@ DAMPED_VARIANTS = (
      {"mass_center": True}),
 )
 CASES += tuple(
-    _variant(case, suffix, title, **DAMPED_CASE, **changes)
+    _variant(case, suffix, title, **DAMPED_ARM, **changes)
     for key, suffix, title, changes in DAMPED_VARIANTS
     for case in CASES
     if case.key == key

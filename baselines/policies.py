@@ -153,7 +153,7 @@ class ReferencePolicy(Controller):
             that gains and share times c are c times the thrust (before saturation).
         center_kp, center_kd, center_ki, center_integral_limit, center_rate_kd: the
             mass-centre keeping gains [N/m, N s/m, N/(m s), m s, N m s]; the defaults
-            (:data:`MASS_CENTER_DEFAULTS`) come from ``benchmarks/mass_center_keeping.py``.
+            (:data:`MASS_CENTER_DEFAULTS`) come from the sweep of ``benchmarks/frontier.py``.
         jacobian: "generalized" (the GJM, the thesis) or "equilibrium" (the GJM blended with the
             equilibrium-aware Jacobian, weight ``blend``: :class:`~baselines.EndEffectorTask`).
         compiled: True, False or "auto" (see :class:`~baselines.controller.Controller`).
@@ -312,6 +312,26 @@ QUASI_STATIC_ARM = {**DAMPED_ARM, "quasi_static_weight": QUASI_STATIC_WEIGHT}
 """ReferencePolicy settings of the damped arm with the quasi-static secondary task
 (:data:`QUASI_STATIC_WEIGHT`)."""
 
+
+def _mass_center_keeping(arm_name: str, arm: dict[str, Any]) -> dict[str, NamedPolicy]:
+    """``{arm_name}-mass-center`` (the default gains) and ``{arm_name}-soft-mass-center``
+    (:data:`SOFT_MASS_CENTER`) on the arm of the named controller ``arm_name``."""
+    soft = ", ".join(f"{symbol} {SOFT_MASS_CENTER[key]:g}" for symbol, key in (
+        ("K_p", "center_kp"), ("K_d", "center_kd"), ("K_i", "center_ki"),
+        ("K_w", "center_rate_kd")))
+    keeping = {**arm, "thrusters": "mass_center"}
+    return {
+        f"{arm_name}-mass-center": NamedPolicy(
+            f"the arm of {arm_name}, the thrusters holding the robot's momentum centre",
+            ReferencePolicy, keeping,
+        ),
+        f"{arm_name}-soft-mass-center": NamedPolicy(
+            f"the arm of {arm_name}, soft mass-centre keeping ({soft})",
+            ReferencePolicy, {**keeping, **SOFT_MASS_CENTER},
+        ),
+    }
+
+
 NAMED_POLICIES: dict[str, NamedPolicy] = {
     "reference": NamedPolicy(
         "the thesis's controller: GJM + CLIK, attitude damping after the reference",
@@ -345,24 +365,8 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
         "the arm of stable-hydro-damped, the default stationkeeping",
         ReferencePolicy, {**DAMPED_ARM, "thrusters": "stationkeeping"},
     ),
-    "stable-hydro-damped-mass-center": NamedPolicy(
-        "the arm of stable-hydro-damped, the thrusters holding the robot's momentum centre",
-        ReferencePolicy, {**DAMPED_ARM, "thrusters": "mass_center"},
-    ),
-    "stable-hydro-damped-soft-mass-center": NamedPolicy(
-        "the arm of stable-hydro-damped, soft mass-centre keeping (K_p 100, K_d 100, K_i 5,"
-        " K_w 30)",
-        ReferencePolicy, {**DAMPED_ARM, "thrusters": "mass_center", **SOFT_MASS_CENTER},
-    ),
-    "stable-hydro-quasi-static-mass-center": NamedPolicy(
-        "the arm of stable-hydro-quasi-static, the thrusters holding the robot's momentum centre",
-        ReferencePolicy, {**QUASI_STATIC_ARM, "thrusters": "mass_center"},
-    ),
-    "stable-hydro-quasi-static-soft-mass-center": NamedPolicy(
-        "the arm of stable-hydro-quasi-static, soft mass-centre keeping (K_p 100, K_d 100,"
-        " K_i 5, K_w 30)",
-        ReferencePolicy, {**QUASI_STATIC_ARM, "thrusters": "mass_center", **SOFT_MASS_CENTER},
-    ),
+    **_mass_center_keeping("stable-hydro-damped", DAMPED_ARM),
+    **_mass_center_keeping("stable-hydro-quasi-static", QUASI_STATIC_ARM),
     "reference-station": NamedPolicy(
         "GJM + CLIK, the thrusters holding the base (stationkeeping)",
         ReferencePolicy, {"thrusters": "stationkeeping"},

@@ -56,6 +56,7 @@ def main() -> None:
     hydro = make_named_policy("stable-hydro-no-thrusters", env)
     damped = make_named_policy("stable-hydro-damped-station", env)
     mass_center = make_named_policy("stable-hydro-damped-mass-center", env)
+    quasi_static = make_named_policy("stable-hydro-quasi-static-mass-center", env)
     design = DesignKinematics(robot)
     data = copy.copy(env.data)
 
@@ -97,6 +98,9 @@ def main() -> None:
         "stable-hydro-damped-mass-center .predict (mass-centre keeping)": (
             lambda: mass_center.predict(observation)
         ),
+        "stable-hydro-quasi-static-mass-center .predict (quasi-static task, mass-centre keeping)": (
+            lambda: quasi_static.predict(observation)
+        ),
     }
     per_env = {"ReferencePolicy.predict, 8 envs batched, per env": 8}
     goals = {
@@ -110,6 +114,9 @@ def main() -> None:
             "env.step", 0.4
         ),
         "stable-hydro-damped-mass-center .predict (mass-centre keeping)": ("env.step", 0.4),
+        "stable-hydro-quasi-static-mass-center .predict (quasi-static task, mass-centre keeping)": (
+            "env.step", 0.4
+        ),
     }
     single = "ReferencePolicy.predict, attitude damping on"
     rows: dict[str, list[tuple[float, ...]]] = {name: [] for name in calls}

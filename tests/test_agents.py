@@ -556,3 +556,16 @@ def test_rl_zoo3_trains_with_the_shipped_hyperparameters(algo, small, tmp_path):
     result = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-2000:]
     assert list(tmp_path.rglob("usm_gym-TrackResidual-v0.zip"))  # rl-zoo3 names it so
+
+
+def test_the_gate_offset_is_refused_outside_the_gate_space_and_beyond_the_ladder():
+    """g_0 lies in [0, number of rungs] and belongs to the gate space only; the default 0 is
+    accepted by every space."""
+    with pytest.raises(ValueError, match="gate_offset is for residual_space='gate'"):
+        gym.make("usm_gym/TrackResidual-v0", residual_space="thrusters", gate_offset=0.5)
+    with pytest.raises(ValueError, match="gate_offset must be .* <= 2.0, got 2.5"):
+        gym.make("usm_gym/TrackResidual-v0", gate_offset=2.5)
+    with pytest.raises(ValueError, match="gate_offset must be .* >= 0.0"):
+        gym.make("usm_gym/TrackResidual-v0", gate_offset=-0.1)
+    env = gym.make("usm_gym/TrackResidual-v0", residual_space="thrusters", gate_offset=0.0)
+    assert env.get_wrapper_attr("gate_offset") == 0.0
