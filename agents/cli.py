@@ -45,7 +45,7 @@ def add_commands(commands: argparse._SubParsersAction) -> None:
         description="Print where the installed agents/hyperparams/<algo>.yml lies, e.g. "
         'python -m rl_zoo3.train --conf-file "$(usm-gym hyperparams ppo)" ...',
     )
-    hyperparams.add_argument("algo", help="ppo, sac or td3")
+    hyperparams.add_argument("algo", help="ppo, sac, td3 or ars")
     hyperparams.set_defaults(handler=hyperparams_command)
 
 
@@ -59,7 +59,7 @@ def _add_train(commands: argparse._SubParsersAction) -> None:
         "--resume continues the run in --out from its config.json: give a new total "
         "--timesteps if you like; other flags may be left out.",
     )
-    train.add_argument("--algo", default=None, help="ppo, sac or td3 (default: ppo)")
+    train.add_argument("--algo", default=None, help="ppo, sac, td3 or ars (default: ppo)")
     train.add_argument("--env", default=None, help="env id (default: usm_gym/TrackResidual-v0)")
     train.add_argument(
         "--timesteps", type=int, default=None, help="total environment steps (for a new run)"
@@ -140,7 +140,7 @@ def _add_tune(commands: argparse._SubParsersAction) -> None:
         "with early stopping on the periodic evaluation; writes summary.md, summary.csv, "
         "scores.png and best.yml (for --hyperparams-file) to --out. Needs the ray extra.",
     )
-    tune.add_argument("--algo", default="ppo", help="ppo, sac or td3 (default: %(default)s)")
+    tune.add_argument("--algo", default="ppo", help="ppo, sac, td3 or ars (default: %(default)s)")
     tune.add_argument(
         "--env", default="usm_gym/TrackResidual-v0", help="env id (default: %(default)s)"
     )

@@ -38,7 +38,8 @@ from pathlib import Path
 
 import numpy as np
 
-ALGORITHMS = ("ppo", "sac", "td3")
+ALGORITHMS = ("ppo", "sac", "td3", "ars")
+"""SB3's PPO, SAC and TD3, and sb3-contrib's ARS (random search over the policy's weights)."""
 PERIODIC_EVAL_SEEDS = tuple(range(10_000, 10_006))
 HELD_OUT_SEED = 20_000
 """First seed of held-out evaluation episodes."""
@@ -380,9 +381,10 @@ def ignore_interrupts_in_workers(env):
 
 # --- pieces --------------------------------------------------------------------------------
 def algorithm_class(algo: str):
+    from sb3_contrib import ARS
     from stable_baselines3 import PPO, SAC, TD3
 
-    return {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
+    return {"ppo": PPO, "sac": SAC, "td3": TD3, "ars": ARS}[algo]
 
 
 def _model_kwargs(config: TrainConfig, venv) -> dict:
@@ -477,11 +479,14 @@ def _new_model(config: TrainConfig, out: Path, venv):
 
 def zero_output_layer(model) -> None:
     """Make the deterministic action exactly zero at the start (a residual that starts as the
-    base policy): the actor's last linear layer gets zero weights and bias."""
+    base policy): the actor's last linear layer gets zero weights and bias (ARS: and its
+    search's weight vector follows)."""
     import torch
 
     policy = model.policy
-    if hasattr(policy, "action_net"):  # PPO: the Gaussian's mean
+    if isinstance(getattr(policy, "action_net", None), torch.nn.Sequential):  # ARS
+        layers = [m for m in policy.action_net if isinstance(m, torch.nn.Linear)][-1:]
+    elif hasattr(policy, "action_net"):  # PPO: the Gaussian's mean
         layers = [policy.action_net]
     elif hasattr(policy.actor, "mu") and isinstance(policy.actor.mu, torch.nn.Linear):  # SAC
         layers = [policy.actor.mu]
@@ -490,7 +495,10 @@ def zero_output_layer(model) -> None:
     with torch.no_grad():
         for layer in layers:
             layer.weight.zero_()
-            layer.bias.zero_()
+            if layer.bias is not None:  # ARS's linear policy may have none
+                layer.bias.zero_()
+    if getattr(model, "weights", None) is not None:  # ARS searches over this vector
+        model.weights = torch.nn.utils.parameters_to_vector(policy.parameters()).detach()
     if hasattr(policy, "actor_target"):
         policy.actor_target.load_state_dict(policy.actor.state_dict())
 

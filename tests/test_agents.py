@@ -325,6 +325,15 @@ def tiny_config(tmp_path, algo="ppo", timesteps=256, **extra):
             "batch_size": 32,
             "policy_kwargs": "dict(log_std_init=-3.0, net_arch=[16])",
         }
+    if algo == "ars":
+        hyperparameters = {
+            "policy": "LinearPolicy",
+            "normalize": "{'norm_obs': True, 'norm_reward': False}",
+            "n_delta": 2,
+            "n_eval_episodes": 1,
+            "policy_kwargs": "dict(with_bias=True)",
+            "callback": "agents.scenarios.CommonScenarios",
+        }
     return TrainConfig(
         algo=algo,
         env_id="usm_gym/TrackResidual-v0",
@@ -337,13 +346,14 @@ def tiny_config(tmp_path, algo="ppo", timesteps=256, **extra):
     )
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
-def test_sac_and_ppo_learn_and_a_saved_agent_predicts_the_same(algo, tmp_path):
+@pytest.mark.parametrize("algo", ["ppo", "sac", "ars"])
+def test_sac_ppo_and_ars_learn_and_a_saved_agent_predicts_the_same(algo, tmp_path):
     out = tmp_path / algo
     train(tiny_config(tmp_path, algo, timesteps=192), out, progress=False)
     agent = Agent(out)
     assert agent.model.num_timesteps >= 192
-    head = agent.model.policy.action_net if algo == "ppo" else agent.model.policy.actor.mu
+    head = {"ppo": lambda p: p.action_net, "sac": lambda p: p.actor.mu,
+            "ars": lambda p: p.action_net[0]}[algo](agent.model.policy)
     assert np.abs(head.weight.detach().numpy()).max() > 0.0  # moved away from the zero start
     env = gym.make("usm_gym/TrackResidual-v0", episode_seconds=1.0)
     observation, _ = env.reset(seed=20_000)
@@ -355,14 +365,20 @@ def test_sac_and_ppo_learn_and_a_saved_agent_predicts_the_same(algo, tmp_path):
 
 
 def test_zero_output_layer_makes_the_first_residual_exactly_zero(tmp_path):
+    import torch
+    from sb3_contrib import ARS
     from stable_baselines3 import PPO
 
     env = gym.make("usm_gym/TrackResidual-v0")
-    model = PPO("MlpPolicy", env, n_steps=64, device="cpu")
-    zero_output_layer(model)
     observation, _ = env.reset(seed=0)
-    action, _ = model.predict(observation, deterministic=True)
-    np.testing.assert_array_equal(action, 0.0)
+    ars = ARS("MlpPolicy", env, zero_policy=False, device="cpu")  # ARS searches over a vector
+    for model in (PPO("MlpPolicy", env, n_steps=64, device="cpu"), ars):
+        assert np.abs(model.predict(observation, deterministic=True)[0]).max() > 0.0
+        zero_output_layer(model)
+        action, _ = model.predict(observation, deterministic=True)
+        np.testing.assert_array_equal(action, 0.0)
+    vector = torch.nn.utils.parameters_to_vector(ars.policy.parameters())
+    np.testing.assert_array_equal(ars.weights.numpy(), vector.detach().numpy())
 
 
 def test_the_actor_warmup_keeps_the_residual_exactly_zero_until_it_ends(tmp_path):
@@ -544,6 +560,7 @@ def test_the_shipped_agent_acts_on_track_residual():
     [
         ("ppo", ["n_envs:1", "n_steps:64", "batch_size:32", "n_epochs:1"]),
         ("sac", ["learning_starts:32", "batch_size:32", "buffer_size:1000"]),  # with callbacks
+        ("ars", ["n_delta:2", "n_eval_episodes:1"]),  # with CommonScenarios
     ],
 )
 def test_rl_zoo3_trains_with_the_shipped_hyperparameters(algo, small, tmp_path):

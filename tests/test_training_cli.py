@@ -312,7 +312,7 @@ def test_hyperparams_prints_the_installed_file_that_rl_zoo3_reads(capsys):
     path = Path(capsys.readouterr().out.strip())
     assert path.is_file() and "usm_gym/TrackResidual-v0:" in path.read_text()
     assert main(["hyperparams", "a2c"]) == 2
-    one_line_error(capsys, "valid: ['ppo', 'sac', 'td3']")
+    one_line_error(capsys, "valid: ['ppo', 'sac', 'td3', 'ars']")
 
 
 def test_rl_zoo3_enjoy_starts_with_the_zoo_extra():

@@ -1,0 +1,98 @@
+"""Common random numbers for ARS (agents.scenarios): every candidate of one iteration meets the
+same episodes, each iteration new ones, and a resumed run the ones it would have met."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from sb3_contrib import ARS
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper, VecNormalize
+
+import usm_gym  # noqa: F401  (registers the environments)
+from agents.scenarios import (
+    FIRST_SCENARIO_SEED,
+    CommonScenarios,
+    VecCommonScenarios,
+    common_scenarios_wrapper,
+    scenario_seed,
+)
+from agents.training import PERIODIC_EVAL_SEEDS, TrainConfig, TrainingError
+
+N_DELTA, EPISODES, DECISIONS, ITERATIONS = 2, 2, 3, 3
+KWARGS = {"episode_seconds": 0.3, "decision_steps": 5}  # 15 control steps: 3 decisions
+
+
+class FirstObservations(VecEnvWrapper):
+    """Records the first observation of every episode: at reset() and at SB3's auto-resets."""
+
+    def __init__(self, venv) -> None:
+        super().__init__(venv)
+        self.first = []
+
+    def reset(self):
+        observation = self.venv.reset()
+        self.first.append(observation[0].copy())
+        return observation
+
+    def step_wait(self):
+        observation, reward, done, info = self.venv.step_wait()
+        if done[0]:
+            self.first.append(observation[0].copy())
+        return observation, reward, done, info
+
+
+def candidates_episodes(callbacks) -> np.ndarray:
+    """Train a tiny ARS and return the first observations of each candidate's episodes,
+    shape (iterations, candidates, episodes + 1, observation): each candidate is one reset()
+    (evaluate_policy's) and EPISODES automatic resets, the last of which starts an episode
+    nobody plays."""
+    envs = DummyVecEnv([lambda: gym.make("usm_gym/TrackResidual-v0", **KWARGS)])
+    recorder = FirstObservations(envs)
+    model = ARS("LinearPolicy", VecNormalize(recorder, norm_reward=False), n_delta=N_DELTA,
+                n_eval_episodes=EPISODES, delta_std=0.5, seed=3, device="cpu",
+                policy_kwargs={"with_bias": True})
+    candidates = 2 * N_DELTA
+    model.learn(ITERATIONS * candidates * EPISODES * DECISIONS, callback=callbacks)
+    first = np.array(recorder.first[1:])  # [0]: learn()'s own reset before the first iteration
+    return first.reshape(ITERATIONS, candidates, EPISODES + 1, -1)
+
+
+def test_every_candidate_of_an_iteration_meets_the_same_episodes_and_each_iteration_new_ones():
+    first = candidates_episodes([CommonScenarios()])
+    for iteration in first:
+        for candidate in iteration[1:]:  # sensor noise and all: the same draws
+            np.testing.assert_array_equal(candidate, iteration[0])
+        assert np.abs(iteration[0, 0] - iteration[0, 1]).max() > 0.1  # two different episodes
+    for later in first[1:]:
+        assert np.abs(later[0] - first[0, 0]).max() > 0.1
+    # without the callback the candidates meet whatever episodes come next
+    plain = candidates_episodes([])
+    assert np.abs(plain[0, 1] - plain[0, 0]).max() > 0.1
+
+
+def test_scenario_seeds_come_from_the_run_seed_and_iteration_alone_apart_from_evaluation():
+    seeds = [scenario_seed(run, iteration) for run in range(3) for iteration in range(100)]
+    assert len(set(seeds)) == len(seeds)
+    assert min(seeds) >= FIRST_SCENARIO_SEED > max(PERIODIC_EVAL_SEEDS) and max(seeds) < 2**31
+    assert scenario_seed(1, 7) == scenario_seed(1, 7)  # a resumed run draws the same
+
+
+def test_the_wrapper_goes_right_above_the_envs_once_and_passes_resets_through_unset():
+    envs = DummyVecEnv([lambda: gym.make("usm_gym/TrackResidual-v0", **KWARGS)])
+    normalized = VecNormalize(envs, norm_reward=False)
+    model = ARS("LinearPolicy", normalized, device="cpu")
+    wrapper = common_scenarios_wrapper(model)
+    assert normalized.venv is wrapper and wrapper.venv is envs and model.get_env() is normalized
+    assert common_scenarios_wrapper(model) is wrapper
+    bare = ARS("LinearPolicy", DummyVecEnv([lambda: gym.make("usm_gym/Reach-v0")]), device="cpu")
+    assert isinstance(common_scenarios_wrapper(bare), VecCommonScenarios)
+    assert bare.get_env() is common_scenarios_wrapper(bare)
+    first = wrapper.reset().copy()
+    assert np.abs(wrapper.reset() - first).max() > 0.0  # unset: a new episode each time
+    wrapper.scenario_seed = 123
+    np.testing.assert_array_equal(wrapper.reset(), wrapper.reset())
+
+
+def test_common_scenarios_is_refused_for_algorithms_that_are_not_ars():
+    with pytest.raises(TrainingError, match="works with \\['ars'\\], not sac"):
+        TrainConfig("sac", "usm_gym/TrackResidual-v0", 10,
+                    hyperparameters={"callback": "agents.scenarios.CommonScenarios"}).resolved()
