@@ -44,7 +44,7 @@ from gymnasium import spaces
 from agents.hold import ActionHold, decision_steps
 from baselines.controller import Controller
 from baselines.controller_kernels import allocate
-from baselines.policies import NAMED_POLICIES, SOFT_MASS_CENTER, make_named_policy
+from baselines.policies import NAMED_POLICIES, make_named_policy
 from usm_gym.design_kinematics import DesignKinematics
 from usm_gym.spatial import quat_to_matrix
 from usm_gym.validation import as_bool, as_choice, as_finite_number
@@ -82,13 +82,15 @@ MAX_DRIFT_SHAPING = 1e4
 """Largest drift-shaping weight accepted [1/m] (100 m of drift would cost 1e6 per step)."""
 
 RESIDUAL_DEFAULTS = {
-    "base_policy": "stable-hydro-damped",
+    "base_policy": "stable-hydro-quasi-static",
     "base_policy_kwargs": None,
-    "gate_policy": ["stable-hydro-damped-mass-center", "stable-hydro-damped-mass-center"],
-    "gate_policy_kwargs": [SOFT_MASS_CENTER, None],
+    "gate_policy": [
+        "stable-hydro-quasi-static-soft-mass-center", "stable-hydro-quasi-static-mass-center"
+    ],
+    "gate_policy_kwargs": [None, None],
     "residual_space": "gate",
     "residual_scale": None,
-    "gate_offset": 0.0,
+    "gate_offset": 0.5,
     "wrench_limits": (40.0, 20.0),
     "residual_weight": 0.0,
     "observe_base_action": True,
@@ -99,12 +101,13 @@ RESIDUAL_DEFAULTS = {
     "decision_steps": 1,
 }
 """Residual kwargs of :func:`make_track_residual` and their defaults (see
-:class:`ResidualWrapper`): the shipped agent's, a gate (g in [0, 2]) up a ladder from the
-damped arm without thrusters (``stable-hydro-damped``) through soft mass-centre keeping
-(:data:`baselines.policies.SOFT_MASS_CENTER`) to the default one, observing the centre of
-mass's drift, with no penalty on the residual itself (the energy weight prices what the gate
-spends); the agent was trained with ``decision_steps=10`` and holds its decisions itself on
-this per-step env (:mod:`agents.hold`). Read-only: the lists are shared."""
+:class:`ResidualWrapper`): the shipped agent's, a gate g = max(0.5 + 1.5 r, 0) in [0, 2] up a
+ladder from the quasi-static arm without thrusters (``stable-hydro-quasi-static``) through soft
+mass-centre keeping (``stable-hydro-quasi-static-soft-mass-center``) to the default one
+(``stable-hydro-quasi-static-mass-center``), around the ladder held at 0.5 (a zero residual),
+observing the centre of mass's drift, with no penalty on the residual itself (the energy weight
+prices what the gate spends); the agent was trained with ``decision_steps=10`` and holds its
+decisions itself on this per-step env (:mod:`agents.hold`). Read-only: the lists are shared."""
 
 TRACK_RESIDUAL_DEFAULTS = {
     "trajectory": "random",
@@ -120,9 +123,9 @@ TRACK_RESIDUAL_DEFAULTS = {
 episodes a horizontal current of 0-0.2 m/s, in 30 % still water), and an energy weight of
 0.05 per joule, 50 times Track-v0's: at 10 per metre of tracking error per step, 1 cm of RMS
 error over a 16 s episode (800 steps) is worth 1,600 J. At that price the default ladder held
-at a constant gate scores -83 at 0.5, -85 at 1, -122 at 1.5 and -217 at 2 (the periodic
-evaluation's validation seeds; no thrust -1327), and the shipped agent -90: it buys accuracy
-with joules the price does not quite repay (its agent card)."""
+at a constant gate scores -82.9 at 0.25, -82.3 at 0.5, -82.1 at 0.75 and -89.5 at 1 (the
+periodic evaluation's validation seeds; no thrust -1286), and the shipped agent -79.9 (its
+agent card)."""
 
 
 class ResidualWrapper(gym.Wrapper):
@@ -141,12 +144,14 @@ class ResidualWrapper(gym.Wrapper):
         residual_scale: s, the largest change of each action component the residual can make
             (of the wrench, the share of ``wrench_limits``; of the gate, its largest g); 0-2,
             for the gate up to its number of rungs + 1. None: 1, and for the gate its number of
-            rungs (g reaches the top rung).
+            rungs less ``gate_offset`` (so that g = g_0 + s at r = 1 is the top rung).
             :meth:`set_residual_scale` changes it during training (a growing residual).
         gate_offset: g_0, the gate of a zero residual (0 to the number of rungs; 0: the base):
             a residual around a constant gate, so that the agent starts from that classical
             controller (the frontier's ladder held at g_0) and learns where to leave it, with
-            no dead half of its action (with g_0 = 0 every r <= 0 is the base).
+            no dead half of its action (with g_0 = 0 every r <= 0 is the base). None: for the
+            gate ``RESIDUAL_DEFAULTS``'s 0.5, the shipped agent's; other spaces have none (None
+            or 0).
         wrench_limits: (force [N], moment [N m]) of a residual of 1 in the wrench space.
         residual_weight: the reward gets ``-residual_weight * |r|^2`` (term ``"residual"`` in
             ``info["reward_terms"]``), so that the agent leaves alone what needs no fixing.
@@ -177,7 +182,7 @@ class ResidualWrapper(gym.Wrapper):
         residual_space: str = RESIDUAL_DEFAULTS["residual_space"],
         gate_policy: Any = None,
         residual_scale: float | None = RESIDUAL_DEFAULTS["residual_scale"],
-        gate_offset: float = RESIDUAL_DEFAULTS["gate_offset"],
+        gate_offset: float | None = None,
         wrench_limits: tuple[float, float] = RESIDUAL_DEFAULTS["wrench_limits"],
         residual_weight: float = RESIDUAL_DEFAULTS["residual_weight"],
         observe_base_action: bool = RESIDUAL_DEFAULTS["observe_base_action"],
@@ -201,17 +206,19 @@ class ResidualWrapper(gym.Wrapper):
                 f"gate_policy is for residual_space='gate', not {self.residual_space!r}"
             )
         self.gate_policies = _rungs(gate_policy)
-        if residual_scale is None:
-            gate = self.residual_space == "gate"
-            residual_scale = float(len(self.gate_policies)) if gate else 1.0
-        self.set_residual_scale(residual_scale)
-        if self.residual_space != "gate" and gate_offset != RESIDUAL_DEFAULTS["gate_offset"]:
+        gate = self.residual_space == "gate"
+        if gate_offset is None:
+            gate_offset = RESIDUAL_DEFAULTS["gate_offset"] if gate else 0.0
+        elif not gate and gate_offset != 0.0:
             raise ValueError(
                 f"gate_offset is for residual_space='gate', not {self.residual_space!r}"
             )
         self.gate_offset = as_finite_number(
             gate_offset, "gate_offset", minimum=0.0, maximum=float(len(self.gate_policies))
         )
+        if residual_scale is None:
+            residual_scale = len(self.gate_policies) - self.gate_offset if gate else 1.0
+        self.set_residual_scale(residual_scale)
         self.wrench_limits = _wrench_limits(wrench_limits)
         self._wrench_scale = np.repeat(self.wrench_limits, 3)  # (f, f, f, m, m, m)
         self.residual_weight = as_finite_number(residual_weight, "residual_weight", minimum=0.0)
@@ -496,10 +503,10 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
 
     Takes every Track-v0 kwarg (defaults: :data:`TRACK_RESIDUAL_DEFAULTS`, the training
     conditions) and the residual's (:data:`RESIDUAL_DEFAULTS`): ``base_policy`` names the base
-    controller (:data:`baselines.policies.NAMED_POLICIES`; default ``"stable-hydro-damped"``,
-    the hydrodynamic GJM arm with end-effector velocity damping, the base-rate task and the
-    thrusters off, the cheapest arm on the frontier, so every joule of thrust is the agent's
-    choice),
+    controller (:data:`baselines.policies.NAMED_POLICIES`; default
+    ``"stable-hydro-quasi-static"``, the hydrodynamic GJM arm with the quasi-static secondary
+    task and the thrusters off, which tracks the thesis maneuver to 0.27 cm without thrust, so
+    every joule of thrust is the gate's),
     ``base_policy_kwargs`` (a dict) change its settings; ``gate_policy`` and
     ``gate_policy_kwargs`` name the gate space's second controller the same way, or a list of
     names and a list of dicts (or None) its ladder's rungs (:func:`make_gate_policies`; when

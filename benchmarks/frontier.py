@@ -101,9 +101,9 @@ MASS_CENTER_GATES = (0.25, 0.5, 0.75, 1.5)
 """Constant gates g of the ladder no thrust -> soft mass-centre keeping
 (:data:`~baselines.policies.SOFT_MASS_CENTER`) -> the default one, on the damped arm
 (``stable-hydro-damped-soft-mass-center`` -> ``stable-hydro-damped-mass-center``, the ladder
-of the shipped residual agent, ``agents.residual.RESIDUAL_DEFAULTS``) and on the quasi-static
-arm (``stable-hydro-quasi-static-soft-mass-center`` -> ``stable-hydro-quasi-static-mass-center``,
-that of the agent card's ``sac-qs*`` recipes): g <= 1 the soft gains times g, g = 1 + t the gains
+of the SAC agent shipped before) and on the quasi-static arm
+(``stable-hydro-quasi-static-soft-mass-center`` -> ``stable-hydro-quasi-static-mass-center``,
+the ladder of the shipped ARS agent, ``agents.residual.RESIDUAL_DEFAULTS``): g <= 1 the soft gains times g, g = 1 + t the gains
 (1 - t) soft + t default (mass-centre keeping is linear in its gains, its states are not);
 g = 1 and 2 are named controllers already."""
 MASS_CENTER = "mass-center"

@@ -62,6 +62,7 @@ def test_zero_residual_reproduces_the_base_policy_bit_for_bit(space, base):
     residual_env = gym.make(
         "usm_gym/TrackResidual-v0", **KWARGS, episode_seconds=2.0,
         base_policy=base, residual_space=space,
+        gate_offset=0.0,  # the gate of a zero residual: the base (the default 0.5: test_frontier)
     )
     observation, _ = plain.reset(seed=7)
     wrapped_observation, _ = residual_env.reset(seed=7)
@@ -139,7 +140,8 @@ def test_the_mass_center_stays_put_without_external_force_and_follows_the_plants
     # arm swings the base about, the centre of mass stays where it was (to the integrator's
     # precision), and the feature is MuJoCo's own subtree COM, not the design model's guess.
     env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", hydrodynamics=False,
-                   hydrostatics=False, observe_mass_center=True, episode_seconds=4.0)
+                   hydrostatics=False, observe_mass_center=True, episode_seconds=4.0,
+                   gate_offset=0.0)  # a zero gate: no thrust
     assert env.observation_space.shape == (49 + 15 + OFFSET_FEATURES + MASS_CENTER_FEATURES,)
     observation, _ = env.reset(seed=2)
     base_pos = env.unwrapped.observation_structure["base_pos"]
@@ -156,7 +158,7 @@ def test_the_mass_center_stays_put_without_external_force_and_follows_the_plants
     assert np.linalg.norm(observation[-6:-3]) < 1e-4
     # a current carries the centre of mass downstream
     env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", current=[0.0, 0.15, 0.0],
-                   observe_mass_center=True, episode_seconds=4.0)
+                   observe_mass_center=True, episode_seconds=4.0, gate_offset=0.0)
     env.reset(seed=2)
     for _ in range(150):
         observation, *_ = env.step(np.zeros(1, np.float32))
@@ -220,7 +222,7 @@ def test_the_gate_blends_the_second_controllers_thrusts_into_the_base():
     kwargs = {**KWARGS, "episode_seconds": 2.0}
     env = gym.make(
         "usm_gym/TrackResidual-v0", **kwargs, residual_space="gate", residual_scale=0.8,
-        gate_policy="stable-station", gate_policy_kwargs={"station_kp": 150.0},
+        gate_offset=0.0, gate_policy="stable-station", gate_policy_kwargs={"station_kp": 150.0},
     )
     assert env.action_space == gym.spaces.Box(-1, 1, (1,), np.float32)
     plain = TrackEnv(**kwargs)
@@ -262,7 +264,7 @@ def test_a_gate_ladder_walks_from_the_base_through_its_rungs():
     kwargs = {**KWARGS, "episode_seconds": 2.0}
     soft = {"station_kp": 25.0, "station_ko": 50.0, "station_kd": 15.0, "station_ki": 0.0}
     env = gym.make(
-        "usm_gym/TrackResidual-v0", **kwargs, residual_scale=2.0,
+        "usm_gym/TrackResidual-v0", **kwargs, residual_scale=2.0, gate_offset=0.0,
         gate_policy=["stable-station", "stable-station"], gate_policy_kwargs=[soft, None],
     )
     plain = TrackEnv(**kwargs)
@@ -422,7 +424,8 @@ def test_the_residual_ramp_and_the_current_curriculum_reach_the_envs(tmp_path, m
     config = TrainConfig(**{**config.__dict__, "hyperparameters": hyperparameters,
                             "eval_every": 64})
     train(config, tmp_path / "ramp", progress=False)
-    scale = float(len(RESIDUAL_DEFAULTS["gate_policy"]))  # the default None: the ladder's rungs
+    # the default None: from the default offset up to the ladder's top rung
+    scale = len(RESIDUAL_DEFAULTS["gate_policy"]) - RESIDUAL_DEFAULTS["gate_offset"]
     speed = TRACK_RESIDUAL_DEFAULTS["max_current_speed"]
     expected = [(t, scale * min(1.0, t / 128), speed * t / 256) for t in (64, 128, 192, 256)]
     np.testing.assert_allclose(seen, expected)
@@ -576,8 +579,8 @@ def test_rl_zoo3_trains_with_the_shipped_hyperparameters(algo, small, tmp_path):
 
 
 def test_the_gate_offset_is_refused_outside_the_gate_space_and_beyond_the_ladder():
-    """g_0 lies in [0, number of rungs] and belongs to the gate space only; the default 0 is
-    accepted by every space."""
+    """g_0 lies in [0, number of rungs] and belongs to the gate space only; None (the default:
+    0.5 for the gate) and 0 are accepted by every space."""
     with pytest.raises(ValueError, match="gate_offset is for residual_space='gate'"):
         gym.make("usm_gym/TrackResidual-v0", residual_space="thrusters", gate_offset=0.5)
     with pytest.raises(ValueError, match="gate_offset must be .* <= 2.0, got 2.5"):
@@ -586,3 +589,8 @@ def test_the_gate_offset_is_refused_outside_the_gate_space_and_beyond_the_ladder
         gym.make("usm_gym/TrackResidual-v0", gate_offset=-0.1)
     env = gym.make("usm_gym/TrackResidual-v0", residual_space="thrusters", gate_offset=0.0)
     assert env.get_wrapper_attr("gate_offset") == 0.0
+    assert gym.make("usm_gym/TrackResidual-v0", residual_space="wrench").get_wrapper_attr(
+        "gate_offset") == 0.0
+    default = gym.make("usm_gym/TrackResidual-v0")
+    assert default.get_wrapper_attr("gate_offset") == RESIDUAL_DEFAULTS["gate_offset"] == 0.5
+    assert default.get_wrapper_attr("residual_scale") == 1.5  # g reaches the top rung at r = 1

@@ -94,7 +94,7 @@ def test_a_ladder_held_at_one_gate_is_its_frontier_controller(gate):
 
     frontier = load_frontier()
     kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
-    ladder = gym.make("usm_gym/TrackResidual-v0", **kwargs, residual_scale=2.0,
+    ladder = gym.make("usm_gym/TrackResidual-v0", **kwargs, residual_scale=2.0, gate_offset=0.0,
                       base_policy="stable-hydro-no-thrusters",
                       gate_policy=["stable-hydro-soft-station", "stable-station"])
     plain = gym.make("usm_gym/Track-v0", **kwargs)
@@ -102,15 +102,20 @@ def test_a_ladder_held_at_one_gate_is_its_frontier_controller(gate):
 
 
 @pytest.mark.parametrize("gate", [0.5, 1.5])
-def test_the_default_residual_ladder_held_at_one_gate_is_its_frontier_controller(gate):
-    """TrackResidual-v0's default ladder (no thrust -> soft -> default mass-centre keeping on
-    the damped arm) held at g thrusts what the frontier's mass-centre controller with the
-    interpolated gains does: the keeping is linear in its gains (no saturation here)."""
+def test_the_damped_arm_mass_center_ladder_held_at_one_gate_is_its_frontier_controller(gate):
+    """The mass-centre ladder on the damped arm (no thrust -> soft -> default keeping, the
+    shipped SAC agent's before) held at g thrusts what the frontier's mass-centre controller
+    with the interpolated gains does: the keeping is linear in its gains (no saturation)."""
     import gymnasium as gym
+
+    from baselines.policies import SOFT_MASS_CENTER
 
     frontier = load_frontier()
     kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
-    ladder = gym.make("usm_gym/TrackResidual-v0", **kwargs)
+    ladder = gym.make("usm_gym/TrackResidual-v0", **kwargs, base_policy="stable-hydro-damped",
+                      gate_policy=["stable-hydro-damped-mass-center"] * 2,
+                      gate_policy_kwargs=[SOFT_MASS_CENTER, None], gate_offset=0.0,
+                      residual_scale=2.0)
     plain = gym.make("usm_gym/Track-v0", **kwargs)
     label = frontier.mass_center_label(*frontier.mass_center_ladder_gains(gate))
     assert_held_gate_is(ladder, frontier.controllers()[label](plain), gate)
@@ -120,7 +125,9 @@ def test_the_default_residual_ladder_held_at_one_gate_is_its_frontier_controller
 def test_a_zero_residual_around_a_gate_offset_is_the_quasi_static_ladder_held_there(gate):
     """With ``gate_offset`` g_0 a zero residual holds the gate at g_0: on the quasi-static arm's
     ladder that is the frontier's mass-centre controller at the interpolated gains; a residual
-    of -g_0 / s turns the thrusters off (the base alone), +(2 - g_0) / s reaches the top rung."""
+    of -g_0 / s turns the thrusters off (the base alone), +(2 - g_0) / s reaches the top rung.
+    TrackResidual-v0's defaults are this ladder around g_0 = 0.5 with s = 1.5: a residual of
+    (g - 0.5) / 1.5 holds them at g."""
     import gymnasium as gym
     import numpy as np
 
@@ -138,6 +145,8 @@ def test_a_zero_residual_around_a_gate_offset_is_the_quasi_static_ladder_held_th
                                        frontier.QUASI_STATIC)
     assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs, **ladder_kwargs),
                         controllers[label](plain), gate, residual=0.0)
+    assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs),
+                        controllers[label](plain), gate, residual=(gate - 0.5) / 1.5)
     top = controllers["stable-hydro-quasi-static-mass-center"](plain)
     assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs, **ladder_kwargs),
                         top, 2.0, residual=(2.0 - gate) / 1.5)

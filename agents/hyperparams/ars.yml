@@ -7,13 +7,13 @@
 # (common random numbers, agents/scenarios.py); n_eval_episodes of them per candidate.
 usm_gym/TrackResidual-v0: &usm
   n_envs: 1
-  n_timesteps: !!float 4e5
+  n_timesteps: 307200
   policy: 'LinearPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False, 'clip_obs': 10.0}"
   n_delta: 8
   n_top: 4
-  learning_rate: 0.02
-  delta_std: 0.02
+  learning_rate: 0.005
+  delta_std: 0.01
   n_eval_episodes: 4
   policy_kwargs: "dict(with_bias=True)"
   callback: agents.scenarios.CommonScenarios
