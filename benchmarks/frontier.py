@@ -103,9 +103,9 @@ MASS_CENTER_GATES = (0.25, 0.5, 0.75, 1.5)
 (``stable-hydro-damped-soft-mass-center`` -> ``stable-hydro-damped-mass-center``, the ladder
 of the SAC agent shipped before) and on the quasi-static arm
 (``stable-hydro-quasi-static-soft-mass-center`` -> ``stable-hydro-quasi-static-mass-center``,
-the ladder of the shipped ARS agent, ``agents.residual.RESIDUAL_DEFAULTS``): g <= 1 the soft gains times g, g = 1 + t the gains
-(1 - t) soft + t default (mass-centre keeping is linear in its gains, its states are not);
-g = 1 and 2 are named controllers already."""
+the ladder of the shipped ARS agent, ``agents.residual.RESIDUAL_DEFAULTS``): g <= 1 the soft
+gains times g, g = 1 + t the gains (1 - t) soft + t default (mass-centre keeping is linear in
+its gains, its states are not); g = 1 and 2 are named controllers already."""
 MASS_CENTER = "mass-center"
 """Label prefix of the mass-centre keeping sweep."""
 QUASI_STATIC = "quasi-static"
