@@ -171,8 +171,8 @@ class ResidualWrapper(gym.Wrapper):
 
     The observation is ``[env observation, base action (15) if observed, offsets (9) if
     observed, mass-centre features (6) if observed]``. ``info`` gains ``base_action``,
-    ``residual_action`` (the agent's r, clipped to [-1, 1]) and ``applied_action`` (what the
-    environment received).
+    ``residual_action`` (the agent's r, clipped to [-1, 1]), ``applied_action`` (what the
+    environment received) and, in the gate space, ``gate`` (g, :meth:`gate`).
     """
 
     def __init__(
@@ -303,6 +303,8 @@ class ResidualWrapper(gym.Wrapper):
         self._remember(observation, episode_start=False)
         penalty = -self.residual_weight * float(residual @ residual)
         shaping = self.shaping_gamma * self._potential() - before if self.drift_shaping else 0.0
+        if self.residual_space == "gate":
+            info = {**info, "gate": self.gate(residual)}
         info = {
             **info,
             "base_action": base,
@@ -324,11 +326,15 @@ class ResidualWrapper(gym.Wrapper):
         """The base wrench (6,) [N, N m] in F_0 that a wrench-space residual asks for."""
         return self.residual_scale * self._wrench_scale * np.asarray(residual, dtype=np.float64)
 
+    def gate(self, residual: np.ndarray) -> float:
+        """The gate g = max(g_0 + s r, 0) of a gate-space residual r (1,) in [-1, 1]: 0 the
+        base, k the k-th rung of the ladder."""
+        return max(self.gate_offset + self.residual_scale * float(residual[0]), 0.0)
+
     def _change(self, residual: np.ndarray) -> np.ndarray:
         """The residual's change of the action components it acts on."""
         if self.residual_space == "gate":
-            gate = self.gate_offset + self.residual_scale * float(residual[0])
-            return self._gate_change(max(gate, 0.0))
+            return self._gate_change(self.gate(residual))
         if self.residual_space != "wrench":
             return np.float32(self.residual_scale) * residual
         q = self._observation[self._structure["joint_pos"]]

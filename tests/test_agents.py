@@ -280,6 +280,7 @@ def test_a_gate_ladder_walks_from_the_base_through_its_rungs():
         start = False
         observation, _, _, _, info = env.step(np.array([r], np.float32))
         g = 2.0 * max(r, 0.0)
+        assert info["gate"] == pytest.approx(g)
         k = min(int(g), 1)
         expected = ladder[k] + np.float32(g - k) * (ladder[k + 1] - ladder[k])
         np.testing.assert_allclose(info["applied_action"][8:], np.clip(expected, -1, 1),
@@ -594,3 +595,6 @@ def test_the_gate_offset_is_refused_outside_the_gate_space_and_beyond_the_ladder
     default = gym.make("usm_gym/TrackResidual-v0")
     assert default.get_wrapper_attr("gate_offset") == RESIDUAL_DEFAULTS["gate_offset"] == 0.5
     assert default.get_wrapper_attr("residual_scale") == 1.5  # g reaches the top rung at r = 1
+    gate = default.get_wrapper_attr("gate")
+    assert [gate(np.array([r])) for r in (-1.0, -1 / 3, 0.0, 1.0)] == pytest.approx(
+        [0.0, 0.0, 0.5, 2.0])  # g = max(0.5 + 1.5 r, 0)

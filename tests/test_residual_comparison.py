@@ -5,6 +5,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from agents.comparison import PolicyResult
@@ -141,3 +142,29 @@ def test_a_runs_goals_are_checked_against_a_frontier_of_its_seeds(tmp_path):
         {"env_kwargs": {"base_policy_kwargs": {"position_gain": 5.0}}}))
     with pytest.raises(SystemExit, match="no row of the frontier"):
         seeds.goals_met(run, results, env_rows, args)
+
+
+def test_gate_episodes_records_the_gate_each_action_sets(capsys):
+    """gate_episodes: a constant residual holds g exactly at the asked gate in every step,
+    the agent's own row is the agent's plain rollout, and an agent outside the gate space is
+    refused."""
+    script = load_benchmark("gate_episodes")
+    from agents.comparison import condition_kwargs
+    from agents.pretrained import load_pretrained
+    from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
+
+    agent = load_pretrained("track-residual")
+    (row_,) = script.gate_episodes(agent, "c", seed=3, episodes=1, gates=[0.75])
+    own, held = row_["runs"]
+    assert len(held["gates"]) == 800 and np.allclose(held["gates"], 0.75)
+    assert own["gates"].min() >= 0.0 and own["gates"].max() <= 2.0
+    assert np.ptp(own["gates"]) > 0.1  # the agent's gate moves: a schedule, not the constant
+    env = agent.make_env(**condition_kwargs(BENCHMARK_CONDITIONS["c"][1]))
+    plain = tracking_metrics(rollout(agent, env, 3))
+    assert own["rms"] == plain["rms_position_error"]
+    assert own["energy"] == plain["thruster_energy"] + plain["joint_energy"]
+    assert held["rms"] != own["rms"]
+    with pytest.raises(ValueError, match="residual space None, not 'gate'"):
+        script.gate_episodes(load_pretrained("track-scratch"), "c", 3, 1, [0.5])
+    script.main(["--condition", "c", "--seed", "3", "--episodes", "1", "--gates", "0.5"])
+    assert "| 3 | " in capsys.readouterr().out

@@ -1,0 +1,119 @@
+"""A gate agent's episodes one by one, beside its ladder held at constant gates.
+
+Run: ``python benchmarks/gate_episodes.py [AGENT] [--condition b] [--seed 20000] [--episodes 12]
+[--gates 0.5 0.75]``, AGENT a shipped agent's name (default ``track-residual``) or a run folder
+of ``usm-gym train`` (its ``best_model.zip``). The agent must act in the gate space of
+``TrackResidual-v0``. For each seeded episode of one of the comparison's conditions
+(:data:`baselines.evaluation.BENCHMARK_CONDITIONS`) it prints the agent's RMS position error and
+energy (thrusters + joints), its gate g over the episode's control steps (``info["gate"]``:
+mean, least, largest, and the share of steps below ``--low``), and the RMS error and energy of the
+same env with a constant residual that holds g at each of ``--gates``: which episodes the
+agent loses, and whether a constant gate would have held them.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from agents.comparison import condition_kwargs
+from agents.pretrained import PRETRAINED, Agent, load_pretrained
+from agents.training import HELD_OUT_SEED
+from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
+
+
+class GateRecorder:
+    """A policy that acts as ``policy`` (or holds the residual ``constant``) and keeps the gate
+    g that each of its actions sets in ``env`` (a gate-space ``TrackResidual-v0``)."""
+
+    def __init__(self, policy, env, constant: float | None = None) -> None:
+        self.policy, self.constant = policy, constant
+        self.gate = env.get_wrapper_attr("gate")
+        self.gates: list[float] = []
+
+    def reset(self) -> None:
+        self.gates = []
+        self.policy.reset()
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        action, state = self.policy.predict(observation, state, episode_start, deterministic)
+        if self.constant is not None:
+            action = np.full_like(action, self.constant)
+        self.gates.append(self.gate(np.clip(action, -1.0, 1.0)))
+        return action, state
+
+
+def constant_residual(env, gate: float) -> float:
+    """The residual r that holds the gate at g: (g - g_0) / s."""
+    offset, scale = env.get_wrapper_attr("gate_offset"), env.get_wrapper_attr("residual_scale")
+    return (gate - offset) / scale
+
+
+def episode_row(recorder: GateRecorder, env, seed: int) -> dict[str, float | np.ndarray]:
+    """RMS error [m], energy [J] and the gates of one seeded episode."""
+    metrics = tracking_metrics(rollout(recorder, env, seed))
+    return {"rms": metrics["rms_position_error"],
+            "energy": metrics["thruster_energy"] + metrics["joint_energy"],
+            "gates": np.array(recorder.gates)}
+
+
+def gate_episodes(agent: Agent, condition: str, seed: int, episodes: int,
+                  gates: Sequence[float]) -> list[dict]:
+    """Per episode: the agent's row and the rows of the ladder held at each of ``gates``."""
+    env = agent.make_env(**condition_kwargs(BENCHMARK_CONDITIONS[condition][1]))
+    try:
+        space = env.get_wrapper_attr("residual_space")
+    except AttributeError:
+        space = None
+    if space != "gate":
+        env.close()
+        raise ValueError(f"the agent acts on {agent.env_id} in residual space {space!r}, "
+                         "not 'gate'")
+    recorders = [GateRecorder(agent, env)]
+    recorders += [GateRecorder(agent, env, constant_residual(env, g)) for g in gates]
+    rows = [{"seed": seed + k, "runs": [episode_row(recorder, env, seed + k)
+                                        for recorder in recorders]}
+            for k in range(episodes)]
+    env.close()
+    return rows
+
+
+def table(rows: list[dict], gates: Sequence[float], low: float) -> str:
+    """The episodes as a Markdown table."""
+    header = ["seed", "agent", "its gate: mean, least, largest", f"share below {low}"]
+    header += [f"g = {g}" for g in gates]
+    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
+    for row in rows:
+        agent, *held = row["runs"]
+        g = agent["gates"]
+        cells = [str(row["seed"]), f"{agent['rms'] * 100:.2f} cm, {agent['energy']:.0f} J",
+                 f"{g.mean():.2f}, {g.min():.2f}, {g.max():.2f}", f"{(g < low).mean():.2f}"]
+        cells += [f"{run['rms'] * 100:.2f} cm, {run['energy']:.0f} J" for run in held]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("agent", nargs="?", default="track-residual",
+                        help=f"a shipped agent ({', '.join(PRETRAINED)}) or a run folder")
+    parser.add_argument("--condition", choices=list(BENCHMARK_CONDITIONS), default="b")
+    parser.add_argument("--seed", type=int, default=HELD_OUT_SEED)
+    parser.add_argument("--episodes", type=int, default=12)
+    parser.add_argument("--gates", type=float, nargs="*", default=[0.5, 0.75])
+    parser.add_argument("--low", type=float, default=0.25, help="the gate counted as low")
+    args = parser.parse_args(argv)
+    agent = (load_pretrained(args.agent) if args.agent in PRETRAINED
+             else Agent(Path(args.agent), which="best"))
+    rows = gate_episodes(agent, args.condition, args.seed, args.episodes, args.gates)
+    name = BENCHMARK_CONDITIONS[args.condition][0]
+    print(f"{args.agent}, condition ({args.condition}) {name}, seeds {args.seed}-"
+          f"{args.seed + args.episodes - 1}: RMS position error and energy (thrusters + joints)\n")
+    print(table(rows, args.gates, args.low))
+
+
+if __name__ == "__main__":
+    main()
