@@ -303,10 +303,9 @@ class ResidualWrapper(gym.Wrapper):
         self._remember(observation, episode_start=False)
         penalty = -self.residual_weight * float(residual @ residual)
         shaping = self.shaping_gamma * self._potential() - before if self.drift_shaping else 0.0
-        if self.residual_space == "gate":
-            info = {**info, "gate": self.gate(residual)}
         info = {
             **info,
+            **({"gate": self.gate(residual)} if self.residual_space == "gate" else {}),
             "base_action": base,
             "residual_action": residual,
             "applied_action": action,
@@ -330,6 +329,11 @@ class ResidualWrapper(gym.Wrapper):
         """The gate g = max(g_0 + s r, 0) of a gate-space residual r (1,) in [-1, 1]: 0 the
         base, k the k-th rung of the ladder."""
         return max(self.gate_offset + self.residual_scale * float(residual[0]), 0.0)
+
+    def residual_at_gate(self, gate: float) -> float:
+        """The residual r = (g - g_0) / s that holds the gate at g (the inverse of
+        :meth:`gate` for g > 0)."""
+        return (gate - self.gate_offset) / self.residual_scale
 
     def _change(self, residual: np.ndarray) -> np.ndarray:
         """The residual's change of the action components it acts on."""

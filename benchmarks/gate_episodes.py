@@ -26,30 +26,33 @@ from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
 
 
 class GateRecorder:
-    """A policy that acts as ``policy`` (or holds the residual ``constant``) and keeps the gate
-    g that each of its actions sets in ``env`` (a gate-space ``TrackResidual-v0``)."""
+    """A policy that acts as ``policy`` and keeps the gate g that each of its actions sets in
+    ``env`` (a gate-space ``TrackResidual-v0``)."""
 
-    def __init__(self, policy, env, constant: float | None = None) -> None:
-        self.policy, self.constant = policy, constant
+    def __init__(self, policy, env) -> None:
+        self.policy = policy
         self.gate = env.get_wrapper_attr("gate")
         self.gates: list[float] = []
 
     def reset(self) -> None:
         self.gates = []
-        self.policy.reset()
+        if hasattr(self.policy, "reset"):
+            self.policy.reset()
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         action, state = self.policy.predict(observation, state, episode_start, deterministic)
-        if self.constant is not None:
-            action = np.full_like(action, self.constant)
         self.gates.append(self.gate(np.clip(action, -1.0, 1.0)))
         return action, state
 
 
-def constant_residual(env, gate: float) -> float:
-    """The residual r that holds the gate at g: (g - g_0) / s."""
-    offset, scale = env.get_wrapper_attr("gate_offset"), env.get_wrapper_attr("residual_scale")
-    return (gate - offset) / scale
+class ConstantResidual:
+    """The residual r (1,) that holds the gate of ``env`` at ``gate`` in every step."""
+
+    def __init__(self, env, gate: float) -> None:
+        self.action = np.array([env.get_wrapper_attr("residual_at_gate")(gate)], np.float32)
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self.action, state
 
 
 def episode_row(recorder: GateRecorder, env, seed: int) -> dict[str, float | np.ndarray]:
@@ -72,8 +75,8 @@ def gate_episodes(agent: Agent, condition: str, seed: int, episodes: int,
         env.close()
         raise ValueError(f"the agent acts on {agent.env_id} in residual space {space!r}, "
                          "not 'gate'")
-    recorders = [GateRecorder(agent, env)]
-    recorders += [GateRecorder(agent, env, constant_residual(env, g)) for g in gates]
+    policies = [agent, *(ConstantResidual(env, g) for g in gates)]
+    recorders = [GateRecorder(policy, env) for policy in policies]
     rows = [{"seed": seed + k, "runs": [episode_row(recorder, env, seed + k)
                                         for recorder in recorders]}
             for k in range(episodes)]

@@ -598,3 +598,7 @@ def test_the_gate_offset_is_refused_outside_the_gate_space_and_beyond_the_ladder
     gate = default.get_wrapper_attr("gate")
     assert [gate(np.array([r])) for r in (-1.0, -1 / 3, 0.0, 1.0)] == pytest.approx(
         [0.0, 0.0, 0.5, 2.0])  # g = max(0.5 + 1.5 r, 0)
+    at = default.get_wrapper_attr("residual_at_gate")
+    assert [gate(np.array([at(g)])) for g in (0.25, 0.5, 1.0, 2.0)] == pytest.approx(
+        [0.25, 0.5, 1.0, 2.0])
+    assert at(0.5) == 0.0 and at(2.0) == pytest.approx(1.0)
