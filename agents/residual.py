@@ -78,6 +78,12 @@ base (in still water under the default base controller it moved at most 7.3 cm h
 over 16 s in six episodes, with realistic sensor noise, while the base drifted up to 35 cm);
 a current carries it away (about 0.5 m in 8 s at 0.12 m/s): a current detector that the base's
 own drift is not."""
+DRIFT_NORM_FEATURES = 2
+"""Observation features of ``observe_drift_norms``: the horizontal length (x, y in F_I) of the
+centre of mass's displacement from its start [m] and of its time integral [m s] (the
+:data:`MASS_CENTER_FEATURES`' two halves). A current of random heading pushes the mass centre
+any way; a policy linear in the signed drift raises the gate for one heading and lowers it
+for the opposite one, where these lengths grow with the push whatever its heading."""
 MAX_DRIFT_SHAPING = 1e4
 """Largest drift-shaping weight accepted [1/m] (100 m of drift would cost 1e6 per step)."""
 
@@ -96,6 +102,7 @@ RESIDUAL_DEFAULTS = {
     "observe_base_action": True,
     "observe_offsets": True,
     "observe_mass_center": True,
+    "observe_drift_norms": False,
     "drift_shaping": 0.0,
     "shaping_gamma": 0.99,
     "decision_steps": 1,
@@ -161,6 +168,8 @@ class ResidualWrapper(gym.Wrapper):
             nothing of the water's velocity.
         observe_mass_center: append :data:`MASS_CENTER_FEATURES` (the centre of mass's drift
             and its integral), which the arm's reaction alone hardly moves.
+        observe_drift_norms: append :data:`DRIFT_NORM_FEATURES` (the horizontal lengths of
+            the centre of mass's drift and of its integral); needs ``observe_mass_center``.
         drift_shaping: w [1/m] of potential-based reward shaping (Ng, Harada and Russell 1999)
             with the potential Phi = -w |d|, d the base's measured drift from its start: the
             reward gets ``shaping_gamma * Phi(s') - Phi(s)`` (term ``"drift_shaping"``), which
@@ -170,9 +179,10 @@ class ResidualWrapper(gym.Wrapper):
         shaping_gamma: that discount.
 
     The observation is ``[env observation, base action (15) if observed, offsets (9) if
-    observed, mass-centre features (6) if observed]``. ``info`` gains ``base_action``,
-    ``residual_action`` (the agent's r, clipped to [-1, 1]), ``applied_action`` (what the
-    environment received) and, in the gate space, ``gate`` (g, :meth:`gate`).
+    observed, mass-centre features (6) if observed, their horizontal lengths (2) if
+    observed]``. ``info`` gains ``base_action``, ``residual_action`` (the agent's r, clipped to
+    [-1, 1]), ``applied_action`` (what the environment received) and, in the gate space,
+    ``gate`` (g, :meth:`gate`).
     """
 
     def __init__(
@@ -188,6 +198,7 @@ class ResidualWrapper(gym.Wrapper):
         observe_base_action: bool = RESIDUAL_DEFAULTS["observe_base_action"],
         observe_offsets: bool = RESIDUAL_DEFAULTS["observe_offsets"],
         observe_mass_center: bool = RESIDUAL_DEFAULTS["observe_mass_center"],
+        observe_drift_norms: bool = RESIDUAL_DEFAULTS["observe_drift_norms"],
         drift_shaping: float = RESIDUAL_DEFAULTS["drift_shaping"],
         shaping_gamma: float = RESIDUAL_DEFAULTS["shaping_gamma"],
     ) -> None:
@@ -225,6 +236,9 @@ class ResidualWrapper(gym.Wrapper):
         self.observe_base_action = as_bool(observe_base_action, "observe_base_action")
         self.observe_offsets = as_bool(observe_offsets, "observe_offsets")
         self.observe_mass_center = as_bool(observe_mass_center, "observe_mass_center")
+        self.observe_drift_norms = as_bool(observe_drift_norms, "observe_drift_norms")
+        if self.observe_drift_norms and not self.observe_mass_center:
+            raise ValueError("observe_drift_norms needs observe_mass_center=True")
         self.drift_shaping = as_finite_number(
             drift_shaping, "drift_shaping", minimum=0.0, maximum=MAX_DRIFT_SHAPING
         )
@@ -251,6 +265,9 @@ class ResidualWrapper(gym.Wrapper):
             self._mass_center = _MassCenter(raw.robot, self._structure)
             low.append(np.full(MASS_CENTER_FEATURES, -np.inf, np.float32))
             high.append(np.full(MASS_CENTER_FEATURES, np.inf, np.float32))
+        if self.observe_drift_norms:
+            low.append(np.zeros(DRIFT_NORM_FEATURES, np.float32))
+            high.append(np.full(DRIFT_NORM_FEATURES, np.inf, np.float32))
         self.observation_space = spaces.Box(np.concatenate(low), np.concatenate(high),
                                             dtype=np.float32)
         self._base_action = np.zeros(inner.shape, dtype=np.float32)
@@ -377,6 +394,9 @@ class ResidualWrapper(gym.Wrapper):
             parts += [self._base_drift.drift, self._base_drift.integral, error]
         if self.observe_mass_center:
             parts += [self._center_drift.drift, self._center_drift.integral]
+        if self.observe_drift_norms:
+            drift = self._center_drift
+            parts.append([np.linalg.norm(drift.drift[:2]), np.linalg.norm(drift.integral[:2])])
         return np.concatenate(parts).astype(np.float32)
 
 

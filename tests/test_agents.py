@@ -13,6 +13,7 @@ import usm_gym  # noqa: F401  (registers the environments)
 from agents import load_pretrained
 from agents.pretrained import Agent, load_agent
 from agents.residual import (
+    DRIFT_NORM_FEATURES,
     MASS_CENTER_FEATURES,
     OFFSET_FEATURES,
     RESIDUAL_DEFAULTS,
@@ -163,6 +164,32 @@ def test_the_mass_center_stays_put_without_external_force_and_follows_the_plants
     for _ in range(150):
         observation, *_ = env.step(np.zeros(1, np.float32))
     assert observation[-5] > 0.1 > abs(observation[-6])
+
+
+def test_drift_norms_are_the_horizontal_lengths_whatever_the_currents_heading():
+    # Two currents of opposite heading: the signed drift features change sign, the lengths
+    # (what a linear policy needs to answer both alike) are the horizontal norms of them.
+    lengths, signed = [], []
+    for current in ([0.15, 0.0, 0.0], [-0.15, 0.0, 0.0]):
+        env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", current=current,
+                       observe_drift_norms=True, episode_seconds=2.0, gate_offset=0.0)
+        assert env.observation_space.shape == (
+            49 + 15 + OFFSET_FEATURES + MASS_CENTER_FEATURES + DRIFT_NORM_FEATURES,)
+        observation, _ = env.reset(seed=3)
+        np.testing.assert_array_equal(observation[-2:], 0.0)
+        for _ in range(80):
+            observation, *_ = env.step(np.zeros(1, np.float32))
+            drift, integral = observation[-8:-5], observation[-5:-2]
+            np.testing.assert_allclose(observation[-2:], [np.linalg.norm(drift[:2]),
+                                                          np.linalg.norm(integral[:2])],
+                                       rtol=1e-6)
+        lengths.append(observation[-2:])
+        signed.append(observation[-8])
+        assert env.observation_space.contains(observation)
+    assert signed[0] > 0.02 and signed[1] < -0.02  # downstream, either way
+    assert lengths[0][0] > 0.02 and lengths[1][0] > 0.02
+    with pytest.raises(ValueError, match="observe_mass_center"):
+        gym.make("usm_gym/TrackResidual-v0", observe_drift_norms=True, observe_mass_center=False)
 
 
 def test_drift_shaping_is_the_potential_difference_of_the_base_drift():
