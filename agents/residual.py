@@ -311,10 +311,11 @@ class ResidualWrapper(gym.Wrapper):
                 f"got {residual!r}"
             )
         residual = np.clip(residual, -1.0, 1.0)
+        gate = self.gate(residual) if self.residual_space == "gate" else None
         base = self._base_action
         action = base.copy()
         part = self._part
-        action[part] = np.clip(base[part] + self._change(residual), -1.0, 1.0)
+        action[part] = np.clip(base[part] + self._change(residual, gate), -1.0, 1.0)
         before = self._potential() if self.drift_shaping else 0.0
         observation, reward, terminated, truncated, info = self.env.step(action)
         self._remember(observation, episode_start=False)
@@ -322,7 +323,7 @@ class ResidualWrapper(gym.Wrapper):
         shaping = self.shaping_gamma * self._potential() - before if self.drift_shaping else 0.0
         info = {
             **info,
-            **({"gate": self.gate(residual)} if self.residual_space == "gate" else {}),
+            **({} if gate is None else {"gate": gate}),
             "base_action": base,
             "residual_action": residual,
             "applied_action": action,
@@ -352,10 +353,11 @@ class ResidualWrapper(gym.Wrapper):
         :meth:`gate` for g > 0)."""
         return (gate - self.gate_offset) / self.residual_scale
 
-    def _change(self, residual: np.ndarray) -> np.ndarray:
-        """The residual's change of the action components it acts on."""
-        if self.residual_space == "gate":
-            return self._gate_change(self.gate(residual))
+    def _change(self, residual: np.ndarray, gate: float | None) -> np.ndarray:
+        """The residual's change of the action components it acts on (``gate``: its gate g in
+        the gate space, None in the others)."""
+        if gate is not None:
+            return self._gate_change(gate)
         if self.residual_space != "wrench":
             return np.float32(self.residual_scale) * residual
         q = self._observation[self._structure["joint_pos"]]

@@ -17,6 +17,7 @@ import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
 from agents.comparison import condition_kwargs
@@ -25,24 +26,22 @@ from agents.training import HELD_OUT_SEED
 from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
 
 
-class GateRecorder:
-    """A policy that acts as ``policy`` and keeps the gate g that each of its actions sets in
-    ``env`` (a gate-space ``TrackResidual-v0``)."""
+class GateLog(gym.Wrapper):
+    """Keeps the gate g that each step of ``env`` (a gate-space ``TrackResidual-v0``) applied,
+    ``info["gate"]``, since its last reset."""
 
-    def __init__(self, policy, env) -> None:
-        self.policy = policy
-        self.gate = env.get_wrapper_attr("gate")
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
         self.gates: list[float] = []
 
-    def reset(self) -> None:
+    def reset(self, **kwargs):
         self.gates = []
-        if hasattr(self.policy, "reset"):
-            self.policy.reset()
+        return self.env.reset(**kwargs)
 
-    def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        action, state = self.policy.predict(observation, state, episode_start, deterministic)
-        self.gates.append(self.gate(np.clip(action, -1.0, 1.0)))
-        return action, state
+    def step(self, action):
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        self.gates.append(info["gate"])
+        return observation, reward, terminated, truncated, info
 
 
 class ConstantResidual:
@@ -55,12 +54,12 @@ class ConstantResidual:
         return self.action, state
 
 
-def episode_row(recorder: GateRecorder, env, seed: int) -> dict[str, float | np.ndarray]:
-    """RMS error [m], energy [J] and the gates of one seeded episode."""
-    metrics = tracking_metrics(rollout(recorder, env, seed))
+def episode_row(policy, env: GateLog, seed: int) -> dict[str, float | np.ndarray]:
+    """RMS error [m], energy [J] and the gates of one seeded episode of ``policy``."""
+    metrics = tracking_metrics(rollout(policy, env, seed))
     return {"rms": metrics["rms_position_error"],
             "energy": metrics["thruster_energy"] + metrics["joint_energy"],
-            "gates": np.array(recorder.gates)}
+            "gates": np.array(env.gates)}
 
 
 def gate_episodes(agent: Agent, condition: str, seed: int, episodes: int,
@@ -75,10 +74,10 @@ def gate_episodes(agent: Agent, condition: str, seed: int, episodes: int,
         env.close()
         raise ValueError(f"the agent acts on {agent.env_id} in residual space {space!r}, "
                          "not 'gate'")
+    env = GateLog(env)
     policies = [agent, *(ConstantResidual(env, g) for g in gates)]
-    recorders = [GateRecorder(policy, env) for policy in policies]
-    rows = [{"seed": seed + k, "runs": [episode_row(recorder, env, seed + k)
-                                        for recorder in recorders]}
+    rows = [{"seed": seed + k, "runs": [episode_row(policy, env, seed + k)
+                                        for policy in policies]}
             for k in range(episodes)]
     env.close()
     return rows
