@@ -17,6 +17,7 @@ TRAIN_DEFAULTS = {
     "hyperparams": [],
     "eval_every": 50_000,
     "checkpoint_every": 50_000,
+    "eval_episodes": 6,
 }
 """``usm-gym train``'s defaults for a new run; ``--resume`` takes the saved run's instead."""
 
@@ -30,6 +31,7 @@ CONFIG_FIELDS = {
     "hyperparams": "hyperparameters",
     "eval_every": "eval_every",
     "checkpoint_every": "checkpoint_every",
+    "eval_episodes": "eval_episodes",
 }
 """Flag (argparse dest) -> :class:`~agents.training.TrainConfig` field."""
 
@@ -91,6 +93,11 @@ def _add_train(commands: argparse._SubParsersAction) -> None:
     )
     train.add_argument(
         "--checkpoint-every", type=int, default=None, help="steps between checkpoints (50000)"
+    )
+    train.add_argument(
+        "--eval-episodes", type=int, default=None,
+        help="episodes of each periodic evaluation, the first validation seeds from 10000 "
+        "(6; at most 100); its best mean return picks best_model.zip",
     )
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.add_argument(

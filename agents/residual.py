@@ -99,6 +99,7 @@ RESIDUAL_DEFAULTS = {
     "gate_offset": 0.5,
     "wrench_limits": (40.0, 20.0),
     "residual_weight": 0.0,
+    "observe_env": True,
     "observe_base_action": True,
     "observe_offsets": True,
     "observe_mass_center": True,
@@ -162,6 +163,10 @@ class ResidualWrapper(gym.Wrapper):
         wrench_limits: (force [N], moment [N m]) of a residual of 1 in the wrench space.
         residual_weight: the reward gets ``-residual_weight * |r|^2`` (term ``"residual"`` in
             ``info["reward_terms"]``), so that the agent leaves alone what needs no fixing.
+        observe_env: begin the observation with the wrapped env's own (which the base and
+            gate controllers always get); False leaves the agent only the features below, say
+            a gate that sees nothing but the drift's lengths (nothing that turns with the
+            current's heading).
         observe_base_action: append the base action (15,) to the observation.
         observe_offsets: append :data:`OFFSET_FEATURES` (the base's drift and its integral,
             the end-effector's error): what a current shows of itself, since the agent sees
@@ -169,7 +174,7 @@ class ResidualWrapper(gym.Wrapper):
         observe_mass_center: append :data:`MASS_CENTER_FEATURES` (the centre of mass's drift
             and its integral), which the arm's reaction alone hardly moves.
         observe_drift_norms: append :data:`DRIFT_NORM_FEATURES` (the horizontal lengths of
-            the centre of mass's drift and of its integral); needs ``observe_mass_center``.
+            the centre of mass's drift and of its integral).
         drift_shaping: w [1/m] of potential-based reward shaping (Ng, Harada and Russell 1999)
             with the potential Phi = -w |d|, d the base's measured drift from its start: the
             reward gets ``shaping_gamma * Phi(s') - Phi(s)`` (term ``"drift_shaping"``), which
@@ -178,11 +183,11 @@ class ResidualWrapper(gym.Wrapper):
             the algorithm's discount. 0: none.
         shaping_gamma: that discount.
 
-    The observation is ``[env observation, base action (15) if observed, offsets (9) if
-    observed, mass-centre features (6) if observed, their horizontal lengths (2) if
-    observed]``. ``info`` gains ``base_action``, ``residual_action`` (the agent's r, clipped to
-    [-1, 1]), ``applied_action`` (what the environment received) and, in the gate space,
-    ``gate`` (g, :meth:`gate`).
+    The observation is ``[env observation if observed, base action (15) if observed, offsets
+    (9) if observed, mass-centre features (6) if observed, their horizontal lengths (2) if
+    observed]``; at least one of them. ``info`` gains ``base_action``, ``residual_action``
+    (the agent's r, clipped to [-1, 1]), ``applied_action`` (what the environment received)
+    and, in the gate space, ``gate`` (g, :meth:`gate`).
     """
 
     def __init__(
@@ -195,6 +200,7 @@ class ResidualWrapper(gym.Wrapper):
         gate_offset: float | None = None,
         wrench_limits: tuple[float, float] = RESIDUAL_DEFAULTS["wrench_limits"],
         residual_weight: float = RESIDUAL_DEFAULTS["residual_weight"],
+        observe_env: bool = RESIDUAL_DEFAULTS["observe_env"],
         observe_base_action: bool = RESIDUAL_DEFAULTS["observe_base_action"],
         observe_offsets: bool = RESIDUAL_DEFAULTS["observe_offsets"],
         observe_mass_center: bool = RESIDUAL_DEFAULTS["observe_mass_center"],
@@ -233,12 +239,12 @@ class ResidualWrapper(gym.Wrapper):
         self.wrench_limits = _wrench_limits(wrench_limits)
         self._wrench_scale = np.repeat(self.wrench_limits, 3)  # (f, f, f, m, m, m)
         self.residual_weight = as_finite_number(residual_weight, "residual_weight", minimum=0.0)
+        self.observe_env = as_bool(observe_env, "observe_env")
         self.observe_base_action = as_bool(observe_base_action, "observe_base_action")
         self.observe_offsets = as_bool(observe_offsets, "observe_offsets")
         self.observe_mass_center = as_bool(observe_mass_center, "observe_mass_center")
         self.observe_drift_norms = as_bool(observe_drift_norms, "observe_drift_norms")
-        if self.observe_drift_norms and not self.observe_mass_center:
-            raise ValueError("observe_drift_norms needs observe_mass_center=True")
+        self._track_center = self.observe_mass_center or self.observe_drift_norms
         self.drift_shaping = as_finite_number(
             drift_shaping, "drift_shaping", minimum=0.0, maximum=MAX_DRIFT_SHAPING
         )
@@ -254,20 +260,29 @@ class ResidualWrapper(gym.Wrapper):
         size = ACTION_SIZES.get(self.residual_space, part.stop - part.start)
         self.action_space = spaces.Box(-1.0, 1.0, (size,), np.float32)
         inner = env.action_space
-        low, high = [env.observation_space.low], [env.observation_space.high]
+        low, high = [], []
+        if self.observe_env:
+            low.append(env.observation_space.low)
+            high.append(env.observation_space.high)
         if self.observe_base_action:
             low.append(inner.low)
             high.append(inner.high)
         if self.observe_offsets:
             low.append(np.full(OFFSET_FEATURES, -np.inf, np.float32))
             high.append(np.full(OFFSET_FEATURES, np.inf, np.float32))
-        if self.observe_mass_center:
+        if self._track_center:
             self._mass_center = _MassCenter(raw.robot, self._structure)
+        if self.observe_mass_center:
             low.append(np.full(MASS_CENTER_FEATURES, -np.inf, np.float32))
             high.append(np.full(MASS_CENTER_FEATURES, np.inf, np.float32))
         if self.observe_drift_norms:
             low.append(np.zeros(DRIFT_NORM_FEATURES, np.float32))
             high.append(np.full(DRIFT_NORM_FEATURES, np.inf, np.float32))
+        if not low:
+            raise ValueError(
+                "the agent must observe something: set at least one of observe_env, "
+                "observe_base_action, observe_offsets, observe_mass_center, observe_drift_norms"
+            )
         self.observation_space = spaces.Box(np.concatenate(low), np.concatenate(high),
                                             dtype=np.float32)
         self._base_action = np.zeros(inner.shape, dtype=np.float32)
@@ -298,7 +313,7 @@ class ResidualWrapper(gym.Wrapper):
         for policy in self.gate_policies:
             policy.reset()
         self._base_drift.restart(observation[self._structure["base_pos"]])
-        if self.observe_mass_center:
+        if self._track_center:
             self._center_drift.restart(self._mass_center(observation))
         self._remember(observation, episode_start=True)
         return self._observe(), info
@@ -378,7 +393,7 @@ class ResidualWrapper(gym.Wrapper):
         self._observation = observation
         if not episode_start:
             self._base_drift.update(observation[self._structure["base_pos"]])
-            if self.observe_mass_center:
+            if self._track_center:
                 self._center_drift.update(self._mass_center(observation))
         action, _ = self.base_policy.predict(observation, episode_start=np.array([episode_start]))
         self._base_action = np.asarray(action, dtype=np.float32)
@@ -387,7 +402,7 @@ class ResidualWrapper(gym.Wrapper):
             self._gate_actions[k] = action
 
     def _observe(self) -> np.ndarray:
-        parts = [self._observation]
+        parts = [self._observation] if self.observe_env else []
         if self.observe_base_action:
             parts.append(self._base_action)
         if self.observe_offsets:

@@ -8,7 +8,7 @@ A run lives in one folder:
 | ``checkpoint.zip``, ``checkpoint_vecnormalize.pkl`` | the latest checkpoint, written atomically |
 | ``checkpoint_replay_buffer.pkl`` | SAC's and TD3's replay buffer (a resume learns from it) |
 | ``model.zip``, ``normalization.npz`` | the final agent and its observation statistics |
-| ``evaluations.json`` | periodic evaluation on fixed seeds (:data:`PERIODIC_EVAL_SEEDS`) |
+| ``evaluations.json`` | periodic evaluation on the first ``eval_episodes`` validation seeds |
 | ``best_model.zip``, ``best_normalization.npz`` | the agent with the best periodic evaluation |
 | ``tb/`` | TensorBoard logs |
 
@@ -40,7 +40,9 @@ import numpy as np
 
 ALGORITHMS = ("ppo", "sac", "td3", "ars")
 """SB3's PPO, SAC and TD3, and sb3-contrib's ARS (random search over the policy's weights)."""
-PERIODIC_EVAL_SEEDS = tuple(range(10_000, 10_006))
+MAX_EVAL_EPISODES = 100
+PERIODIC_EVAL_SEEDS = tuple(range(10_000, 10_000 + MAX_EVAL_EPISODES))
+"""The validation seeds: a periodic evaluation runs the first ``eval_episodes`` of them."""
 HELD_OUT_SEED = 20_000
 """First seed of held-out evaluation episodes."""
 RESIDUAL_ENV_ID = "usm_gym/TrackResidual-v0"
@@ -81,6 +83,9 @@ class TrainConfig:
         hyperparameters: the algorithm's section of ``agents/hyperparams/<algo>.yml``.
         eval_every: environment steps between periodic evaluations (0: none).
         checkpoint_every: environment steps between checkpoints.
+        eval_episodes: episodes of each periodic evaluation (1 to :data:`MAX_EVAL_EPISODES`,
+            the first of :data:`PERIODIC_EVAL_SEEDS`), whose best mean return picks
+            ``best_model.zip``: six are quick, more pick a checkpoint less by luck.
     """
 
     algo: str
@@ -92,6 +97,7 @@ class TrainConfig:
     hyperparameters: dict = dataclasses.field(default_factory=dict)
     eval_every: int = 50_000
     checkpoint_every: int = 50_000
+    eval_episodes: int = 6
 
     def resolved(self) -> TrainConfig:
         """Check every field and fill in the hyperparameters and the number of environments;
@@ -113,10 +119,15 @@ class TrainConfig:
             ("n_envs", 0),
             ("eval_every", 0),
             ("checkpoint_every", 1),
+            ("eval_episodes", 1),
         ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
                 raise TrainingError(f"{name} must be an integer >= {minimum}, got {value!r}")
+        if self.eval_episodes > MAX_EVAL_EPISODES:
+            raise TrainingError(
+                f"eval_episodes must be at most {MAX_EVAL_EPISODES}, got {self.eval_episodes}"
+            )
         for name in ("env_kwargs", "hyperparameters"):
             if not isinstance(getattr(self, name), dict):
                 raise TrainingError(f"{name} must be a dict, got {getattr(self, name)!r}")
@@ -504,7 +515,8 @@ def zero_output_layer(model) -> None:
 
 
 def read_saved_config(out: Path) -> dict:
-    """The ``config.json`` of the run in ``out``.
+    """The ``config.json`` of the run in ``out``, with the defaults of fields added since it
+    was saved (``eval_episodes``: the six episodes every run had before).
 
     Raises:
         TrainingError: if there is none, or it is not a run configuration.
@@ -512,14 +524,15 @@ def read_saved_config(out: Path) -> dict:
     saved = Path(out) / "config.json"
     if not saved.is_file():
         raise TrainingError(f"nothing to resume: {saved} does not exist")
+    added = {"eval_episodes": TrainConfig.eval_episodes}
     try:
         previous = json.loads(saved.read_text())
         fields = {field.name for field in dataclasses.fields(TrainConfig)}
-        if not isinstance(previous, dict) or set(previous) != fields:
+        if not isinstance(previous, dict) or not fields - set(added) <= set(previous) <= fields:
             raise ValueError(f"its keys are not {sorted(fields)}")
     except (ValueError, UnicodeDecodeError) as error:
         raise TrainingError(f"{saved} is corrupt ({error}); it was left as it is") from None
-    return previous
+    return {**added, **previous}
 
 
 def resume_config(out: Path, given: dict) -> TrainConfig:
@@ -596,8 +609,8 @@ def _callbacks(config: TrainConfig, out: Path, venv, progress: bool, on_evaluati
             return True
 
     class PeriodicEvaluation(BaseCallback):
-        """Deterministic episodes on :data:`PERIODIC_EVAL_SEEDS`, logged to TensorBoard and
-        ``evaluations.json``."""
+        """Deterministic episodes on the first ``eval_episodes`` :data:`PERIODIC_EVAL_SEEDS`,
+        logged to TensorBoard and ``evaluations.json``."""
 
         def __init__(self) -> None:
             super().__init__()
@@ -725,7 +738,8 @@ class TrainingPolicy:
 
 def periodic_evaluation(model, venv, config: TrainConfig) -> dict:
     """Mean return and mean RMS position error [m] of deterministic episodes on
-    :data:`PERIODIC_EVAL_SEEDS`, with the rollout and the metrics of ``usm-gym evaluate``
+    the first ``eval_episodes`` :data:`PERIODIC_EVAL_SEEDS`, with the rollout and the metrics
+    of ``usm-gym evaluate``
     (:func:`baselines.evaluation.rollout`, :func:`~baselines.evaluation.tracking_metrics`), so
     that the two agree to the digit on the same agent and seeds."""
     import gymnasium as gym
@@ -736,7 +750,8 @@ def periodic_evaluation(model, venv, config: TrainConfig) -> dict:
     # held decisions on the per-step env, so that every control step is recorded (agents.hold)
     policy, kwargs = per_step(TrainingPolicy(model, venv), config.env_kwargs)
     env = gym.make(f"usm_gym:{config.env_id}", **kwargs)
-    metrics = [tracking_metrics(rollout(policy, env, seed)) for seed in PERIODIC_EVAL_SEEDS]
+    seeds = PERIODIC_EVAL_SEEDS[: config.eval_episodes]
+    metrics = [tracking_metrics(rollout(policy, env, seed)) for seed in seeds]
     env.close()
     return {
         "mean_return": float(np.mean([m["return"] for m in metrics])),

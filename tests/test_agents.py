@@ -188,8 +188,32 @@ def test_drift_norms_are_the_horizontal_lengths_whatever_the_currents_heading():
         assert env.observation_space.contains(observation)
     assert signed[0] > 0.02 and signed[1] < -0.02  # downstream, either way
     assert lengths[0][0] > 0.02 and lengths[1][0] > 0.02
-    with pytest.raises(ValueError, match="observe_mass_center"):
-        gym.make("usm_gym/TrackResidual-v0", observe_drift_norms=True, observe_mass_center=False)
+
+
+ONLY_LENGTHS = {"observe_env": False, "observe_base_action": False, "observe_offsets": False,
+                "observe_mass_center": False, "observe_drift_norms": True}
+
+
+def test_an_agent_can_observe_the_drift_lengths_alone():
+    # Without the env's observation and the signed features the agent sees the two lengths
+    # only, the same numbers as the full observation's last two (the plant and the base do not
+    # depend on what the agent observes), while the controllers still get the raw observation.
+    kwargs = {"sensor_noise": "ideal", "current": [0.0, -0.15, 0.0], "episode_seconds": 2.0}
+    full = gym.make("usm_gym/TrackResidual-v0", **kwargs, observe_drift_norms=True)
+    alone = gym.make("usm_gym/TrackResidual-v0", **kwargs, **ONLY_LENGTHS)
+    assert alone.observation_space.shape == (DRIFT_NORM_FEATURES,)
+    full_observation, _ = full.reset(seed=5)
+    observation, _ = alone.reset(seed=5)
+    np.testing.assert_array_equal(observation, 0.0)
+    for k in range(60):
+        residual = np.array([np.sin(0.2 * k)], np.float32)
+        full_observation, _, _, _, full_info = full.step(residual)
+        observation, _, _, _, info = alone.step(residual)
+        np.testing.assert_array_equal(info["applied_action"], full_info["applied_action"])
+        np.testing.assert_allclose(observation, full_observation[-2:], rtol=1e-6)
+    assert observation[0] > 0.02
+    with pytest.raises(ValueError, match="observe something"):
+        gym.make("usm_gym/TrackResidual-v0", **{**ONLY_LENGTHS, "observe_drift_norms": False})
 
 
 def test_drift_shaping_is_the_potential_difference_of_the_base_drift():

@@ -167,6 +167,8 @@ def test_evaluate_refuses_an_out_that_is_a_file_before_evaluating(capsys, monkey
         (["--n-envs", "-1"], "n_envs must be an integer >= 0"),
         (["--checkpoint-every", "0"], "checkpoint_every must be an integer >= 1"),
         (["--eval-every", "-1"], "eval_every must be an integer >= 0"),
+        (["--eval-episodes", "0"], "eval_episodes must be an integer >= 1"),
+        (["--eval-episodes", "101"], "eval_episodes must be at most 100"),
         (["--algo", "a2c"], "unknown algorithm 'a2c'"),
         (["--torch-threads", "0"], "--torch-threads must be >= 1, got 0"),
     ],
@@ -249,6 +251,9 @@ def test_resume_reads_the_saved_configuration_and_keeps_the_schedule(tiny_run, c
 
     run = tmp_path / "run"
     shutil.copytree(tiny_run, run)
+    config = json.loads((run / "config.json").read_text())
+    assert config.pop("eval_episodes") == 6
+    (run / "config.json").write_text(json.dumps(config))  # saved before eval_episodes existed
     saved = (run / "config.json").read_text()
     assert main(["train", "--resume", "--out", str(run), "--timesteps", "100"]) == 2
     one_line_error(capsys, "has done 128 steps, more than --timesteps 100")
@@ -258,7 +263,8 @@ def test_resume_reads_the_saved_configuration_and_keeps_the_schedule(tiny_run, c
     err = capsys.readouterr().err
     assert "seed: saved 0, now 5" in err and "algo" not in err  # only what differs
     assert main(["train", "--resume", "--out", str(run), "--timesteps", "256"]) == 0
-    assert json.loads((run / "config.json").read_text())["timesteps"] == 256
+    config = json.loads((run / "config.json").read_text())
+    assert config["timesteps"] == 256 and config["eval_episodes"] == 6
     steps = [record["timesteps"] for record in json.loads((run / "evaluations.json").read_text())]
     assert steps == [64, 128, 192, 256]  # on schedule, no extra evaluation after the resume
     assert Agent(run).model.num_timesteps == 256
@@ -324,19 +330,29 @@ def test_rl_zoo3_enjoy_starts_with_the_zoo_extra():
 
 
 # --- training and evaluation agree -----------------------------------------------------------
-def test_periodic_evaluation_and_evaluate_agree_to_the_digit(tiny_run):
-    """The best agent on the periodic-evaluation seeds, run as ``usm-gym evaluate`` runs it
-    (saved statistics, the shared rollout and metrics), gives what ``evaluations.json`` says."""
+@pytest.mark.parametrize("episodes", [None, 2])
+def test_periodic_evaluation_and_evaluate_agree_to_the_digit(episodes, tiny_run, tmp_path):
+    """The best agent on the periodic-evaluation seeds (the first six, or ``--eval-episodes``),
+    run as ``usm-gym evaluate`` runs it (saved statistics, the shared rollout and metrics),
+    gives what ``evaluations.json`` says."""
     from agents.training import PERIODIC_EVAL_SEEDS
     from baselines.evaluation import rollout, tracking_metrics
 
-    records = json.loads((tiny_run / "evaluations.json").read_text())
+    run = tiny_run
+    if episodes is not None:
+        run = tmp_path / "run"
+        assert train_tiny(run, 128, "--eval-episodes", str(episodes)) == 0
+    records = json.loads((run / "evaluations.json").read_text())
     best = max(records, key=lambda record: record["mean_return"])
-    agent = Agent(tiny_run, which="best")
+    agent = Agent(run, which="best")
     env = gym.make(agent.env_id, **agent.config["env_kwargs"])
-    metrics = [tracking_metrics(rollout(agent, env, seed)) for seed in PERIODIC_EVAL_SEEDS]
+    seeds = PERIODIC_EVAL_SEEDS[: episodes or 6]
+    metrics = [tracking_metrics(rollout(agent, env, seed)) for seed in seeds]
     assert np.mean([m["rms_position_error"] for m in metrics]) == best["mean_rms_error"]
     assert np.mean([m["return"] for m in metrics]) == best["mean_return"]
+    # one more episode would change the mean: the evaluation ran exactly these seeds
+    extra = tracking_metrics(rollout(agent, env, PERIODIC_EVAL_SEEDS[len(seeds)]))
+    assert np.mean([m["return"] for m in [*metrics, extra]]) != best["mean_return"]
 
 
 def test_vec_normalize_discounts_rewards_with_the_algorithm_s_gamma(tmp_path):
