@@ -147,6 +147,12 @@ class TrainConfig:
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
 
+    @property
+    def eval_seeds(self) -> tuple[int, ...]:
+        """The seeds of each periodic evaluation: the first ``eval_episodes`` of
+        :data:`PERIODIC_EVAL_SEEDS`."""
+        return PERIODIC_EVAL_SEEDS[: self.eval_episodes]
+
 
 def rollout_steps(config: TrainConfig) -> int:
     """Environment steps between two policy updates for PPO (n_steps x n_envs), 1 otherwise:
@@ -528,7 +534,8 @@ def read_saved_config(out: Path) -> dict:
     try:
         previous = json.loads(saved.read_text())
         fields = {field.name for field in dataclasses.fields(TrainConfig)}
-        if not isinstance(previous, dict) or not fields - set(added) <= set(previous) <= fields:
+        required = fields - set(added)
+        if not isinstance(previous, dict) or not required <= set(previous) <= fields:
             raise ValueError(f"its keys are not {sorted(fields)}")
     except (ValueError, UnicodeDecodeError) as error:
         raise TrainingError(f"{saved} is corrupt ({error}); it was left as it is") from None
@@ -609,8 +616,8 @@ def _callbacks(config: TrainConfig, out: Path, venv, progress: bool, on_evaluati
             return True
 
     class PeriodicEvaluation(BaseCallback):
-        """Deterministic episodes on the first ``eval_episodes`` :data:`PERIODIC_EVAL_SEEDS`,
-        logged to TensorBoard and ``evaluations.json``."""
+        """Deterministic episodes on ``config.eval_seeds``, logged to TensorBoard and
+        ``evaluations.json``."""
 
         def __init__(self) -> None:
             super().__init__()
@@ -738,8 +745,7 @@ class TrainingPolicy:
 
 def periodic_evaluation(model, venv, config: TrainConfig) -> dict:
     """Mean return and mean RMS position error [m] of deterministic episodes on
-    the first ``eval_episodes`` :data:`PERIODIC_EVAL_SEEDS`, with the rollout and the metrics
-    of ``usm-gym evaluate``
+    ``config.eval_seeds``, with the rollout and the metrics of ``usm-gym evaluate``
     (:func:`baselines.evaluation.rollout`, :func:`~baselines.evaluation.tracking_metrics`), so
     that the two agree to the digit on the same agent and seeds."""
     import gymnasium as gym
@@ -750,8 +756,7 @@ def periodic_evaluation(model, venv, config: TrainConfig) -> dict:
     # held decisions on the per-step env, so that every control step is recorded (agents.hold)
     policy, kwargs = per_step(TrainingPolicy(model, venv), config.env_kwargs)
     env = gym.make(f"usm_gym:{config.env_id}", **kwargs)
-    seeds = PERIODIC_EVAL_SEEDS[: config.eval_episodes]
-    metrics = [tracking_metrics(rollout(policy, env, seed)) for seed in seeds]
+    metrics = [tracking_metrics(rollout(policy, env, seed)) for seed in config.eval_seeds]
     env.close()
     return {
         "mean_return": float(np.mean([m["return"] for m in metrics])),

@@ -1,0 +1,35 @@
+"""benchmarks/hand_gates.py: the hand-set gate g = a + b l sets the gate each step applies."""
+
+import importlib.util
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import usm_gym  # noqa: F401  (registers the environments)
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def _module():
+    path = REPO / "benchmarks" / "hand_gates.py"
+    spec = importlib.util.spec_from_file_location("hand_gates", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_hand_gate_opens_with_the_mass_centres_drift():
+    env = gym.make("usm_gym/TrackResidual-v0", observe_drift_norms=True, sensor_noise="ideal",
+                   current=[0.15, 0.0, 0.0], episode_seconds=2.0)
+    policy = _module().HandGate(env, 0.25, 10.0)
+    observation, _ = env.reset(seed=1)
+    gates, lengths = [], []
+    for _ in range(80):
+        lengths.append(float(observation[-2]))
+        action, _ = policy.predict(observation)
+        observation, *_, info = env.step(action)
+        gates.append(info["gate"])
+    np.testing.assert_allclose(gates, 0.25 + 10.0 * np.array(lengths), rtol=1e-5)
+    # no drift yet: g = a (to the float32 action's precision); then the current pushes
+    assert abs(gates[0] - 0.25) < 1e-6 and gates[-1] > 0.4
