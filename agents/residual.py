@@ -12,7 +12,8 @@ The agent's action is a residual r in [-1, 1]^k. Where it goes is the residual s
 
 (with several gate controllers a_1, ..., a_n, rungs of a ladder above a_0 = a_base, the thrusts
 are ``a_k + (g - k) (a_k+1 - a_k)`` for k = min(floor(g), n - 1): the gate walks up the ladder,
-g = 1 the first rung's thrusts, g = n the last's)
+g = 1 the first rung's thrusts, g = n the last's; ``gate_floor`` holds g above a floor that
+grows with the centre of mass's drift, a shield under the agent)
 
 with s = ``residual_scale``, g_0 = ``gate_offset`` (0: a zero residual is the base, any
 r <= 0 too), the base wrench w = s (f r_1:3, m r_4:6) in F_0 (f, m:
@@ -84,6 +85,8 @@ centre of mass's displacement from its start [m] and of its time integral [m s] 
 :data:`MASS_CENTER_FEATURES`' two halves). A current of random heading pushes the mass centre
 any way; a policy linear in the signed drift raises the gate for one heading and lowers it
 for the opposite one, where these lengths grow with the push whatever its heading."""
+MAX_FLOOR_SLOPE = 1e3
+"""Steepest gate floor accepted [1/m] (the top rung at 2 mm of drift past its start)."""
 MAX_DRIFT_SHAPING = 1e4
 """Largest drift-shaping weight accepted [1/m] (100 m of drift would cost 1e6 per step)."""
 
@@ -97,6 +100,7 @@ RESIDUAL_DEFAULTS = {
     "residual_space": "gate",
     "residual_scale": None,
     "gate_offset": 0.5,
+    "gate_floor": None,
     "wrench_limits": (40.0, 20.0),
     "residual_weight": 0.0,
     "observe_env": True,
@@ -160,6 +164,12 @@ class ResidualWrapper(gym.Wrapper):
             no dead half of its action (with g_0 = 0 every r <= 0 is the base). None: for the
             gate ``RESIDUAL_DEFAULTS``'s 0.5, the shipped agent's; other spaces have none (None
             or 0).
+        gate_floor: for ``residual_space="gate"``, (l_0 [m], k [1/m]): a shield under the
+            agent, the gate is at least ``min(k (l - l_0), n)``, l the horizontal length of the
+            centre of mass's drift from its start (what ``observe_drift_norms`` observes first)
+            and n the top rung: however low the agent holds the gate, a current that carries
+            the robot past l_0 raises it (the robot in still water hardly moves its mass
+            centre, :data:`MASS_CENTER_FEATURES`). None: no floor; refused by other spaces.
         wrench_limits: (force [N], moment [N m]) of a residual of 1 in the wrench space.
         residual_weight: the reward gets ``-residual_weight * |r|^2`` (term ``"residual"`` in
             ``info["reward_terms"]``), so that the agent leaves alone what needs no fixing.
@@ -198,6 +208,7 @@ class ResidualWrapper(gym.Wrapper):
         gate_policy: Any = None,
         residual_scale: float | None = RESIDUAL_DEFAULTS["residual_scale"],
         gate_offset: float | None = None,
+        gate_floor: tuple[float, float] | None = RESIDUAL_DEFAULTS["gate_floor"],
         wrench_limits: tuple[float, float] = RESIDUAL_DEFAULTS["wrench_limits"],
         residual_weight: float = RESIDUAL_DEFAULTS["residual_weight"],
         observe_env: bool = RESIDUAL_DEFAULTS["observe_env"],
@@ -233,6 +244,11 @@ class ResidualWrapper(gym.Wrapper):
         self.gate_offset = as_finite_number(
             gate_offset, "gate_offset", minimum=0.0, maximum=float(len(self.gate_policies))
         )
+        if gate_floor is not None and not gate:
+            raise ValueError(
+                f"gate_floor is for residual_space='gate', not {self.residual_space!r}"
+            )
+        self.gate_floor = None if gate_floor is None else _gate_floor(gate_floor)
         if residual_scale is None:
             residual_scale = len(self.gate_policies) - self.gate_offset if gate else 1.0
         self.set_residual_scale(residual_scale)
@@ -244,7 +260,8 @@ class ResidualWrapper(gym.Wrapper):
         self.observe_offsets = as_bool(observe_offsets, "observe_offsets")
         self.observe_mass_center = as_bool(observe_mass_center, "observe_mass_center")
         self.observe_drift_norms = as_bool(observe_drift_norms, "observe_drift_norms")
-        self._track_center = self.observe_mass_center or self.observe_drift_norms
+        self._track_center = (self.observe_mass_center or self.observe_drift_norms
+                              or self.gate_floor is not None)
         self.drift_shaping = as_finite_number(
             drift_shaping, "drift_shaping", minimum=0.0, maximum=MAX_DRIFT_SHAPING
         )
@@ -360,12 +377,23 @@ class ResidualWrapper(gym.Wrapper):
 
     def gate(self, residual: np.ndarray) -> float:
         """The gate g = max(g_0 + s r, 0) of a gate-space residual r (1,) in [-1, 1]: 0 the
-        base, k the k-th rung of the ladder."""
-        return max(self.gate_offset + self.residual_scale * float(residual[0]), 0.0)
+        base, k the k-th rung of the ladder; with ``gate_floor`` at least the floor
+        (:meth:`floor`)."""
+        gate = max(self.gate_offset + self.residual_scale * float(residual[0]), 0.0)
+        return gate if self.gate_floor is None else max(gate, self.floor())
+
+    def floor(self) -> float:
+        """``gate_floor``'s least gate min(k (l - l_0), n) at the latest observation (0
+        without a floor)."""
+        if self.gate_floor is None:
+            return 0.0
+        start, slope = self.gate_floor
+        length = float(np.linalg.norm(self._center_drift.drift[:2]))
+        return float(np.clip(slope * (length - start), 0.0, len(self.gate_policies)))
 
     def residual_at_gate(self, gate: float) -> float:
         """The residual r = (g - g_0) / s that holds the gate at g (the inverse of
-        :meth:`gate` for g > 0)."""
+        :meth:`gate` for g > 0 and above the floor)."""
         return (gate - self.gate_offset) / self.residual_scale
 
     def _change(self, residual: np.ndarray, gate: float | None) -> np.ndarray:
@@ -488,17 +516,25 @@ class _WrenchAllocation:
         return out
 
 
-def _wrench_limits(value: object) -> tuple[float, float]:
+def _number_pair(value: object, kwarg: str, parts: tuple[str, str],
+                 maxima: tuple[float, float]) -> tuple[float, float]:
+    """Two non-negative finite numbers, ``parts`` naming them (with units) in errors."""
     try:
-        force, moment = value  # type: ignore[misc]
+        first, second = value  # type: ignore[misc]
     except (TypeError, ValueError):
-        raise ValueError(
-            f"wrench_limits must be (force [N], moment [N m]), got {value!r}"
-        ) from None
-    return (
-        as_finite_number(force, "wrench_limits force", minimum=0.0, maximum=1000.0),
-        as_finite_number(moment, "wrench_limits moment", minimum=0.0, maximum=1000.0),
+        raise ValueError(f"{kwarg} must be ({parts[0]}, {parts[1]}), got {value!r}") from None
+    return tuple(  # type: ignore[return-value]
+        as_finite_number(number, f"{kwarg} {part.split(' [')[0]}", minimum=0.0, maximum=limit)
+        for number, part, limit in zip((first, second), parts, maxima, strict=True)
     )
+
+
+def _gate_floor(value: object) -> tuple[float, float]:
+    return _number_pair(value, "gate_floor", ("l_0 [m]", "k [1/m]"), (100.0, MAX_FLOOR_SLOPE))
+
+
+def _wrench_limits(value: object) -> tuple[float, float]:
+    return _number_pair(value, "wrench_limits", ("force [N]", "moment [N m]"), (1000.0, 1000.0))
 
 
 def make_base_policy(

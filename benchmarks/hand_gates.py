@@ -2,12 +2,15 @@
 mass's drift from its start [m] (``observe_drift_norms``); b = 0 holds the ladder at a.
 
 The reference points for the gate agents' model card: what a schedule of the drift alone, or a
-constant gate, scores without learning.
+constant gate, scores without learning, beside trained agents on the same episodes.
 
-Run: ``python benchmarks/hand_gates.py A,B [A,B ...] [--seed 10000] [--episodes 24]`` for the
-training mix of ``usm_gym/TrackResidual-v0`` (mean return at its energy price, and RMS error [cm]
-and energy [J] over its current and its still-water episodes), or with ``--conditions`` for the
-benchmark's three conditions (12 episodes each by default). The seeds default to the validation
+Run: ``python benchmarks/hand_gates.py A,B [A,B ...] [--agent RUN_OR_NAME ...] [--floor L0,K]
+[--seed 10000] [--episodes 24]`` for the training mix of ``usm_gym/TrackResidual-v0`` (mean
+return at its energy price, and RMS error [cm] and energy [J] over its current and its
+still-water episodes), or with ``--conditions`` for the benchmark's three conditions (12
+episodes each by default). ``--agent`` adds a row per agent (a shipped name, or a run folder's
+best checkpoint) on its own env; ``--floor`` runs every row with ``gate_floor=(L0, K)`` (a
+hand gate with a floor: g = max(a + b l, K (l - L0))). The seeds default to the validation
 seeds (10000 on); held-out seeds start at 20000.
 """
 
@@ -15,12 +18,14 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import usm_gym  # noqa: F401  (registers the environments)
 from agents.comparison import condition_kwargs
+from agents.pretrained import PRETRAINED, Agent, load_pretrained
 from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
 
 
@@ -37,10 +42,20 @@ class HandGate:
         return np.array([self.residual_at_gate(gate)], np.float32).clip(-1.0, 1.0), state
 
 
-def episodes(gate: tuple[float, float], kwargs: dict, seed: int, count: int) -> list[dict]:
-    """Per episode: the metrics, energy [J] and whether a current flowed."""
-    env = gym.make("usm_gym/TrackResidual-v0", observe_drift_norms=True, **kwargs)
-    policy = HandGate(env, *gate)
+def load(name: str) -> Agent:
+    """A shipped agent by name, or a run folder's best checkpoint."""
+    return load_pretrained(name) if name in PRETRAINED else Agent(Path(name), which="best")
+
+
+def episodes(gate: tuple[float, float] | Agent, kwargs: dict, seed: int,
+             count: int) -> list[dict]:
+    """Per episode of a hand gate (a, b) or an agent: the metrics, energy [J] and whether a
+    current flowed."""
+    if isinstance(gate, Agent):
+        env, policy = gate.make_env(**kwargs), gate
+    else:
+        env = gym.make("usm_gym/TrackResidual-v0", observe_drift_norms=True, **kwargs)
+        policy = HandGate(env, *gate)
     rows = []
     for k in range(count):
         metrics = tracking_metrics(rollout(policy, env, seed + k))
@@ -60,7 +75,11 @@ def summary(rows: Sequence[dict]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("gates", nargs="+", help="A,B: g = A + B l (B = 0: constant)")
+    parser.add_argument("gates", nargs="*", help="A,B: g = A + B l (B = 0: constant)")
+    parser.add_argument("--agent", action="append", default=[], metavar="RUN_OR_NAME",
+                        help="a shipped agent or a run folder (its best checkpoint)")
+    parser.add_argument("--floor", default=None, metavar="L0,K",
+                        help="gate_floor=(L0 [m], K [1/m]) for every row")
     parser.add_argument("--seed", type=int, default=10_000)
     parser.add_argument("--episodes", type=int, default=None,
                         help="24 for the training mix, 12 per condition")
@@ -69,23 +88,33 @@ def main(argv: Sequence[str] | None = None) -> None:
     gates = [tuple(float(x) for x in text.split(",")) for text in args.gates]
     if any(len(gate) != 2 for gate in gates):
         parser.error("each gate is A,B")
+    floor = {} if args.floor is None else {"gate_floor": tuple(
+        float(x) for x in args.floor.split(","))}
+    if len(floor.get("gate_floor", (0, 0))) != 2:
+        parser.error("--floor is L0,K")
+    rows = [(f"{a} + {b} l", (a, b)) for a, b in gates]
+    rows += [(f"`{name}`", load(name)) for name in args.agent]
+    if not rows:
+        parser.error("give a gate or an --agent")
+    suffix = "" if args.floor is None else f", floor {args.floor}"
     if args.conditions:
         count = args.episodes or 12
         print("| gate | " + " | ".join(name for name, _ in BENCHMARK_CONDITIONS.values()) + " |")
         print("|" + " --- |" * (len(BENCHMARK_CONDITIONS) + 1))
-        for gate in gates:
-            cells = [summary(episodes(gate, condition_kwargs(kwargs), args.seed, count))
+        for label, gate in rows:
+            cells = [summary(episodes(gate, {**condition_kwargs(kwargs), **floor}, args.seed,
+                                      count))
                      for _, kwargs in BENCHMARK_CONDITIONS.values()]
-            print(f"| {gate[0]} + {gate[1]} l | " + " | ".join(cells) + " |")
+            print(f"| {label}{suffix} | " + " | ".join(cells) + " |")
         return
     count = args.episodes or 24
     print("| gate | mean return | currents | still water |\n| --- | --- | --- | --- |")
-    for gate in gates:
-        rows = episodes(gate, {}, args.seed, count)
-        ret = np.mean([row["return"] for row in rows])
-        flowing = [row for row in rows if row["current"]]
-        still = [row for row in rows if not row["current"]]
-        print(f"| {gate[0]} + {gate[1]} l | {ret:.2f} | {summary(flowing)} ({len(flowing)}) | "
+    for label, gate in rows:
+        metrics = episodes(gate, floor, args.seed, count)
+        ret = np.mean([row["return"] for row in metrics])
+        flowing = [row for row in metrics if row["current"]]
+        still = [row for row in metrics if not row["current"]]
+        print(f"| {label}{suffix} | {ret:.2f} | {summary(flowing)} ({len(flowing)}) | "
               f"{summary(still)} ({len(still)}) |")
 
 

@@ -653,3 +653,36 @@ def test_the_gate_offset_is_refused_outside_the_gate_space_and_beyond_the_ladder
     assert [gate(np.array([at(g)])) for g in (0.25, 0.5, 1.0, 2.0)] == pytest.approx(
         [0.25, 0.5, 1.0, 2.0])
     assert at(0.5) == 0.0 and at(2.0) == pytest.approx(1.0)
+
+
+def test_the_gate_floor_raises_a_low_gate_with_the_mass_centres_drift():
+    """gate_floor (l_0, k): the gate is max(g_0 + s r, 0, min(k (l - l_0), n)), l the observed
+    horizontal drift of the mass centre (the drift lengths' first); it lifts an agent that asks
+    for no thrust in a current, and a floor that never binds leaves the env bit for bit."""
+    kwargs = {"sensor_noise": "ideal", "current": [0.15, 0.0, 0.0], "episode_seconds": 2.0,
+              "observe_drift_norms": True}
+    floored = gym.make("usm_gym/TrackResidual-v0", **kwargs, gate_floor=(0.01, 20.0))
+    far = gym.make("usm_gym/TrackResidual-v0", **kwargs, gate_floor=(100.0, 20.0))
+    plain = gym.make("usm_gym/TrackResidual-v0", **kwargs)
+    observations = [env.reset(seed=6)[0] for env in (floored, far, plain)]
+    none = np.array([-1.0], np.float32)  # g_0 + s r < 0: the agent asks for the base alone
+    gates = []
+    for _ in range(80):
+        length = float(observations[0][-2])
+        steps = [env.step(none) for env in (floored, far, plain)]
+        expected = float(np.clip(20.0 * (length - 0.01), 0.0, 2.0))
+        assert steps[0][4]["gate"] == pytest.approx(expected, rel=1e-5, abs=1e-6)
+        gates.append(steps[0][4]["gate"])
+        assert steps[1][4]["gate"] == steps[2][4]["gate"] == 0.0
+        np.testing.assert_array_equal(steps[1][0], steps[2][0])
+        assert steps[1][1] == steps[2][1]
+        observations = [step[0] for step in steps]
+    assert gates[0] == 0.0 and max(gates) > 0.3  # the current carried it past l_0
+    high = np.array([1.0], np.float32)  # above the floor the agent's gate stands
+    assert floored.step(high)[4]["gate"] == pytest.approx(2.0)
+    with pytest.raises(ValueError, match="gate_floor is for residual_space='gate'"):
+        gym.make("usm_gym/TrackResidual-v0", residual_space="thrusters", gate_floor=(0.0, 5.0))
+    with pytest.raises(ValueError, match="gate_floor must be"):
+        gym.make("usm_gym/TrackResidual-v0", gate_floor=5.0)
+    with pytest.raises(ValueError, match="gate_floor k must be .* >= 0.0"):
+        gym.make("usm_gym/TrackResidual-v0", gate_floor=(0.0, -1.0))

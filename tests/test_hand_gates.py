@@ -33,3 +33,17 @@ def test_the_hand_gate_opens_with_the_mass_centres_drift():
     np.testing.assert_allclose(gates, 0.25 + 10.0 * np.array(lengths), rtol=1e-5)
     # no drift yet: g = a (to the float32 action's precision); then the current pushes
     assert abs(gates[0] - 0.25) < 1e-6 and gates[-1] > 0.4
+
+
+def test_a_floor_lifts_a_hand_gate_and_runs_an_agent_on_its_own_env(capsys):
+    """--floor L0,K applies gate_floor to every row: a constant gate of 0 in a current is
+    lifted (the same episodes cost energy), and an agent row runs the shipped agent."""
+    module = _module()
+    kwargs = {"sensor_noise": "ideal", "current": [0.15, 0.0, 0.0], "episode_seconds": 2.0}
+    plain = module.episodes((0.0, 0.0), kwargs, 3, 1)[0]
+    lifted = module.episodes((0.0, 0.0), {**kwargs, "gate_floor": (0.0, 20.0)}, 3, 1)[0]
+    assert plain["thruster_energy"] == 0.0 < lifted["thruster_energy"]
+    agent = module.load("track-residual")
+    assert module.episodes(agent, kwargs, 3, 1)[0]["thruster_energy"] > 0.0
+    module.main(["0,0", "--floor", "0,20", "--episodes", "1"])
+    assert "| 0.0 + 0.0 l, floor 0,20 |" in capsys.readouterr().out
