@@ -176,8 +176,10 @@ def _vec_normalize(statistics: Path, model):
     return normalization
 
 
-def load_agent(path_or_name: str | Path) -> Agent:
-    """A shipped agent by name (:data:`PRETRAINED`) or a run folder of ``usm-gym train``."""
+def load_agent(path_or_name: str | Path, which: str = "final") -> Agent:
+    """A shipped agent by name (:data:`PRETRAINED`) or a run folder of ``usm-gym train``
+    (``which``: its ``"final"`` or ``"best"`` checkpoint, as :class:`Agent`; a shipped agent
+    has one)."""
     if str(path_or_name) in PRETRAINED:
         return load_pretrained(str(path_or_name))
     folder = Path(path_or_name)
@@ -186,7 +188,7 @@ def load_agent(path_or_name: str | Path) -> Agent:
             f"no agent {str(path_or_name)!r}: not a run folder, and the shipped agents are "
             f"{list(PRETRAINED)}"
         )
-    return Agent(folder)
+    return Agent(folder, which)
 
 
 def load_pretrained(name: str) -> Agent:

@@ -379,8 +379,7 @@ class ResidualWrapper(gym.Wrapper):
         """The gate g = max(g_0 + s r, 0) of a gate-space residual r (1,) in [-1, 1]: 0 the
         base, k the k-th rung of the ladder; with ``gate_floor`` at least the floor
         (:meth:`floor`)."""
-        gate = max(self.gate_offset + self.residual_scale * float(residual[0]), 0.0)
-        return gate if self.gate_floor is None else max(gate, self.floor())
+        return max(self.gate_offset + self.residual_scale * float(residual[0]), self.floor())
 
     def floor(self) -> float:
         """``gate_floor``'s least gate min(k (l - l_0), n) at the latest observation (0

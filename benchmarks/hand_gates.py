@@ -18,14 +18,13 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import usm_gym  # noqa: F401  (registers the environments)
 from agents.comparison import condition_kwargs
-from agents.pretrained import PRETRAINED, Agent, load_pretrained
+from agents.pretrained import Agent, load_agent
 from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
 
 
@@ -40,11 +39,6 @@ class HandGate:
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         gate = max(self.offset + self.slope * float(observation[-2]), 0.0)
         return np.array([self.residual_at_gate(gate)], np.float32).clip(-1.0, 1.0), state
-
-
-def load(name: str) -> Agent:
-    """A shipped agent by name, or a run folder's best checkpoint."""
-    return load_pretrained(name) if name in PRETRAINED else Agent(Path(name), which="best")
 
 
 def episodes(gate: tuple[float, float] | Agent, kwargs: dict, seed: int,
@@ -93,7 +87,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     if len(floor.get("gate_floor", (0, 0))) != 2:
         parser.error("--floor is L0,K")
     rows = [(f"{a} + {b} l", (a, b)) for a, b in gates]
-    rows += [(f"`{name}`", load(name)) for name in args.agent]
+    rows += [(f"`{name}`", load_agent(name, "best")) for name in args.agent]
     if not rows:
         parser.error("give a gate or an --agent")
     suffix = "" if args.floor is None else f", floor {args.floor}"

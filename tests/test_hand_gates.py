@@ -43,7 +43,7 @@ def test_a_floor_lifts_a_hand_gate_and_runs_an_agent_on_its_own_env(capsys):
     plain = module.episodes((0.0, 0.0), kwargs, 3, 1)[0]
     lifted = module.episodes((0.0, 0.0), {**kwargs, "gate_floor": (0.0, 20.0)}, 3, 1)[0]
     assert plain["thruster_energy"] == 0.0 < lifted["thruster_energy"]
-    agent = module.load("track-residual")
+    agent = module.load_agent("track-residual", "best")
     assert module.episodes(agent, kwargs, 3, 1)[0]["thruster_energy"] > 0.0
     module.main(["0,0", "--floor", "0,20", "--episodes", "1"])
     assert "| 0.0 + 0.0 l, floor 0,20 |" in capsys.readouterr().out
