@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from agents.hold import HeldPolicy, per_step
-from agents.residual import RESIDUAL_DEFAULTS
+from agents.residual import RESIDUAL_DEFAULTS, saved_env_kwargs
 
 PRETRAINED = ("track-residual", "track-scratch")
 """Names of the shipped agents (folders in ``agents/pretrained``)."""
@@ -63,6 +63,8 @@ class Agent:
                 raise ValueError(f"{folder} is not a trained agent: it has no {name}")
         self.folder = folder
         self.config: dict[str, Any] = json.loads((folder / "config.json").read_text())
+        self.config["env_kwargs"] = saved_env_kwargs(self.config["env_id"],
+                                                     self.config["env_kwargs"])
         self.model = algorithm_class(self.config["algo"]).load(folder / model_name, device="cpu")
         self._normalization = None
         statistics = folder / f"{prefix}normalization.npz"

@@ -87,6 +87,8 @@ any way; a policy linear in the signed drift raises the gate for one heading and
 for the opposite one, where these lengths grow with the push whatever its heading."""
 MAX_FLOOR_SLOPE = 1e3
 """Steepest gate floor accepted [1/m] (the top rung at 2 mm of drift past its start)."""
+NO_FLOOR = (0.0, 0.0)
+"""``gate_floor`` without a floor: a slope k of 0 (any l_0), accepted by every space."""
 MAX_DRIFT_SHAPING = 1e4
 """Largest drift-shaping weight accepted [1/m] (100 m of drift would cost 1e6 per step)."""
 
@@ -100,14 +102,14 @@ RESIDUAL_DEFAULTS = {
     "residual_space": "gate",
     "residual_scale": None,
     "gate_offset": 0.5,
-    "gate_floor": None,
+    "gate_floor": (0.05, 10.0),
     "wrench_limits": (40.0, 20.0),
     "residual_weight": 0.0,
     "observe_env": True,
     "observe_base_action": True,
     "observe_offsets": True,
     "observe_mass_center": True,
-    "observe_drift_norms": False,
+    "observe_drift_norms": True,
     "drift_shaping": 0.0,
     "shaping_gamma": 0.99,
     "decision_steps": 1,
@@ -117,9 +119,44 @@ RESIDUAL_DEFAULTS = {
 ladder from the quasi-static arm without thrusters (``stable-hydro-quasi-static``) through soft
 mass-centre keeping (``stable-hydro-quasi-static-soft-mass-center``) to the default one
 (``stable-hydro-quasi-static-mass-center``), around the ladder held at 0.5 (a zero residual),
-observing the centre of mass's drift, with no penalty on the residual itself (the energy weight
-prices what the gate spends); the agent was trained with ``decision_steps=10`` and holds its
-decisions itself on this per-step env (:mod:`agents.hold`). Read-only: the lists are shared."""
+trained under a floor that lifts the gate from 5 cm of the mass centre's drift (first rung at
+15 cm, top rung at 25 cm), observing the centre of mass's drift and its horizontal lengths,
+with no penalty on the residual itself (the energy weight prices what the gate spends); the
+agent was trained with ``decision_steps=10`` and holds its decisions itself on this per-step
+env (:mod:`agents.hold`). Read-only: the lists are shared."""
+
+RESIDUAL_ENV_ID = "usm_gym/TrackResidual-v0"
+"""The env of :func:`make_track_residual` (the residual schedules of :mod:`agents.schedules`
+need it; :func:`saved_env_kwargs` reads its saved runs)."""
+LEGACY_RESIDUAL_KWARGS = {"gate_floor": NO_FLOOR, "observe_drift_norms": False}
+"""Residual kwargs whose default changed after runs had been trained with the old one, and
+that old value (no floor and no drift lengths until the ``ars-gentle`` agent shipped). A
+saved run that does not give one ran with this value (:func:`saved_env_kwargs`), and every
+new run records the value it runs with (:func:`recorded_env_kwargs`), so that loading or
+resuming a run never picks up a later default."""
+
+
+def recorded_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> dict:
+    """A new run's ``env_kwargs`` with each :data:`LEGACY_RESIDUAL_KWARGS` key that it leaves
+    out (or, for ``gate_floor``, gives as None) set to the value its env runs with (on
+    ``RESIDUAL_ENV_ID``)."""
+    kwargs = dict(env_kwargs)
+    if env_id != RESIDUAL_ENV_ID:
+        return kwargs
+    gate = kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"]) == "gate"
+    if kwargs.get("gate_floor") is None:  # None: the space's default floor
+        kwargs["gate_floor"] = RESIDUAL_DEFAULTS["gate_floor"] if gate else NO_FLOOR
+    kwargs.setdefault("observe_drift_norms", RESIDUAL_DEFAULTS["observe_drift_norms"])
+    return kwargs
+
+
+def saved_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> dict:
+    """A saved run's ``env_kwargs`` with the :data:`LEGACY_RESIDUAL_KWARGS` value of each key
+    it does not give (a run from before that key's default changed)."""
+    if env_id != RESIDUAL_ENV_ID:
+        return dict(env_kwargs)
+    return {**LEGACY_RESIDUAL_KWARGS, **env_kwargs}
+
 
 TRACK_RESIDUAL_DEFAULTS = {
     "trajectory": "random",
@@ -135,9 +172,8 @@ TRACK_RESIDUAL_DEFAULTS = {
 episodes a horizontal current of 0-0.2 m/s, in 30 % still water), and an energy weight of
 0.05 per joule, 50 times Track-v0's: at 10 per metre of tracking error per step, 1 cm of RMS
 error over a 16 s episode (800 steps) is worth 1,600 J. At that price the default ladder held
-at a constant gate scores -82.9 at 0.25, -82.3 at 0.5, -82.1 at 0.75 and -89.5 at 1 (the
-periodic evaluation's validation seeds; no thrust -1286), and the shipped agent -79.9 (its
-agent card)."""
+at a constant gate over the default floor scores -151.9 at 0.5 and -127.3 at 1 on the first 24
+validation seeds, and the shipped agent -124.1 (its agent card)."""
 
 
 class ResidualWrapper(gym.Wrapper):
@@ -169,7 +205,9 @@ class ResidualWrapper(gym.Wrapper):
             centre of mass's drift from its start (what ``observe_drift_norms`` observes first)
             and n the top rung: however low the agent holds the gate, a current that carries
             the robot past l_0 raises it (the robot in still water hardly moves its mass
-            centre, :data:`MASS_CENTER_FEATURES`). None: no floor; refused by other spaces.
+            centre, :data:`MASS_CENTER_FEATURES`). k = 0 (:data:`NO_FLOOR`): no floor. None:
+            for the gate ``RESIDUAL_DEFAULTS``'s (0.05, 10.0), the shipped agent's; other
+            spaces have none (a slope k > 0 is refused there).
         wrench_limits: (force [N], moment [N m]) of a residual of 1 in the wrench space.
         residual_weight: the reward gets ``-residual_weight * |r|^2`` (term ``"residual"`` in
             ``info["reward_terms"]``), so that the agent leaves alone what needs no fixing.
@@ -184,7 +222,7 @@ class ResidualWrapper(gym.Wrapper):
         observe_mass_center: append :data:`MASS_CENTER_FEATURES` (the centre of mass's drift
             and its integral), which the arm's reaction alone hardly moves.
         observe_drift_norms: append :data:`DRIFT_NORM_FEATURES` (the horizontal lengths of
-            the centre of mass's drift and of its integral).
+            the centre of mass's drift and of its integral; the shipped agent observes them).
         drift_shaping: w [1/m] of potential-based reward shaping (Ng, Harada and Russell 1999)
             with the potential Phi = -w |d|, d the base's measured drift from its start: the
             reward gets ``shaping_gamma * Phi(s') - Phi(s)`` (term ``"drift_shaping"``), which
@@ -208,7 +246,7 @@ class ResidualWrapper(gym.Wrapper):
         gate_policy: Any = None,
         residual_scale: float | None = RESIDUAL_DEFAULTS["residual_scale"],
         gate_offset: float | None = None,
-        gate_floor: tuple[float, float] | None = RESIDUAL_DEFAULTS["gate_floor"],
+        gate_floor: tuple[float, float] | None = None,
         wrench_limits: tuple[float, float] = RESIDUAL_DEFAULTS["wrench_limits"],
         residual_weight: float = RESIDUAL_DEFAULTS["residual_weight"],
         observe_env: bool = RESIDUAL_DEFAULTS["observe_env"],
@@ -244,11 +282,14 @@ class ResidualWrapper(gym.Wrapper):
         self.gate_offset = as_finite_number(
             gate_offset, "gate_offset", minimum=0.0, maximum=float(len(self.gate_policies))
         )
-        if gate_floor is not None and not gate:
+        if gate_floor is None:
+            gate_floor = RESIDUAL_DEFAULTS["gate_floor"] if gate else NO_FLOOR
+        floor = _gate_floor(gate_floor)
+        if floor[1] > 0.0 and not gate:
             raise ValueError(
                 f"gate_floor is for residual_space='gate', not {self.residual_space!r}"
             )
-        self.gate_floor = None if gate_floor is None else _gate_floor(gate_floor)
+        self.gate_floor = floor if floor[1] > 0.0 else None
         if residual_scale is None:
             residual_scale = len(self.gate_policies) - self.gate_offset if gate else 1.0
         self.set_residual_scale(residual_scale)

@@ -38,6 +38,13 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.residual import (
+    LEGACY_RESIDUAL_KWARGS,
+    RESIDUAL_ENV_ID,
+    recorded_env_kwargs,
+    saved_env_kwargs,
+)
+
 ALGORITHMS = ("ppo", "sac", "td3", "ars")
 """SB3's PPO, SAC and TD3, and sb3-contrib's ARS (random search over the policy's weights)."""
 MAX_EVAL_EPISODES = 100
@@ -45,8 +52,6 @@ PERIODIC_EVAL_SEEDS = tuple(range(10_000, 10_000 + MAX_EVAL_EPISODES))
 """The validation seeds: a periodic evaluation runs the first ``eval_episodes`` of them."""
 HELD_OUT_SEED = 20_000
 """First seed of held-out evaluation episodes."""
-RESIDUAL_ENV_ID = "usm_gym/TrackResidual-v0"
-"""The residual env, which the residual schedules of :mod:`agents.schedules` need."""
 REPLAY_BUFFER_FILE = "checkpoint_replay_buffer.pkl"
 """An off-policy run's replay buffer beside its checkpoint."""
 
@@ -138,7 +143,10 @@ class TrainConfig:
         check_hyperparameters(self.algo, hyperparameters)
         check_callbacks(self.algo, self.env_id, hyperparameters.get("callback"))
         n_envs = self.n_envs or int(hyperparameters.get("n_envs", 1))
-        resolved = dataclasses.replace(self, hyperparameters=hyperparameters, n_envs=n_envs)
+        resolved = dataclasses.replace(
+            self, hyperparameters=hyperparameters, n_envs=n_envs,
+            env_kwargs=recorded_env_kwargs(self.env_id, self.env_kwargs),
+        )
         rollout = rollout_steps(resolved)
         if 0 < resolved.eval_every < rollout:
             resolved = dataclasses.replace(resolved, eval_every=rollout)
@@ -539,6 +547,8 @@ def read_saved_config(out: Path) -> dict:
             raise ValueError(f"its keys are not {sorted(fields)}")
     except (ValueError, UnicodeDecodeError) as error:
         raise TrainingError(f"{saved} is corrupt ({error}); it was left as it is") from None
+    legacy = saved_env_kwargs(previous["env_id"], previous["env_kwargs"])
+    previous["env_kwargs"] = json.loads(json.dumps(legacy))  # as a saved file holds them
     return {**added, **previous}
 
 
@@ -554,6 +564,10 @@ def resume_config(out: Path, given: dict) -> TrainConfig:
     previous = read_saved_config(out)
     config = TrainConfig(**previous)
     overrides = dict(given)
+    if "env_kwargs" in overrides:  # a changed default is no change of the run's
+        legacy = {key: previous["env_kwargs"][key] for key in LEGACY_RESIDUAL_KWARGS
+                  if key in previous["env_kwargs"]}
+        overrides["env_kwargs"] = {**legacy, **given["env_kwargs"]}
     if "hyperparameters" in overrides:
         overrides["hyperparameters"] = {**previous["hyperparameters"], **given["hyperparameters"]}
     requested = dataclasses.replace(config, **overrides)

@@ -1,14 +1,15 @@
 """A gate agent's episodes one by one, beside its ladder held at constant gates.
 
 Run: ``python benchmarks/gate_episodes.py [AGENT] [--condition b] [--seed 20000] [--episodes 12]
-[--gates 0.5 0.75]``, AGENT a shipped agent's name (default ``track-residual``) or a run folder
-of ``usm-gym train`` (its ``best_model.zip``). The agent must act in the gate space of
-``TrackResidual-v0``. For each seeded episode of one of the comparison's conditions
+[--gates 0.5 0.75] [--floor L0,K]``, AGENT a shipped agent's name (default ``track-residual``)
+or a run folder of ``usm-gym train`` (its ``best_model.zip``). The agent must act in the gate
+space of ``TrackResidual-v0``. For each seeded episode of one of the comparison's conditions
 (:data:`baselines.evaluation.BENCHMARK_CONDITIONS`) it prints the agent's RMS position error and
 energy (thrusters + joints), its gate g over the episode's control steps (``info["gate"]``:
 mean, least, largest, and the share of steps below ``--low``), and the RMS error and energy of the
 same env with a constant residual that holds g at each of ``--gates``: which episodes the
-agent loses, and whether a constant gate would have held them.
+agent loses, and whether a constant gate would have held them. ``--floor`` runs every row with
+``gate_floor=(L0, K)`` instead of the agent's own (``0,0``: no floor).
 """
 
 from __future__ import annotations
@@ -63,9 +64,11 @@ def episode_row(policy, env: GateLog, seed: int) -> dict[str, float | np.ndarray
 
 
 def gate_episodes(agent: Agent, condition: str, seed: int, episodes: int,
-                  gates: Sequence[float]) -> list[dict]:
-    """Per episode: the agent's row and the rows of the ladder held at each of ``gates``."""
-    env = agent.make_env(**condition_kwargs(BENCHMARK_CONDITIONS[condition][1]))
+                  gates: Sequence[float], floor: tuple[float, float] | None = None) -> list[dict]:
+    """Per episode: the agent's row and the rows of the ladder held at each of ``gates``, all
+    under ``floor`` (``gate_floor``; None: the agent's own)."""
+    kwargs = condition_kwargs(BENCHMARK_CONDITIONS[condition][1])
+    env = agent.make_env(**kwargs, **({} if floor is None else {"gate_floor": floor}))
     try:
         space = env.get_wrapper_attr("residual_space")
     except AttributeError:
@@ -81,6 +84,15 @@ def gate_episodes(agent: Agent, condition: str, seed: int, episodes: int,
             for k in range(episodes)]
     env.close()
     return rows
+
+
+def floor_pair(text: str) -> tuple[float, float]:
+    """``--floor``'s L0,K as two numbers (argparse's error for anything else)."""
+    try:
+        start, slope = (float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"L0,K, got {text!r}") from None
+    return start, slope
 
 
 def table(rows: list[dict], gates: Sequence[float], low: float) -> str:
@@ -107,10 +119,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--gates", type=float, nargs="*", default=[0.5, 0.75])
     parser.add_argument("--low", type=float, default=0.25, help="the gate counted as low")
+    parser.add_argument("--floor", type=floor_pair, default=None, metavar="L0,K",
+                        help="gate_floor for every row instead of the agent's (0,0: none)")
     args = parser.parse_args(argv)
     agent = (load_pretrained(args.agent) if args.agent in PRETRAINED
              else Agent(Path(args.agent), which="best"))
-    rows = gate_episodes(agent, args.condition, args.seed, args.episodes, args.gates)
+    rows = gate_episodes(agent, args.condition, args.seed, args.episodes, args.gates, args.floor)
     name = BENCHMARK_CONDITIONS[args.condition][0]
     print(f"{args.agent}, condition ({args.condition}) {name}, seeds {args.seed}-"
           f"{args.seed + args.episodes - 1}: RMS position error and energy (thrusters + joints)\n")

@@ -15,6 +15,7 @@ from agents.pretrained import Agent, load_agent
 from agents.residual import (
     DRIFT_NORM_FEATURES,
     MASS_CENTER_FEATURES,
+    NO_FLOOR,
     OFFSET_FEATURES,
     RESIDUAL_DEFAULTS,
     TRACK_RESIDUAL_DEFAULTS,
@@ -64,6 +65,7 @@ def test_zero_residual_reproduces_the_base_policy_bit_for_bit(space, base):
         "usm_gym/TrackResidual-v0", **KWARGS, episode_seconds=2.0,
         base_policy=base, residual_space=space,
         gate_offset=0.0,  # the gate of a zero residual: the base (the default 0.5: test_frontier)
+        gate_floor=NO_FLOOR,  # the default floor lifts it once the mass centre drifts 5 cm
     )
     observation, _ = plain.reset(seed=7)
     wrapped_observation, _ = residual_env.reset(seed=7)
@@ -85,7 +87,8 @@ def test_zero_residual_reproduces_the_base_policy_bit_for_bit(space, base):
 
 def test_spaces_and_the_appended_base_action_and_offsets():
     env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", residual_space="thrusters",
-                   residual_scale=0.5, residual_weight=0.05, observe_mass_center=False)
+                   residual_scale=0.5, residual_weight=0.05, observe_mass_center=False,
+                   observe_drift_norms=False)
     assert env.action_space == gym.spaces.Box(-1, 1, (7,), np.float32)
     assert env.observation_space.shape == (49 + 15 + OFFSET_FEATURES,)
     observation, _ = env.reset(seed=0)
@@ -114,9 +117,11 @@ def test_spaces_and_the_appended_base_action_and_offsets():
     assert gym.make("usm_gym/TrackResidual-v0", residual_space="wrench").action_space.shape == (6,)
     bare = gym.make(
         "usm_gym/TrackResidual-v0", observe_base_action=False, observe_offsets=False,
-        observe_mass_center=False,
+        observe_mass_center=False, observe_drift_norms=False,
     )
     assert bare.observation_space.shape == (49,)
+    default = 49 + 15 + OFFSET_FEATURES + MASS_CENTER_FEATURES + DRIFT_NORM_FEATURES
+    assert gym.make("usm_gym/TrackResidual-v0").observation_space.shape == (default,) == (81,)
     with pytest.raises(ValueError, match="residual_scale"):
         gym.make("usm_gym/TrackResidual-v0", residual_scale=-1.0)
     spaces_named = "valid: \\['thrusters', 'joints', 'all', 'wrench', 'gate'\\]"
@@ -142,7 +147,8 @@ def test_the_mass_center_stays_put_without_external_force_and_follows_the_plants
     # precision), and the feature is MuJoCo's own subtree COM, not the design model's guess.
     env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", hydrodynamics=False,
                    hydrostatics=False, observe_mass_center=True, episode_seconds=4.0,
-                   gate_offset=0.0)  # a zero gate: no thrust
+                   gate_offset=0.0, gate_floor=NO_FLOOR,  # a zero gate, no floor: no thrust
+                   observe_drift_norms=False)  # the mass-centre features last
     assert env.observation_space.shape == (49 + 15 + OFFSET_FEATURES + MASS_CENTER_FEATURES,)
     observation, _ = env.reset(seed=2)
     base_pos = env.unwrapped.observation_structure["base_pos"]
@@ -159,7 +165,8 @@ def test_the_mass_center_stays_put_without_external_force_and_follows_the_plants
     assert np.linalg.norm(observation[-6:-3]) < 1e-4
     # a current carries the centre of mass downstream
     env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", current=[0.0, 0.15, 0.0],
-                   observe_mass_center=True, episode_seconds=4.0, gate_offset=0.0)
+                   observe_mass_center=True, episode_seconds=4.0, gate_offset=0.0,
+                   gate_floor=NO_FLOOR, observe_drift_norms=False)
     env.reset(seed=2)
     for _ in range(150):
         observation, *_ = env.step(np.zeros(1, np.float32))
@@ -274,6 +281,7 @@ def test_the_gate_blends_the_second_controllers_thrusts_into_the_base():
     env = gym.make(
         "usm_gym/TrackResidual-v0", **kwargs, residual_space="gate", residual_scale=0.8,
         gate_offset=0.0, gate_policy="stable-station", gate_policy_kwargs={"station_kp": 150.0},
+        gate_floor=NO_FLOOR,
     )
     assert env.action_space == gym.spaces.Box(-1, 1, (1,), np.float32)
     plain = TrackEnv(**kwargs)
@@ -317,6 +325,7 @@ def test_a_gate_ladder_walks_from_the_base_through_its_rungs():
     env = gym.make(
         "usm_gym/TrackResidual-v0", **kwargs, residual_scale=2.0, gate_offset=0.0,
         gate_policy=["stable-station", "stable-station"], gate_policy_kwargs=[soft, None],
+        gate_floor=NO_FLOOR,
     )
     plain = TrackEnv(**kwargs)
     rungs = [make_named_policy("stable-station", plain, **soft),
@@ -551,7 +560,8 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     arguments += ["--hyperparams", "n_steps=64", "batch_size=32", "n_epochs=1"]
     assert main([*arguments, "--no-progress"]) == 0
     config = json.loads((out / "config.json").read_text())
-    assert config["env_kwargs"] == {"episode_seconds": 1.0} and config["n_envs"] == 1
+    recorded = {"episode_seconds": 1.0, "gate_floor": [0.05, 10.0], "observe_drift_norms": True}
+    assert config["env_kwargs"] == recorded and config["n_envs"] == 1  # the defaults it ran
     assert config["hyperparameters"]["n_steps"] == 64
     evaluations = json.loads((out / "evaluations.json").read_text())
     assert len(evaluations) >= 1
@@ -566,7 +576,8 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     assert main(evaluate) == 0
     table = capsys.readouterr().out
     assert "| reference | Track-v0 | 2 |" in table and "| traditional | Track-v0 | 2 |" in table
-    assert "| cli-run | TrackResidual-v0 | 2 |" in table
+    own = "(gate_floor=[0.05, 10.0], observe_drift_norms=True)"  # what it recorded and ran
+    assert f"| cli-run | TrackResidual-v0 {own} | 2 |" in table
     assert "Condition (every row): " in table and "episode_seconds=1.0" in table
     for name in ("evaluation.md", "evaluation.json", "error.png", "rms.png"):
         assert (report / name).stat().st_size > 0
@@ -596,11 +607,11 @@ def test_the_shipped_agent_acts_on_track_residual():
     assert trained.pop("decision_steps") == 10
     assert "decision_steps" not in agent.condition_kwargs()
     env = gym.make("usm_gym/TrackResidual-v0")
-    assert trained.pop("residual_scale") == (
-        env.get_wrapper_attr("residual_scale")  # the default None: the ladder's two rungs
+    assert trained.pop("residual_scale", None) in (
+        None, env.get_wrapper_attr("residual_scale")  # the default None: the ladder's two rungs
     )
-    for key, value in trained.items():
-        assert defaults[key] == value, key
+    for key, value in trained.items():  # as JSON saved them (a pair is a list there)
+        assert json.loads(json.dumps(defaults[key])) == value, key
     observation, _ = env.reset(seed=20_000)
     for _ in range(20):
         action, _ = agent.predict(observation)
@@ -663,7 +674,7 @@ def test_the_gate_floor_raises_a_low_gate_with_the_mass_centres_drift():
               "observe_drift_norms": True}
     floored = gym.make("usm_gym/TrackResidual-v0", **kwargs, gate_floor=(0.01, 20.0))
     far = gym.make("usm_gym/TrackResidual-v0", **kwargs, gate_floor=(100.0, 20.0))
-    plain = gym.make("usm_gym/TrackResidual-v0", **kwargs)
+    plain = gym.make("usm_gym/TrackResidual-v0", **kwargs, gate_floor=NO_FLOOR)
     observations = [env.reset(seed=6)[0] for env in (floored, far, plain)]
     none = np.array([-1.0], np.float32)  # g_0 + s r < 0: the agent asks for the base alone
     gates = []
@@ -686,3 +697,20 @@ def test_the_gate_floor_raises_a_low_gate_with_the_mass_centres_drift():
         gym.make("usm_gym/TrackResidual-v0", gate_floor=5.0)
     with pytest.raises(ValueError, match="gate_floor k must be .* >= 0.0"):
         gym.make("usm_gym/TrackResidual-v0", gate_floor=(0.0, -1.0))
+
+
+def test_the_default_floor_belongs_to_the_gate_and_a_zero_slope_is_none():
+    """None (the default) is the shipped agent's floor in the gate space and none elsewhere; a
+    slope of 0 is no floor in every space (and no drift tracked for it)."""
+    default = gym.make("usm_gym/TrackResidual-v0")
+    assert default.get_wrapper_attr("gate_floor") == RESIDUAL_DEFAULTS["gate_floor"]
+    assert RESIDUAL_DEFAULTS["gate_floor"] == (0.05, 10.0)
+    for space in ("thrusters", "joints", "all", "wrench"):
+        env = gym.make("usm_gym/TrackResidual-v0", residual_space=space)
+        assert env.get_wrapper_attr("gate_floor") is None, space
+        env = gym.make("usm_gym/TrackResidual-v0", residual_space=space, gate_floor=NO_FLOOR)
+        assert env.get_wrapper_attr("gate_floor") is None, space
+    env = gym.make("usm_gym/TrackResidual-v0", gate_floor=(0.3, 0.0), observe_mass_center=False,
+                   observe_drift_norms=False)
+    assert env.get_wrapper_attr("gate_floor") is None
+    assert not env.get_wrapper_attr("_track_center")

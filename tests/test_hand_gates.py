@@ -37,10 +37,11 @@ def test_the_hand_gate_opens_with_the_mass_centres_drift():
 
 def test_a_floor_lifts_a_hand_gate_and_runs_an_agent_on_its_own_env(capsys):
     """--floor L0,K applies gate_floor to every row: a constant gate of 0 in a current is
-    lifted (the same episodes cost energy), and an agent row runs the shipped agent."""
+    lifted (the same episodes cost energy; without a floor, 0,0, none), and an agent row runs
+    the shipped agent."""
     module = _module()
     kwargs = {"sensor_noise": "ideal", "current": [0.15, 0.0, 0.0], "episode_seconds": 2.0}
-    plain = module.episodes((0.0, 0.0), kwargs, 3, 1)[0]
+    plain = module.episodes((0.0, 0.0), {**kwargs, "gate_floor": (0.0, 0.0)}, 3, 1)[0]
     lifted = module.episodes((0.0, 0.0), {**kwargs, "gate_floor": (0.0, 20.0)}, 3, 1)[0]
     assert plain["thruster_energy"] == 0.0 < lifted["thruster_energy"]
     agent = module.load_agent("track-residual", "best")

@@ -146,8 +146,8 @@ def test_a_runs_goals_are_checked_against_a_frontier_of_its_seeds(tmp_path):
 
 def test_gate_episodes_records_the_gate_each_action_sets(capsys):
     """gate_episodes: a constant residual holds g exactly at the asked gate in every step,
-    the agent's own row is the agent's plain rollout, and an agent outside the gate space is
-    refused."""
+    the agent's own row is the agent's plain rollout, a given floor lifts every row, and an
+    agent outside the gate space is refused."""
     script = load_benchmark("gate_episodes")
     from agents.comparison import condition_kwargs
     from agents.pretrained import load_pretrained
@@ -164,6 +164,9 @@ def test_gate_episodes_records_the_gate_each_action_sets(capsys):
     assert own["rms"] == plain["rms_position_error"]
     assert own["energy"] == plain["thruster_energy"] + plain["joint_energy"]
     assert held["rms"] != own["rms"]
+    (floored,) = script.gate_episodes(agent, "c", 3, 1, [0.75], floor=(0.0, 100.0))
+    lifted = floored["runs"][1]["gates"]  # every row under the given floor, the held one too
+    assert lifted.min() >= 0.75 and lifted.max() > 0.75
     with pytest.raises(ValueError, match="residual space None, not 'gate'"):
         script.gate_episodes(load_pretrained("track-scratch"), "c", 3, 1, [0.5])
     script.main(["--condition", "c", "--seed", "3", "--episodes", "1", "--gates", "0.5"])

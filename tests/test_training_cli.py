@@ -47,19 +47,19 @@ def tiny_run(tmp_path_factory):
 @pytest.mark.parametrize(
     ("observation", "match"),
     [
-        (np.zeros(1), "observation must have shape \\(79,\\) or \\(n_envs, 79\\), got \\(1,\\)"),
-        (np.float32(0.0), "shape \\(79,\\) or \\(n_envs, 79\\), got \\(\\)"),
-        (np.zeros((2, 3, 79)), "got \\(2, 3, 79\\)"),
-        (np.full(79, np.nan), "must be finite"),
-        (np.array(["0"] * 79), "numeric array of shape \\(79,\\)"),
-        ([[0.0] * 79, [0.0] * 3], "array of shape \\(79,\\)"),
+        (np.zeros(1), "observation must have shape \\(81,\\) or \\(n_envs, 81\\), got \\(1,\\)"),
+        (np.float32(0.0), "shape \\(81,\\) or \\(n_envs, 81\\), got \\(\\)"),
+        (np.zeros((2, 3, 81)), "got \\(2, 3, 81\\)"),
+        (np.full(81, np.nan), "must be finite"),
+        (np.array(["0"] * 81), "numeric array of shape \\(81,\\)"),
+        ([[0.0] * 81, [0.0] * 3], "array of shape \\(81,\\)"),
     ],
 )
 def test_agent_predict_refuses_bad_observations_naming_the_shape(observation, match):
     agent = load_pretrained("track-residual")
     with pytest.raises(ValueError, match=match):
         agent.predict(observation)
-    batch, _ = agent.predict(np.zeros((3, 79)))  # a batch is fine
+    batch, _ = agent.predict(np.zeros((3, 81)))  # a batch is fine
     assert batch.shape == (3, 1)
 
 
@@ -268,6 +268,35 @@ def test_resume_reads_the_saved_configuration_and_keeps_the_schedule(tiny_run, c
     steps = [record["timesteps"] for record in json.loads((run / "evaluations.json").read_text())]
     assert steps == [64, 128, 192, 256]  # on schedule, no extra evaluation after the resume
     assert Agent(run).model.num_timesteps == 256
+
+
+def test_a_run_records_the_defaults_that_changed_and_an_older_run_keeps_its_own(
+    tiny_run, tmp_path
+):
+    """A changed default never reaches a saved run: a new run records the gate floor and the
+    drift lengths it trains with; one saved without them (before those defaults) loads with
+    neither (79 observations), and resumes without a floor, also when the resume repeats the
+    run's own --env-kwargs."""
+    import shutil
+
+    config = json.loads((tiny_run / "config.json").read_text())
+    assert config["env_kwargs"]["gate_floor"] == [0.05, 10.0]
+    assert config["env_kwargs"]["observe_drift_norms"] is True
+    assert Agent(tiny_run).make_env().get_wrapper_attr("gate_floor") == (0.05, 10.0)
+    run = tmp_path / "old"
+    shutil.copytree(tiny_run, run)
+    older = {**config, "env_kwargs": {"episode_seconds": 0.5}}
+    (run / "config.json").write_text(json.dumps(older))
+    env = Agent(run).make_env()
+    assert env.get_wrapper_attr("gate_floor") is None and env.observation_space.shape == (79,)
+    del config["env_kwargs"]["gate_floor"]  # trained before the default floor
+    (run / "config.json").write_text(json.dumps(config))
+    arguments = ["train", "--resume", "--out", str(run), "--timesteps", "192"]
+    assert main([*arguments, "--env-kwargs", "episode_seconds=0.5"]) == 0
+    resumed = json.loads((run / "config.json").read_text())["env_kwargs"]
+    assert resumed == {"episode_seconds": 0.5, "gate_floor": [0.0, 0.0],
+                       "observe_drift_norms": True}
+    assert Agent(run).make_env().get_wrapper_attr("gate_floor") is None
 
 
 def test_the_progress_bar_counts_the_whole_budget(tiny_run, capsys, tmp_path):
