@@ -143,11 +143,17 @@ def recorded_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> dict:
     kwargs = dict(env_kwargs)
     if env_id != RESIDUAL_ENV_ID:
         return kwargs
-    gate = kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"]) == "gate"
     if kwargs.get("gate_floor") is None:  # None: the space's default floor
-        kwargs["gate_floor"] = RESIDUAL_DEFAULTS["gate_floor"] if gate else NO_FLOOR
+        kwargs["gate_floor"] = default_gate_floor(
+            kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"]))
     kwargs.setdefault("observe_drift_norms", RESIDUAL_DEFAULTS["observe_drift_norms"])
     return kwargs
+
+
+def default_gate_floor(residual_space: str) -> tuple[float, float]:
+    """The floor that ``gate_floor=None`` means: ``RESIDUAL_DEFAULTS``'s for the gate space,
+    :data:`NO_FLOOR` for the others."""
+    return RESIDUAL_DEFAULTS["gate_floor"] if residual_space == "gate" else NO_FLOOR
 
 
 def saved_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> dict:
@@ -282,9 +288,8 @@ class ResidualWrapper(gym.Wrapper):
         self.gate_offset = as_finite_number(
             gate_offset, "gate_offset", minimum=0.0, maximum=float(len(self.gate_policies))
         )
-        if gate_floor is None:
-            gate_floor = RESIDUAL_DEFAULTS["gate_floor"] if gate else NO_FLOOR
-        floor = _gate_floor(gate_floor)
+        floor = _gate_floor(default_gate_floor(self.residual_space) if gate_floor is None
+                            else gate_floor)
         if floor[1] > 0.0 and not gate:
             raise ValueError(
                 f"gate_floor is for residual_space='gate', not {self.residual_space!r}"

@@ -16,13 +16,12 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 from agents.comparison import condition_kwargs
-from agents.pretrained import PRETRAINED, Agent, load_pretrained
+from agents.pretrained import PRETRAINED, Agent, load_agent
 from agents.training import HELD_OUT_SEED
 from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
 
@@ -86,13 +85,13 @@ def gate_episodes(agent: Agent, condition: str, seed: int, episodes: int,
     return rows
 
 
-def floor_pair(text: str) -> tuple[float, float]:
-    """``--floor``'s L0,K as two numbers (argparse's error for anything else)."""
+def number_pair(text: str) -> tuple[float, float]:
+    """An argument "A,B" as two numbers (argparse's error for anything else)."""
     try:
-        start, slope = (float(part) for part in text.split(","))
+        first, second = (float(part) for part in text.split(","))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"L0,K, got {text!r}") from None
-    return start, slope
+        raise argparse.ArgumentTypeError(f"two numbers A,B, got {text!r}") from None
+    return first, second
 
 
 def table(rows: list[dict], gates: Sequence[float], low: float) -> str:
@@ -119,11 +118,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--gates", type=float, nargs="*", default=[0.5, 0.75])
     parser.add_argument("--low", type=float, default=0.25, help="the gate counted as low")
-    parser.add_argument("--floor", type=floor_pair, default=None, metavar="L0,K",
+    parser.add_argument("--floor", type=number_pair, default=None, metavar="L0,K",
                         help="gate_floor for every row instead of the agent's (0,0: none)")
     args = parser.parse_args(argv)
-    agent = (load_pretrained(args.agent) if args.agent in PRETRAINED
-             else Agent(Path(args.agent), which="best"))
+    try:
+        agent = load_agent(args.agent, "best")
+    except ValueError as error:
+        parser.error(str(error))
     rows = gate_episodes(agent, args.condition, args.seed, args.episodes, args.gates, args.floor)
     name = BENCHMARK_CONDITIONS[args.condition][0]
     print(f"{args.agent}, condition ({args.condition}) {name}, seeds {args.seed}-"

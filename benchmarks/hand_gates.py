@@ -10,9 +10,10 @@ return at its energy price, and RMS error [cm] and energy [J] over its current a
 still-water episodes), or with ``--conditions`` for the benchmark's three conditions (12
 episodes each by default). ``--agent`` adds a row per agent (a shipped name, or a run folder's
 best checkpoint) on its own env; ``--floor`` runs every row with ``gate_floor=(L0, K)`` (a
-hand gate with a floor: g = max(a + b l, K (l - L0))), the agents too; by default ``0,0``, no
-floor, for every row (the shipped agent without the floor it ships with). The seeds default to
-the validation seeds (10000 on); held-out seeds start at 20000.
+hand gate with a floor: g = max(a + b l, K (l - L0))), the agents too (``0,0``: no floor);
+without it each row runs as it does by default, an agent with the floor it was trained (or
+shipped) with, a hand gate over ``TrackResidual-v0``'s default floor. The seeds default to the
+validation seeds (10000 on); held-out seeds start at 20000.
 """
 
 from __future__ import annotations
@@ -28,11 +29,10 @@ import numpy as np
 import usm_gym  # noqa: F401  (registers the environments)
 from agents.comparison import condition_kwargs
 from agents.pretrained import Agent, load_agent
-from agents.residual import NO_FLOOR
 from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from gate_episodes import floor_pair  # noqa: E402
+from gate_episodes import number_pair  # noqa: E402
 
 
 class HandGate:
@@ -76,26 +76,27 @@ def summary(rows: Sequence[dict]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("gates", nargs="*", help="A,B: g = A + B l (B = 0: constant)")
+    parser.add_argument("gates", nargs="*", type=number_pair,
+                        help="A,B: g = A + B l (B = 0: constant)")
     parser.add_argument("--agent", action="append", default=[], metavar="RUN_OR_NAME",
                         help="a shipped agent or a run folder (its best checkpoint)")
-    parser.add_argument("--floor", type=floor_pair, default=NO_FLOOR, metavar="L0,K",
+    parser.add_argument("--floor", type=number_pair, default=None, metavar="L0,K",
                         help="gate_floor=(L0 [m], K [1/m]) for every row, the agents too "
-                        "(default 0,0: no floor)")
+                        "(0,0: no floor; default: each row's own)")
     parser.add_argument("--seed", type=int, default=10_000)
     parser.add_argument("--episodes", type=int, default=None,
                         help="24 for the training mix, 12 per condition")
     parser.add_argument("--conditions", action="store_true", help="the benchmark's three")
     args = parser.parse_args(argv)
-    gates = [tuple(float(x) for x in text.split(",")) for text in args.gates]
-    if any(len(gate) != 2 for gate in gates):
-        parser.error("each gate is A,B")
-    floor = {"gate_floor": args.floor}
-    rows = [(f"{a} + {b} l", (a, b)) for a, b in gates]
-    rows += [(f"`{name}`", load_agent(name, "best")) for name in args.agent]
+    floor = {} if args.floor is None else {"gate_floor": args.floor}
+    rows = [(f"{a} + {b} l", (a, b)) for a, b in args.gates]
+    try:
+        rows += [(f"`{name}`", load_agent(name, "best")) for name in args.agent]
+    except ValueError as error:
+        parser.error(str(error))
     if not rows:
         parser.error("give a gate or an --agent")
-    suffix = "" if args.floor[1] == 0.0 else f", floor {args.floor[0]:g},{args.floor[1]:g}"
+    suffix = "" if args.floor is None else f", floor {args.floor[0]:g},{args.floor[1]:g}"
     if args.conditions:
         count = args.episodes or 12
         print("| gate | " + " | ".join(name for name, _ in BENCHMARK_CONDITIONS.values()) + " |")
