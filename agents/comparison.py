@@ -100,9 +100,11 @@ def compare(
     episodes: int,
     seed: int = HELD_OUT_SEED,
     progress: Callable | None = None,
+    metrics: Callable[[Rollout], dict[str, float]] = tracking_metrics,
 ) -> list[PolicyResult]:
     """Run each classical policy (:data:`CLASSICAL_POLICIES`) and each agent (a run folder or a
-    shipped name) on ``episodes`` seeded episodes (seeds ``seed``, ``seed + 1``, ...)."""
+    shipped name) on ``episodes`` seeded episodes (seeds ``seed``, ``seed + 1``, ...), each
+    episode's record summed up by ``metrics``."""
     unknown = [name for name in policies if name not in CLASSICAL_POLICIES]
     if unknown:
         raise ValueError(f"unknown policy {unknown}; valid: {list(CLASSICAL_POLICIES)}")
@@ -127,7 +129,7 @@ def compare(
     iterator = progress(entries) if progress is not None else entries
     for label, policy, env, ran_id, ran_kwargs in iterator:
         records = [rollout(policy, env, seed=seed + k) for k in range(episodes)]
-        episodes_metrics = [tracking_metrics(record) for record in records]
+        episodes_metrics = [metrics(record) for record in records]
         results.append(PolicyResult(label, episodes_metrics, records[0], ran_id, ran_kwargs))
         env.close()
     return results

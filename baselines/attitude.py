@@ -83,19 +83,28 @@ def mass_center_keeping(
     ki: float = 0.0,
     integral: np.ndarray | None = None,
     rate_kd: float = 0.0,
+    reach_kp: float = 0.0,
+    reach_error: np.ndarray | None = None,
 ) -> np.ndarray:
     """A force on the robot's momentum centre back to where it started, as a base wrench in the
     base frame [N, N m] (not in the thesis; :class:`baselines.MassCenterKeeping`):
 
-        f = -^IR_0^T (K_p e + K_i int e dt) - K_d P / m,   m = ^0r_c x f - K_w omega,
+        f = -^IR_0^T (K_p e + K_i int e dt) - K_d P / m + K_r (x_0 . e_p) x_0,
+        m = ^0r_c x f - K_w omega,
 
     ``offset`` e and ``integral`` [m, m s] in F_I; ``momentum_velocity`` P / m [m/s] in F_0,
     the robot's linear momentum (:func:`usm_gym.kinematics.momentum_matrix`'s linear rows) over its
     mass; ``mass_center`` ^0r_c [m] in F_0, where the force acts (so it turns nothing);
-    ``angular_velocity`` omega [rad/s] in F_0, damped by ``rate_kd`` K_w [N m s].
+    ``angular_velocity`` omega [rad/s] in F_0, damped by ``rate_kd`` K_w [N m s]; the reach
+    push: ``reach_error`` e_p [m] in F_I, the reference minus the (estimated) end-effector
+    position, whose component along the base's x axis x_0 pushes the robot along it with
+    ``reach_kp`` K_r [N/m] (the nearly straight arm cannot reach further out along its axis:
+    ``benchmarks/current_heading.py``).
     """
     force = -R_I0.T @ (kp * offset) - kd * momentum_velocity
     if integral is not None:
         force = force - ki * (R_I0.T @ integral)
+    if reach_error is not None:
+        force[0] += reach_kp * float(R_I0[:, 0] @ reach_error)
     moment = np.cross(mass_center, force) - rate_kd * angular_velocity
     return np.concatenate([force, moment])

@@ -150,13 +150,23 @@ class MassCenterKeeping(NamedTuple):
     [N m s]. Without thrust the GJM's zero momentum keeps the centre of mass where it is however
     the arm swings the base; a current carries it away. So the thrust answers the outside push
     and leaves the arm's reactions (which the GJM plans with) alone, where stationkeeping holds
-    the base's pose against them too."""
+    the base's pose against them too.
+
+    ``reach_kp`` K_r [N/m] adds the reach push (0: none): a force along the base's x axis of K_r
+    times the end-effector's position error along it, the error estimated by the complementary
+    filter of the measured end-effector position and velocity with time constant
+    ``reach_time_constant`` [s] (:func:`baselines.estimation.complementary_position`; the
+    2 cm position fix alone makes the push mostly noise). The nearly straight arm cannot reach
+    further out along its axis, so a reference out there (a current carrying the robot back
+    from the end-effector towards the base) is the thrusters' to bring within reach."""
 
     kp: float = 100.0
     kd: float = 40.0
     ki: float = 15.0
     integral_limit: float = 0.5
     rate_kd: float = 0.0
+    reach_kp: float = 0.0
+    reach_time_constant: float = 1.0
 
 
 ThrusterPart = NoThrusters | AttitudeDamping | Stationkeeping | MassCenterKeeping
@@ -239,6 +249,13 @@ class Controller:
         added_mass = DEFAULT_ADDED_MASS_COEFFICIENT if self.gjm == "hydrodynamic" else None
         self.design = KINEMATICS_BACKENDS[self.kinematics](self.robot, added_mass)
         self.control_dt = env.dt
+        if isinstance(self.thrusters, MassCenterKeeping) and not (
+            self.thrusters.reach_time_constant > self.control_dt
+        ):
+            raise ValueError(
+                f"reach_time_constant must exceed the control step {self.control_dt} s, got "
+                f"{self.thrusters.reach_time_constant}"
+            )
         self.structure = dict(env.observation_structure)
         task = self.joints.task
         self.task_dof = env.task_dof if task.task_dof is None else task.task_dof

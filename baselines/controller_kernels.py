@@ -96,8 +96,9 @@ class Gains(NamedTuple):
     numerical_lambda_d: the numerical-filtering solver's damping (eq. 3.46). equilibrium_blend:
     b in J = (1 - b) J* + b J_eq of the "equilibrium" Jacobian. velocity_gain: D of the
     velocity error added to CLIK (dimensionless). center_kp [N/m], center_kd [N s/m],
-    center_ki [N/(m s)], center_integral_limit [m s], center_rate_kd [N m s]: mass-centre
-    keeping; total_mass [kg]. quasi_static_weight: b of the quasi-static secondary task
+    center_ki [N/(m s)], center_integral_limit [m s], center_rate_kd [N m s], center_reach_kp
+    [N/m], center_reach_time_constant [s]: mass-centre keeping; total_mass [kg].
+    quasi_static_weight: b of the quasi-static secondary task
     (:func:`baselines.ik.quasi_static_correction`, 0: none).
     """
 
@@ -134,6 +135,8 @@ class Gains(NamedTuple):
     center_ki: float
     center_integral_limit: float
     center_rate_kd: float
+    center_reach_kp: float
+    center_reach_time_constant: float
     total_mass: float
     quasi_static_weight: float
 
@@ -433,7 +436,10 @@ def mass_center_wrench(
     """PID of the robot's momentum centre toward where it was at the episode's first step
     (:func:`baselines.attitude.mass_center_keeping`, :class:`baselines.MassCenterKeeping`):
     f = -^IR_0^T (K_p e + K_i int e dt) - K_d P / m at the centre of mass ^0r_c, moment
-    ^0r_c x f - K_w omega, in the base frame [N, N m]. P = ``momentum_0[:3]`` (v_0, omega, qdot),
+    ^0r_c x f - K_w omega, in the base frame [N, N m], with the reach push K_r (x_0 . (p_d -
+    p^_e)) x_0 in f (K_r = ``center_reach_kp``; p^_e the complementary filter of the measured
+    end-effector position and velocity, :func:`baselines.estimation.complementary_position`,
+    kept at ``base_state[:3]``). P = ``momentum_0[:3]`` (v_0, omega, qdot),
     the linear momentum of the body (and the water the design model entrains) in F_0; the
     momentum centre x = p_c + int ^IR_0 (P / m - ^0v_c) dt, p_c = p_0 + ^IR_0 ^0r_c the centre
     of mass, ^0v_c = v_0 + omega x ^0r_c + J_c qdot its velocity; e = x - x(0) in F_I. The
@@ -464,12 +470,19 @@ def mass_center_wrench(
         water[i] = 0.0
         for k in range(3):
             water[i] += R_I0[i, k] * (momentum_velocity[k] - center_velocity[k])
+    ee_position = observation[fields[EE_POS] : fields[EE_POS] + 3]
     if not switches[2]:
         for i in range(3):
+            base_state[i] = ee_position[i]
             base_state[9 + i] = center[i]
             base_state[12 + i] = 0.0
             base_state[15 + i] = 0.0
         switches[2] = True
+    else:
+        share = gains.control_dt / gains.center_reach_time_constant
+        for i in range(3):
+            predicted = base_state[i] + gains.control_dt * observation[fields[EE_TWIST] + i]
+            base_state[i] = predicted + share * (ee_position[i] - predicted)
     limit = gains.center_integral_limit
     error = np.empty(3)
     for i in range(3):
@@ -485,6 +498,10 @@ def mass_center_wrench(
             integral += R_I0[k, i] * base_state[12 + k]
         force[i] = (-gains.center_kp * offset - gains.center_ki * integral
                     - gains.center_kd * momentum_velocity[i])
+    along = 0.0
+    for k in range(3):
+        along += R_I0[k, 0] * (observation[fields[REF_POS] + k] - base_state[k])
+    force[0] += gains.center_reach_kp * along
     wrench = np.empty(6)
     wrench[:3] = force
     wrench[3] = com[1] * force[2] - com[2] * force[1] - gains.center_rate_kd * omega[0]

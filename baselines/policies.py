@@ -57,6 +57,17 @@ SOFT_MASS_CENTER = {
 damped arm held-out 0.99 cm at 389 J in a current, where stationkeeping needs 1,042 J for
 1.34 cm (``docs/frontier``); the first rung of the shipped residual agent's ladder."""
 
+REACH_GAIN = 500.0
+"""K_r [N/m] of the reach push (``center_reach_kp``) of the named "...-reach" controllers: of
+K_r = 500, 1000, 2000 (``benchmarks/frontier.py``'s ``REACH_SWEEP``, the end-effector
+estimate's time constant 1 s) on the soft and the default mass-centre keeping, each on the
+damped and the quasi-static arm, the lowest mean RMS error over the four and the frontier's
+three conditions on validation seeds (10000-10011): 0.434 cm (1000: 0.436, 2000: 0.451; without
+the push 0.498). It takes still water from 0.69 to 0.49 cm on the soft quasi-static rung
+(445 -> 513 J) and from 0.53 to 0.43 cm on the default damped one; in a current it answers
+the error a current carrying the robot back along its axis leaves (``benchmarks/
+current_heading.py``; held-out, the damped arm's default keeping goes from 0.82 to 0.53 cm)."""
+
 SOFT_STATION = {"station_kp": 25.0, "station_ko": 50.0, "station_kd": 15.0, "station_ki": 0.0}
 """The softest stationkeeping gains of the frontier's sweep (``benchmarks/frontier.py``): on the
 hydrodynamic arm at K = 6, the cheapest of its points on the still-water and thesis-maneuver
@@ -152,7 +163,10 @@ class ReferencePolicy(Controller):
             (1: all of them, 0: none); with every gain it scales the whole thrust command, so
             that gains and share times c are c times the thrust (before saturation).
         center_kp, center_kd, center_ki, center_integral_limit, center_rate_kd: the
-            mass-centre keeping gains [N/m, N s/m, N/(m s), m s, N m s]; the defaults
+            mass-centre keeping gains [N/m, N s/m, N/(m s), m s, N m s]; center_reach_kp,
+            center_reach_time_constant: its reach push [N/m] (0 by default: none) and the
+            time constant of the end-effector estimate it acts on [s]
+            (:class:`~baselines.controller.MassCenterKeeping`); the defaults
             (:data:`MASS_CENTER_DEFAULTS`) come from the sweep of ``benchmarks/frontier.py``.
         jacobian: "generalized" (the GJM, the thesis) or "equilibrium" (the GJM blended with the
             equilibrium-aware Jacobian, weight ``blend``: :class:`~baselines.EndEffectorTask`).
@@ -193,6 +207,8 @@ class ReferencePolicy(Controller):
         center_ki: float = MASS_CENTER_DEFAULTS.ki,
         center_integral_limit: float = MASS_CENTER_DEFAULTS.integral_limit,
         center_rate_kd: float = MASS_CENTER_DEFAULTS.rate_kd,
+        center_reach_kp: float = MASS_CENTER_DEFAULTS.reach_kp,
+        center_reach_time_constant: float = MASS_CENTER_DEFAULTS.reach_time_constant,
         jacobian: str = "generalized",
         blend: float = 1.0,
         velocity_gain: float = 0.0,
@@ -235,6 +251,8 @@ class ReferencePolicy(Controller):
                 gain(center_ki, "center_ki"),
                 gain(center_integral_limit, "center_integral_limit"),
                 gain(center_rate_kd, "center_rate_kd"),
+                gain(center_reach_kp, "center_reach_kp"),
+                gain(center_reach_time_constant, "center_reach_time_constant"),
             ),
         }[thrusters]
         super().__init__(
@@ -315,12 +333,13 @@ QUASI_STATIC_ARM = {**DAMPED_ARM, "quasi_static_weight": QUASI_STATIC_WEIGHT}
 
 def _mass_center_keeping(arm_name: str, arm: dict[str, Any]) -> dict[str, NamedPolicy]:
     """``{arm_name}-mass-center`` (the default gains) and ``{arm_name}-soft-mass-center``
-    (:data:`SOFT_MASS_CENTER`) on the arm of the named controller ``arm_name``."""
+    (:data:`SOFT_MASS_CENTER`) on the arm of the named controller ``arm_name``, and each with
+    the reach push (:data:`REACH_GAIN`), ``...-reach``."""
     soft = ", ".join(f"{symbol} {SOFT_MASS_CENTER[key]:g}" for symbol, key in (
         ("K_p", "center_kp"), ("K_d", "center_kd"), ("K_i", "center_ki"),
         ("K_w", "center_rate_kd")))
     keeping = {**arm, "thrusters": "mass_center"}
-    return {
+    plain = {
         f"{arm_name}-mass-center": NamedPolicy(
             f"the arm of {arm_name}, the thrusters holding the robot's momentum centre",
             ReferencePolicy, keeping,
@@ -330,6 +349,14 @@ def _mass_center_keeping(arm_name: str, arm: dict[str, Any]) -> dict[str, NamedP
             ReferencePolicy, {**keeping, **SOFT_MASS_CENTER},
         ),
     }
+    reach = {
+        f"{name}-reach": NamedPolicy(
+            f"{named.description}, and the reach push (K_r {REACH_GAIN:g})",
+            ReferencePolicy, {**named.kwargs, "center_reach_kp": REACH_GAIN},
+        )
+        for name, named in plain.items()
+    }
+    return {**plain, **reach}
 
 
 NAMED_POLICIES: dict[str, NamedPolicy] = {

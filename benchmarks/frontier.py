@@ -106,6 +106,11 @@ of the SAC agent shipped before) and on the quasi-static arm
 the ladder of the shipped ARS agent, ``agents.residual.RESIDUAL_DEFAULTS``): g <= 1 the soft
 gains times g, g = 1 + t the gains (1 - t) soft + t default (mass-centre keeping is linear in
 its gains, its states are not); g = 1 and 2 are named controllers already."""
+REACH_SWEEP = (500.0, 1000.0, 2000.0)
+"""Reach-push gains K_r [N/m] (``center_reach_kp``, :class:`baselines.MassCenterKeeping`; its
+end-effector estimate's time constant the default 1 s) tried on the soft
+(:data:`~baselines.policies.SOFT_MASS_CENTER`) and the default mass-centre keeping gains, on
+both arms of :data:`MASS_CENTER_ARMS`."""
 MASS_CENTER = "mass-center"
 """Label prefix of the mass-centre keeping sweep."""
 QUASI_STATIC = "quasi-static"
@@ -150,13 +155,22 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
     for arm, sweep in ((DAMPED, (*MASS_CENTER_SWEEP, *gates)), (QUASI_STATIC, gates)):
         for kp, kd, ki, kw in sweep:
             entries[mass_center_label(kp, kd, ki, kw, arm)] = _mass_center(kp, kd, ki, kw, arm)
+    d = MASS_CENTER_DEFAULTS
+    soft = [SOFT_MASS_CENTER[f"center_{k}"] for k in ("kp", "kd", "ki", "rate_kd")]
+    for arm in MASS_CENTER_ARMS:
+        for gains in (soft, (d.kp, d.kd, d.ki, d.rate_kd)):
+            for reach in REACH_SWEEP:
+                entries[mass_center_label(*gains, arm, reach)] = _mass_center(*gains, arm, reach)
     return entries
 
 
-def mass_center_label(kp: float, kd: float, ki: float, kw: float, arm: str = DAMPED) -> str:
-    """The frontier's label of mass-centre keeping with these gains on ``arm`` (a key of
-    :data:`MASS_CENTER_ARMS`)."""
-    return f"{MASS_CENTER} kp {kp:g} kd {kd:g} ki {ki:g} kw {kw:g} {arm}"
+def mass_center_label(
+    kp: float, kd: float, ki: float, kw: float, arm: str = DAMPED, reach: float = 0.0
+) -> str:
+    """The frontier's label of mass-centre keeping with these gains (and reach push ``reach``
+    [N/m], none at 0) on ``arm`` (a key of :data:`MASS_CENTER_ARMS`)."""
+    push = f" reach {reach:g}" if reach else ""
+    return f"{MASS_CENTER} kp {kp:g} kd {kd:g} ki {ki:g} kw {kw:g}{push} {arm}"
 
 
 def mass_center_ladder_gains(gate: float) -> tuple[float, float, float, float]:
@@ -258,13 +272,13 @@ def condition_row(metrics: Sequence[dict]) -> dict[str, float]:
 
 
 def _mass_center(
-    kp: float, kd: float, ki: float, kw: float, arm: str = DAMPED
+    kp: float, kd: float, ki: float, kw: float, arm: str = DAMPED, reach: float = 0.0
 ) -> Callable[[gym.Env], Controller]:
     def make(env: gym.Env) -> Controller:
         return ReferencePolicy(
             env, **MASS_CENTER_ARMS[arm], thrusters="mass_center", center_kp=kp, center_kd=kd,
             center_ki=ki, center_rate_kd=kw,
-            center_integral_limit=MASS_CENTER_DEFAULTS.integral_limit,
+            center_integral_limit=MASS_CENTER_DEFAULTS.integral_limit, center_reach_kp=reach,
         )
 
     return make

@@ -1,6 +1,9 @@
 """Shared fixtures. Rendering tests need a headless OpenGL backend: EGL unless told otherwise."""
 
+import importlib.util
 import os
+import sys
+from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -11,6 +14,17 @@ import pytest  # noqa: E402
 from usm_gym import mjcf  # noqa: E402
 from usm_gym.physics import USMPhysics  # noqa: E402
 from usm_gym.robot import load_robot  # noqa: E402
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+
+
+def load_benchmark(name: str):
+    """A benchmarks/ script as a module (its folder on the path for its own imports)."""
+    sys.path.insert(0, str(BENCHMARKS))
+    spec = importlib.util.spec_from_file_location(name, BENCHMARKS / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.fixture(scope="session")

@@ -13,6 +13,7 @@ from baselines import ik
 from baselines.allocation import allocate_thrust
 from baselines.attitude import attitude_pd, mass_center_keeping, stationkeeping_pd
 from baselines.controller import AttitudeDamping, Controller, MassCenterKeeping, Stationkeeping
+from baselines.estimation import complementary_position
 from baselines.feedback import position_feedback, velocity_feedback
 from baselines.hydrostatics import equilibrium_from_centers
 from baselines.joint_limits import joint_limit_weights
@@ -28,6 +29,7 @@ class OracleState:
     servo_setpoint: np.ndarray | None = None
     center_start: np.ndarray | None = None
     water_share: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+    ee_estimate: np.ndarray | None = None
 
 
 def oracle_action(controller: Controller, observation: np.ndarray, state: OracleState):
@@ -102,13 +104,19 @@ def center_wrench(controller: Controller, get: dict, R_I0, state: OracleState) -
     if state.center_start is None:
         state.center_start, state.position_integral = center.copy(), np.zeros(3)
         state.water_share = np.zeros(3)
+        state.ee_estimate = get["ee_pos"].copy()
+    else:
+        state.ee_estimate = complementary_position(
+            state.ee_estimate, get["ee_pos"], get["ee_twist"][:3], controller.control_dt,
+            thrusters.reach_time_constant)
     offset = center - state.center_start + state.water_share
     limit, dt = thrusters.integral_limit, controller.control_dt
     state.position_integral = np.clip(state.position_integral + offset * dt, -limit, limit)
     state.water_share = state.water_share + R_I0 @ (momentum_velocity - center_velocity) * dt
     return mass_center_keeping(
         R_I0, offset, momentum_velocity, com, get["base_ang_vel"], thrusters.kp, thrusters.kd,
-        thrusters.ki, state.position_integral, thrusters.rate_kd,
+        thrusters.ki, state.position_integral, thrusters.rate_kd, thrusters.reach_kp,
+        get["ref_pos"] - state.ee_estimate,
     )
 
 

@@ -25,6 +25,7 @@ from baselines import (
 from baselines import controller_kernels as kernels
 from baselines.attitude import mass_center_keeping
 from baselines.compiled_controller import CompiledStep
+from baselines.estimation import complementary_position
 from usm_gym import mujoco_c
 from usm_gym.envs import PoseTrackEnv, TrackEnv
 from usm_gym.kinematics import center_of_mass
@@ -98,6 +99,9 @@ COMPOSITIONS = [
      MassCenterKeeping(100.0, 60.0, ki=20.0, integral_limit=0.002, rate_kd=10.0)),
     ("hydrodynamic GJM + mass-centre keeping", PoseTrackEnv,
      JointPart(GJM._replace(velocity_gain=2.0)), MassCenterKeeping(50.0, 40.0, ki=5.0)),
+    ("mass-centre keeping with the reach push", TrackEnv, JointPart(base_rate=BaseRateTask()),
+     MassCenterKeeping(100.0, 60.0, ki=5.0, rate_kd=30.0, reach_kp=1000.0,
+                       reach_time_constant=0.5)),
 ]
 CONTROLLER_KWARGS = {
     "hydrodynamic GJM, stabilised, K = 6": {"gjm": "hydrodynamic"},
@@ -430,3 +434,47 @@ def test_mass_center_keeping_acts_at_the_mass_center_and_damps_only_the_rate():
                                  com, omega, 100.0, 40.0, 5.0, np.array([0.1, 0.2, 0.0]), 10.0)
     np.testing.assert_allclose(wrench[3:] - np.cross(com, wrench[:3]), -10.0 * omega, atol=1e-12)
     assert np.linalg.norm(wrench[:3]) > 1.0
+
+
+def test_the_reach_push_is_a_force_along_the_base_axis_through_the_mass_center():
+    """K_r (x_0 . e_p) along x_0, added to the keeping force and applied at the centre of mass;
+    an error across the axis pushes nothing."""
+    R = rotation_from_vector(np.array([0.1, -0.2, 0.3]))
+    com, omega = np.array([0.9, 0.01, -0.02]), np.array([0.02, -0.01, 0.03])
+    args = (R, np.array([0.05, -0.02, 0.01]), np.array([0.1, 0.0, -0.1]), com, omega,
+            100.0, 40.0, 5.0, np.array([0.1, 0.2, 0.0]), 10.0)
+    plain = mass_center_keeping(*args)
+    along = R @ np.array([0.03, 0.0, 0.0])
+    across = R @ np.array([0.0, 0.02, -0.01])
+    pushed = mass_center_keeping(*args, 1000.0, along + across)
+    np.testing.assert_allclose(pushed[:3] - plain[:3], [30.0, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(pushed[3:] - np.cross(com, pushed[:3]), -10.0 * omega,
+                               atol=1e-12)
+    np.testing.assert_allclose(mass_center_keeping(*args, 1000.0, across), plain, atol=1e-12)
+
+
+def test_the_complementary_filter_follows_a_steady_motion_and_divides_the_fix_noise(rng):
+    """Without noise a constant velocity passes without lag; white fix noise sigma leaves
+    sigma sqrt(a / (2 - a)), a = dt / T, in the estimate (0.1 sigma at 0.02 s and 1 s)."""
+    dt, time_constant, velocity = 0.02, 1.0, np.array([0.1, -0.05, 0.02])
+    estimate = np.zeros(3)
+    for k in range(1, 200):
+        estimate = complementary_position(estimate, k * dt * velocity, velocity, dt,
+                                          time_constant)
+    np.testing.assert_allclose(estimate, 199 * dt * velocity, atol=1e-12)
+    sigma, estimate, kept = 0.02, np.zeros(3), []
+    for k in range(40000):
+        estimate = complementary_position(estimate, rng.normal(0, sigma, 3), np.zeros(3), dt,
+                                          time_constant)
+        if k > 500:
+            kept.append(estimate.copy())
+    a = dt / time_constant
+    assert np.std(kept) == pytest.approx(sigma * np.sqrt(a / (2 - a)), rel=0.05)
+    with pytest.raises(ValueError, match="time_constant > dt"):
+        complementary_position(estimate, estimate, estimate, dt, dt)
+
+
+def test_a_reach_filter_faster_than_the_control_step_is_refused():
+    with pytest.raises(ValueError, match="reach_time_constant must exceed"):
+        Controller(TrackEnv(), thrusters=MassCenterKeeping(reach_kp=100.0,
+                                                           reach_time_constant=0.01))

@@ -1,19 +1,13 @@
 """The classical frontier benchmark: its Pareto front and a run end to end on a tiny budget."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import pytest
-
-REPO = Path(__file__).resolve().parents[1]
+from conftest import load_benchmark
 
 
 def load_frontier():
-    spec = importlib.util.spec_from_file_location("frontier", REPO / "benchmarks" / "frontier.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("frontier")
 
 
 def test_the_pareto_front_keeps_exactly_the_undominated_points():
@@ -37,6 +31,10 @@ def test_the_same_controller_under_two_labels_is_evaluated_once():
         "stable-station kp 100 ko 200 kd 100 ki 30 K 6 hydro"
     )
     assert same["stable-hydro-damped"] == "stable-hydro-damped"
+    assert same["mass-center kp 100 kd 100 ki 5 kw 200 reach 500 damped"] == (
+        "stable-hydro-damped-mass-center-reach"
+    )
+    assert same["stable-hydro-damped-mass-center-reach"] != "stable-hydro-damped-mass-center"
     assert len(set(same.values())) < len(entries)
 
 

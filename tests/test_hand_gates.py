@@ -1,22 +1,14 @@
 """benchmarks/hand_gates.py: the hand-set gate g = a + b l sets the gate each step applies."""
 
-import importlib.util
-from pathlib import Path
-
 import gymnasium as gym
 import numpy as np
+from conftest import load_benchmark
 
 import usm_gym  # noqa: F401  (registers the environments)
 
-REPO = Path(__file__).resolve().parents[1]
-
 
 def _module():
-    path = REPO / "benchmarks" / "hand_gates.py"
-    spec = importlib.util.spec_from_file_location("hand_gates", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("hand_gates")
 
 
 def test_the_hand_gate_opens_with_the_mass_centres_drift():

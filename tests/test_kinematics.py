@@ -417,3 +417,28 @@ def test_the_plant_keeps_the_body_plus_water_momentum_and_so_its_momentum_centre
     assert max(momentum) < 0.1 * max(body_momentum)
     assert center_moved > 0.002 and momentum_center_moved < 0.2 * center_moved
 
+
+
+def test_the_straight_arm_reaches_farthest_from_the_mass_centre_and_not_along_its_axis(robot, rng):
+    """Why a head-on current costs accuracy (``benchmarks/current_heading.py``): with the mass
+    centre held, the straight robot's end-effector cannot move further out along its axis.
+    No configuration within the joint limits puts it farther from the centre of mass than the
+    straight one (to 0.2 mm: the links' mass centres sit 3 cm below their axes), and at the
+    straight configuration the joints move it across the axis only (first order)."""
+
+    def tip_from_mass_centre(q):
+        link_frames = kinematics.forward_kinematics(robot, q)
+        return link_frames.ee_position - kinematics.frames_center_of_mass(robot, link_frames)
+
+    straight = tip_from_mass_centre(np.zeros(8))
+    reach = np.linalg.norm(straight)
+    for _ in range(2000):
+        q = random_configuration(robot, rng) * rng.uniform()
+        assert np.linalg.norm(tip_from_mass_centre(q)) <= reach + 2e-4
+    step = 1e-6
+    jacobian = np.array([
+        (tip_from_mass_centre(step * e) - tip_from_mass_centre(-step * e)) / (2 * step)
+        for e in np.eye(8)
+    ]).T  # (3, 8) in F_0: x along the axis
+    assert np.abs(jacobian[0]).max() < 0.05 * np.abs(jacobian[1:]).max()
+    assert np.abs(jacobian[1:]).max() > 1.0  # the joints do move the tip across the axis

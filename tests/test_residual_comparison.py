@@ -1,25 +1,12 @@
 """The residual-RL comparison: its goal checks, and a run end to end on a tiny budget."""
 
-import importlib.util
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import load_benchmark
 
 from agents.comparison import PolicyResult
-
-REPO = Path(__file__).resolve().parents[1]
-
-
-def load_benchmark(name: str):
-    """A benchmarks/ script as a module (its folder on the path for its own imports)."""
-    sys.path.insert(0, str(REPO / "benchmarks"))
-    spec = importlib.util.spec_from_file_location(name, REPO / "benchmarks" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def load_comparison():
