@@ -478,7 +478,7 @@ def mass_center_wrench(
             base_state[12 + i] = 0.0
             base_state[15 + i] = 0.0
         switches[2] = True
-    else:
+    elif gains.center_reach_kp != 0.0:  # the estimate serves the reach push alone
         share = gains.control_dt / gains.center_reach_time_constant
         for i in range(3):
             predicted = base_state[i] + gains.control_dt * observation[fields[EE_TWIST] + i]
@@ -498,10 +498,11 @@ def mass_center_wrench(
             integral += R_I0[k, i] * base_state[12 + k]
         force[i] = (-gains.center_kp * offset - gains.center_ki * integral
                     - gains.center_kd * momentum_velocity[i])
-    along = 0.0
-    for k in range(3):
-        along += R_I0[k, 0] * (observation[fields[REF_POS] + k] - base_state[k])
-    force[0] += gains.center_reach_kp * along
+    if gains.center_reach_kp != 0.0:
+        along = 0.0
+        for k in range(3):
+            along += R_I0[k, 0] * (observation[fields[REF_POS] + k] - base_state[k])
+        force[0] += gains.center_reach_kp * along
     wrench = np.empty(6)
     wrench[:3] = force
     wrench[3] = com[1] * force[2] - com[2] * force[1] - gains.center_rate_kd * omega[0]
