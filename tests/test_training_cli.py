@@ -1,6 +1,7 @@
 """The train, evaluate and hyperparams commands and the agent API on bad input, resumes and
 interrupts: one line and exit 2 for a user error, nothing written before the checks pass."""
 
+import contextlib
 import json
 import os
 import signal
@@ -310,6 +311,22 @@ def test_the_progress_bar_counts_the_whole_budget(tiny_run, capsys, tmp_path):
 
 
 # --- interrupts ------------------------------------------------------------------------------
+@contextlib.contextmanager
+def sigint_not_ignored():
+    """Start a child as a terminal would, with SIGINT at its default. A shell without job
+    control starts a background job (``.ci/run &``, ``nohup pytest &``) with SIGINT ignored,
+    an ignored signal is inherited through exec (a handled one is reset), and Python then
+    installs no KeyboardInterrupt handler: the child would never see the Ctrl-C."""
+    if signal.getsignal(signal.SIGINT) != signal.SIG_IGN:
+        yield
+        return
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 @pytest.mark.parametrize("target", ["process group", "main process"])
 def test_ctrl_c_writes_the_checkpoint_closes_the_workers_and_exits_130(target, tmp_path):
     """Two subprocess workers (the default); SIGINT to the whole group, as a terminal's
@@ -318,9 +335,11 @@ def test_ctrl_c_writes_the_checkpoint_closes_the_workers_and_exits_130(target, t
     command = [sys.executable, "-m", "usm_gym.cli", "train", "--timesteps", "1000000"]
     command += ["--out", str(out), "--no-progress", "--env-kwargs", "episode_seconds=0.5"]
     command += ["--hyperparams", "n_steps=64", "batch_size=64", "n_epochs=1"]
-    process = subprocess.Popen(
-        command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
-    )
+    with sigint_not_ignored():
+        process = subprocess.Popen(
+            command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+            start_new_session=True,
+        )
     deadline = time.monotonic() + 120
     while not (out / "tb").exists() and time.monotonic() < deadline:  # training has begun
         time.sleep(0.1)
