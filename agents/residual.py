@@ -96,7 +96,8 @@ RESIDUAL_DEFAULTS = {
     "base_policy": "stable-hydro-quasi-static",
     "base_policy_kwargs": None,
     "gate_policy": [
-        "stable-hydro-quasi-static-soft-mass-center", "stable-hydro-quasi-static-mass-center"
+        "stable-hydro-quasi-static-soft-mass-center-reach",
+        "stable-hydro-quasi-static-mass-center-reach",
     ],
     "gate_policy_kwargs": [None, None],
     "residual_space": "gate",
@@ -117,8 +118,9 @@ RESIDUAL_DEFAULTS = {
 """Residual kwargs of :func:`make_track_residual` and their defaults (see
 :class:`ResidualWrapper`): the shipped agent's, a gate g = max(0.5 + 1.5 r, 0) in [0, 2] up a
 ladder from the quasi-static arm without thrusters (``stable-hydro-quasi-static``) through soft
-mass-centre keeping (``stable-hydro-quasi-static-soft-mass-center``) to the default one
-(``stable-hydro-quasi-static-mass-center``), around the ladder held at 0.5 (a zero residual),
+mass-centre keeping with the reach push (``stable-hydro-quasi-static-soft-mass-center-reach``)
+to the default one with it (``stable-hydro-quasi-static-mass-center-reach``), around the ladder
+held at 0.5 (a zero residual),
 trained under a floor that lifts the gate from 5 cm of the mass centre's drift (first rung at
 15 cm, top rung at 25 cm), observing the centre of mass's drift and its horizontal lengths,
 with no penalty on the residual itself (the energy weight prices what the gate spends); the
@@ -134,6 +136,13 @@ that old value (no floor and no drift lengths until the ``ars-gentle`` agent shi
 saved run that does not give one ran with this value (:func:`saved_env_kwargs`), and every
 new run records the value it runs with (:func:`recorded_env_kwargs`), so that loading or
 resuming a run never picks up a later default."""
+LEGACY_GATE_KWARGS = {
+    "gate_policy": [
+        "stable-hydro-quasi-static-soft-mass-center", "stable-hydro-quasi-static-mass-center"
+    ],
+}
+"""The same for the gate space alone (the other spaces refuse a ``gate_policy``): the ladder
+without the reach push, the default until the ``ars-reach`` agent shipped."""
 
 
 def recorded_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> dict:
@@ -143,10 +152,12 @@ def recorded_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> dict:
     kwargs = dict(env_kwargs)
     if env_id != RESIDUAL_ENV_ID:
         return kwargs
+    space = kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"])
     if kwargs.get("gate_floor") is None:  # None: the space's default floor
-        kwargs["gate_floor"] = default_gate_floor(
-            kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"]))
+        kwargs["gate_floor"] = default_gate_floor(space)
     kwargs.setdefault("observe_drift_norms", RESIDUAL_DEFAULTS["observe_drift_norms"])
+    if space == "gate":
+        kwargs.setdefault("gate_policy", RESIDUAL_DEFAULTS["gate_policy"])
     return kwargs
 
 
@@ -157,11 +168,14 @@ def default_gate_floor(residual_space: str) -> tuple[float, float]:
 
 
 def saved_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> dict:
-    """A saved run's ``env_kwargs`` with the :data:`LEGACY_RESIDUAL_KWARGS` value of each key
-    it does not give (a run from before that key's default changed)."""
+    """A saved run's ``env_kwargs`` with the :data:`LEGACY_RESIDUAL_KWARGS` value (and, in the
+    gate space, the :data:`LEGACY_GATE_KWARGS` value) of each key it does not give (a run from
+    before that key's default changed)."""
     if env_id != RESIDUAL_ENV_ID:
         return dict(env_kwargs)
-    return {**LEGACY_RESIDUAL_KWARGS, **env_kwargs}
+    space = env_kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"])
+    legacy = {**LEGACY_RESIDUAL_KWARGS, **(LEGACY_GATE_KWARGS if space == "gate" else {})}
+    return {**legacy, **env_kwargs}
 
 
 TRACK_RESIDUAL_DEFAULTS = {

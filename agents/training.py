@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.residual import (
+    LEGACY_GATE_KWARGS,
     LEGACY_RESIDUAL_KWARGS,
     RESIDUAL_ENV_ID,
     recorded_env_kwargs,
@@ -565,7 +566,8 @@ def resume_config(out: Path, given: dict) -> TrainConfig:
     config = TrainConfig(**previous)
     overrides = dict(given)
     if "env_kwargs" in overrides:  # a changed default is no change of the run's
-        legacy = {key: previous["env_kwargs"][key] for key in LEGACY_RESIDUAL_KWARGS
+        legacy = {key: previous["env_kwargs"][key]
+                  for key in (*LEGACY_RESIDUAL_KWARGS, *LEGACY_GATE_KWARGS)
                   if key in previous["env_kwargs"]}
         overrides["env_kwargs"] = {**legacy, **given["env_kwargs"]}
     if "hyperparameters" in overrides:

@@ -1,11 +1,15 @@
 """The classical energy-accuracy frontier: every classical controller, a sweep of the
 stationkeeping gains (rigid and hydrodynamic GJM, the damped arm, constant thrust shares and
 constant gates of the soft-to-stiff ladder), one of the mass-centre keeping gains (the
-damped arm) and the constant gates of the mass-centre ladder (the damped and the quasi-static
-arm), three conditions, held-out seeds.
+damped arm), the constant gates of the mass-centre ladder (the damped and the quasi-static
+arm, and the quasi-static arm's with the reach push) and the reach push's gains, three
+conditions, held-out seeds.
 
 Run: ``python benchmarks/frontier.py [--episodes 12] [--seed 20000] [--out docs/frontier]
-[--readme README.md]`` (about 20 minutes on one core). Conditions, all Track-v0 with restoring
+[--readme README.md]`` (about 20 minutes on one core); ``--add`` runs only the controllers
+that ``--out``'s ``frontier.json`` (same seeds, episodes and length) does not have yet and
+writes everything again with them (the simulation is deterministic: the same numbers as a
+full run). Conditions, all Track-v0 with restoring
 forces: (a) still water, random reachable trajectories, realistic sensor noise; (b) the same
 with a random current of up to 0.2 m/s; (c) the thesis maneuver (ideal sensors, no current), as
 ``benchmarks/residual_comparison.py``. Each controller's mean RMS position error is drawn
@@ -38,6 +42,7 @@ from baselines.policies import (
     MASS_CENTER_DEFAULTS,
     NAMED_POLICIES,
     QUASI_STATIC_ARM,
+    REACH_GAIN,
     SOFT_MASS_CENTER,
     SOFT_STATION,
     STATION_DEFAULTS,
@@ -103,9 +108,12 @@ MASS_CENTER_GATES = (0.25, 0.5, 0.75, 1.5)
 (``stable-hydro-damped-soft-mass-center`` -> ``stable-hydro-damped-mass-center``, the ladder
 of the SAC agent shipped before) and on the quasi-static arm
 (``stable-hydro-quasi-static-soft-mass-center`` -> ``stable-hydro-quasi-static-mass-center``,
-the ladder of the shipped ARS agent, ``agents.residual.RESIDUAL_DEFAULTS``): g <= 1 the soft
-gains times g, g = 1 + t the gains (1 - t) soft + t default (mass-centre keeping is linear in
-its gains, its states are not); g = 1 and 2 are named controllers already."""
+the ladder of the ARS agent shipped before), and on the quasi-static arm with the reach push
+(``stable-hydro-quasi-static-soft-mass-center-reach`` ->
+``stable-hydro-quasi-static-mass-center-reach``, the ladder of the shipped ARS agent,
+``agents.residual.RESIDUAL_DEFAULTS``): g <= 1 the soft gains (and K_r) times g, g = 1 + t the
+gains (1 - t) soft + t default (mass-centre keeping is linear in its gains, its states are
+not); g = 1 and 2 are named controllers already."""
 REACH_SWEEP = (500.0, 1000.0, 2000.0)
 """Reach-push gains K_r [N/m] (``center_reach_kp``, :class:`baselines.MassCenterKeeping`; its
 end-effector estimate's time constant the default 1 s) tried on the soft
@@ -161,6 +169,11 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
         for gains in (soft, (d.kp, d.kd, d.ki, d.rate_kd)):
             for reach in REACH_SWEEP:
                 entries[mass_center_label(*gains, arm, reach)] = _mass_center(*gains, arm, reach)
+    for g in MASS_CENTER_GATES:
+        gains, reach = mass_center_ladder_gains(g), REACH_GAIN * min(g, 1.0)
+        entries[mass_center_label(*gains, QUASI_STATIC, reach)] = _mass_center(
+            *gains, QUASI_STATIC, reach
+        )
     return entries
 
 
@@ -401,13 +414,31 @@ def figure(
     plt.close(figure_)
 
 
+def _saved_results(path: Path, args: argparse.Namespace) -> dict[str, dict[str, dict]]:
+    """The results of the record ``path`` (for ``--add``), refused unless it exists and ran on
+    the seeds, episodes and episode length asked for."""
+    if not path.is_file():
+        raise SystemExit(f"--add: {path} does not exist; run without --add first")
+    record = json.loads(path.read_text())
+    asked = {"seed": args.seed, "episodes": args.episodes, "episode_seconds": args.episode_seconds}
+    saved = {key: record.get(key) for key in asked}
+    if saved != asked:
+        raise SystemExit(f"--add: {path} ran with {saved}, not {asked}")
+    return record["results"]
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--seed", type=int, default=20_000, help="first seed (held-out)")
     parser.add_argument("--out", default="docs/frontier", help="folder for table and figure")
     parser.add_argument("--readme", default=None, help="README whose frontier block to rewrite")
-    parser.add_argument("--only", nargs="*", default=None, help="controller labels to run")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument("--only", nargs="*", default=None, help="controller labels to run")
+    which.add_argument(
+        "--add", action="store_true",
+        help="run only the controllers missing from --out's frontier.json and add them",
+    )
     parser.add_argument(
         "--episode-seconds", type=float, default=None, help="shorter episodes (quick checks)"
     )
@@ -421,8 +452,11 @@ def main(argv: Sequence[str] | None = None) -> None:
             raise SystemExit(f"unknown controllers {unknown}; valid: {list(entries)}")
         entries = {label: entries[label] for label in args.only}
     results: dict[str, dict[str, dict]] = {key: {} for key in CONDITIONS}
+    if args.add:
+        results = _saved_results(Path(args.out) / "frontier.json", args)
     same = same_controllers(entries)
-    jobs = [(key, label) for label in entries if same[label] == label for key in CONDITIONS]
+    jobs = [(key, label) for label in entries if same[label] == label for key in CONDITIONS
+            if label not in results[key]]
     for key, label in tqdm(jobs, desc="frontier", unit="run"):
         results[key][label] = evaluate_condition(
             entries[label], CONDITIONS[key][1], args.episodes, args.seed, args.episode_seconds

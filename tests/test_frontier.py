@@ -66,6 +66,36 @@ def test_the_frontier_command_runs_end_to_end(tmp_path):
         frontier.main(["--only", "oracle", "--out", str(tmp_path / "g")])
 
 
+def test_add_runs_only_the_missing_controllers_and_gives_a_full_runs_numbers(
+    tmp_path, monkeypatch
+):
+    """``--add`` keeps the saved rows as they are (a doctored number stays), runs the missing
+    controller, and that row equals a run of it alone; it refuses a record of other seeds."""
+    frontier = load_frontier()
+    tiny = ["--episodes", "1", "--episode-seconds", "0.3"]
+    out = tmp_path / "f"
+    frontier.main([*tiny, "--out", str(out), "--only", "reference", "traditional"])
+    path = out / "frontier.json"
+    record = json.loads(path.read_text())
+    record["results"]["a"]["reference"]["energy"] = -1.0  # kept, not rerun
+    path.write_text(json.dumps(record))
+    added = "stable-no-thrusters"
+    entries = frontier.controllers()
+    kept = {label: entries[label] for label in ("reference", "traditional", added)}
+    monkeypatch.setattr(frontier, "controllers", lambda: kept)
+    frontier.main([*tiny, "--out", str(out), "--add"])
+    monkeypatch.undo()
+    results = json.loads(path.read_text())["results"]
+    assert list(results["b"]) == ["reference", "traditional", added]
+    assert results["a"]["reference"]["energy"] == -1.0
+    frontier.main([*tiny, "--out", str(tmp_path / "alone"), "--only", added])
+    alone = json.loads((tmp_path / "alone" / "frontier.json").read_text())["results"]
+    for key in results:
+        assert results[key][added] == alone[key][added]
+    with pytest.raises(SystemExit, match="ran with"):
+        frontier.main(["--episodes", "1", "--seed", "10000", "--out", str(out), "--add"])
+
+
 def assert_held_gate_is(ladder, classical, gate: float, residual: float | None = None) -> None:
     """A ladder env held at ``gate`` (by the constant ``residual``, gate / 2 by default: scale
     2, no offset) applies the ``classical`` controller's action, step by step (30 steps, no
@@ -119,33 +149,46 @@ def test_the_damped_arm_mass_center_ladder_held_at_one_gate_is_its_frontier_cont
     assert_held_gate_is(ladder, frontier.controllers()[label](plain), gate)
 
 
+QUASI_STATIC_LADDERS = {
+    "reach push": ["stable-hydro-quasi-static-soft-mass-center-reach",
+                   "stable-hydro-quasi-static-mass-center-reach"],
+    "no reach push": ["stable-hydro-quasi-static-soft-mass-center",
+                      "stable-hydro-quasi-static-mass-center"],
+}
+
+
 @pytest.mark.parametrize("gate", [0.5, 1.5])
-def test_a_zero_residual_around_a_gate_offset_is_the_quasi_static_ladder_held_there(gate):
+@pytest.mark.parametrize("rungs", list(QUASI_STATIC_LADDERS))
+def test_a_zero_residual_around_a_gate_offset_is_the_quasi_static_ladder_held_there(rungs, gate):
     """With ``gate_offset`` g_0 a zero residual holds the gate at g_0: on the quasi-static arm's
-    ladder that is the frontier's mass-centre controller at the interpolated gains; a residual
-    of -g_0 / s turns the thrusters off (the base alone), +(2 - g_0) / s reaches the top rung.
-    TrackResidual-v0's defaults are this ladder around g_0 = 0.5 with s = 1.5: a residual of
-    (g - 0.5) / 1.5 holds them at g."""
+    ladders (with the reach push, the shipped agent's, and without, the agent's before) that is
+    the frontier's mass-centre controller at the interpolated gains (the reach gain K_r times g
+    up to the first rung, K_r above it); a residual of -g_0 / s turns the thrusters off (the base
+    alone), +(2 - g_0) / s reaches the top rung. TrackResidual-v0's defaults are the ladder
+    with the reach push around g_0 = 0.5 with s = 1.5: a residual of (g - 0.5) / 1.5 holds them
+    at g."""
     import gymnasium as gym
     import numpy as np
+
+    from baselines.policies import REACH_GAIN
 
     frontier = load_frontier()
     kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
     ladder_kwargs = {
-        "base_policy": "stable-hydro-quasi-static",
-        "gate_policy": ["stable-hydro-quasi-static-soft-mass-center",
-                        "stable-hydro-quasi-static-mass-center"],
+        "base_policy": "stable-hydro-quasi-static", "gate_policy": QUASI_STATIC_LADDERS[rungs],
         "gate_policy_kwargs": [None, None], "gate_offset": gate, "residual_scale": 1.5,
     }
+    reach = REACH_GAIN * min(gate, 1.0) if rungs == "reach push" else 0.0
     controllers = frontier.controllers()
     plain = gym.make("usm_gym/Track-v0", **kwargs)
     label = frontier.mass_center_label(*frontier.mass_center_ladder_gains(gate),
-                                       frontier.QUASI_STATIC)
+                                       frontier.QUASI_STATIC, reach)
     assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs, **ladder_kwargs),
                         controllers[label](plain), gate, residual=0.0)
-    assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs),
-                        controllers[label](plain), gate, residual=(gate - 0.5) / 1.5)
-    top = controllers["stable-hydro-quasi-static-mass-center"](plain)
+    if rungs == "reach push":  # the defaults' ladder
+        assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs),
+                            controllers[label](plain), gate, residual=(gate - 0.5) / 1.5)
+    top = controllers[QUASI_STATIC_LADDERS[rungs][1]](plain)
     assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs, **ladder_kwargs),
                         top, 2.0, residual=(2.0 - gate) / 1.5)
     off = gym.make("usm_gym/TrackResidual-v0", **kwargs, **ladder_kwargs)

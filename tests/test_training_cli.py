@@ -17,7 +17,13 @@ import pytest
 import usm_gym  # noqa: F401  (registers the environments)
 from agents import load_pretrained
 from agents.pretrained import Agent
-from agents.residual import RESIDUAL_DEFAULTS
+from agents.residual import (
+    LEGACY_GATE_KWARGS,
+    RESIDUAL_DEFAULTS,
+    RESIDUAL_ENV_ID,
+    recorded_env_kwargs,
+    saved_env_kwargs,
+)
 from usm_gym.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
@@ -274,30 +280,50 @@ def test_resume_reads_the_saved_configuration_and_keeps_the_schedule(tiny_run, c
 def test_a_run_records_the_defaults_that_changed_and_an_older_run_keeps_its_own(
     tiny_run, tmp_path
 ):
-    """A changed default never reaches a saved run: a new run records the gate floor and the
-    drift lengths it trains with; one saved without them (before those defaults) loads with
-    neither (79 observations), and resumes without a floor, also when the resume repeats the
-    run's own --env-kwargs."""
+    """A changed default never reaches a saved run: a new run records the gate floor, the
+    drift lengths and the gate's ladder it trains with; one saved without them (before those
+    defaults) loads with neither floor nor lengths (79 observations) and with the ladder
+    without the reach push, and resumes so, also when the resume repeats the run's own
+    --env-kwargs."""
     import shutil
+
+    def reach_gains(env) -> list[float]:
+        return [rung.thrusters.reach_kp for rung in env.get_wrapper_attr("gate_policies")]
 
     config = json.loads((tiny_run / "config.json").read_text())
     assert config["env_kwargs"]["gate_floor"] == [0.05, 10.0]
     assert config["env_kwargs"]["observe_drift_norms"] is True
-    assert Agent(tiny_run).make_env().get_wrapper_attr("gate_floor") == (0.05, 10.0)
+    assert config["env_kwargs"]["gate_policy"] == RESIDUAL_DEFAULTS["gate_policy"]
+    env = Agent(tiny_run).make_env()
+    assert env.get_wrapper_attr("gate_floor") == (0.05, 10.0)
+    assert reach_gains(env) == [500.0, 500.0]
     run = tmp_path / "old"
     shutil.copytree(tiny_run, run)
     older = {**config, "env_kwargs": {"episode_seconds": 0.5}}
     (run / "config.json").write_text(json.dumps(older))
     env = Agent(run).make_env()
     assert env.get_wrapper_attr("gate_floor") is None and env.observation_space.shape == (79,)
-    del config["env_kwargs"]["gate_floor"]  # trained before the default floor
+    assert reach_gains(env) == [0.0, 0.0]
+    del config["env_kwargs"]["gate_floor"]  # trained before the default floor and ladder
+    del config["env_kwargs"]["gate_policy"]
     (run / "config.json").write_text(json.dumps(config))
     arguments = ["train", "--resume", "--out", str(run), "--timesteps", "192"]
     assert main([*arguments, "--env-kwargs", "episode_seconds=0.5"]) == 0
     resumed = json.loads((run / "config.json").read_text())["env_kwargs"]
     assert resumed == {"episode_seconds": 0.5, "gate_floor": [0.0, 0.0],
-                       "observe_drift_norms": True}
-    assert Agent(run).make_env().get_wrapper_attr("gate_floor") is None
+                       "observe_drift_norms": True, **LEGACY_GATE_KWARGS}
+    env = Agent(run).make_env()
+    assert env.get_wrapper_attr("gate_floor") is None and reach_gains(env) == [0.0, 0.0]
+
+
+def test_a_space_without_a_gate_records_and_loads_no_ladder():
+    """The legacy ladder belongs to the gate space alone: the other spaces refuse a
+    gate_policy, so neither a new run's record nor an old run's load gives them one."""
+    for space in ("thrusters", "wrench"):
+        kwargs = {"residual_space": space}
+        assert "gate_policy" not in recorded_env_kwargs(RESIDUAL_ENV_ID, kwargs)
+        assert "gate_policy" not in saved_env_kwargs(RESIDUAL_ENV_ID, kwargs)
+    assert saved_env_kwargs(RESIDUAL_ENV_ID, {})["gate_policy"] == LEGACY_GATE_KWARGS["gate_policy"]
 
 
 def test_the_progress_bar_counts_the_whole_budget(tiny_run, capsys, tmp_path):
