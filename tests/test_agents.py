@@ -22,7 +22,7 @@ from agents.residual import (
     ResidualWrapper,
 )
 from agents.training import TrainConfig, TrainingError, train, zero_output_layer
-from baselines.policies import MASS_CENTER_DEFAULTS, make_named_policy
+from baselines.policies import MASS_CENTER_DEFAULTS, REACH_GAIN, make_named_policy
 from usm_gym import frames
 from usm_gym.cli import main
 from usm_gym.envs import TrackEnv
@@ -314,7 +314,8 @@ def test_the_gate_blends_the_second_controllers_thrusts_into_the_base():
     # the gate is the default space: its kwargs apply to the default ladder without naming it
     default = gym.make("usm_gym/TrackResidual-v0", gate_policy_kwargs=[{"center_kp": 150.0}, None])
     rungs = default.get_wrapper_attr("gate_policies")
-    assert rungs[0].thrusters.kp == 150.0 and rungs[1].thrusters == MASS_CENTER_DEFAULTS
+    assert rungs[0].thrusters.kp == 150.0 and rungs[0].thrusters.reach_kp == REACH_GAIN
+    assert rungs[1].thrusters == MASS_CENTER_DEFAULTS._replace(reach_kp=REACH_GAIN)
 
 
 def test_a_gate_ladder_walks_from_the_base_through_its_rungs():
@@ -560,7 +561,8 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     arguments += ["--hyperparams", "n_steps=64", "batch_size=32", "n_epochs=1"]
     assert main([*arguments, "--no-progress"]) == 0
     config = json.loads((out / "config.json").read_text())
-    recorded = {"episode_seconds": 1.0, "gate_floor": [0.05, 10.0], "observe_drift_norms": True}
+    recorded = {"episode_seconds": 1.0, "gate_floor": [0.05, 10.0], "observe_drift_norms": True,
+                "gate_policy": RESIDUAL_DEFAULTS["gate_policy"]}
     assert config["env_kwargs"] == recorded and config["n_envs"] == 1  # the defaults it ran
     assert config["hyperparameters"]["n_steps"] == 64
     evaluations = json.loads((out / "evaluations.json").read_text())
@@ -576,7 +578,8 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     assert main(evaluate) == 0
     table = capsys.readouterr().out
     assert "| reference | Track-v0 | 2 |" in table and "| traditional | Track-v0 | 2 |" in table
-    own = "(gate_floor=[0.05, 10.0], observe_drift_norms=True)"  # what it recorded and ran
+    ladder = RESIDUAL_DEFAULTS["gate_policy"]  # what it recorded and ran
+    own = f"(gate_floor=[0.05, 10.0], observe_drift_norms=True, gate_policy={ladder})"
     assert f"| cli-run | TrackResidual-v0 {own} | 2 |" in table
     assert "Condition (every row): " in table and "episode_seconds=1.0" in table
     for name in ("evaluation.md", "evaluation.json", "error.png", "rms.png"):
