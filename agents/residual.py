@@ -146,18 +146,17 @@ without the reach push, the default until the ``ars-reach`` agent shipped."""
 
 
 def recorded_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> dict:
-    """A new run's ``env_kwargs`` with each :data:`LEGACY_RESIDUAL_KWARGS` key that it leaves
-    out (or, for ``gate_floor``, gives as None) set to the value its env runs with (on
+    """A new run's ``env_kwargs`` with each :func:`legacy_kwargs` key that it leaves out (or,
+    for ``gate_floor``, gives as None) set to the value its env runs with (on
     ``RESIDUAL_ENV_ID``)."""
     kwargs = dict(env_kwargs)
     if env_id != RESIDUAL_ENV_ID:
         return kwargs
-    space = kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"])
     if kwargs.get("gate_floor") is None:  # None: the space's default floor
-        kwargs["gate_floor"] = default_gate_floor(space)
-    kwargs.setdefault("observe_drift_norms", RESIDUAL_DEFAULTS["observe_drift_norms"])
-    if space == "gate":
-        kwargs.setdefault("gate_policy", RESIDUAL_DEFAULTS["gate_policy"])
+        kwargs["gate_floor"] = default_gate_floor(
+            kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"]))
+    for key in legacy_kwargs(kwargs):
+        kwargs.setdefault(key, RESIDUAL_DEFAULTS[key])
     return kwargs
 
 
@@ -167,15 +166,19 @@ def default_gate_floor(residual_space: str) -> tuple[float, float]:
     return RESIDUAL_DEFAULTS["gate_floor"] if residual_space == "gate" else NO_FLOOR
 
 
+def legacy_kwargs(env_kwargs: Mapping[str, Any]) -> dict:
+    """The old values of the changed defaults that apply to a run with these ``env_kwargs``:
+    :data:`LEGACY_RESIDUAL_KWARGS`, and in the gate space :data:`LEGACY_GATE_KWARGS` too."""
+    space = env_kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"])
+    return {**LEGACY_RESIDUAL_KWARGS, **(LEGACY_GATE_KWARGS if space == "gate" else {})}
+
+
 def saved_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> dict:
-    """A saved run's ``env_kwargs`` with the :data:`LEGACY_RESIDUAL_KWARGS` value (and, in the
-    gate space, the :data:`LEGACY_GATE_KWARGS` value) of each key it does not give (a run from
-    before that key's default changed)."""
+    """A saved run's ``env_kwargs`` with the :func:`legacy_kwargs` value of each key it does
+    not give (a run from before that key's default changed)."""
     if env_id != RESIDUAL_ENV_ID:
         return dict(env_kwargs)
-    space = env_kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"])
-    legacy = {**LEGACY_RESIDUAL_KWARGS, **(LEGACY_GATE_KWARGS if space == "gate" else {})}
-    return {**legacy, **env_kwargs}
+    return {**legacy_kwargs(env_kwargs), **env_kwargs}
 
 
 TRACK_RESIDUAL_DEFAULTS = {

@@ -39,9 +39,8 @@ from pathlib import Path
 import numpy as np
 
 from agents.residual import (
-    LEGACY_GATE_KWARGS,
-    LEGACY_RESIDUAL_KWARGS,
     RESIDUAL_ENV_ID,
+    legacy_kwargs,
     recorded_env_kwargs,
     saved_env_kwargs,
 )
@@ -566,9 +565,8 @@ def resume_config(out: Path, given: dict) -> TrainConfig:
     config = TrainConfig(**previous)
     overrides = dict(given)
     if "env_kwargs" in overrides:  # a changed default is no change of the run's
-        legacy = {key: previous["env_kwargs"][key]
-                  for key in (*LEGACY_RESIDUAL_KWARGS, *LEGACY_GATE_KWARGS)
-                  if key in previous["env_kwargs"]}
+        saved = previous["env_kwargs"]
+        legacy = {key: saved[key] for key in legacy_kwargs(saved) if key in saved}
         overrides["env_kwargs"] = {**legacy, **given["env_kwargs"]}
     if "hyperparameters" in overrides:
         overrides["hyperparameters"] = {**previous["hyperparameters"], **given["hyperparameters"]}

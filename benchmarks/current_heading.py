@@ -60,8 +60,9 @@ POLICIES = (
     "stable-hydro-quasi-static-soft-mass-center-reach",
     "stable-hydro-damped-mass-center-reach",
 )
-"""The default classical rows: the shipped agent's ladder, the frontier's most accurate named
-controllers in a current, and two of them with the reach push."""
+"""The default classical rows: the ladder of the agent shipped before (no reach push), the
+frontier's most accurate named controllers in a current without the push, and two with it
+(the shipped agent's first rung among them)."""
 AGENTS = ("track-residual",)
 ERRORS = ("rms_position_error", "axial_rms_error", "across_rms_error")
 
@@ -231,11 +232,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     seeds = f"seeds {args.seed}-{args.seed + args.episodes - 1}"
+    bound = f"{AXIAL_THRESHOLD:g} m/s"
     summary = (
         f"Random current, {args.episodes} episodes ({seeds}): mean RMS position error by the "
-        "current's component along the robot's axis at the start, below -0.03 m/s (toward the "
+        f"current's component along the robot's axis at the start, below -{bound} (toward the "
         "base: it carries the robot back, from the end-effector towards the base), within "
-        "+-0.03 m/s (across) or above (toward the end-effector); episodes in brackets. "
+        f"+-{bound} (across) or above (toward the end-effector); episodes in brackets. "
         "Command: `python benchmarks/current_heading.py`."
     )
     text = table(rows)

@@ -163,10 +163,8 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
     for arm, sweep in ((DAMPED, (*MASS_CENTER_SWEEP, *gates)), (QUASI_STATIC, gates)):
         for kp, kd, ki, kw in sweep:
             entries[mass_center_label(kp, kd, ki, kw, arm)] = _mass_center(kp, kd, ki, kw, arm)
-    d = MASS_CENTER_DEFAULTS
-    soft = [SOFT_MASS_CENTER[f"center_{k}"] for k in ("kp", "kd", "ki", "rate_kd")]
     for arm in MASS_CENTER_ARMS:
-        for gains in (soft, (d.kp, d.kd, d.ki, d.rate_kd)):
+        for gains in map(mass_center_ladder_gains, (1.0, 2.0)):  # the soft and default gains
             for reach in REACH_SWEEP:
                 entries[mass_center_label(*gains, arm, reach)] = _mass_center(*gains, arm, reach)
     for g in MASS_CENTER_GATES:

@@ -69,8 +69,8 @@ def test_a_head_on_current_takes_the_reference_out_of_the_straight_arm_s_reach(r
 def test_the_reach_push_brings_the_reference_back_within_reach_from_noisy_measurements():
     """The head-on episode again, with realistic sensors (the end-effector fixed to 2 cm): the
     same controller with the reach push (thrust along the axis on the estimated end-effector
-    error) takes its RMS error to less than half, and what it leaves is no longer mostly
-    axial."""
+    error) takes its RMS error to less than half (1.91 -> 0.62 cm; what it leaves is still
+    mostly along the axis, 89 % against 99 % of the RMS)."""
     heading = _module()
     runs = {}
     for name in ("stable-hydro-quasi-static-soft-mass-center",
