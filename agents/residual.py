@@ -93,11 +93,11 @@ MAX_DRIFT_SHAPING = 1e4
 """Largest drift-shaping weight accepted [1/m] (100 m of drift would cost 1e6 per step)."""
 
 RESIDUAL_DEFAULTS = {
-    "base_policy": "stable-hydro-quasi-static",
+    "base_policy": "stable-hydro-quasi-static-fused",
     "base_policy_kwargs": None,
     "gate_policy": [
-        "stable-hydro-quasi-static-soft-mass-center-reach",
-        "stable-hydro-quasi-static-mass-center-reach",
+        "stable-hydro-quasi-static-soft-mass-center-reach-fused",
+        "stable-hydro-quasi-static-mass-center-reach-fused",
     ],
     "gate_policy_kwargs": [None, None],
     "residual_space": "gate",
@@ -117,10 +117,12 @@ RESIDUAL_DEFAULTS = {
 }
 """Residual kwargs of :func:`make_track_residual` and their defaults (see
 :class:`ResidualWrapper`): the shipped agent's, a gate g = max(0.5 + 1.5 r, 0) in [0, 2] up a
-ladder from the quasi-static arm without thrusters (``stable-hydro-quasi-static``) through soft
-mass-centre keeping with the reach push (``stable-hydro-quasi-static-soft-mass-center-reach``)
-to the default one with it (``stable-hydro-quasi-static-mass-center-reach``), around the ladder
-held at 0.5 (a zero residual),
+ladder from the quasi-static arm without thrusters (``stable-hydro-quasi-static-fused``)
+through soft mass-centre keeping with the reach push
+(``stable-hydro-quasi-static-soft-mass-center-reach-fused``) to the default one with it
+(``stable-hydro-quasi-static-mass-center-reach-fused``), every rung on the fused end-effector
+fix (:data:`baselines.policies.FUSED_FIX_WEIGHT`), around the ladder held at 0.5 (a zero
+residual),
 trained under a floor that lifts the gate from 5 cm of the mass centre's drift (first rung at
 15 cm, top rung at 25 cm), observing the centre of mass's drift and its horizontal lengths,
 with no penalty on the residual itself (the energy weight prices what the gate spends); the
@@ -130,9 +132,14 @@ env (:mod:`agents.hold`). Read-only: the lists are shared."""
 RESIDUAL_ENV_ID = "usm_gym/TrackResidual-v0"
 """The env of :func:`make_track_residual` (the residual schedules of :mod:`agents.schedules`
 need it; :func:`saved_env_kwargs` reads its saved runs)."""
-LEGACY_RESIDUAL_KWARGS = {"gate_floor": NO_FLOOR, "observe_drift_norms": False}
+LEGACY_RESIDUAL_KWARGS = {
+    "gate_floor": NO_FLOOR,
+    "observe_drift_norms": False,
+    "base_policy": "stable-hydro-quasi-static",
+}
 """Residual kwargs whose default changed after runs had been trained with the old one, and
-that old value (no floor and no drift lengths until the ``ars-gentle`` agent shipped). A
+that old value (no floor and no drift lengths until the ``ars-gentle`` agent shipped; the base
+on the measured end-effector fix until the ``ars-fused`` agent shipped). A
 saved run that does not give one ran with this value (:func:`saved_env_kwargs`), and every
 new run records the value it runs with (:func:`recorded_env_kwargs`), so that loading or
 resuming a run never picks up a later default."""
@@ -142,7 +149,8 @@ LEGACY_GATE_KWARGS = {
     ],
 }
 """The same for the gate space alone (the other spaces refuse a ``gate_policy``): the ladder
-without the reach push, the default until the ``ars-reach`` agent shipped."""
+without the reach push, the default until the ``ars-reach`` agent shipped (every run since
+records its ladder, so a run without one is older)."""
 
 
 def recorded_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> dict:
@@ -621,6 +629,36 @@ def make_base_policy(
     return named.make(env, **overrides)
 
 
+def base_policy_name(env_kwargs: Mapping[str, Any]) -> str:
+    """The named classical controller that a saved run's base is: ``base_policy`` (the value it
+    ran with when not given, :func:`saved_env_kwargs`) with its ``base_policy_kwargs``, matched
+    part by part
+    (:attr:`baselines.Controller.parts`) among :data:`baselines.policies.NAMED_POLICIES`, so
+    that a run trained on ``stable-hydro-quasi-static`` with ``{"fix_weight": 0.6}`` is
+    compared with ``stable-hydro-quasi-static-fused``, never with its namesake.
+
+    Raises:
+        ValueError: when no named controller is that base (the comparison would have no
+            classical row for it).
+    """
+    env_kwargs = saved_env_kwargs(RESIDUAL_ENV_ID, env_kwargs)
+    name = env_kwargs.get("base_policy", RESIDUAL_DEFAULTS["base_policy"])
+    overrides = env_kwargs.get("base_policy_kwargs")
+    if not overrides:
+        return as_choice(name, "base_policy", tuple(NAMED_POLICIES))
+    from usm_gym.envs import TrackEnv
+
+    env = TrackEnv()
+    parts = make_base_policy(env, name, overrides).parts
+    for other, named in NAMED_POLICIES.items():
+        if named.make(env).parts == parts:
+            return other
+    raise ValueError(
+        f"base_policy {name!r} with base_policy_kwargs {dict(overrides)} is no named "
+        f"controller; valid: {list(NAMED_POLICIES)} with the kwargs that make one of them"
+    )
+
+
 def make_gate_policies(env: gym.Env, names: object, overrides: object = None) -> list[Controller]:
     """The gate's controllers: one name (and a dict of its kwargs) or a list of names (and a
     list of dicts or None, one per name), the ladder's rungs in order.
@@ -649,9 +687,9 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
     Takes every Track-v0 kwarg (defaults: :data:`TRACK_RESIDUAL_DEFAULTS`, the training
     conditions) and the residual's (:data:`RESIDUAL_DEFAULTS`): ``base_policy`` names the base
     controller (:data:`baselines.policies.NAMED_POLICIES`; default
-    ``"stable-hydro-quasi-static"``, the hydrodynamic GJM arm with the quasi-static secondary
-    task and the thrusters off, which tracks the thesis maneuver to 0.27 cm without thrust, so
-    every joule of thrust is the gate's),
+    ``"stable-hydro-quasi-static-fused"``, the hydrodynamic GJM arm with the quasi-static
+    secondary task on the fused end-effector fix and the thrusters off, which tracks the thesis
+    maneuver to 0.27 cm without thrust, so every joule of thrust is the gate's),
     ``base_policy_kwargs`` (a dict) change its settings; ``gate_policy`` and
     ``gate_policy_kwargs`` name the gate space's second controller the same way, or a list of
     names and a list of dicts (or None) its ladder's rungs (:func:`make_gate_policies`; when

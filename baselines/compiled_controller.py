@@ -120,7 +120,7 @@ def _batch_actions(
     d = design
     n_joints = d.joint_qpos.shape[0]
     # the equilibrium-aware Jacobian's ingredients (zero and unread by the other Jacobians;
-    # mass-centre keeping reads the centre of mass's Jacobian)
+    # mass-centre keeping reads the centre of mass's Jacobian, the fused fix ee)
     com_jacobian, cob_jacobian = np.zeros((3, n_joints)), np.zeros((3, n_joints))
     ee = np.zeros(3)
     momentum = np.zeros((6, 6 + n_joints))
@@ -153,7 +153,6 @@ def _batch_actions(
                     for j in range(n_joints):
                         cob_jacobian[r, j] += d.volume_weights[k] * d.site_full[r, d.joint_dofs[j]]
             for r in range(3):
-                ee[r] = d.site_xpos[d.ee_site, r]
                 for j in range(n_joints):
                     com_jacobian[r, j] = d.com_full[r, d.joint_dofs[j]]
             for r in range(6):
@@ -161,6 +160,8 @@ def _batch_actions(
                     momentum[r, j] = d.full[d.base_dof + r, d.base_dof + j]
                 for j in range(n_joints):
                     momentum[r, 6 + j] = d.full[d.base_dof + r, d.joint_dofs[j]]
+        for r in range(3):
+            ee[r] = d.site_xpos[d.ee_site, r]
         control_step(
             observation, fields, composition, gains, gjm, base_angular, fixed, com, cob, B,
             com_jacobian, cob_jacobian, ee, momentum, joint_lower, joint_upper, max_thrust,

@@ -61,7 +61,12 @@ class EndEffectorTask(NamedTuple):
     eq. 3.27, position and orientation, not in the thesis); ``task_dof``: 3 or 6, the env's task
     when None; ``quasi_static_weight`` b > 0 adds a secondary task in the null space of the
     end-effector task that asks the equilibrium-aware Jacobian for the same velocity
-    (:func:`baselines.ik.quasi_static_correction`, position tasks, not in the thesis)."""
+    (:func:`baselines.ik.quasi_static_correction`, position tasks, not in the thesis);
+    ``fix_weight`` w < 1 replaces the measured end-effector position, wherever the controller
+    reads it (CLIK here, the reach push of :class:`MassCenterKeeping`), by its fusion with the
+    base's fix through the design model's forward kinematics
+    (:func:`baselines.estimation.fused_end_effector_fix`; 1: the measured fix alone, the
+    thesis)."""
 
     jacobian: str = "generalized"
     feedback: str = "position"
@@ -71,6 +76,7 @@ class EndEffectorTask(NamedTuple):
     blend: float = 1.0
     velocity_gain: float = 0.0
     quasi_static_weight: float = 0.0
+    fix_weight: float = 1.0
 
 
 class BaseRateTask(NamedTuple):
@@ -312,6 +318,12 @@ class Controller:
         return self._batch_actions(observation[None], None)[0]
 
     @property
+    def parts(self) -> tuple:
+        """(joint part, thruster part, design kinematics, GJM model): what makes two
+        controllers the same controller (compiled or not, they act alike)."""
+        return self.joints, self.thrusters, self.kinematics, self.gjm
+
+    @property
     def is_compiled(self) -> bool:
         """Whether ``predict`` runs the compiled step (else the kernels from Python)."""
         return self._compiled is not None
@@ -351,12 +363,16 @@ class Controller:
         n = self.robot.n_joints
         com_jacobian, cob_jacobian, ee = np.zeros((3, n)), np.zeros((3, n)), np.zeros(3)
         momentum = np.zeros((6, 6 + n))
-        if self.joints.task.jacobian == "equilibrium" or isinstance(
+        task = self.joints.task
+        if task.jacobian == "equilibrium" or isinstance(
             self.thrusters, MassCenterKeeping
-        ) or self.joints.task.quasi_static_weight > 0.0:
+        ) or task.quasi_static_weight > 0.0:
             com_jacobian, cob_jacobian = design.center_jacobians()
-            ee = design.end_effector_position()
             momentum = design.momentum_matrix()
+        if task.jacobian == "equilibrium" or task.quasi_static_weight > 0.0 or (
+            task.fix_weight < 1.0
+        ):
+            ee = design.end_effector_position()
         state = self.state
         control_step(
             observation, *self.kernel_settings[:3],
@@ -432,6 +448,7 @@ class Controller:
             **{f"center_{name}": value for name, value in center._asdict().items()},
             total_mass=float(robot.total_mass),
             quasi_static_weight=task.quasi_static_weight,
+            fix_weight=task.fix_weight,
         )
         return (fields, composition, gains, robot.joint_lower, robot.joint_upper,
                 robot.max_thrust)
@@ -495,6 +512,7 @@ def _check_joint_part(joints: JointPart) -> JointPart:
         gain(task.velocity_gain, "velocity_gain"),
         as_finite_number(task.quasi_static_weight, "quasi_static_weight", minimum=0.0,
                          maximum=1.0),
+        as_finite_number(task.fix_weight, "fix_weight", minimum=0.0, maximum=1.0),
     )
     solver = JointSolver(
         as_choice(solver.method, "ik", SOLVERS),

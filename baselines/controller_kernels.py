@@ -99,7 +99,8 @@ class Gains(NamedTuple):
     center_ki [N/(m s)], center_integral_limit [m s], center_rate_kd [N m s], center_reach_kp
     [N/m], center_reach_time_constant [s]: mass-centre keeping; total_mass [kg].
     quasi_static_weight: b of the quasi-static secondary task
-    (:func:`baselines.ik.quasi_static_correction`, 0: none).
+    (:func:`baselines.ik.quasi_static_correction`, 0: none). fix_weight: w of the measured
+    end-effector fix in the fused fix (:func:`fused_fix_observation`, 1: the measured one).
     """
 
     position_gain: float
@@ -139,6 +140,7 @@ class Gains(NamedTuple):
     center_reach_time_constant: float
     total_mass: float
     quasi_static_weight: float
+    fix_weight: float
 
 
 # --- the design model's quantities ----------------------------------------------------------
@@ -169,12 +171,15 @@ def control_step(
     the base setpoint ^IR_0 row-major and position, and the integral of the position error (or
     mass-centre keeping's, :func:`mass_center_wrench`), ``servo_setpoint`` (8,)).
     ``com_jacobian_0``, ``cob_jacobian_0`` (3, 8) and ``ee_0`` (3,), in F_0, are read by the
-    "equilibrium" Jacobian only, ``com_jacobian_0`` and ``momentum_0`` (6, 6 + 8: the base
-    rows of the design model's mass matrix, plus added mass for the hydrodynamic GJM) by
-    mass-centre keeping (and the "equilibrium" Jacobian) only."""
+    "equilibrium" Jacobian and the quasi-static task only (``ee_0`` also by the fused fix),
+    ``com_jacobian_0`` and ``momentum_0`` (6, 6 + 8: the base rows of the design model's mass
+    matrix, plus added mass for the hydrodynamic GJM) by mass-centre keeping (and the
+    "equilibrium" Jacobian) only."""
     n_joints = joint_lower.shape[0]
-    q = observation[fields[JOINT_POS] : fields[JOINT_POS] + n_joints]
     R_I0 = rotation_from_quaternion(observation[fields[BASE_QUAT] : fields[BASE_QUAT] + 4])
+    if gains.fix_weight != 1.0:
+        observation = fused_fix_observation(observation, fields, gains.fix_weight, R_I0, ee_0)
+    q = observation[fields[JOINT_POS] : fields[JOINT_POS] + n_joints]
     J, t_dot = end_effector_task(observation, fields, composition, gains, R_I0, gjm_0, fixed_0,
                                  com_jacobian_0, cob_jacobian_0, ee_0, com, cob, momentum_0)
     if composition.base_rate:
@@ -205,6 +210,21 @@ def control_step(
         wrench = mass_center_wrench(observation, fields, gains, R_I0, com, com_jacobian_0,
                                     momentum_0, switches, base_state)
         allocate(B, wrench, max_thrust, gains, action[n_joints:])
+
+
+@numba.njit(cache=True, error_model="numpy")
+def fused_fix_observation(observation, fields, weight, R_I0, ee_0):  # pragma: no cover
+    """A copy of ``observation`` whose end-effector position is w p_E,meas + (1 - w) (p_0,meas
+    + ^IR_0 ^0p_E(q)), w = ``weight``, ``ee_0`` = ^0p_E (3,) of the design model
+    (:func:`baselines.estimation.fused_end_effector_fix`)."""
+    fused = observation.copy()
+    ee, base = fields[EE_POS], fields[BASE_POS]
+    for r in range(3):
+        kinematic = observation[base + r]
+        for k in range(3):
+            kinematic += R_I0[r, k] * ee_0[k]
+        fused[ee + r] = weight * observation[ee + r] + (1.0 - weight) * kinematic
+    return fused
 
 
 @numba.njit(cache=True, error_model="numpy")

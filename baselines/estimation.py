@@ -35,3 +35,27 @@ def complementary_position(
         raise ValueError(f"need time_constant > dt > 0, got {time_constant} and {dt}")
     predicted = estimate + dt * measured_velocity
     return predicted + (dt / time_constant) * (measured_position - predicted)
+
+
+def fused_end_effector_fix(
+    measured_position: np.ndarray,
+    base_position: np.ndarray,
+    R_I0: np.ndarray,
+    ee_in_base: np.ndarray,
+    weight: float,
+) -> np.ndarray:
+    """The end-effector position [m] (3,) in F_I from its two independent fixes:
+
+        p^ = w p_E,meas + (1 - w) (p_0,meas + ^IR_0 ^0p_E(q_meas)),
+
+    the end-effector's own fix ``measured_position`` and the base's fix ``base_position``
+    carried to the end effector by the forward kinematics ``ee_in_base`` = ^0p_E (3,) [m] of
+    the measured joints and the measured orientation ``R_I0`` (3, 3). With fix noises
+    sigma_E and sigma_K (the base fix's plus the orientation's times the lever |^0p_E|, plus the
+    joints'), the variance w^2 sigma_E^2 + (1 - w)^2 sigma_K^2 is least at w = sigma_K^2 /
+    (sigma_E^2 + sigma_K^2): at the "realistic" sensors (2 cm, 2 cm + 5 mrad at about 3 m)
+    w is about 0.6 and the fused fix's noise about 0.78 of the end-effector fix's. ``weight``
+    w in [0, 1]; 1 gives the measured fix.
+    """
+    kinematic = base_position + R_I0 @ ee_in_base
+    return weight * measured_position + (1.0 - weight) * kinematic

@@ -136,6 +136,9 @@ class ReferencePolicy(Controller):
             t_d_dot + K (t_d - t_m) + D (t_d_dot - t_m_dot) (dimensionless; 0 in the thesis).
         quasi_static_weight: b of the quasi-static secondary task (0-1; 0 in the thesis):
             :class:`~baselines.controller.EndEffectorTask`.
+        fix_weight: w of the measured end-effector position in the fix the controller acts
+            on, fused with the base's fix through forward kinematics (0-1; 1, the measured
+            fix alone, in the thesis): :func:`baselines.estimation.fused_end_effector_fix`.
         attitude_damping: switch the attitude controller on when the reference ends.
         attitude_kp: K_p of eq. 3.33 [N m].
         attitude_kd: K_d of eq. 3.33 [N m s].
@@ -213,6 +216,7 @@ class ReferencePolicy(Controller):
         blend: float = 1.0,
         velocity_gain: float = 0.0,
         quasi_static_weight: float = 0.0,
+        fix_weight: float = 1.0,
         compiled: bool | str = True,
     ) -> None:
         if jacobian == "fixed_base":
@@ -226,7 +230,7 @@ class ReferencePolicy(Controller):
         )
         joints = JointPart(
             EndEffectorTask(jacobian, feedback, position_gain, orientation_gain, task_dof, blend,
-                            velocity_gain, quasi_static_weight),
+                            velocity_gain, quasi_static_weight, fix_weight),
             base_rate if as_bool(stabilize, "stabilize") else None,
             JointSolver(ik, epsilon, lambda_max, lambda_w, lambda_min, limit_alpha),
             servo_compensation,
@@ -329,12 +333,21 @@ DAMPED_ARM = {
 QUASI_STATIC_ARM = {**DAMPED_ARM, "quasi_static_weight": QUASI_STATIC_WEIGHT}
 """ReferencePolicy settings of the damped arm with the quasi-static secondary task
 (:data:`QUASI_STATIC_WEIGHT`)."""
+FUSED_FIX_WEIGHT = 0.6
+"""w of the measured end-effector fix in the fused fix (``fix_weight``,
+:func:`baselines.estimation.fused_end_effector_fix`) of the frontier's "fused" controllers: the
+least-variance weight sigma_K^2 / (sigma_E^2 + sigma_K^2) = 0.59 of the "realistic" sensors'
+two fixes (sigma_E = 2 cm, sigma_K = 2.4 cm at the straight arm, measured by the tests: fused
+1.5 cm). On validation seeds (10000-10011) w = 0.5, 0.6, 0.7 on the damped arm's mass-centre
+keeping with the reach push give 0.398 / 0.397 / 0.390 cm in still water and 0.420 / 0.425 /
+0.425 cm in a current, against 0.435 and 0.479 cm with the measured fix alone."""
 
 
 def _mass_center_keeping(arm_name: str, arm: dict[str, Any]) -> dict[str, NamedPolicy]:
     """``{arm_name}-mass-center`` (the default gains) and ``{arm_name}-soft-mass-center``
-    (:data:`SOFT_MASS_CENTER`) on the arm of the named controller ``arm_name``, and each with
-    the reach push (:data:`REACH_GAIN`), ``...-reach``."""
+    (:data:`SOFT_MASS_CENTER`) on the arm of the named controller ``arm_name``, each with
+    the reach push (:data:`REACH_GAIN`), ``...-reach``, and all four on the fused end-effector
+    fix (:data:`FUSED_FIX_WEIGHT`), ``...-fused``."""
     soft = ", ".join(f"{symbol} {SOFT_MASS_CENTER[key]:g}" for symbol, key in (
         ("K_p", "center_kp"), ("K_d", "center_kd"), ("K_i", "center_ki"),
         ("K_w", "center_rate_kd")))
@@ -356,7 +369,14 @@ def _mass_center_keeping(arm_name: str, arm: dict[str, Any]) -> dict[str, NamedP
         )
         for name, named in plain.items()
     }
-    return {**plain, **reach}
+    fused = {
+        f"{name}-fused": NamedPolicy(
+            f"{named.description}, on the fused end-effector fix (w {FUSED_FIX_WEIGHT:g})",
+            ReferencePolicy, {**named.kwargs, "fix_weight": FUSED_FIX_WEIGHT},
+        )
+        for name, named in {**plain, **reach}.items()
+    }
+    return {**plain, **reach, **fused}
 
 
 NAMED_POLICIES: dict[str, NamedPolicy] = {
@@ -387,6 +407,12 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
         "the arm of stable-hydro-damped with the quasi-static secondary task (b = 0.3), "
         "thrusters off",
         ReferencePolicy, {**QUASI_STATIC_ARM, "thrusters": "none"},
+    ),
+    "stable-hydro-quasi-static-fused": NamedPolicy(
+        f"stable-hydro-quasi-static on the fused end-effector fix (w {FUSED_FIX_WEIGHT:g}), "
+        "thrusters off",
+        ReferencePolicy,
+        {**QUASI_STATIC_ARM, "thrusters": "none", "fix_weight": FUSED_FIX_WEIGHT},
     ),
     "stable-hydro-damped-station": NamedPolicy(
         "the arm of stable-hydro-damped, the default stationkeeping",

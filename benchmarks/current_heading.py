@@ -59,10 +59,13 @@ POLICIES = (
     "stable-hydro-damped-station",
     "stable-hydro-quasi-static-soft-mass-center-reach",
     "stable-hydro-damped-mass-center-reach",
+    "stable-hydro-quasi-static-soft-mass-center-reach-fused",
+    "stable-hydro-damped-mass-center-reach-fused",
 )
-"""The default classical rows: the ladder of the agent shipped before (no reach push), the
-frontier's most accurate named controllers in a current without the push, and two with it
-(the shipped agent's first rung among them)."""
+"""The default classical rows: the ladder of an agent shipped before (no reach push), the
+frontier's most accurate named controllers in a current without the push, two with it (the
+first rung of the agent shipped before), and the same two on the fused end-effector fix (the
+shipped agent's first rung among them)."""
 AGENTS = ("track-residual",)
 ERRORS = ("rms_position_error", "axial_rms_error", "across_rms_error")
 

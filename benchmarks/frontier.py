@@ -2,8 +2,8 @@
 stationkeeping gains (rigid and hydrodynamic GJM, the damped arm, constant thrust shares and
 constant gates of the soft-to-stiff ladder), one of the mass-centre keeping gains (the
 damped arm), the constant gates of the mass-centre ladder (the damped and the quasi-static
-arm, and the quasi-static arm's with the reach push) and the reach push's gains, three
-conditions, held-out seeds.
+arm, and the quasi-static arm's with the reach push), the reach push's gains, and mass-centre
+keeping on the fused end-effector fix (:data:`FUSED`), three conditions, held-out seeds.
 
 Run: ``python benchmarks/frontier.py [--episodes 12] [--seed 20000] [--out docs/frontier]
 [--readme README.md]`` (about 20 minutes on one core); ``--add`` runs only the controllers
@@ -38,6 +38,7 @@ from baselines.case_report import rewrite_readme_block
 from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
 from baselines.policies import (
     DAMPED_ARM,
+    FUSED_FIX_WEIGHT,
     HYDRO_CLIK_GAIN,
     MASS_CENTER_DEFAULTS,
     NAMED_POLICIES,
@@ -110,7 +111,8 @@ of the SAC agent shipped before) and on the quasi-static arm
 (``stable-hydro-quasi-static-soft-mass-center`` -> ``stable-hydro-quasi-static-mass-center``,
 the ladder of the ARS agent shipped before), and on the quasi-static arm with the reach push
 (``stable-hydro-quasi-static-soft-mass-center-reach`` ->
-``stable-hydro-quasi-static-mass-center-reach``, the ladder of the shipped ARS agent,
+``stable-hydro-quasi-static-mass-center-reach``, the ladder of the ARS agent shipped before),
+and the same on the fused end-effector fix (:data:`FUSED`, the ladder of the shipped ARS agent,
 ``agents.residual.RESIDUAL_DEFAULTS``): g <= 1 the soft gains (and K_r) times g, g = 1 + t the
 gains (1 - t) soft + t default (mass-centre keeping is linear in its gains, its states are
 not); g = 1 and 2 are named controllers already."""
@@ -119,6 +121,12 @@ REACH_SWEEP = (500.0, 1000.0, 2000.0)
 end-effector estimate's time constant the default 1 s) tried on the soft
 (:data:`~baselines.policies.SOFT_MASS_CENTER`) and the default mass-centre keeping gains, on
 both arms of :data:`MASS_CENTER_ARMS`."""
+FUSED = f"fused {FUSED_FIX_WEIGHT:g}"
+"""Label suffix of mass-centre keeping on an arm whose end-effector fix is fused with the
+base's (``fix_weight`` :data:`~baselines.policies.FUSED_FIX_WEIGHT`): the soft and the default
+gains, with and without each reach push of :data:`REACH_SWEEP`, on both arms of
+:data:`MASS_CENTER_ARMS`. The thesis maneuver has ideal sensors, where the fused fix is the
+measured one."""
 MASS_CENTER = "mass-center"
 """Label prefix of the mass-centre keeping sweep."""
 QUASI_STATIC = "quasi-static"
@@ -169,9 +177,14 @@ def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
                 entries[mass_center_label(*gains, arm, reach)] = _mass_center(*gains, arm, reach)
     for g in MASS_CENTER_GATES:
         gains, reach = mass_center_ladder_gains(g), REACH_GAIN * min(g, 1.0)
-        entries[mass_center_label(*gains, QUASI_STATIC, reach)] = _mass_center(
-            *gains, QUASI_STATIC, reach
-        )
+        label = mass_center_label(*gains, QUASI_STATIC, reach)
+        entries[label] = _mass_center(*gains, QUASI_STATIC, reach)
+        entries[f"{label} {FUSED}"] = _mass_center(*gains, QUASI_STATIC, reach, FUSED_FIX_WEIGHT)
+    for arm in MASS_CENTER_ARMS:
+        for gains in map(mass_center_ladder_gains, (1.0, 2.0)):
+            for reach in (0.0, *REACH_SWEEP):
+                label = f"{mass_center_label(*gains, arm, reach)} {FUSED}"
+                entries[label] = _mass_center(*gains, arm, reach, FUSED_FIX_WEIGHT)
     return entries
 
 
@@ -200,9 +213,7 @@ def same_controllers(entries: dict[str, Callable[[gym.Env], Controller]]) -> dic
     first: dict[tuple, str] = {}
     same = {}
     for label, make in entries.items():
-        controller = make(env)
-        key = (controller.joints, controller.thrusters, controller.kinematics, controller.gjm)
-        same[label] = first.setdefault(key, label)
+        same[label] = first.setdefault(make(env).parts, label)
     env.close()
     return same
 
@@ -283,13 +294,15 @@ def condition_row(metrics: Sequence[dict]) -> dict[str, float]:
 
 
 def _mass_center(
-    kp: float, kd: float, ki: float, kw: float, arm: str = DAMPED, reach: float = 0.0
+    kp: float, kd: float, ki: float, kw: float, arm: str = DAMPED, reach: float = 0.0,
+    fix_weight: float = 1.0,
 ) -> Callable[[gym.Env], Controller]:
     def make(env: gym.Env) -> Controller:
         return ReferencePolicy(
             env, **MASS_CENTER_ARMS[arm], thrusters="mass_center", center_kp=kp, center_kd=kd,
             center_ki=ki, center_rate_kd=kw,
             center_integral_limit=MASS_CENTER_DEFAULTS.integral_limit, center_reach_kp=reach,
+            fix_weight=fix_weight,
         )
 
     return make

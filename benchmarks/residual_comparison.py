@@ -35,7 +35,7 @@ from frontier import condition_row, controllers, evaluate_condition, figure, tab
 
 from agents.comparison import PolicyResult, compare, write_figures  # noqa: E402
 from agents.pretrained import PRETRAINED, load_pretrained  # noqa: E402
-from agents.residual import RESIDUAL_DEFAULTS  # noqa: E402
+from agents.residual import base_policy_name  # noqa: E402
 from agents.training import HELD_OUT_SEED  # noqa: E402
 from baselines.case_report import rewrite_readme_block  # noqa: E402
 from baselines.evaluation import BENCHMARK_CONDITIONS  # noqa: E402
@@ -47,10 +47,9 @@ README_END = "<!-- residual:end -->"
 
 
 def agent_base(name: str) -> str:
-    """The named classical controller a shipped residual agent sits on."""
-    return load_pretrained(name).config["env_kwargs"].get(
-        "base_policy", RESIDUAL_DEFAULTS["base_policy"]
-    )
+    """The named classical controller a shipped residual agent sits on (its base and the
+    base's kwargs: :func:`agents.residual.base_policy_name`)."""
+    return base_policy_name(load_pretrained(name).config["env_kwargs"])
 
 
 def dominating(rows: dict[str, dict], label: str, classical: Sequence[str]) -> list[str]:

@@ -13,8 +13,8 @@ With ``--seed 10000 --frontier FRONTIER_JSON`` (``benchmarks/frontier.py --seed 
 same seeds and episodes) the runs are checked against the residual-RL goals on validation
 seeds (``benchmarks/residual_comparison.py``'s checks, each run in the shipped agent's place):
 how recipes and runs are compared on the benchmark's conditions without touching the held-out
-seeds. The runs' base must be a named controller without ``base_policy_kwargs`` (a row of the
-frontier).
+seeds. The runs' base must be a named controller (a row of the frontier), given by name or
+by a name and the ``base_policy_kwargs`` that make it another named one.
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ from residual_comparison import RESIDUAL_AGENT, goal_checks, recorded_rows  # no
 
 from agents.comparison import PolicyResult, condition_kwargs  # noqa: E402
 from agents.pretrained import Agent  # noqa: E402
-from agents.residual import RESIDUAL_DEFAULTS  # noqa: E402
+from agents.residual import base_policy_name  # noqa: E402
 from agents.training import HELD_OUT_SEED  # noqa: E402
 from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics  # noqa: E402
 from baselines.policies import make_named_policy  # noqa: E402
@@ -61,11 +61,13 @@ def agent_episodes(agent: Agent, kwargs: dict, episodes: int, seed: int) -> list
 
 
 def base_name(run: Path) -> str:
-    """The named base controller of a run, refused when the run changed its settings."""
+    """The named controller a run's base is (:func:`agents.residual.base_policy_name`),
+    refused when it is none (no row of the frontier)."""
     env_kwargs = json.loads((run / "config.json").read_text())["env_kwargs"]
-    if env_kwargs.get("base_policy_kwargs"):
-        raise SystemExit(f"{run}: a base with base_policy_kwargs is no row of the frontier")
-    return env_kwargs.get("base_policy", RESIDUAL_DEFAULTS["base_policy"])
+    try:
+        return base_policy_name(env_kwargs)
+    except ValueError as error:
+        raise SystemExit(f"{run}: {error}") from None
 
 
 @functools.cache

@@ -13,7 +13,7 @@ from baselines import ik
 from baselines.allocation import allocate_thrust
 from baselines.attitude import attitude_pd, mass_center_keeping, stationkeeping_pd
 from baselines.controller import AttitudeDamping, Controller, MassCenterKeeping, Stationkeeping
-from baselines.estimation import complementary_position
+from baselines.estimation import complementary_position, fused_end_effector_fix
 from baselines.feedback import position_feedback, velocity_feedback
 from baselines.hydrostatics import equilibrium_from_centers
 from baselines.joint_limits import joint_limit_weights
@@ -40,6 +40,9 @@ def oracle_action(controller: Controller, observation: np.ndarray, state: Oracle
     R_I0 = quat_to_matrix(get["base_quat"])
     design.set_configuration(q)
     task = joints.task
+    if task.fix_weight != 1.0:
+        get["ee_pos"] = fused_end_effector_fix(get["ee_pos"], get["base_pos"], R_I0,
+                                               design.end_effector_position(), task.fix_weight)
     if task.jacobian == "generalized":
         J = design.generalized_jacobian(R_I0)[: controller.task_dof]
     elif task.jacobian == "equilibrium":

@@ -20,6 +20,7 @@ from agents.residual import (
     RESIDUAL_DEFAULTS,
     TRACK_RESIDUAL_DEFAULTS,
     ResidualWrapper,
+    base_policy_name,
 )
 from agents.training import TrainConfig, TrainingError, train, zero_output_layer
 from baselines.policies import MASS_CENTER_DEFAULTS, REACH_GAIN, make_named_policy
@@ -562,7 +563,8 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     assert main([*arguments, "--no-progress"]) == 0
     config = json.loads((out / "config.json").read_text())
     recorded = {"episode_seconds": 1.0, "gate_floor": [0.05, 10.0], "observe_drift_norms": True,
-                "gate_policy": RESIDUAL_DEFAULTS["gate_policy"]}
+                "gate_policy": RESIDUAL_DEFAULTS["gate_policy"],
+                "base_policy": RESIDUAL_DEFAULTS["base_policy"]}
     assert config["env_kwargs"] == recorded and config["n_envs"] == 1  # the defaults it ran
     assert config["hyperparameters"]["n_steps"] == 64
     evaluations = json.loads((out / "evaluations.json").read_text())
@@ -578,8 +580,9 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     assert main(evaluate) == 0
     table = capsys.readouterr().out
     assert "| reference | Track-v0 | 2 |" in table and "| traditional | Track-v0 | 2 |" in table
-    ladder = RESIDUAL_DEFAULTS["gate_policy"]  # what it recorded and ran
-    own = f"(gate_floor=[0.05, 10.0], observe_drift_norms=True, gate_policy={ladder})"
+    ladder, base = RESIDUAL_DEFAULTS["gate_policy"], RESIDUAL_DEFAULTS["base_policy"]
+    own = (f"(gate_floor=[0.05, 10.0], observe_drift_norms=True, base_policy='{base}', "
+           f"gate_policy={ladder})")  # what it recorded and ran
     assert f"| cli-run | TrackResidual-v0 {own} | 2 |" in table
     assert "Condition (every row): " in table and "episode_seconds=1.0" in table
     for name in ("evaluation.md", "evaluation.json", "error.png", "rms.png"):
@@ -603,10 +606,14 @@ def test_bad_names_get_errors_that_list_the_valid_ones(arguments, message, capsy
 
 def test_the_shipped_agent_acts_on_track_residual():
     """...and was trained on its defaults: every env kwarg it saved is the default, but the
-    decision interval, which it applies itself on the per-step env."""
+    decision interval, which it applies itself on the per-step env, and its base, which it
+    gave as a name and kwargs that make it the default base part by part."""
     agent = load_pretrained("track-residual")
     defaults = {**RESIDUAL_DEFAULTS, **TRACK_RESIDUAL_DEFAULTS}
     trained = dict(agent.config["env_kwargs"])
+    assert base_policy_name(trained) == RESIDUAL_DEFAULTS["base_policy"]
+    for key in ("base_policy", "base_policy_kwargs"):
+        trained.pop(key, None)
     assert trained.pop("decision_steps") == 10
     assert "decision_steps" not in agent.condition_kwargs()
     env = gym.make("usm_gym/TrackResidual-v0")

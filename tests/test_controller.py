@@ -25,10 +25,10 @@ from baselines import (
 from baselines import controller_kernels as kernels
 from baselines.attitude import mass_center_keeping
 from baselines.compiled_controller import CompiledStep
-from baselines.estimation import complementary_position
+from baselines.estimation import complementary_position, fused_end_effector_fix
 from usm_gym import mujoco_c
 from usm_gym.envs import PoseTrackEnv, TrackEnv
-from usm_gym.kinematics import center_of_mass
+from usm_gym.kinematics import center_of_mass, forward_kinematics
 from usm_gym.spatial import matrix_to_quat, quat_to_matrix, rotation_from_vector
 
 
@@ -100,6 +100,13 @@ COMPOSITIONS = [
     ("hydrodynamic GJM + mass-centre keeping", PoseTrackEnv,
      JointPart(GJM._replace(velocity_gain=2.0)), MassCenterKeeping(50.0, 40.0, ki=5.0)),
     ("mass-centre keeping with the reach push", TrackEnv, JointPart(base_rate=BaseRateTask()),
+     MassCenterKeeping(100.0, 60.0, ki=5.0, rate_kd=30.0, reach_kp=1000.0,
+                       reach_time_constant=0.5)),
+    ("fused end-effector fix", TrackEnv,
+     JointPart(GJM._replace(position_gain=6.0, velocity_gain=2.0, fix_weight=0.6),
+               base_rate=BaseRateTask()), NoThrusters()),
+    ("fused fix with the reach push, 6-DOF", PoseTrackEnv,
+     JointPart(GJM._replace(fix_weight=0.3)),
      MassCenterKeeping(100.0, 60.0, ki=5.0, rate_kd=30.0, reach_kp=1000.0,
                        reach_time_constant=0.5)),
 ]
@@ -474,7 +481,83 @@ def test_the_complementary_filter_follows_a_steady_motion_and_divides_the_fix_no
         complementary_position(estimate, estimate, estimate, dt, dt)
 
 
+def _fix_errors(env, steps: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(measured, kinematic) end-effector fixes minus the true position (steps, 3) [m] over
+    ``steps`` steps of the twitch pose with the joints held (servos at their start setpoint):
+    the kinematic fix is the base's fix carried by the forward kinematics of the measured
+    joints and orientation (``fused_end_effector_fix`` at w = 0)."""
+    structure = env.unwrapped.observation_structure
+    observation, info = env.reset(seed=seed)
+    hold = observation[structure["joint_pos"]].astype(np.float64)
+    action = np.concatenate([hold, np.zeros(env.action_space.shape[0] - hold.size)])
+    measured, kinematic = [], []
+    for _ in range(steps):
+        observation, _, _, _, info = env.step(action.astype(np.float32))
+        get = {name: observation[part].astype(np.float64) for name, part in structure.items()}
+        R_I0 = quat_to_matrix(get["base_quat"] / np.linalg.norm(get["base_quat"]))
+        ee_0 = forward_kinematics(env.unwrapped.robot, get["joint_pos"]).ee_position
+        true = info["end_effector_position"]
+        measured.append(get["ee_pos"] - true)
+        kinematic.append(fused_end_effector_fix(get["ee_pos"], get["base_pos"], R_I0, ee_0, 0.0)
+                         - true)
+    return np.array(measured), np.array(kinematic)
+
+
+def test_the_kinematic_fix_is_the_end_effector_with_ideal_sensors():
+    """The base's fix carried by the design model's forward kinematics lands on the plant's
+    end-effector sensor (float32 observations: to 1e-5 m), so fusing the two fixes changes
+    nothing but the noise."""
+    measured, kinematic = _fix_errors(TrackEnv(), 50, seed=3)
+    assert np.abs(measured).max() < 1e-5
+    assert np.abs(kinematic).max() < 1e-5
+
+
+def test_the_fused_fix_has_the_noise_its_weights_predict():
+    """Realistic sensors, 1500 draws: the end-effector fix's noise is the 2 cm the preset sets;
+    the kinematic fix's is sigma_K^2 = (2 cm)^2 + (2/3) (5 mrad |^0p_E|)^2 (the base fix and
+    the orientation's rotation noise at the straight arm's lever, averaged over the three axes;
+    the joints' 1 mrad adds little); the fused fix at w = 0.6 has w^2 sigma_E^2 + (1 - w)^2
+    sigma_K^2 (the fixes independent) and is below both."""
+    env = TrackEnv(sensor_noise="realistic")
+    measured, kinematic = _fix_errors(env, 500, seed=4)
+    sigma_e, sigma_k = measured.std(), kinematic.std()
+    assert sigma_e == pytest.approx(0.02, rel=0.08)
+    lever = np.linalg.norm(forward_kinematics(env.robot, env.robot.joint_lower * 0).ee_position)
+    assert sigma_k == pytest.approx(np.hypot(0.02, 0.005 * lever * np.sqrt(2 / 3)), rel=0.08)
+    w = 0.6
+    fused = w * measured + (1 - w) * kinematic
+    assert abs(np.corrcoef(measured.ravel(), kinematic.ravel())[0, 1]) < 0.1
+    assert fused.std() == pytest.approx(np.hypot(w * sigma_e, (1 - w) * sigma_k), rel=0.08)
+    assert fused.std() < 0.85 * min(sigma_e, sigma_k)
+
+
 def test_a_reach_filter_faster_than_the_control_step_is_refused():
     with pytest.raises(ValueError, match="reach_time_constant must exceed"):
         Controller(TrackEnv(), thrusters=MassCenterKeeping(reach_kp=100.0,
                                                            reach_time_constant=0.01))
+
+
+def test_a_fused_named_controller_is_its_namesake_on_the_fused_fix():
+    """Each ``...-fused`` named controller is its namesake with ``fix_weight`` alone changed;
+    with ideal sensors the two fixes agree, so over a second of a random trajectory in a
+    current the two act the same (to the float32 observation's rounding)."""
+    from baselines.policies import FUSED_FIX_WEIGHT, NAMED_POLICIES
+
+    fused = [name for name in NAMED_POLICIES if name.endswith("-fused")]
+    assert len(fused) == 9  # the quasi-static arm and the eight mass-centre keepings
+    for name in fused:
+        plain, named = NAMED_POLICIES[name.removesuffix("-fused")], NAMED_POLICIES[name]
+        assert named.kwargs == {**plain.kwargs, "fix_weight": FUSED_FIX_WEIGHT}
+    env = TrackEnv(trajectory="random", current=(0.1, 0.05, 0.0))
+    actions = {}
+    for name in ("stable-hydro-damped-mass-center-reach",
+                 "stable-hydro-damped-mass-center-reach-fused"):
+        policy, (observation, _) = NAMED_POLICIES[name].make(env), env.reset(seed=8)
+        actions[name] = []
+        for _ in range(50):
+            action, _ = policy.predict(observation)
+            observation, *_ = env.step(action)
+            actions[name].append(action)
+    plain, fused_actions = (np.array(a) for a in actions.values())
+    assert np.abs(plain[:, 8:]).max() > 0.05  # the thrusters work
+    np.testing.assert_allclose(fused_actions, plain, atol=1e-4)

@@ -6,6 +6,12 @@ import pytest
 from conftest import load_benchmark
 
 
+def make_env():
+    import gymnasium as gym
+
+    return gym.make("usm_gym/Track-v0")
+
+
 def load_frontier():
     return load_benchmark("frontier")
 
@@ -35,6 +41,10 @@ def test_the_same_controller_under_two_labels_is_evaluated_once():
         "stable-hydro-damped-mass-center-reach"
     )
     assert same["stable-hydro-damped-mass-center-reach"] != "stable-hydro-damped-mass-center"
+    fused = f"mass-center kp 100 kd 100 ki 5 kw 200 reach 500 damped {frontier.FUSED}"
+    assert same[fused] == "stable-hydro-damped-mass-center-reach-fused"  # its named twin
+    assert same[fused] != same["stable-hydro-damped-mass-center-reach"]  # another controller
+    assert entries[fused](make_env()).joints.task.fix_weight == frontier.FUSED_FIX_WEIGHT < 1
     assert len(set(same.values())) < len(entries)
 
 
@@ -150,23 +160,27 @@ def test_the_damped_arm_mass_center_ladder_held_at_one_gate_is_its_frontier_cont
 
 
 QUASI_STATIC_LADDERS = {
+    "fused fix": ["stable-hydro-quasi-static-soft-mass-center-reach-fused",
+                  "stable-hydro-quasi-static-mass-center-reach-fused"],
     "reach push": ["stable-hydro-quasi-static-soft-mass-center-reach",
                    "stable-hydro-quasi-static-mass-center-reach"],
     "no reach push": ["stable-hydro-quasi-static-soft-mass-center",
                       "stable-hydro-quasi-static-mass-center"],
 }
+"""The quasi-static arm's ladders: the shipped agent's (the reach push on the fused fix) and
+the two agents' before it."""
 
 
 @pytest.mark.parametrize("gate", [0.5, 1.5])
 @pytest.mark.parametrize("rungs", list(QUASI_STATIC_LADDERS))
 def test_a_zero_residual_around_a_gate_offset_is_the_quasi_static_ladder_held_there(rungs, gate):
     """With ``gate_offset`` g_0 a zero residual holds the gate at g_0: on the quasi-static arm's
-    ladders (with the reach push, the shipped agent's, and without, the agent's before) that is
-    the frontier's mass-centre controller at the interpolated gains (the reach gain K_r times g
-    up to the first rung, K_r above it); a residual of -g_0 / s turns the thrusters off (the base
-    alone), +(2 - g_0) / s reaches the top rung. TrackResidual-v0's defaults are the ladder
-    with the reach push around g_0 = 0.5 with s = 1.5: a residual of (g - 0.5) / 1.5 holds them
-    at g."""
+    ladders (with the reach push on the fused fix, the shipped agent's, on the measured fix and
+    without the push, the agents' before) that is the frontier's mass-centre controller at the
+    interpolated gains (the reach gain K_r times g up to the first rung, K_r above it; the arm
+    and the rungs on the same fix); a residual of -g_0 / s turns the thrusters off (the base
+    alone), +(2 - g_0) / s reaches the top rung. TrackResidual-v0's defaults are the fused
+    ladder around g_0 = 0.5 with s = 1.5: a residual of (g - 0.5) / 1.5 holds them at g."""
     import gymnasium as gym
     import numpy as np
 
@@ -174,18 +188,21 @@ def test_a_zero_residual_around_a_gate_offset_is_the_quasi_static_ladder_held_th
 
     frontier = load_frontier()
     kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
+    fused = rungs == "fused fix"
     ladder_kwargs = {
-        "base_policy": "stable-hydro-quasi-static", "gate_policy": QUASI_STATIC_LADDERS[rungs],
+        "base_policy": "stable-hydro-quasi-static" + ("-fused" if fused else ""),
+        "gate_policy": QUASI_STATIC_LADDERS[rungs],
         "gate_policy_kwargs": [None, None], "gate_offset": gate, "residual_scale": 1.5,
     }
-    reach = REACH_GAIN * min(gate, 1.0) if rungs == "reach push" else 0.0
+    reach = 0.0 if rungs == "no reach push" else REACH_GAIN * min(gate, 1.0)
     controllers = frontier.controllers()
     plain = gym.make("usm_gym/Track-v0", **kwargs)
     label = frontier.mass_center_label(*frontier.mass_center_ladder_gains(gate),
                                        frontier.QUASI_STATIC, reach)
+    label += f" {frontier.FUSED}" if fused else ""
     assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs, **ladder_kwargs),
                         controllers[label](plain), gate, residual=0.0)
-    if rungs == "reach push":  # the defaults' ladder
+    if fused:  # the defaults' ladder
         assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs),
                             controllers[label](plain), gate, residual=(gate - 0.5) / 1.5)
     top = controllers[QUASI_STATIC_LADDERS[rungs][1]](plain)

@@ -99,14 +99,18 @@ def test_the_classical_rows_can_come_from_the_frontiers_record(tmp_path):
 
 def test_a_runs_goals_are_checked_against_a_frontier_of_its_seeds(tmp_path):
     """residual_seeds --frontier: the run's agent in the shipped agent's place, its base run on
-    the same still-water seed for the per-episode bound; a base with kwargs is refused."""
+    the same still-water seed for the per-episode bound; a base with kwargs counts as the
+    named controller it is, and is refused when it is none."""
     import argparse
+
+    from agents.residual import RESIDUAL_DEFAULTS
+    from baselines.policies import FUSED_FIX_WEIGHT
 
     seeds = load_benchmark("residual_seeds")
     run = tmp_path / "run"
     run.mkdir()
-    (run / "config.json").write_text(json.dumps({"env_kwargs": {}}))
-    base = seeds.RESIDUAL_DEFAULTS["base_policy"]
+    base = RESIDUAL_DEFAULTS["base_policy"]
+    (run / "config.json").write_text(json.dumps({"env_kwargs": {"base_policy": base}}))
     args = argparse.Namespace(episodes=1, seed=10000)
     env_rows = {key: {base: row(e, 50.0), "cheap": row(c, 20.0)}
                 for key, e, c in (("a", 1.5, 1.4), ("b", 27.0, 30.0), ("c", 1.0, 2.0))}
@@ -125,9 +129,16 @@ def test_a_runs_goals_are_checked_against_a_frontier_of_its_seeds(tmp_path):
     # the still-water bound compares with the base's own episode on seed 10000
     results["a"] = episode(50.0, 30.0)
     assert "1a-episodes" in seeds.goals_met(run, results, env_rows, args).split(" | ")[1]
+    # a run that names no base is older than the fused default: it ran on the one before
+    (run / "config.json").write_text(json.dumps({"env_kwargs": {}}))
+    assert seeds.base_name(run) == "stable-hydro-quasi-static" != base
+    # a base with kwargs is the named controller with the same parts, or refused
+    (run / "config.json").write_text(json.dumps(
+        {"env_kwargs": {"base_policy_kwargs": {"fix_weight": FUSED_FIX_WEIGHT}}}))
+    assert seeds.base_name(run) == "stable-hydro-quasi-static-fused"
     (run / "config.json").write_text(json.dumps(
         {"env_kwargs": {"base_policy_kwargs": {"position_gain": 5.0}}}))
-    with pytest.raises(SystemExit, match="no row of the frontier"):
+    with pytest.raises(SystemExit, match=r"is no named controller; valid: \['reference'"):
         seeds.goals_met(run, results, env_rows, args)
 
 

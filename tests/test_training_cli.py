@@ -19,11 +19,13 @@ from agents import load_pretrained
 from agents.pretrained import Agent
 from agents.residual import (
     LEGACY_GATE_KWARGS,
+    LEGACY_RESIDUAL_KWARGS,
     RESIDUAL_DEFAULTS,
     RESIDUAL_ENV_ID,
     recorded_env_kwargs,
     saved_env_kwargs,
 )
+from baselines.policies import FUSED_FIX_WEIGHT
 from usm_gym.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
@@ -281,39 +283,47 @@ def test_a_run_records_the_defaults_that_changed_and_an_older_run_keeps_its_own(
     tiny_run, tmp_path
 ):
     """A changed default never reaches a saved run: a new run records the gate floor, the
-    drift lengths and the gate's ladder it trains with; one saved without them (before those
-    defaults) loads with neither floor nor lengths (79 observations) and with the ladder
-    without the reach push, and resumes so, also when the resume repeats the run's own
-    --env-kwargs."""
+    drift lengths, the base and the gate's ladder it trains with; one saved without them
+    (before those defaults) loads with neither floor nor lengths (79 observations), the base
+    on the measured end-effector fix and the ladder without the reach push, and resumes so,
+    also when the resume repeats the run's own --env-kwargs."""
     import shutil
 
     def reach_gains(env) -> list[float]:
         return [rung.thrusters.reach_kp for rung in env.get_wrapper_attr("gate_policies")]
 
+    def fix_weights(env) -> list[float]:
+        controllers = [env.get_wrapper_attr("base_policy"), *env.get_wrapper_attr("gate_policies")]
+        return [controller.joints.task.fix_weight for controller in controllers]
+
     config = json.loads((tiny_run / "config.json").read_text())
     assert config["env_kwargs"]["gate_floor"] == [0.05, 10.0]
     assert config["env_kwargs"]["observe_drift_norms"] is True
     assert config["env_kwargs"]["gate_policy"] == RESIDUAL_DEFAULTS["gate_policy"]
+    assert config["env_kwargs"]["base_policy"] == RESIDUAL_DEFAULTS["base_policy"]
     env = Agent(tiny_run).make_env()
     assert env.get_wrapper_attr("gate_floor") == (0.05, 10.0)
     assert reach_gains(env) == [500.0, 500.0]
+    assert fix_weights(env) == [FUSED_FIX_WEIGHT] * 3
     run = tmp_path / "old"
     shutil.copytree(tiny_run, run)
     older = {**config, "env_kwargs": {"episode_seconds": 0.5}}
     (run / "config.json").write_text(json.dumps(older))
     env = Agent(run).make_env()
     assert env.get_wrapper_attr("gate_floor") is None and env.observation_space.shape == (79,)
-    assert reach_gains(env) == [0.0, 0.0]
-    del config["env_kwargs"]["gate_floor"]  # trained before the default floor and ladder
-    del config["env_kwargs"]["gate_policy"]
+    assert reach_gains(env) == [0.0, 0.0] and fix_weights(env) == [1.0] * 3
+    for key in ("gate_floor", "gate_policy", "base_policy"):  # trained before these defaults
+        del config["env_kwargs"][key]
     (run / "config.json").write_text(json.dumps(config))
     arguments = ["train", "--resume", "--out", str(run), "--timesteps", "192"]
     assert main([*arguments, "--env-kwargs", "episode_seconds=0.5"]) == 0
     resumed = json.loads((run / "config.json").read_text())["env_kwargs"]
     assert resumed == {"episode_seconds": 0.5, "gate_floor": [0.0, 0.0],
-                       "observe_drift_norms": True, **LEGACY_GATE_KWARGS}
+                       "observe_drift_norms": True,
+                       "base_policy": LEGACY_RESIDUAL_KWARGS["base_policy"], **LEGACY_GATE_KWARGS}
     env = Agent(run).make_env()
     assert env.get_wrapper_attr("gate_floor") is None and reach_gains(env) == [0.0, 0.0]
+    assert fix_weights(env) == [1.0] * 3
 
 
 def test_a_space_without_a_gate_records_and_loads_no_ladder():
