@@ -203,8 +203,8 @@ TRACK_RESIDUAL_DEFAULTS = {
 episodes a horizontal current of 0-0.2 m/s, in 30 % still water), and an energy weight of
 0.05 per joule, 50 times Track-v0's: at 10 per metre of tracking error per step, 1 cm of RMS
 error over a 16 s episode (800 steps) is worth 1,600 J. At that price the default ladder held
-at a constant gate over the default floor scores -103.7 at 0.5 and -104.4 at 1 on the first 24
-validation seeds, and the shipped agent -98.5 (its agent card)."""
+at a constant gate over the default floor scores -98.3 at 0.5 and -96.1 at 1 on the first 24
+validation seeds, and the shipped agent -93.0 (its agent card)."""
 
 
 class ResidualWrapper(gym.Wrapper):
