@@ -3,7 +3,10 @@
 The "realistic" sensors (:mod:`usm_gym.sensors`) fix the end-effector's position to 2 cm
 (standard deviation, every control step) and its velocity to 1 cm/s: a position error of a few
 millimetres, the size a tracking controller works at, is buried in the fix's noise. A
-complementary filter trusts the velocity over short times and the position fix over long ones.
+complementary filter trusts the velocity over short times and the position fix over long ones
+(the reach push acts on it); the fused fix averages the end-effector's fix with the base's,
+carried to the end effector by forward kinematics, two independent fixes (CLIK acts on it when
+``fix_weight`` < 1).
 """
 
 from __future__ import annotations
