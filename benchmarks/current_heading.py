@@ -29,6 +29,7 @@ numbers (the frontier's 12 episodes are its first 12).
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 from collections.abc import Sequence
 from pathlib import Path
@@ -67,6 +68,8 @@ frontier's most accurate named controllers in a current without the push, two wi
 first rung of the agent shipped before), and the same two on the fused end-effector fix (the
 shipped agent's first rung among them)."""
 AGENTS = ("track-residual",)
+MARKERS = "osD^v<>Xph"
+"""The figure's markers, reused in turn when there are more rows (every row is drawn)."""
 ERRORS = ("rms_position_error", "axial_rms_error", "across_rms_error")
 
 
@@ -197,7 +200,7 @@ def figure(rows: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
-    for (label, row), marker in zip(rows.items(), "osD^v<>", strict=False):
+    for (label, row), marker in zip(rows.items(), itertools.cycle(MARKERS)):
         ax.scatter(row["axial_current"], np.array(row["rms_position_error"]) * 100, s=22,
                    marker=marker, alpha=0.7, label=label)
     for bound in (-AXIAL_THRESHOLD, AXIAL_THRESHOLD):

@@ -82,3 +82,21 @@ def test_the_reach_push_brings_the_reference_back_within_reach_from_noisy_measur
     plain, pushed = runs.values()
     assert plain["axial_rms_error"] > 0.9 * plain["rms_position_error"]
     assert pushed["rms_position_error"] < 0.5 * plain["rms_position_error"]
+
+
+def test_the_figure_draws_every_row_even_beyond_its_markers(tmp_path, monkeypatch):
+    """More rows than markers (the default rows and the agent are nine): each row still gets
+    its scatter and its legend entry (a zip with the marker string once dropped the last rows,
+    the shipped agent among them)."""
+    import matplotlib.figure
+
+    heading = _module()
+    drawn = []
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig",
+                        lambda self, *a, **k: drawn.append(self.axes[0]))
+    rows = {f"policy {k}": {"axial_current": [0.01 * k], "rms_position_error": [0.005]}
+            for k in range(len(heading.MARKERS) + 3)}
+    heading.figure(rows, tmp_path / "heading.png")
+    (axes,) = drawn
+    assert len(axes.collections) == len(rows)
+    assert [text.get_text() for text in axes.get_legend().get_texts()] == list(rows)
