@@ -20,6 +20,7 @@ controllers on ``--episodes`` random reachable trajectories.
 from __future__ import annotations
 
 import argparse
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -180,8 +181,8 @@ def write_figures(out: Path, spectra: dict, by_gain: dict) -> None:
     import matplotlib.pyplot as plt
 
     out.mkdir(parents=True, exist_ok=True)
-    figure, axis = plt.subplots(figsize=(6, 4))
-    for (variant, result), marker in zip(spectra.items(), "ox+", strict=False):
+    figure, axis = plt.subplots(figsize=(10, 4))
+    for (variant, result), marker in zip(spectra.items(), itertools.cycle("ox+sD^v<>")):
         rates = np.array([mode.growth_rate for mode in result])
         frequencies = np.array(
             [2 * np.pi / mode.period if np.isfinite(mode.period) else 0.0 for mode in result]
@@ -197,7 +198,7 @@ def write_figures(out: Path, spectra: dict, by_gain: dict) -> None:
         ylabel="Im(s) [rad/s]",
         title="closed-loop eigenvalues, hold at the end of the half-size maneuver",
     )
-    axis.legend(fontsize=8)
+    axis.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     figure.tight_layout()
     figure.savefig(out / "eigenvalues.png", dpi=110)
     plt.close(figure)

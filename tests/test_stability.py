@@ -167,3 +167,22 @@ def test_the_quasi_static_secondary_task_takes_out_the_drift_of_a_negative_loop_
     assert quasi_static_loop_gains(env, policy, q).real.min() > 0.0
     top = modes(linearize(env, policy, q)[0], env.dt)[0]
     assert top.growth_rate < 0.02
+
+
+def test_the_eigenvalue_figure_draws_every_controller(tmp_path, monkeypatch):
+    """benchmarks/stability.py's figure: one legend entry per controller of the spectra (it
+    once zipped them with three markers and drew only the first three of nine)."""
+    import types
+
+    import matplotlib.figure
+    from conftest import load_benchmark
+
+    script = load_benchmark("stability")
+    drawn = []
+    monkeypatch.setattr(matplotlib.figure.Figure, "savefig",
+                        lambda self, *a, **k: drawn.append(self.axes[0]))
+    mode = types.SimpleNamespace(growth_rate=-0.1, period=2.0)
+    spectra = {name: [mode] for name in script.VARIANTS}
+    script.write_figures(tmp_path, spectra, {3.0: (0.1, 0.0), 6.0: (0.2, 0.0)})
+    legend = [text.get_text() for text in drawn[0].get_legend().get_texts()]
+    assert legend == list(script.VARIANTS) and len(legend) > 3
