@@ -34,6 +34,7 @@ the restoring-force compensation of the stationkeeping rungs whole.
 
 from __future__ import annotations
 
+import collections
 import inspect
 from collections.abc import Mapping
 from typing import Any
@@ -42,13 +43,13 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from agents.hold import ActionHold, decision_steps
+from agents.hold import MAX_DECISION_STEPS, ActionHold, decision_steps
 from baselines.controller import Controller
 from baselines.controller_kernels import allocate
 from baselines.policies import NAMED_POLICIES, make_named_policy
 from usm_gym.design_kinematics import DesignKinematics
 from usm_gym.spatial import quat_to_matrix
-from usm_gym.validation import as_bool, as_choice, as_finite_number
+from usm_gym.validation import as_bool, as_choice, as_finite_number, as_integer
 
 RESIDUAL_SPACES = {
     "thrusters": slice(8, 15),
@@ -91,6 +92,8 @@ NO_FLOOR = (0.0, 0.0)
 """``gate_floor`` without a floor: a slope k of 0 (any l_0), accepted by every space."""
 MAX_DRIFT_SHAPING = 1e4
 """Largest drift-shaping weight accepted [1/m] (100 m of drift would cost 1e6 per step)."""
+MAX_HISTORY = 10
+"""Most past observations ``observe_history`` appends."""
 
 RESIDUAL_DEFAULTS = {
     "base_policy": "stable-hydro-quasi-static-fused",
@@ -111,6 +114,8 @@ RESIDUAL_DEFAULTS = {
     "observe_offsets": True,
     "observe_mass_center": True,
     "observe_drift_norms": True,
+    "observe_history": 0,
+    "history_stride": 1,
     "drift_shaping": 0.0,
     "shaping_gamma": 0.99,
     "decision_steps": 1,
@@ -254,6 +259,13 @@ class ResidualWrapper(gym.Wrapper):
             and its integral), which the arm's reaction alone hardly moves.
         observe_drift_norms: append :data:`DRIFT_NORM_FEATURES` (the horizontal lengths of
             the centre of mass's drift and of its integral; the shipped agent observes them).
+        observe_history: h (0-:data:`MAX_HISTORY`), the number of past observations appended
+            to the present one: a short history, from which a policy can read rates and
+            filter the sensors' noise (a linear policy on it is a linear filter).
+        history_stride: the control steps between them (1-
+            :data:`~agents.hold.MAX_DECISION_STEPS`): the observations of ``history_stride``,
+            2 ``history_stride``, ..., h ``history_stride`` steps ago; with ``decision_steps``
+            k and a stride of k, the agent's previous h decisions' observations.
         drift_shaping: w [1/m] of potential-based reward shaping (Ng, Harada and Russell 1999)
             with the potential Phi = -w |d|, d the base's measured drift from its start: the
             reward gets ``shaping_gamma * Phi(s') - Phi(s)`` (term ``"drift_shaping"``), which
@@ -264,9 +276,12 @@ class ResidualWrapper(gym.Wrapper):
 
     The observation is ``[env observation if observed, base action (15) if observed, offsets
     (9) if observed, mass-centre features (6) if observed, their horizontal lengths (2) if
-    observed]``; at least one of them. ``info`` gains ``base_action``, ``residual_action``
-    (the agent's r, clipped to [-1, 1]), ``applied_action`` (what the environment received)
-    and, in the gate space, ``gate`` (g, :meth:`gate`).
+    observed]``, at least one of them, followed by ``observe_history`` past ones (before the
+    episode's first step the first observation stands in for the ones it has not had, as
+    Gymnasium's ``FrameStackObservation`` pads with the reset's). ``info`` gains
+    ``base_action``, ``residual_action`` (the agent's r, clipped to [-1, 1]),
+    ``applied_action`` (what the environment received) and, in the gate space, ``gate`` (g,
+    :meth:`gate`).
     """
 
     def __init__(
@@ -285,6 +300,8 @@ class ResidualWrapper(gym.Wrapper):
         observe_offsets: bool = RESIDUAL_DEFAULTS["observe_offsets"],
         observe_mass_center: bool = RESIDUAL_DEFAULTS["observe_mass_center"],
         observe_drift_norms: bool = RESIDUAL_DEFAULTS["observe_drift_norms"],
+        observe_history: int = RESIDUAL_DEFAULTS["observe_history"],
+        history_stride: int = RESIDUAL_DEFAULTS["history_stride"],
         drift_shaping: float = RESIDUAL_DEFAULTS["drift_shaping"],
         shaping_gamma: float = RESIDUAL_DEFAULTS["shaping_gamma"],
     ) -> None:
@@ -371,7 +388,10 @@ class ResidualWrapper(gym.Wrapper):
                 "the agent must observe something: set at least one of observe_env, "
                 "observe_base_action, observe_offsets, observe_mass_center, observe_drift_norms"
             )
-        self.observation_space = spaces.Box(np.concatenate(low), np.concatenate(high),
+        self._history = _History(observe_history, history_stride)
+        copies = self._history.length + 1
+        self.observation_space = spaces.Box(np.tile(np.concatenate(low), copies),
+                                            np.tile(np.concatenate(high), copies),
                                             dtype=np.float32)
         self._base_action = np.zeros(inner.shape, dtype=np.float32)
         self._gate_actions = np.zeros((len(self.gate_policies), *inner.shape), np.float32)
@@ -404,7 +424,9 @@ class ResidualWrapper(gym.Wrapper):
         if self._track_center:
             self._center_drift.restart(self._mass_center(observation))
         self._remember(observation, episode_start=True)
-        return self._observe(), info
+        present = self._features()
+        self._history.restart(present)
+        return self._history.observe(present), info
 
     def step(self, residual: np.ndarray):
         residual = np.asarray(residual, dtype=np.float32)
@@ -436,7 +458,8 @@ class ResidualWrapper(gym.Wrapper):
             "reward_residual": penalty,
             "reward_drift_shaping": shaping,
         }
-        return self._observe(), reward + penalty + shaping, terminated, truncated, info
+        observed = self._history.observe(self._features())
+        return observed, reward + penalty + shaping, terminated, truncated, info
 
     def _potential(self) -> float:
         """Phi = -drift_shaping |d| of the latest observation."""
@@ -499,7 +522,8 @@ class ResidualWrapper(gym.Wrapper):
             action, _ = policy.predict(observation, episode_start=np.array([episode_start]))
             self._gate_actions[k] = action
 
-    def _observe(self) -> np.ndarray:
+    def _features(self) -> np.ndarray:
+        """The present observation (without the history)."""
         parts = [self._observation] if self.observe_env else []
         if self.observe_base_action:
             parts.append(self._base_action)
@@ -524,6 +548,35 @@ def _rungs(gate_policy: Any) -> tuple:
             raise ValueError("gate_policy: give at least one controller")
         return tuple(gate_policy)
     return (gate_policy,)
+
+
+class _History:
+    """The agent's past observations, ``length`` of them ``stride`` control steps apart,
+    appended to the present one."""
+
+    def __init__(self, length: object, stride: object) -> None:
+        self.length = as_integer(length, "observe_history", minimum=0)
+        self.stride = as_integer(stride, "history_stride", minimum=1)
+        if self.length > MAX_HISTORY or self.stride > MAX_DECISION_STEPS:
+            raise ValueError(
+                f"observe_history must be <= {MAX_HISTORY} and history_stride <= "
+                f"{MAX_DECISION_STEPS}, got {length!r} and {stride!r}"
+            )
+        self._past: collections.deque = collections.deque(maxlen=self.length * self.stride)
+
+    def restart(self, present: np.ndarray) -> None:
+        """A new episode: ``present`` stands in for every past observation."""
+        self._past.clear()
+        self._past.extend([present] * (self._past.maxlen or 0))
+
+    def observe(self, present: np.ndarray) -> np.ndarray:
+        """``present`` followed by the observations ``stride``, ..., ``length stride`` steps
+        before it; remembers ``present``."""
+        if not self.length:
+            return present
+        past = [self._past[-k * self.stride] for k in range(1, self.length + 1)]
+        self._past.append(present)
+        return np.concatenate([present, *past])
 
 
 class _Drift:

@@ -8,9 +8,11 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
 
 import usm_gym  # noqa: F401  (registers the environments)
 from agents import load_pretrained
+from agents.hold import per_step
 from agents.pretrained import Agent, load_agent
 from agents.residual import (
     DRIFT_NORM_FEATURES,
@@ -222,6 +224,71 @@ def test_an_agent_can_observe_the_drift_lengths_alone():
     assert observation[0] > 0.02
     with pytest.raises(ValueError, match="observe something"):
         gym.make("usm_gym/TrackResidual-v0", **{**ONLY_LENGTHS, "observe_drift_norms": False})
+
+
+def test_a_history_appends_the_past_observations_at_its_stride():
+    # The history changes what the agent sees, nothing else: the present observation and the
+    # applied actions are the plain env's, and the past ones are its observations 3 and 6
+    # control steps earlier (the reset's standing in before the episode's first steps).
+    kwargs = {**KWARGS, "episode_seconds": 1.0}
+    plain = gym.make("usm_gym/TrackResidual-v0", **kwargs)
+    stacked = gym.make("usm_gym/TrackResidual-v0", **kwargs, observe_history=2,
+                       history_stride=3)
+    n = plain.observation_space.shape[0]
+    assert stacked.observation_space.shape == (3 * n,)
+    np.testing.assert_array_equal(stacked.observation_space.low[n:2 * n],
+                                  plain.observation_space.low)
+    seen = [plain.reset(seed=3)[0]]
+    observation, _ = stacked.reset(seed=3)
+    np.testing.assert_array_equal(observation, np.tile(seen[0], 3))
+    for k in range(20):
+        residual = np.array([np.sin(0.7 * k)], np.float32)
+        present, _, _, _, info = plain.step(residual)
+        observation, _, _, _, stacked_info = stacked.step(residual)
+        seen.append(present)
+        np.testing.assert_array_equal(stacked_info["applied_action"], info["applied_action"])
+        for lag, part in ((0, 0), (3, 1), (6, 2)):
+            np.testing.assert_array_equal(observation[part * n:(part + 1) * n],
+                                          seen[max(k + 1 - lag, 0)])
+    gym_check_env(stacked, skip_render_check=True)  # the wrapper: spaces, seeding, types
+    for bad in ({"observe_history": -1}, {"observe_history": 11}, {"observe_history": 1.5},
+                {"observe_history": True}, {"history_stride": 0}, {"history_stride": 101}):
+        with pytest.raises(ValueError, match="observe_history|history_stride"):
+            gym.make("usm_gym/TrackResidual-v0", **bad)
+
+
+def test_a_held_agent_with_a_history_sees_what_it_saw_in_training():
+    # Trained on decision_steps=4 with a stride of 4, the agent's observation at a decision
+    # holds its previous decisions' observations; evaluated on the per-step env through
+    # HeldPolicy it decides at steps 0, 4, 8, ... from the same observations.
+    kwargs = {**KWARGS, "episode_seconds": 1.0, "observe_history": 2, "history_stride": 4}
+    seen = {"held": [], "per_step": []}
+
+    class Recording:
+        def __init__(self, key):
+            self.key = key
+
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):
+            seen[self.key].append(np.array(observation))
+            return np.array([np.tanh(observation[:49].sum())], np.float32), state
+
+    held = gym.make("usm_gym/TrackResidual-v0", **kwargs, decision_steps=4)
+    agent = Recording("held")
+    observation, _ = held.reset(seed=11)
+    for _ in range(6):
+        observation, *_ = held.step(agent.predict(observation)[0])
+    policy, per_step_kwargs = per_step(Recording("per_step"), {**kwargs, "decision_steps": 4})
+    env = gym.make("usm_gym/TrackResidual-v0", **per_step_kwargs)
+    observation, _ = env.reset(seed=11)
+    start = True
+    for _ in range(21):
+        action, _ = policy.predict(observation, episode_start=np.array([start]))
+        observation, *_ = env.step(action)
+        start = False
+    assert len(seen["per_step"]) == len(seen["held"]) == 6
+    for mine, theirs in zip(seen["per_step"], seen["held"], strict=True):
+        np.testing.assert_array_equal(mine, theirs)
+    assert not np.array_equal(seen["held"][3][:81], seen["held"][3][81:162])
 
 
 def test_drift_shaping_is_the_potential_difference_of_the_base_drift():
