@@ -114,8 +114,8 @@ RESIDUAL_DEFAULTS = {
     "observe_offsets": True,
     "observe_mass_center": True,
     "observe_drift_norms": True,
-    "observe_history": 0,
-    "history_stride": 1,
+    "observe_history": 1,
+    "history_stride": 50,
     "drift_shaping": 0.0,
     "shaping_gamma": 0.99,
     "decision_steps": 1,
@@ -130,6 +130,7 @@ fix (:data:`baselines.policies.FUSED_FIX_WEIGHT`), around the ladder held at 0.5
 residual),
 trained under a floor that lifts the gate from 5 cm of the mass centre's drift (first rung at
 15 cm, top rung at 25 cm), observing the centre of mass's drift and its horizontal lengths,
+and beside its observation the one of 1 s (50 control steps, five decisions) before it,
 with no penalty on the residual itself (the energy weight prices what the gate spends); the
 agent was trained with ``decision_steps=10`` and holds its decisions itself on this per-step
 env (:mod:`agents.hold`). Read-only: the lists are shared."""
@@ -141,10 +142,13 @@ LEGACY_RESIDUAL_KWARGS = {
     "gate_floor": NO_FLOOR,
     "observe_drift_norms": False,
     "base_policy": "stable-hydro-quasi-static",
+    "observe_history": 0,
+    "history_stride": 1,
 }
 """Residual kwargs whose default changed after runs had been trained with the old one, and
 that old value (no floor and no drift lengths until the ``ars-gentle`` agent shipped; the base
-on the measured end-effector fix until the ``ars-fused`` agent shipped). A
+on the measured end-effector fix until the ``ars-fused`` agent shipped; no history until the
+``ars-history`` agent shipped). A
 saved run that does not give one ran with this value (:func:`saved_env_kwargs`), and every
 new run records the value it runs with (:func:`recorded_env_kwargs`), so that loading or
 resuming a run never picks up a later default."""
@@ -209,7 +213,7 @@ episodes a horizontal current of 0-0.2 m/s, in 30 % still water), and an energy 
 0.05 per joule, 50 times Track-v0's: at 10 per metre of tracking error per step, 1 cm of RMS
 error over a 16 s episode (800 steps) is worth 1,600 J. At that price the default ladder held
 at a constant gate over the default floor scores -98.3 at 0.5 and -96.1 at 1 on the first 24
-validation seeds, and the shipped agent -93.0 (its agent card)."""
+validation seeds, and the shipped agent -91.6 (its agent card)."""
 
 
 class ResidualWrapper(gym.Wrapper):
@@ -389,6 +393,7 @@ class ResidualWrapper(gym.Wrapper):
                 "observe_base_action, observe_offsets, observe_mass_center, observe_drift_norms"
             )
         self._history = _History(observe_history, history_stride)
+        self.observe_history, self.history_stride = self._history.length, self._history.stride
         copies = self._history.length + 1
         self.observation_space = spaces.Box(np.tile(np.concatenate(low), copies),
                                             np.tile(np.concatenate(high), copies),

@@ -40,6 +40,9 @@ class HandGate:
     second-last entry, with ``observe_drift_norms``)."""
 
     def __init__(self, env: gym.Env, offset: float, slope: float) -> None:
+        if env.get_wrapper_attr("observe_history"):
+            raise ValueError("a hand gate reads the drift length second-last: make its env "
+                             "with observe_history=0")
         self.residual_at_gate = env.get_wrapper_attr("residual_at_gate")
         self.offset, self.slope = offset, slope
 
@@ -55,7 +58,8 @@ def episodes(gate: tuple[float, float] | Agent, kwargs: dict, seed: int,
     if isinstance(gate, Agent):
         env, policy = gate.make_env(**kwargs), gate
     else:
-        env = gym.make("usm_gym/TrackResidual-v0", observe_drift_norms=True, **kwargs)
+        env = gym.make("usm_gym/TrackResidual-v0", observe_drift_norms=True,
+                       observe_history=0, **kwargs)  # the drift length second-last
         policy = HandGate(env, *gate)
     rows = []
     for k in range(count):

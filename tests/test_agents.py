@@ -91,7 +91,7 @@ def test_zero_residual_reproduces_the_base_policy_bit_for_bit(space, base):
 def test_spaces_and_the_appended_base_action_and_offsets():
     env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", residual_space="thrusters",
                    residual_scale=0.5, residual_weight=0.05, observe_mass_center=False,
-                   observe_drift_norms=False)
+                   observe_drift_norms=False, observe_history=0)
     assert env.action_space == gym.spaces.Box(-1, 1, (7,), np.float32)
     assert env.observation_space.shape == (49 + 15 + OFFSET_FEATURES,)
     observation, _ = env.reset(seed=0)
@@ -120,11 +120,13 @@ def test_spaces_and_the_appended_base_action_and_offsets():
     assert gym.make("usm_gym/TrackResidual-v0", residual_space="wrench").action_space.shape == (6,)
     bare = gym.make(
         "usm_gym/TrackResidual-v0", observe_base_action=False, observe_offsets=False,
-        observe_mass_center=False, observe_drift_norms=False,
+        observe_mass_center=False, observe_drift_norms=False, observe_history=0,
     )
     assert bare.observation_space.shape == (49,)
     default = 49 + 15 + OFFSET_FEATURES + MASS_CENTER_FEATURES + DRIFT_NORM_FEATURES
-    assert gym.make("usm_gym/TrackResidual-v0").observation_space.shape == (default,) == (81,)
+    # and by default the one of 50 control steps before (observe_history=1, history_stride=50)
+    shape = gym.make("usm_gym/TrackResidual-v0").observation_space.shape
+    assert shape == (2 * default,) == (162,)
     with pytest.raises(ValueError, match="residual_scale"):
         gym.make("usm_gym/TrackResidual-v0", residual_scale=-1.0)
     spaces_named = "valid: \\['thrusters', 'joints', 'all', 'wrench', 'gate'\\]"
@@ -151,7 +153,7 @@ def test_the_mass_center_stays_put_without_external_force_and_follows_the_plants
     env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", hydrodynamics=False,
                    hydrostatics=False, observe_mass_center=True, episode_seconds=4.0,
                    gate_offset=0.0, gate_floor=NO_FLOOR,  # a zero gate, no floor: no thrust
-                   observe_drift_norms=False)  # the mass-centre features last
+                   observe_drift_norms=False, observe_history=0)  # mass-centre features last
     assert env.observation_space.shape == (49 + 15 + OFFSET_FEATURES + MASS_CENTER_FEATURES,)
     observation, _ = env.reset(seed=2)
     base_pos = env.unwrapped.observation_structure["base_pos"]
@@ -169,7 +171,7 @@ def test_the_mass_center_stays_put_without_external_force_and_follows_the_plants
     # a current carries the centre of mass downstream
     env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", current=[0.0, 0.15, 0.0],
                    observe_mass_center=True, episode_seconds=4.0, gate_offset=0.0,
-                   gate_floor=NO_FLOOR, observe_drift_norms=False)
+                   gate_floor=NO_FLOOR, observe_drift_norms=False, observe_history=0)
     env.reset(seed=2)
     for _ in range(150):
         observation, *_ = env.step(np.zeros(1, np.float32))
@@ -182,7 +184,8 @@ def test_drift_norms_are_the_horizontal_lengths_whatever_the_currents_heading():
     lengths, signed = [], []
     for current in ([0.15, 0.0, 0.0], [-0.15, 0.0, 0.0]):
         env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", current=current,
-                       observe_drift_norms=True, episode_seconds=2.0, gate_offset=0.0)
+                       observe_drift_norms=True, episode_seconds=2.0, gate_offset=0.0,
+                       observe_history=0)
         assert env.observation_space.shape == (
             49 + 15 + OFFSET_FEATURES + MASS_CENTER_FEATURES + DRIFT_NORM_FEATURES,)
         observation, _ = env.reset(seed=3)
@@ -208,7 +211,8 @@ def test_an_agent_can_observe_the_drift_lengths_alone():
     # Without the env's observation and the signed features the agent sees the two lengths
     # only, the same numbers as the full observation's last two (the plant and the base do not
     # depend on what the agent observes), while the controllers still get the raw observation.
-    kwargs = {"sensor_noise": "ideal", "current": [0.0, -0.15, 0.0], "episode_seconds": 2.0}
+    kwargs = {"sensor_noise": "ideal", "current": [0.0, -0.15, 0.0], "episode_seconds": 2.0,
+              "observe_history": 0}
     full = gym.make("usm_gym/TrackResidual-v0", **kwargs, observe_drift_norms=True)
     alone = gym.make("usm_gym/TrackResidual-v0", **kwargs, **ONLY_LENGTHS)
     assert alone.observation_space.shape == (DRIFT_NORM_FEATURES,)
@@ -231,7 +235,7 @@ def test_a_history_appends_the_past_observations_at_its_stride():
     # applied actions are the plain env's, and the past ones are its observations 3 and 6
     # control steps earlier (the reset's standing in before the episode's first steps).
     kwargs = {**KWARGS, "episode_seconds": 1.0}
-    plain = gym.make("usm_gym/TrackResidual-v0", **kwargs)
+    plain = gym.make("usm_gym/TrackResidual-v0", **kwargs, observe_history=0)
     stacked = gym.make("usm_gym/TrackResidual-v0", **kwargs, observe_history=2,
                        history_stride=3)
     n = plain.observation_space.shape[0]
@@ -631,7 +635,9 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     config = json.loads((out / "config.json").read_text())
     recorded = {"episode_seconds": 1.0, "gate_floor": [0.05, 10.0], "observe_drift_norms": True,
                 "gate_policy": RESIDUAL_DEFAULTS["gate_policy"],
-                "base_policy": RESIDUAL_DEFAULTS["base_policy"]}
+                "base_policy": RESIDUAL_DEFAULTS["base_policy"],
+                "observe_history": RESIDUAL_DEFAULTS["observe_history"],
+                "history_stride": RESIDUAL_DEFAULTS["history_stride"]}
     assert config["env_kwargs"] == recorded and config["n_envs"] == 1  # the defaults it ran
     assert config["hyperparameters"]["n_steps"] == 64
     evaluations = json.loads((out / "evaluations.json").read_text())
@@ -649,7 +655,7 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     assert "| reference | Track-v0 | 2 |" in table and "| traditional | Track-v0 | 2 |" in table
     ladder, base = RESIDUAL_DEFAULTS["gate_policy"], RESIDUAL_DEFAULTS["base_policy"]
     own = (f"(gate_floor=[0.05, 10.0], observe_drift_norms=True, base_policy='{base}', "
-           f"gate_policy={ladder})")  # what it recorded and ran
+           f"observe_history=1, history_stride=50, gate_policy={ladder})")  # recorded and ran
     assert f"| cli-run | TrackResidual-v0 {own} | 2 |" in table
     assert "Condition (every row): " in table and "episode_seconds=1.0" in table
     for name in ("evaluation.md", "evaluation.json", "error.png", "rms.png"):
@@ -748,7 +754,7 @@ def test_the_gate_floor_raises_a_low_gate_with_the_mass_centres_drift():
     horizontal drift of the mass centre (the drift lengths' first); it lifts an agent that asks
     for no thrust in a current, and a floor that never binds leaves the env bit for bit."""
     kwargs = {"sensor_noise": "ideal", "current": [0.15, 0.0, 0.0], "episode_seconds": 2.0,
-              "observe_drift_norms": True}
+              "observe_drift_norms": True, "observe_history": 0}  # the lengths last
     floored = gym.make("usm_gym/TrackResidual-v0", **kwargs, gate_floor=(0.01, 20.0))
     far = gym.make("usm_gym/TrackResidual-v0", **kwargs, gate_floor=(100.0, 20.0))
     plain = gym.make("usm_gym/TrackResidual-v0", **kwargs, gate_floor=NO_FLOOR)

@@ -56,19 +56,19 @@ def tiny_run(tmp_path_factory):
 @pytest.mark.parametrize(
     ("observation", "match"),
     [
-        (np.zeros(1), "observation must have shape \\(81,\\) or \\(n_envs, 81\\), got \\(1,\\)"),
-        (np.float32(0.0), "shape \\(81,\\) or \\(n_envs, 81\\), got \\(\\)"),
-        (np.zeros((2, 3, 81)), "got \\(2, 3, 81\\)"),
-        (np.full(81, np.nan), "must be finite"),
-        (np.array(["0"] * 81), "numeric array of shape \\(81,\\)"),
-        ([[0.0] * 81, [0.0] * 3], "array of shape \\(81,\\)"),
+        (np.zeros(1), "observation must have shape \\(162,\\) or \\(n_envs, 162\\), got \\(1,\\)"),
+        (np.float32(0.0), "shape \\(162,\\) or \\(n_envs, 162\\), got \\(\\)"),
+        (np.zeros((2, 3, 162)), "got \\(2, 3, 162\\)"),
+        (np.full(162, np.nan), "must be finite"),
+        (np.array(["0"] * 162), "numeric array of shape \\(162,\\)"),
+        ([[0.0] * 162, [0.0] * 3], "array of shape \\(162,\\)"),
     ],
 )
 def test_agent_predict_refuses_bad_observations_naming_the_shape(observation, match):
     agent = load_pretrained("track-residual")
     with pytest.raises(ValueError, match=match):
         agent.predict(observation)
-    batch, _ = agent.predict(np.zeros((3, 81)))  # a batch is fine
+    batch, _ = agent.predict(np.zeros((3, 162)))  # a batch is fine
     assert batch.shape == (3, 1)
 
 
@@ -301,6 +301,8 @@ def test_a_run_records_the_defaults_that_changed_and_an_older_run_keeps_its_own(
     assert config["env_kwargs"]["observe_drift_norms"] is True
     assert config["env_kwargs"]["gate_policy"] == RESIDUAL_DEFAULTS["gate_policy"]
     assert config["env_kwargs"]["base_policy"] == RESIDUAL_DEFAULTS["base_policy"]
+    assert config["env_kwargs"]["observe_history"] == RESIDUAL_DEFAULTS["observe_history"] == 1
+    assert config["env_kwargs"]["history_stride"] == RESIDUAL_DEFAULTS["history_stride"] == 50
     env = Agent(tiny_run).make_env()
     assert env.get_wrapper_attr("gate_floor") == (0.05, 10.0)
     assert reach_gains(env) == [500.0, 500.0]
@@ -310,7 +312,8 @@ def test_a_run_records_the_defaults_that_changed_and_an_older_run_keeps_its_own(
     older = {**config, "env_kwargs": {"episode_seconds": 0.5}}
     (run / "config.json").write_text(json.dumps(older))
     env = Agent(run).make_env()
-    assert env.get_wrapper_attr("gate_floor") is None and env.observation_space.shape == (79,)
+    assert env.get_wrapper_attr("gate_floor") is None
+    assert env.observation_space.shape == (79,)  # no drift lengths, no history
     assert reach_gains(env) == [0.0, 0.0] and fix_weights(env) == [1.0] * 3
     for key in ("gate_floor", "gate_policy", "base_policy"):  # trained before these defaults
         del config["env_kwargs"][key]
@@ -320,7 +323,8 @@ def test_a_run_records_the_defaults_that_changed_and_an_older_run_keeps_its_own(
     resumed = json.loads((run / "config.json").read_text())["env_kwargs"]
     assert resumed == {"episode_seconds": 0.5, "gate_floor": [0.0, 0.0],
                        "observe_drift_norms": True,
-                       "base_policy": LEGACY_RESIDUAL_KWARGS["base_policy"], **LEGACY_GATE_KWARGS}
+                       "base_policy": LEGACY_RESIDUAL_KWARGS["base_policy"],
+                       "observe_history": 1, "history_stride": 50, **LEGACY_GATE_KWARGS}
     env = Agent(run).make_env()
     assert env.get_wrapper_attr("gate_floor") is None and reach_gains(env) == [0.0, 0.0]
     assert fix_weights(env) == [1.0] * 3
