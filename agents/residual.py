@@ -707,10 +707,14 @@ def base_policy_name(env_kwargs: Mapping[str, Any]) -> str:
     from usm_gym.envs import TrackEnv
 
     env = TrackEnv()
-    parts = make_base_policy(env, name, overrides).parts
-    for other, named in NAMED_POLICIES.items():
-        if named.make(env).parts == parts:
-            return other
+    try:
+        parts = make_base_policy(env, name, overrides).parts
+        match = next((other for other, named in NAMED_POLICIES.items()
+                      if named.make(env).parts == parts), None)
+    finally:
+        env.close()
+    if match is not None:
+        return match
     raise ValueError(
         f"base_policy {name!r} with base_policy_kwargs {dict(overrides)} is no named "
         f"controller; valid: {list(NAMED_POLICIES)} with the kwargs that make one of them"

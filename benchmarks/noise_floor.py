@@ -24,17 +24,20 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
 import usm_gym  # noqa: F401  (registers the environments)
-from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
+from baselines.evaluation import BENCHMARK_CONDITIONS
 from baselines.policies import NAMED_POLICIES
 from usm_gym.sensors import PRESETS
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from frontier import evaluate_condition  # noqa: E402
 
 REALISTIC = PRESETS["realistic"]
 FIXES = ("ee_pos", "base_pos")
@@ -62,8 +65,9 @@ def measure(
     policies: Sequence[str], conditions: Sequence[str], episodes: int, seed: int,
     episode_seconds: float | None = None,
 ) -> dict[str, dict[str, dict[str, dict[str, float]]]]:
-    """{condition: {policy: {setting: {"rms_position_error" [m], "energy" [J]}}}}, means over
-    ``episodes`` seeded episodes."""
+    """{condition: {policy: {setting: the frontier's row}}}: mean RMS error [m], thruster,
+    joint and total energy [J] over ``episodes`` seeded episodes
+    (:func:`frontier.evaluate_condition`)."""
     unknown = [name for name in policies if name not in NAMED_POLICIES]
     if unknown:
         raise ValueError(f"unknown policy {unknown}; valid: {list(NAMED_POLICIES)}")
@@ -72,19 +76,12 @@ def measure(
         raise ValueError(f"unknown condition {unknown}; valid: {list(CONDITIONS)}")
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    length = {} if episode_seconds is None else {"episode_seconds": episode_seconds}
     jobs = [(key, name, setting) for key in conditions for name in policies for setting in SETTINGS]
     results: dict = {key: {name: {} for name in policies} for key in conditions}
     for key, name, setting in tqdm(jobs, desc="noise floor", unit="run"):
-        kwargs = {**BENCHMARK_CONDITIONS[key][1], **length, "sensor_noise": SETTINGS[setting]}
-        env = gym.make("usm_gym/Track-v0", **kwargs)
-        policy = NAMED_POLICIES[name].make(env)
-        rows = [tracking_metrics(rollout(policy, env, seed + k)) for k in range(episodes)]
-        env.close()
-        results[key][name][setting] = {
-            "rms_position_error": float(np.mean([r["rms_position_error"] for r in rows])),
-            "energy": float(np.mean([r["thruster_energy"] + r["joint_energy"] for r in rows])),
-        }
+        kwargs = {**BENCHMARK_CONDITIONS[key][1], "sensor_noise": SETTINGS[setting]}
+        results[key][name][setting] = evaluate_condition(
+            NAMED_POLICIES[name].make, kwargs, episodes, seed, episode_seconds)
     return results
 
 
