@@ -271,12 +271,28 @@ def evaluate_condition(
     episode_seconds: float | None = None,
 ) -> dict[str, float]:
     """Mean RMS error [m], thruster, joint and total energy [J] over seeded episodes."""
+    return condition_row(episode_metrics(factory, kwargs, episodes, seed, episode_seconds))
+
+
+def episode_metrics(
+    factory: Callable[[gym.Env], Controller],
+    kwargs: dict,
+    episodes: int,
+    seed: int,
+    episode_seconds: float | None = None,
+    wrapper: Callable[[gym.Env], gym.Env] | None = None,
+) -> list[dict]:
+    """:func:`baselines.evaluation.tracking_metrics` of each seeded episode (seeds ``seed``,
+    ``seed + 1``, ...) of the controller ``factory`` builds on Track-v0 with ``kwargs``
+    (``wrapper``, if given, wraps the env the episodes run on; the controller is built on the
+    plain one)."""
     extra = {} if episode_seconds is None else {"episode_seconds": episode_seconds}
     env = gym.make("usm_gym/Track-v0", **kwargs, **extra)
     policy = factory(env)
-    metrics = [tracking_metrics(rollout(policy, env, seed + k)) for k in range(episodes)]
-    env.close()
-    return condition_row(metrics)
+    run_env = env if wrapper is None else wrapper(env)
+    metrics = [tracking_metrics(rollout(policy, run_env, seed + k)) for k in range(episodes)]
+    run_env.close()
+    return metrics
 
 
 def condition_row(metrics: Sequence[dict]) -> dict[str, float]:

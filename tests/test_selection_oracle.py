@@ -1,0 +1,107 @@
+"""benchmarks/selection_oracle.py: the per-episode hindsight oracle and its noise replicas."""
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from conftest import load_benchmark
+
+from baselines.evaluation import BENCHMARK_CONDITIONS
+
+
+def load_oracle():
+    return load_benchmark("selection_oracle")
+
+
+def test_the_oracle_takes_each_episodes_least_error_and_that_episodes_energy():
+    oracle = load_oracle().hindsight_oracle
+    errors = [[1.0, 3.0, 2.0], [2.0, 1.0, 2.5]]
+    energies = [[10.0, 20.0, 30.0], [40.0, 50.0, 60.0]]
+    best = oracle(errors, energies)
+    assert best["rms_position_error"] == pytest.approx((1.0 + 1.0 + 2.0) / 3)
+    assert best["energy"] == pytest.approx((10.0 + 50.0 + 30.0) / 3)
+    assert best["picks"] == [2, 1]
+    alone = oracle(errors[:1], energies[:1])  # one alternative: its own means
+    assert alone["rms_position_error"] == pytest.approx(2.0)
+    assert alone["energy"] == pytest.approx(20.0)
+    with pytest.raises(ValueError, match="alternatives, episodes"):
+        oracle([1.0, 2.0], [1.0, 2.0])
+    with pytest.raises(ValueError, match="alternatives, episodes"):
+        oracle(errors, energies[:1])
+
+
+def rollout_observations(env, seed, steps=40):
+    observation, _ = env.reset(seed=seed)
+    observations = [observation]
+    for _ in range(steps):
+        observation, *_ = env.step(np.zeros(env.action_space.shape, np.float32))
+        observations.append(observation)
+    return np.array(observations), env.unwrapped.current.copy()
+
+
+def test_a_noise_replica_keeps_the_episode_and_redraws_only_the_noise():
+    """Replica 0 is the episode itself; replica 1 has its trajectory, current and first
+    observation but new noise after it; with ideal sensors there is nothing to redraw, so the
+    replica is the episode bit for bit (Track-v0 draws nothing else after its reset)."""
+    replica_env = load_oracle().NoiseReplica
+    noisy = BENCHMARK_CONDITIONS["b"][1]
+    structure = gym.make("usm_gym/Track-v0").unwrapped.observation_structure
+    reference = structure["ref_pos"]
+    seed = 10_007
+    plain, current = rollout_observations(gym.make("usm_gym/Track-v0", **noisy), seed)
+    same, same_current = rollout_observations(
+        replica_env(gym.make("usm_gym/Track-v0", **noisy), 0), seed)
+    other, other_current = rollout_observations(
+        replica_env(gym.make("usm_gym/Track-v0", **noisy), 1), seed)
+    np.testing.assert_array_equal(same, plain)
+    np.testing.assert_array_equal(other[0], plain[0])
+    np.testing.assert_array_equal(other[:, reference], plain[:, reference])
+    np.testing.assert_array_equal(other_current, current)
+    assert np.linalg.norm(current) > 0.0
+    assert not np.allclose(other[1:], plain[1:])
+    ideal = {**noisy, "sensor_noise": "ideal"}
+    clean, _ = rollout_observations(gym.make("usm_gym/Track-v0", **ideal), seed)
+    replica, _ = rollout_observations(replica_env(gym.make("usm_gym/Track-v0", **ideal), 3), seed)
+    np.testing.assert_array_equal(replica, clean)
+    with pytest.raises(ValueError, match=">= 0"):
+        replica_env(gym.make("usm_gym/Track-v0"), -1)
+    with pytest.raises(ValueError, match="seed"):
+        replica_env(gym.make("usm_gym/Track-v0"), 1).reset()
+
+
+def test_the_command_runs_the_frontiers_episodes_and_bounds_every_controller(tmp_path):
+    module = load_oracle()
+    frontier = load_benchmark("frontier")
+    labels = [module.CONTROLLERS[0], module.CONTROLLERS[5]]
+    module.main([*labels, "--episodes", "2", "--episode-seconds", "2", "--replicas", "2",
+                 "--seed", "10000", "--out", str(tmp_path)])
+    record = json.loads((tmp_path / "oracle.json").read_text())
+    runs = record["controllers"]
+    for label in labels:  # the frontier's own numbers for the same episodes
+        row = frontier.evaluate_condition(
+            frontier.controllers()[label], BENCHMARK_CONDITIONS["b"][1], 2, 10_000, 2.0)
+        assert np.mean(runs[label]["rms_position_error"]) == pytest.approx(
+            row["rms_position_error"], rel=1e-9)
+        assert np.mean(runs[label]["energy"]) == pytest.approx(row["energy"], rel=1e-9)
+        assert record["oracle"]["rms_position_error"] <= np.mean(runs[label]["rms_position_error"])
+    best = record["most_accurate"]
+    assert record["replicas"][0] == runs[best]
+    assert record["replicas"][1]["rms_position_error"] != runs[best]["rms_position_error"]
+    assert sum(record["oracle"]["picks"]) == 2 == sum(record["replica_oracle"]["picks"])
+    text = (tmp_path / "oracle.md").read_text()
+    assert all(f"| `{label}` |" in text for label in labels)
+    assert "noise replicas" in text
+    assert "--replicas 2 --seed 10000" in text  # the command that made it
+
+
+def test_unknown_names_and_bad_counts_are_refused():
+    module = load_oracle()
+    with pytest.raises(ValueError, match="valid"):
+        module.measure(["oracle"], "b", 1, 0, 2)
+    with pytest.raises(ValueError, match="valid"):
+        module.measure(list(module.CONTROLLERS[:1]), "z", 1, 0, 2)
+    with pytest.raises(ValueError, match="replicas >= 2"):
+        module.measure(list(module.CONTROLLERS[:1]), "b", 1, 0, 1)
+    with pytest.raises(SystemExit):
+        module.main(["oracle"])
