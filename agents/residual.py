@@ -94,6 +94,8 @@ MAX_DRIFT_SHAPING = 1e4
 """Largest drift-shaping weight accepted [1/m] (100 m of drift would cost 1e6 per step)."""
 MAX_HISTORY = 10
 """Most past observations ``observe_history`` appends."""
+MAX_RESIDUAL_SMOOTHING = 10.0
+"""Longest ``residual_smoothing`` time constant accepted [s] (the episode lasts 16 s)."""
 
 RESIDUAL_DEFAULTS = {
     "base_policy": "stable-hydro-quasi-static-fused",
@@ -116,6 +118,7 @@ RESIDUAL_DEFAULTS = {
     "observe_drift_norms": True,
     "observe_history": 1,
     "history_stride": 50,
+    "residual_smoothing": 0.0,
     "drift_shaping": 0.0,
     "shaping_gamma": 0.99,
     "decision_steps": 1,
@@ -270,6 +273,12 @@ class ResidualWrapper(gym.Wrapper):
             :data:`~agents.hold.MAX_DECISION_STEPS`): the observations of ``history_stride``,
             2 ``history_stride``, ..., h ``history_stride`` steps ago; with ``decision_steps``
             k and a stride of k, the agent's previous h decisions' observations.
+        residual_smoothing: T [s], a first-order low-pass between the agent and the env: the
+            residual that acts is u <- u + (dt / T) (r - u) each control step (dt the env's
+            step, u = 0 at each reset), so the sensors' noise that a policy passes into r
+            reaches the thrusts attenuated, and a held decision is approached over about T.
+            0: none (u = r); otherwise at least dt. A zero residual stays zero, the base bit
+            for bit; ``gate_floor`` acts on the gate at once.
         drift_shaping: w [1/m] of potential-based reward shaping (Ng, Harada and Russell 1999)
             with the potential Phi = -w |d|, d the base's measured drift from its start: the
             reward gets ``shaping_gamma * Phi(s') - Phi(s)`` (term ``"drift_shaping"``), which
@@ -284,6 +293,7 @@ class ResidualWrapper(gym.Wrapper):
     episode's first step the first observation stands in for the ones it has not had, as
     Gymnasium's ``FrameStackObservation`` pads with the reset's). ``info`` gains
     ``base_action``, ``residual_action`` (the agent's r, clipped to [-1, 1]),
+    ``acting_residual`` (u, the residual that acted: r unless ``residual_smoothing``),
     ``applied_action`` (what the environment received) and, in the gate space, ``gate`` (g,
     :meth:`gate`).
     """
@@ -306,6 +316,7 @@ class ResidualWrapper(gym.Wrapper):
         observe_drift_norms: bool = RESIDUAL_DEFAULTS["observe_drift_norms"],
         observe_history: int = RESIDUAL_DEFAULTS["observe_history"],
         history_stride: int = RESIDUAL_DEFAULTS["history_stride"],
+        residual_smoothing: float = RESIDUAL_DEFAULTS["residual_smoothing"],
         drift_shaping: float = RESIDUAL_DEFAULTS["drift_shaping"],
         shaping_gamma: float = RESIDUAL_DEFAULTS["shaping_gamma"],
     ) -> None:
@@ -363,6 +374,7 @@ class ResidualWrapper(gym.Wrapper):
         raw = env.unwrapped
         self._structure = dict(raw.observation_structure)
         self._dt = float(raw.dt)
+        self.residual_smoothing = _smoothing(residual_smoothing, self._dt)
         if self.residual_space == "wrench":
             self._allocation = _WrenchAllocation(base_policy)
         part = self._part
@@ -399,6 +411,7 @@ class ResidualWrapper(gym.Wrapper):
                                             np.tile(np.concatenate(high), copies),
                                             dtype=np.float32)
         self._base_action = np.zeros(inner.shape, dtype=np.float32)
+        self._acting = np.zeros(self.action_space.shape, np.float32)
         self._gate_actions = np.zeros((len(self.gate_policies), *inner.shape), np.float32)
         self._observation = np.zeros(env.observation_space.shape)
         self._base_drift = _Drift(self._dt)
@@ -426,6 +439,7 @@ class ResidualWrapper(gym.Wrapper):
         for policy in self.gate_policies:
             policy.reset()
         self._base_drift.restart(observation[self._structure["base_pos"]])
+        self._acting[:] = 0.0
         if self._track_center:
             self._center_drift.restart(self._mass_center(observation))
         self._remember(observation, episode_start=True)
@@ -441,11 +455,12 @@ class ResidualWrapper(gym.Wrapper):
                 f"got {residual!r}"
             )
         residual = np.clip(residual, -1.0, 1.0)
-        gate = self.gate(residual) if self.residual_space == "gate" else None
+        acting = self._smoothed(residual)
+        gate = self.gate(acting) if self.residual_space == "gate" else None
         base = self._base_action
         action = base.copy()
         part = self._part
-        action[part] = np.clip(base[part] + self._change(residual, gate), -1.0, 1.0)
+        action[part] = np.clip(base[part] + self._change(acting, gate), -1.0, 1.0)
         before = self._potential() if self.drift_shaping else 0.0
         observation, reward, terminated, truncated, info = self.env.step(action)
         self._remember(observation, episode_start=False)
@@ -456,6 +471,7 @@ class ResidualWrapper(gym.Wrapper):
             **({} if gate is None else {"gate": gate}),
             "base_action": base,
             "residual_action": residual,
+            "acting_residual": acting,
             "applied_action": action,
             "reward_terms": {
                 **info.get("reward_terms", {}), "residual": penalty, "drift_shaping": shaping
@@ -465,6 +481,13 @@ class ResidualWrapper(gym.Wrapper):
         }
         observed = self._history.observe(self._features())
         return observed, reward + penalty + shaping, terminated, truncated, info
+
+    def _smoothed(self, residual: np.ndarray) -> np.ndarray:
+        """The residual u that acts this step: ``residual_smoothing``'s low-pass of r."""
+        if not self.residual_smoothing:
+            return residual
+        self._acting += np.float32(self._dt / self.residual_smoothing) * (residual - self._acting)
+        return self._acting.copy()
 
     def _potential(self) -> float:
         """Phi = -drift_shaping |d| of the latest observation."""
@@ -655,6 +678,17 @@ def _number_pair(value: object, kwarg: str, parts: tuple[str, str],
         as_finite_number(number, f"{kwarg} {part.split(' [')[0]}", minimum=0.0, maximum=limit)
         for number, part, limit in zip((first, second), parts, maxima, strict=True)
     )
+
+
+def _smoothing(value: object, dt: float) -> float:
+    """``residual_smoothing``: 0, or a time constant [s] from the env's step ``dt`` to
+    :data:`MAX_RESIDUAL_SMOOTHING`."""
+    smoothing = as_finite_number(value, "residual_smoothing", minimum=0.0,
+                                 maximum=MAX_RESIDUAL_SMOOTHING)
+    if 0.0 < smoothing < dt:
+        raise ValueError(f"residual_smoothing must be 0 or at least the env's step {dt} s, "
+                         f"got {smoothing}")
+    return smoothing
 
 
 def _gate_floor(value: object) -> tuple[float, float]:

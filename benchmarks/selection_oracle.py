@@ -13,11 +13,11 @@ per episode could reach; its energy is the picked episodes'.
 Part of the oracle's margin is luck: in closed loop the sensors' noise makes each controller's
 error vary from episode to episode, and the least of several draws is below their mean whatever
 they are. To measure that part, the most accurate controller also runs ``--replicas`` copies
-of each episode that differ only in the noise drawn after the reset (:class:`NoiseReplica`: the
-same trajectory, current and start), and the same oracle picks among those copies. Whatever the
-oracle over the controllers gains beyond the oracle over the replicas is what distinguishes the
-controllers in an episode: the most a gate could learn to use. Writes ``oracle.md`` and
-``oracle.json`` to ``--out``.
+of each episode that differ only in the noise drawn after the reset
+(:class:`noise_replicas.NoiseReplica`: the same trajectory, current and start), and the same
+oracle picks among those copies. Whatever the oracle over the controllers gains beyond the
+oracle over the replicas is what distinguishes the controllers in an episode: the most a gate
+could learn to use. Writes ``oracle.md`` and ``oracle.json`` to ``--out``.
 
 Validation seeds are the default (10000): the script chooses nothing, it bounds what a learned
 gate (``TrackResidual-v0``'s gate space) can win; ``--seed 20000`` gives the held-out seeds.
@@ -32,7 +32,6 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
@@ -41,6 +40,7 @@ from baselines.evaluation import BENCHMARK_CONDITIONS
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from frontier import controllers, episode_metrics  # noqa: E402
+from noise_replicas import NoiseReplica  # noqa: E402
 
 CONTROLLERS = (
     "mass-center kp 100 kd 100 ki 5 kw 200 reach 2000 damped fused 0.6",
@@ -54,28 +54,6 @@ CONTROLLERS = (
 """The damped arm's keeping at the default and the soft rate gain with each reach push, and the
 quasi-static arm's with the reach push (the shipped agent's ladder's rungs at g = 1 and 2):
 the most accurate controllers of the frontier in a current, all on the fused fix."""
-
-
-class NoiseReplica(gym.Wrapper):
-    """The episodes of ``env`` with the sensor noise after each reset drawn from another seed:
-    ``replica`` 0 leaves the episode as it is; replica k > 0 reseeds the env's generator with
-    (seed, k) once the reset has drawn the episode (trajectory, current, start, the first
-    observation), so every later observation's noise is a new draw of the same distribution.
-    Track-v0 draws nothing else after its reset."""
-
-    def __init__(self, env: gym.Env, replica: int) -> None:
-        super().__init__(env)
-        if replica < 0:
-            raise ValueError(f"replica must be >= 0, got {replica}")
-        self.replica = replica
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        result = self.env.reset(seed=seed, options=options)
-        if self.replica:
-            if seed is None:
-                raise ValueError("a noise replica needs the episode's seed")
-            self.env.unwrapped.np_random = np.random.default_rng([seed, self.replica])
-        return result
 
 
 def hindsight_oracle(errors: np.ndarray, energies: np.ndarray) -> dict[str, float | list[int]]:

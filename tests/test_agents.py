@@ -261,6 +261,38 @@ def test_a_history_appends_the_past_observations_at_its_stride():
             gym.make("usm_gym/TrackResidual-v0", **bad)
 
 
+def test_residual_smoothing_low_passes_the_residual_and_leaves_a_zero_one_the_base():
+    # u_k = u_{k-1} + (dt / T) (r - u_{k-1}) from u_0 = 0: a constant r is approached as
+    # r (1 - (1 - dt / T)^k); a zero residual stays zero, so the env is the plain one bit for
+    # bit; each reset starts u from zero again.
+    kwargs = {**KWARGS, "episode_seconds": 1.0, "residual_space": "thrusters",
+              "residual_scale": 0.5}
+    plain = gym.make("usm_gym/TrackResidual-v0", **kwargs)
+    smooth = gym.make("usm_gym/TrackResidual-v0", **kwargs, residual_smoothing=0.2)
+    assert smooth.get_wrapper_attr("residual_smoothing") == 0.2
+    plain.reset(seed=5)
+    smooth.reset(seed=5)
+    zero = np.zeros(7, np.float32)
+    for _ in range(10):
+        *_, info = plain.step(zero)
+        *_, smooth_info = smooth.step(zero)
+        np.testing.assert_array_equal(smooth_info["applied_action"], info["applied_action"])
+        np.testing.assert_array_equal(smooth_info["acting_residual"], zero)
+    residual = np.linspace(-0.6, 0.6, 7).astype(np.float32)
+    for _ in range(2):  # the second reset restarts u from zero
+        smooth.reset(seed=6)
+        for k in range(1, 16):
+            *_, info = smooth.step(residual)
+            expected = residual * (1.0 - (1.0 - 0.02 / 0.2) ** k)
+            np.testing.assert_allclose(info["acting_residual"], expected, rtol=1e-5, atol=1e-7)
+            np.testing.assert_array_equal(info["residual_action"], residual)
+            applied = np.clip(info["base_action"][8:] + 0.5 * info["acting_residual"], -1, 1)
+            np.testing.assert_allclose(info["applied_action"][8:], applied, atol=1e-7)
+    for bad in (-1.0, 0.01, 11.0, float("nan")):
+        with pytest.raises(ValueError, match="residual_smoothing"):
+            gym.make("usm_gym/TrackResidual-v0", residual_smoothing=bad)
+
+
 def test_a_held_agent_with_a_history_sees_what_it_saw_in_training():
     # Trained on decision_steps=4 with a stride of 4, the agent's observation at a decision
     # holds its previous decisions' observations; evaluated on the per-step env through

@@ -2,7 +2,6 @@
 
 import json
 
-import gymnasium as gym
 import numpy as np
 import pytest
 from conftest import load_benchmark
@@ -29,45 +28,6 @@ def test_the_oracle_takes_each_episodes_least_error_and_that_episodes_energy():
         oracle([1.0, 2.0], [1.0, 2.0])
     with pytest.raises(ValueError, match="alternatives, episodes"):
         oracle(errors, energies[:1])
-
-
-def rollout_observations(env, seed, steps=40):
-    observation, _ = env.reset(seed=seed)
-    observations = [observation]
-    for _ in range(steps):
-        observation, *_ = env.step(np.zeros(env.action_space.shape, np.float32))
-        observations.append(observation)
-    return np.array(observations), env.unwrapped.current.copy()
-
-
-def test_a_noise_replica_keeps_the_episode_and_redraws_only_the_noise():
-    """Replica 0 is the episode itself; replica 1 has its trajectory, current and first
-    observation but new noise after it; with ideal sensors there is nothing to redraw, so the
-    replica is the episode bit for bit (Track-v0 draws nothing else after its reset)."""
-    replica_env = load_oracle().NoiseReplica
-    noisy = BENCHMARK_CONDITIONS["b"][1]
-    structure = gym.make("usm_gym/Track-v0").unwrapped.observation_structure
-    reference = structure["ref_pos"]
-    seed = 10_007
-    plain, current = rollout_observations(gym.make("usm_gym/Track-v0", **noisy), seed)
-    same, same_current = rollout_observations(
-        replica_env(gym.make("usm_gym/Track-v0", **noisy), 0), seed)
-    other, other_current = rollout_observations(
-        replica_env(gym.make("usm_gym/Track-v0", **noisy), 1), seed)
-    np.testing.assert_array_equal(same, plain)
-    np.testing.assert_array_equal(other[0], plain[0])
-    np.testing.assert_array_equal(other[:, reference], plain[:, reference])
-    np.testing.assert_array_equal(other_current, current)
-    assert np.linalg.norm(current) > 0.0
-    assert not np.allclose(other[1:], plain[1:])
-    ideal = {**noisy, "sensor_noise": "ideal"}
-    clean, _ = rollout_observations(gym.make("usm_gym/Track-v0", **ideal), seed)
-    replica, _ = rollout_observations(replica_env(gym.make("usm_gym/Track-v0", **ideal), 3), seed)
-    np.testing.assert_array_equal(replica, clean)
-    with pytest.raises(ValueError, match=">= 0"):
-        replica_env(gym.make("usm_gym/Track-v0"), -1)
-    with pytest.raises(ValueError, match="seed"):
-        replica_env(gym.make("usm_gym/Track-v0"), 1).reset()
 
 
 def test_the_command_runs_the_frontiers_episodes_and_bounds_every_controller(tmp_path):
