@@ -35,7 +35,7 @@ import numpy as np
 import usm_gym  # noqa: F401  (registers the environments)
 from baselines import Controller, ReferencePolicy
 from baselines.case_report import rewrite_readme_block
-from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
+from baselines.evaluation import BENCHMARK_CONDITIONS, evaluate
 from baselines.policies import (
     DAMPED_ARM,
     FUSED_FIX_WEIGHT,
@@ -283,14 +283,14 @@ def episode_metrics(
     wrapper: Callable[[gym.Env], gym.Env] | None = None,
 ) -> list[dict]:
     """:func:`baselines.evaluation.tracking_metrics` of each seeded episode (seeds ``seed``,
-    ``seed + 1``, ...) of the controller ``factory`` builds on Track-v0 with ``kwargs``
-    (``wrapper``, if given, wraps the env the episodes run on; the controller is built on the
-    plain one)."""
+    ``seed + 1``, ...; :func:`baselines.evaluation.evaluate`) of the controller ``factory``
+    builds on Track-v0 with ``kwargs`` (``wrapper``, if given, wraps the env the episodes run
+    on; the controller is built on the plain one)."""
     extra = {} if episode_seconds is None else {"episode_seconds": episode_seconds}
     env = gym.make("usm_gym/Track-v0", **kwargs, **extra)
     policy = factory(env)
     run_env = env if wrapper is None else wrapper(env)
-    metrics = [tracking_metrics(rollout(policy, run_env, seed + k)) for k in range(episodes)]
+    metrics = evaluate(policy, run_env, episodes, seed)["episodes"]
     run_env.close()
     return metrics
 

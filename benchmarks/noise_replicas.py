@@ -28,10 +28,10 @@ import numpy as np
 from tqdm import tqdm
 
 import usm_gym  # noqa: F401  (registers the environments)
-from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
+from baselines.evaluation import BENCHMARK_CONDITIONS, evaluate
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from frontier import controllers, episode_metrics  # noqa: E402
+from frontier import condition_row, controllers, episode_metrics  # noqa: E402
 
 
 class NoiseReplica(gym.Wrapper):
@@ -60,8 +60,9 @@ def replica_means(
     name: str, condition: str, episodes: int, seed: int, replicas: int,
     episode_seconds: float | None = None,
 ) -> list[dict[str, float]]:
-    """Per replica 0, ..., ``replicas`` - 1: the mean RMS position error [m] and energy
-    (thrusters + joints) [J] of ``name`` (an agent or a frontier label) over the seeded episodes.
+    """Per replica 0, ..., ``replicas`` - 1: the frontier's row (:func:`frontier.condition_row`:
+    mean RMS position error [m], thruster, joint and total energy [J]) of ``name`` (an agent or
+    a frontier label) over the seeded episodes.
 
     Raises:
         ValueError: for a name that is neither (the shipped agents and the labels are listed),
@@ -78,14 +79,8 @@ def replica_means(
                                    wrapper=lambda env: NoiseReplica(env, replica))
     else:
         run = _agent_runner(name, kwargs, extra, episodes, seed, list(labels))
-    rows = []
-    for replica in tqdm(range(replicas), desc=name[:40], unit="replica"):
-        metrics = run(replica)
-        rows.append({
-            "rms_position_error": float(np.mean([m["rms_position_error"] for m in metrics])),
-            "energy": float(np.mean([m["thruster_energy"] + m["joint_energy"] for m in metrics])),
-        })
-    return rows
+    return [condition_row(run(replica))
+            for replica in tqdm(range(replicas), desc=name[:40], unit="replica")]
 
 
 def _agent_runner(name: str, kwargs: dict, extra: dict, episodes: int, seed: int,
@@ -100,7 +95,7 @@ def _agent_runner(name: str, kwargs: dict, extra: dict, episodes: int, seed: int
 
     def run(replica: int) -> list[dict]:
         env = NoiseReplica(agent.make_env(**condition_kwargs(kwargs), **extra), replica)
-        metrics = [tracking_metrics(rollout(agent, env, seed + k)) for k in range(episodes)]
+        metrics = evaluate(agent, env, episodes, seed)["episodes"]
         env.close()
         return metrics
 

@@ -38,7 +38,7 @@ from agents.comparison import PolicyResult, condition_kwargs  # noqa: E402
 from agents.pretrained import Agent  # noqa: E402
 from agents.residual import base_policy_name  # noqa: E402
 from agents.training import HELD_OUT_SEED  # noqa: E402
-from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics  # noqa: E402
+from baselines.evaluation import BENCHMARK_CONDITIONS, evaluate  # noqa: E402
 from baselines.policies import make_named_policy  # noqa: E402
 
 
@@ -49,8 +49,9 @@ def validation_return(run: Path) -> float:
 
 
 def episodes_of(policy, env, episodes: int, seed: int) -> list[dict[str, float]]:
-    """:func:`tracking_metrics` of ``policy`` on seeded episodes of ``env``."""
-    metrics = [tracking_metrics(rollout(policy, env, seed + k)) for k in range(episodes)]
+    """The per-episode tracking metrics of ``policy`` on seeded episodes of ``env``
+    (:func:`baselines.evaluation.evaluate`)."""
+    metrics = evaluate(policy, env, episodes, seed)["episodes"]
     env.close()
     return metrics
 
