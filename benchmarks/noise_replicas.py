@@ -1,5 +1,7 @@
-"""The same episodes with the sensor noise drawn again: what a mean moves by with the noise
-alone, and whether two policies' difference outlasts it.
+"""The same episodes with the sensor noise drawn again: does a difference outlast the noise?
+
+What a mean over seeded episodes moves by with the noise alone, and whether two policies'
+difference is larger.
 
 Run: ``python benchmarks/noise_replicas.py POLICY [POLICY ...] [--condition a] [--seed 20000]
 [--episodes 12] [--replicas 7]`` (about 20 s per policy and replica on one core). A POLICY is a
@@ -137,8 +139,10 @@ def report(runs: dict[str, list[dict[str, float]]]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("policies", nargs="+")
-    parser.add_argument("--condition", default="a")
+    parser.add_argument("policies", nargs="+",
+                        help="shipped agents, run folders or frontier labels; the first is the "
+                             "one the others are compared with")
+    parser.add_argument("--condition", choices=list(BENCHMARK_CONDITIONS), default="a")
     parser.add_argument("--seed", type=int, default=20_000, help="first seed")
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--replicas", type=int, default=7)

@@ -148,8 +148,10 @@ def table(result: dict, condition: str, episodes: int, seed: int, command: str) 
 
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("labels", nargs="*", default=list(CONTROLLERS))
-    parser.add_argument("--condition", default="b")
+    parser.add_argument("labels", nargs="*", default=list(CONTROLLERS),
+                        help="frontier labels (benchmarks/frontier.py; default the seven most "
+                             "accurate in a current)")
+    parser.add_argument("--condition", choices=list(BENCHMARK_CONDITIONS), default="b")
     parser.add_argument("--seed", type=int, default=10_000, help="first seed")
     parser.add_argument("--episodes", type=int, default=24)
     parser.add_argument("--replicas", type=int, default=len(CONTROLLERS),
