@@ -14,6 +14,9 @@ files)::
   small).
 * :class:`CurrentCurriculum` (residual envs): the largest current speed grows linearly from 0
   to the env's ``max_current_speed`` over ``steps``.
+
+The two ramps change their value only between rollouts (with ARS: between iterations), so
+that the policies one update compares met the same value.
 """
 
 from __future__ import annotations
@@ -21,8 +24,8 @@ from __future__ import annotations
 from stable_baselines3.common.callbacks import BaseCallback
 
 UPDATE_STEPS = 1000
-"""How often (environment steps) :class:`ResidualRamp` and :class:`CurrentCurriculum` send
-their value to the envs."""
+"""The fewest environment steps between two sends of :class:`ResidualRamp`'s and
+:class:`CurrentCurriculum`'s value to the envs (they send at a rollout's start)."""
 
 
 class Schedule(BaseCallback):
@@ -63,7 +66,14 @@ class ActorWarmup(Schedule):
 
 
 class _Ramp(Schedule):
-    """Send ``final * min(1, t / steps)`` of an env attribute through an env method."""
+    """Send ``final * min(1, t / steps)`` of an env attribute through an env method, at the
+    start of training and at the start of each rollout (an ARS iteration, a PPO rollout, an
+    off-policy collection) that begins at least :data:`UPDATE_STEPS` steps after the last send.
+
+    The value never changes within a rollout: every candidate of one ARS iteration, mirrored
+    pairs included, meets the same value (with ``CommonScenarios``, the same episodes), and a
+    PPO rollout buffer holds one value.
+    """
 
     residual_env = True
     attribute = method = ""
@@ -72,12 +82,15 @@ class _Ramp(Schedule):
         self.final = float(self.training_env.get_attr(self.attribute)[0])
         self._send()
 
-    def _on_step(self) -> bool:
-        if self.num_timesteps % UPDATE_STEPS < self.training_env.num_envs:
+    def _on_rollout_start(self) -> None:
+        if self.num_timesteps - self.sent_at >= UPDATE_STEPS:
             self._send()
+
+    def _on_step(self) -> bool:
         return True
 
     def _send(self) -> None:
+        self.sent_at = self.num_timesteps
         value = self.final * min(1.0, self.num_timesteps / self.steps) if self.steps else self.final
         self.training_env.env_method(self.method, value)
         self.logger.record(f"schedule/{self.attribute}", value)

@@ -593,7 +593,9 @@ def test_the_residual_ramp_and_the_current_curriculum_reach_the_envs(tmp_path, m
     # the default None: from the default offset up to the ladder's top rung
     scale = len(RESIDUAL_DEFAULTS["gate_policy"]) - RESIDUAL_DEFAULTS["gate_offset"]
     speed = TRACK_RESIDUAL_DEFAULTS["max_current_speed"]
-    expected = [(t, scale * min(1.0, t / 128), speed * t / 256) for t in (64, 128, 192, 256)]
+    # sent at the start of the rollout (one SAC step) that led to the evaluation's step t
+    expected = [(t, scale * min(1.0, (t - 1) / 128), speed * (t - 1) / 256)
+                for t in (64, 128, 192, 256)]
     np.testing.assert_allclose(seen, expected)
     with pytest.raises(TrainingError, match="need usm_gym/TrackResidual-v0"):
         TrainConfig("sac", "usm_gym/Track-v0", 10, hyperparameters=hyperparameters).resolved()
@@ -608,6 +610,48 @@ def test_the_residual_ramp_and_the_current_curriculum_reach_the_envs(tmp_path, m
         with pytest.raises(TrainingError, match=message):
             TrainConfig("ppo", "usm_gym/TrackResidual-v0", 10,
                         hyperparameters={**TINY_PPO, "callback": callback}).resolved()
+
+
+def test_the_ramps_hold_their_value_through_each_ars_iteration(tmp_path, monkeypatch):
+    """Every candidate of one ARS iteration (mirrored pairs on common episodes) meets the same
+    curriculum speed and residual scale: the value that the ramp gives at the iteration's
+    first step; it moves only between iterations."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    import agents.schedules
+    import agents.training
+
+    seen = []
+
+    class Spy(BaseCallback):
+        def _on_step(self) -> bool:
+            seen.append((self.model._n_updates, *self.training_env.get_attr("max_current_speed"),
+                         *self.training_env.get_attr("residual_scale")))
+            return True
+
+    make_callbacks = agents.training.make_callbacks
+    monkeypatch.setattr(agents.training, "make_callbacks",
+                        lambda spec: [*make_callbacks(spec), Spy()])
+    monkeypatch.setattr(agents.schedules, "UPDATE_STEPS", 1)
+    config = tiny_config(tmp_path, "ars", timesteps=1000)
+    steps = 800
+    schedules = ["agents.scenarios.CommonScenarios",
+                 {"agents.schedules.CurrentCurriculum": {"steps": steps}},
+                 {"agents.schedules.ResidualRamp": {"steps": steps}}]
+    config = TrainConfig(**{**config.__dict__, "eval_every": 0, "hyperparameters": {
+        **config.hyperparameters, "callback": schedules}})
+    train(config, tmp_path / "ars", progress=False)
+    speed = TRACK_RESIDUAL_DEFAULTS["max_current_speed"]
+    scale = len(RESIDUAL_DEFAULTS["gate_policy"]) - RESIDUAL_DEFAULTS["gate_offset"]
+    iterations = sorted({row[0] for row in seen})
+    assert len(iterations) >= 4
+    per_iteration = 4 * 50  # 2 n_delta candidates x 1 episode x 50 steps
+    for iteration in iterations:
+        rows = np.array([row[1:] for row in seen if row[0] == iteration])
+        assert len(rows) == per_iteration
+        start = iteration * per_iteration  # the steps done before the iteration began
+        fraction = min(1.0, start / steps)
+        np.testing.assert_allclose(rows, [[speed * fraction, scale * fraction]] * len(rows))
 
 
 def test_an_off_policy_resume_keeps_its_replay_buffer(tmp_path):
