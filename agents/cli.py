@@ -12,7 +12,7 @@ TRAIN_DEFAULTS = {
     "algo": "ppo",
     "env": "usm_gym/TrackResidual-v0",
     "seed": 0,
-    "n_envs": 0,
+    "n_envs": None,
     "env_kwargs": [],
     "hyperparams": [],
     "eval_every": 50_000,
@@ -100,12 +100,22 @@ def _add_train(commands: argparse._SubParsersAction) -> None:
         "(6; at most 100); its best mean return picks best_model.zip",
     )
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _add_allow_import(train)
     train.add_argument(
         "--torch-threads", type=int, default=1,
         help="torch's CPU threads (default: %(default)s; small networks train fastest on one, "
         "and several runs sharing a machine slow each other down tenfold with more)",
     )
     train.set_defaults(handler=train_command)
+
+
+def _add_allow_import(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--allow-import", action="append", default=[], metavar="MODULE",
+        help="let a hyperparameter callback import MODULE (and its submodules): importing runs "
+        "the module's code, so only usm-gym's own (agents.*) are imported without it; "
+        "repeatable",
+    )
 
 
 def _add_evaluate(commands: argparse._SubParsersAction) -> None:
@@ -164,6 +174,7 @@ def _add_tune(commands: argparse._SubParsersAction) -> None:
     )
     tune.add_argument("--scheduler", default="asha", help="asha, median or none")
     tune.add_argument("--resume", action="store_true", help="continue the sweep in --out")
+    _add_allow_import(tune)
     tune.set_defaults(handler=tune_command)
 
 
@@ -195,6 +206,7 @@ def tune_command(args: argparse.Namespace) -> int:
             eval_every=args.eval_every,
             cpus_per_trial=args.cpus_per_trial,
             address=args.address,
+            allowed_imports=tuple(args.allow_import),
         )
         run_sweep(sweep, resume=args.resume)
     except TrainingError as error:
@@ -243,7 +255,7 @@ def train_config(args: argparse.Namespace):
     if args.resume:
         if args.hyperparams_file:
             raise TrainingError("--resume takes the saved hyperparameters, not --hyperparams-file")
-        return resume_config(Path(args.out), fields)
+        return resume_config(Path(args.out), fields, tuple(args.allow_import))
     if "timesteps" not in fields:
         raise TrainingError("--timesteps is required for a new run")
     values = {CONFIG_FIELDS[dest]: value for dest, value in TRAIN_DEFAULTS.items()}
@@ -269,17 +281,18 @@ def train_command(args: argparse.Namespace) -> int:
         from agents.training import TrainingError, train
     except ImportError as error:
         return _missing_extra("train", "rl", error)
-    if args.torch_threads < 1:
-        print(f"usm-gym train: --torch-threads must be >= 1, got {args.torch_threads}",
-              file=sys.stderr)
-        return 2
+    for flag, value in (("--torch-threads", args.torch_threads), ("--n-envs", args.n_envs)):
+        if value is not None and value < 1:
+            print(f"usm-gym train: {flag} must be >= 1, got {value}", file=sys.stderr)
+            return 2
     import torch
 
     torch.set_num_threads(args.torch_threads)
     try:
         config = train_config(args)
         start = time.perf_counter()
-        model = train(config, Path(args.out), resume=args.resume, progress=not args.no_progress)
+        model = train(config, Path(args.out), resume=args.resume, progress=not args.no_progress,
+                      allowed_imports=tuple(args.allow_import))
     except TrainingError as error:
         print(f"usm-gym train: {error}", file=sys.stderr)
         return 2
@@ -309,6 +322,14 @@ def evaluate_command(args: argparse.Namespace) -> int:
     except ImportError as error:
         return _missing_extra("evaluate", "rl,plots", error)
     seed = HELD_OUT_SEED if args.seed is None else args.seed
+    if seed < 0 or args.episodes < 1:
+        print(f"usm-gym evaluate: --seed must be >= 0 and --episodes >= 1, got {seed} and "
+              f"{args.episodes}", file=sys.stderr)
+        return 2
+    if not args.policy and not args.agent:
+        print("usm-gym evaluate: nothing to evaluate: give --policy NAME ... or --agent",
+              file=sys.stderr)
+        return 2
     out = Path(args.out) if args.out else None
     if out is not None and out.exists() and not out.is_dir():
         print(f"usm-gym evaluate: --out {out} is a file, not a folder", file=sys.stderr)

@@ -51,8 +51,6 @@ class Agent:
 
     def __init__(self, folder: Path, which: str = "final") -> None:
         require_rl_extra()
-        from agents.training import algorithm_class
-
         if which not in ("final", "best"):
             raise ValueError(f"which must be 'final' or 'best', got {which!r}")
         folder = Path(folder)
@@ -62,10 +60,10 @@ class Agent:
             if not (folder / name).is_file():
                 raise ValueError(f"{folder} is not a trained agent: it has no {name}")
         self.folder = folder
-        self.config: dict[str, Any] = json.loads((folder / "config.json").read_text())
+        self.config: dict[str, Any] = read_agent_config(folder / "config.json")
         self.config["env_kwargs"] = saved_env_kwargs(self.config["env_id"],
                                                      self.config["env_kwargs"])
-        self.model = algorithm_class(self.config["algo"]).load(folder / model_name, device="cpu")
+        self.model = load_model(self.config, folder / model_name)
         self._normalization = None
         statistics = folder / f"{prefix}normalization.npz"
         if statistics.is_file():
@@ -84,12 +82,8 @@ class Agent:
         return range(self.config["seed"], self.config["seed"] + self.config["n_envs"])
 
     def condition_kwargs(self, **condition: Any) -> dict:
-        """The kwargs of its env for an evaluation condition: the residual kwargs it was
-        trained with (but ``decision_steps``: :meth:`predict` holds its actions itself, so that
-        the env records every control step) and the given Track-v0 kwargs."""
-        _, trained = per_step(None, self.config["env_kwargs"])
-        kept = {k: v for k, v in trained.items() if k in TRAINED_KWARGS}
-        return {**kept, **condition}
+        """The kwargs of its env for an evaluation condition (:func:`condition_kwargs`)."""
+        return condition_kwargs(self.config["env_kwargs"], **condition)
 
     def make_env(self, **condition: Any):
         """``gym.make`` of its env with :meth:`condition_kwargs`."""
@@ -146,11 +140,92 @@ class Agent:
             raise ValueError(
                 f"observation must be a numeric array of shape {expected}, got dtype {array.dtype}"
             )
-        if array.ndim not in (1, 2) or array.shape[-1] != size:
+        if array.ndim not in (1, 2) or array.shape[-1] != size or not array.shape[0]:
             raise ValueError(f"observation must have shape {expected}, got {array.shape}")
         if not np.isfinite(array).all():
             raise ValueError(f"observation of shape {expected} must be finite, got {array}")
         return array.astype(np.float64)
+
+
+def condition_kwargs(env_kwargs: dict[str, Any], **condition: Any) -> dict:
+    """The kwargs of an agent's env for an evaluation condition: the residual kwargs it was
+    trained with (``env_kwargs``, but ``decision_steps``: the agent holds its actions itself,
+    so that the env records every control step) and the given Track-v0 kwargs."""
+    _, trained = per_step(None, env_kwargs)
+    kept = {k: v for k, v in trained.items() if k in TRAINED_KWARGS}
+    return {**kept, **condition}
+
+
+CONFIG_TYPES = {"algo": str, "env_id": str, "env_kwargs": dict, "hyperparameters": dict,
+                "seed": int, "n_envs": int}
+"""The fields of a run's ``config.json`` that loading its agent reads, and their types."""
+
+
+def read_agent_config(path: Path) -> dict[str, Any]:
+    """A run's ``config.json`` with the fields of :data:`CONFIG_TYPES` checked.
+
+    Raises:
+        ValueError: naming the file and what is wrong with it.
+    """
+    from agents.hyperparameters import ALGORITHMS
+
+    try:
+        config = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError) as error:
+        raise ValueError(f"{path} is not a run configuration ({error})") from None
+    if not isinstance(config, dict):
+        raise ValueError(f"{path} is not a run configuration (a JSON object)")
+    for key, kind in CONFIG_TYPES.items():
+        value = config.get(key)
+        if not isinstance(value, kind) or isinstance(value, bool):
+            raise ValueError(f"{path}: {key} must be a {kind.__name__}, got {value!r}")
+    if config["algo"] not in ALGORITHMS:
+        raise ValueError(f"{path}: unknown algo {config['algo']!r}; valid: {list(ALGORITHMS)}")
+    return config
+
+
+def load_model(config: dict[str, Any], path: Path):
+    """The SB3 model in ``path``, built from its run's ``config`` (its env for the spaces, its
+    hyperparameters parsed by :mod:`agents.hyperparameters`) with only the file's tensors
+    loaded (:func:`agents.checkpoints.load_parameters`): no pickle in the file is read, so a
+    crafted ``model.zip`` runs no code. Predictions are SB3's ``load``'s to the bit.
+
+    Raises:
+        ValueError: for a configuration that does not build, or a file that does not fit it.
+    """
+    import gymnasium as gym
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from agents.checkpoints import load_parameters
+    from agents.hyperparameters import (
+        algorithm_class,
+        check_hyperparameters,
+        constructor_arguments,
+        model_kwargs,
+    )
+
+    algo = config["algo"]
+    hyperparameters = {k: v for k, v in config["hyperparameters"].items() if k != "n_timesteps"}
+    check_hyperparameters(algo, hyperparameters)
+    try:
+        env = gym.make(config["env_id"], **config["env_kwargs"])
+    except (TypeError, ValueError, gym.error.Error) as error:
+        raise ValueError(f"the agent's env {config['env_id']} does not build: {error}") from None
+    venv = DummyVecEnv([lambda: env])
+    kwargs = model_kwargs(algo, hyperparameters, env.action_space.shape[0])
+    if "buffer_size" in constructor_arguments(algo):
+        kwargs["buffer_size"] = 1  # predicting needs no replay buffer
+    try:
+        model = algorithm_class(algo)(hyperparameters.get("policy", "MlpPolicy"), venv,
+                                      device="cpu", verbose=0, **kwargs)
+    except (TypeError, ValueError, AssertionError, KeyError, RuntimeError) as error:
+        raise ValueError(f"the agent's {algo} hyperparameters are refused by SB3: {error}"
+                         ) from None
+    finally:
+        venv.close()
+    model.env = None
+    load_parameters(model, path)
+    return model
 
 
 def _vec_normalize(statistics: Path, model):

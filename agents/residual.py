@@ -8,17 +8,17 @@ The agent's action is a residual r in [-1, 1]^k. Where it goes is the residual s
 | ``"joints"`` | 8 | joint setpoints ``clip(a_base + s r, -1, 1)``, thrusts ``a_base`` |
 | ``"all"`` | 15 | every component ``clip(a_base + s r, -1, 1)`` |
 | ``"wrench"`` | 6 | thrusts ``clip(a_base + B(q)^+ w / u_max, -1, 1)``, w below |
-| ``"gate"`` | 1 | thrusts ``clip(a_base + g (a_gate - a_base), -1, 1)``, g = max(g_0 + s r, 0) |
+| ``"gate"`` | 1 | thrusts ``clip(a_base + g (a_gate - a_base), -1, 1)``, g below |
 
 (with several gate controllers a_1, ..., a_n, rungs of a ladder above a_0 = a_base, the thrusts
 are ``a_k + (g - k) (a_k+1 - a_k)`` for k = min(floor(g), n - 1): the gate walks up the ladder,
 g = 1 the first rung's thrusts, g = n the last's; ``gate_floor`` holds g above a floor that
 grows with the centre of mass's drift, a shield under the agent)
 
-with s = ``residual_scale``, g_0 = ``gate_offset`` (0: a zero residual is the base, any
-r <= 0 too), the base wrench w = s (f r_1:3, m r_4:6) in F_0 (f, m:
-``wrench_limits``) and ``a_base`` the base controller's action for the raw observation of the
-wrapped environment. So observation normalisation applied *outside* this wrapper
+with g = clip(g_0 + s r, 0, n) (n the top rung), s = ``residual_scale``, g_0 = ``gate_offset``
+(0: a zero residual is the base, any r <= 0 too), the base wrench w = s (f r_1:3, m r_4:6)
+in F_0 (f, m: ``wrench_limits``) and ``a_base`` the base controller's action for the raw
+observation of the wrapped environment. So observation normalisation applied *outside* this wrapper
 (VecNormalize, NormalizeObservation) never reaches the base controller, and a zero residual
 reproduces the base bit for bit. The wrench space allocates through the base controller's own
 allocation (the thrust configuration matrix B(q) of eq. 3.55-3.58 at the measured joint
@@ -44,12 +44,19 @@ import numpy as np
 from gymnasium import spaces
 
 from agents.hold import MAX_DECISION_STEPS, ActionHold, decision_steps
-from baselines.controller import Controller
+from baselines.controller import Controller, raw_env
 from baselines.controller_kernels import allocate
 from baselines.policies import NAMED_POLICIES, make_named_policy
 from usm_gym.design_kinematics import DesignKinematics
+from usm_gym.envs.tasks import MAX_REWARD_WEIGHT
 from usm_gym.spatial import quat_to_matrix
-from usm_gym.validation import as_bool, as_choice, as_finite_number, as_integer
+from usm_gym.validation import (
+    as_bool,
+    as_choice,
+    as_finite_number,
+    as_integer,
+    as_real_array,
+)
 
 RESIDUAL_SPACES = {
     "thrusters": slice(8, 15),
@@ -234,7 +241,8 @@ class ResidualWrapper(gym.Wrapper):
             ``env`` when None; refused by other spaces.
         residual_scale: s, the largest change of each action component the residual can make
             (of the wrench, the share of ``wrench_limits``; of the gate, its largest g); 0-2,
-            for the gate up to its number of rungs + 1. None: 1, and for the gate its number of
+            for the gate up to its number of rungs + 1 (the gate itself stops at the top rung
+            n, :meth:`gate`). None: 1, and for the gate its number of
             rungs less ``gate_offset`` (so that g = g_0 + s at r = 1 is the top rung).
             :meth:`set_residual_scale` changes it during training (a growing residual).
         gate_offset: g_0, the gate of a zero residual (0 to the number of rungs; 0: the base):
@@ -320,7 +328,7 @@ class ResidualWrapper(gym.Wrapper):
         drift_shaping: float = RESIDUAL_DEFAULTS["drift_shaping"],
         shaping_gamma: float = RESIDUAL_DEFAULTS["shaping_gamma"],
     ) -> None:
-        super().__init__(env)
+        super().__init__(raw_env(env))
         self.residual_space = as_choice(residual_space, "residual_space", tuple(RESIDUAL_SPACES))
         self._part = RESIDUAL_SPACES[self.residual_space]
         if base_policy is None:
@@ -357,7 +365,9 @@ class ResidualWrapper(gym.Wrapper):
         self.set_residual_scale(residual_scale)
         self.wrench_limits = _wrench_limits(wrench_limits)
         self._wrench_scale = np.repeat(self.wrench_limits, 3)  # (f, f, f, m, m, m)
-        self.residual_weight = as_finite_number(residual_weight, "residual_weight", minimum=0.0)
+        self.residual_weight = as_finite_number(
+            residual_weight, "residual_weight", minimum=0.0, maximum=MAX_REWARD_WEIGHT
+        )
         self.observe_env = as_bool(observe_env, "observe_env")
         self.observe_base_action = as_bool(observe_base_action, "observe_base_action")
         self.observe_offsets = as_bool(observe_offsets, "observe_offsets")
@@ -448,13 +458,11 @@ class ResidualWrapper(gym.Wrapper):
         return self._history.observe(present), info
 
     def step(self, residual: np.ndarray):
-        residual = np.asarray(residual, dtype=np.float32)
-        if residual.shape != self.action_space.shape or not np.isfinite(residual).all():
-            raise ValueError(
-                f"residual must be a finite array of shape {self.action_space.shape}, "
-                f"got {residual!r}"
-            )
-        residual = np.clip(residual, -1.0, 1.0)
+        shape = self.action_space.shape
+        residual = as_real_array(residual, f"residual of shape {shape}")
+        if residual.shape != shape or not np.isfinite(residual).all():
+            raise ValueError(f"residual must be a finite array of shape {shape}, got {residual!r}")
+        residual = np.clip(residual, -1.0, 1.0).astype(np.float32)  # as Track-v0 clips
         acting = self._smoothed(residual)
         gate = self.gate(acting) if self.residual_space == "gate" else None
         base = self._base_action
@@ -498,10 +506,11 @@ class ResidualWrapper(gym.Wrapper):
         return self.residual_scale * self._wrench_scale * np.asarray(residual, dtype=np.float64)
 
     def gate(self, residual: np.ndarray) -> float:
-        """The gate g = max(g_0 + s r, 0) of a gate-space residual r (1,) in [-1, 1]: 0 the
-        base, k the k-th rung of the ladder; with ``gate_floor`` at least the floor
-        (:meth:`floor`)."""
-        return max(self.gate_offset + self.residual_scale * float(residual[0]), self.floor())
+        """The gate g = clip(g_0 + s r, 0, n) of a gate-space residual r (1,) in [-1, 1]: 0 the
+        base, k the k-th rung of the ladder, never past the top rung n (the thrusts are not
+        extrapolated beyond it); with ``gate_floor`` at least the floor (:meth:`floor`)."""
+        gate = self.gate_offset + self.residual_scale * float(residual[0])
+        return min(max(gate, self.floor()), float(len(self.gate_policies)))
 
     def floor(self) -> float:
         """``gate_floor``'s least gate min(k (l - l_0), n) at the latest observation (0
@@ -718,7 +727,13 @@ def make_base_policy(
     unknown = sorted(set(overrides) - set(valid))
     if unknown:
         raise ValueError(f"unknown {role}_kwargs {unknown} of {name!r}; valid: {valid}")
-    return named.make(env, **overrides)
+    try:
+        return named.make(env, **overrides)
+    except ValueError as error:  # a named setting that does not fit this env (its control_dt)
+        raise ValueError(
+            f"{role} {name!r} does not fit this env: {error} (change it with {role}_kwargs, "
+            f"or name another {role})"
+        ) from None
 
 
 def base_policy_name(env_kwargs: Mapping[str, Any]) -> str:

@@ -5,17 +5,24 @@ A run lives in one folder:
 | file | what |
 | --- | --- |
 | ``config.json`` | the exact configuration (algorithm, env id and kwargs, seeds, hyperparameters) |
-| ``checkpoint.zip``, ``checkpoint_vecnormalize.pkl`` | the latest checkpoint, written atomically |
-| ``checkpoint_replay_buffer.pkl`` | SAC's and TD3's replay buffer (a resume learns from it) |
+| ``checkpoint.zip``, ``checkpoint_normalization.npz`` | the latest checkpoint (atomic) |
+| ``checkpoint_replay_buffer.npz`` | SAC's and TD3's replay buffer (a resume learns from it) |
 | ``model.zip``, ``normalization.npz`` | the final agent and its observation statistics |
 | ``evaluations.json`` | periodic evaluation on the first ``eval_episodes`` validation seeds |
 | ``best_model.zip``, ``best_normalization.npz`` | the agent with the best periodic evaluation |
 | ``tb/`` | TensorBoard logs |
 
 Seeds: training worker k's first episode is seeded with ``seed + k`` (SB3's ``make_vec_env``),
-and it then draws every episode from its own RNG; periodic evaluation uses
-:data:`PERIODIC_EVAL_SEEDS`; held-out evaluation (``usm-gym evaluate``) starts at
-:data:`HELD_OUT_SEED` and refuses the other two ranges.
+and it then draws every episode from its own RNG; a resumed run's workers start from seeds
+drawn from (seed, steps done) (:func:`worker_seed`), so that they do not replay the run's
+first episodes; periodic evaluation uses :data:`PERIODIC_EVAL_SEEDS`; held-out evaluation
+(``usm-gym evaluate``) starts at :data:`HELD_OUT_SEED` and refuses the other two ranges.
+
+A periodic evaluation due at step t runs, at step t, the policy that is collecting the rollout
+under way (checkpoints are written at a rollout's start, :mod:`agents.checkpoints`): for PPO
+and ARS the policy of the last update, which learned from the steps before
+that rollout began. Its record's ``learned_steps`` says how many (0: the initial policy, as in
+a run with a single rollout).
 """
 
 from __future__ import annotations
@@ -24,55 +31,49 @@ import ast
 import contextlib
 import dataclasses
 import inspect
-import io
 import json
 import multiprocessing
-import os
-import pickle
 import signal
 import sys
-import zipfile
-from collections.abc import Callable
-from importlib import resources
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 
+from agents.checkpoints import (
+    CHECKPOINT,
+    atomic_save_model,
+    atomic_write_text,
+    load_checkpoint,
+    save_checkpoint,
+    save_normalization,
+    saved_counters,
+)
+from agents.hyperparameters import (
+    ALGORITHMS,
+    TrainingError,
+    algorithm_class,
+    check_callbacks,
+    check_hyperparameters,
+    load_hyperparameters,
+    make_callbacks,
+    model_kwargs,
+    normalize_options,
+)
 from agents.residual import (
-    RESIDUAL_ENV_ID,
     legacy_kwargs,
     recorded_env_kwargs,
     saved_env_kwargs,
 )
 
-ALGORITHMS = ("ppo", "sac", "td3", "ars")
-"""SB3's PPO, SAC and TD3, and sb3-contrib's ARS (random search over the policy's weights)."""
 MAX_EVAL_EPISODES = 100
 PERIODIC_EVAL_SEEDS = tuple(range(10_000, 10_000 + MAX_EVAL_EPISODES))
 """The validation seeds: a periodic evaluation runs the first ``eval_episodes`` of them."""
 HELD_OUT_SEED = 20_000
 """First seed of held-out evaluation episodes."""
-REPLAY_BUFFER_FILE = "checkpoint_replay_buffer.pkl"
-"""An off-policy run's replay buffer beside its checkpoint."""
-
-RUN_KEYS = (
-    "n_envs", "n_timesteps", "policy", "normalize", "noise_type", "noise_std", "callback"
-)
-"""Hyperparameter keys that are not the algorithm's constructor arguments (rl-zoo3's): how many
-envs, the budget (``usm-gym train`` takes it from ``--timesteps``), the policy class, VecNormalize
-options, action noise and callbacks (rl-zoo3's ``callback``: a ``module.Class`` path, a
-``{path: kwargs}`` dict or a list of them; usm-gym's schedules are in :mod:`agents.schedules`).
-Every other key must be an argument of the SB3 algorithm."""
-
-NOT_CONSTRUCTOR_ARGUMENTS = ("self", "env", "seed", "device", "verbose", "tensorboard_log")
-"""Constructor arguments that ``usm-gym train`` sets itself."""
-
-NOISE_TYPES = ("normal",)
-
-
-class TrainingError(ValueError):
-    """A user error in a training request (bad name, mismatching resume, corrupt checkpoint)."""
-
+RESUMED_SEEDS = (2**30, 2**31)
+"""The range a resumed run's worker seeds are drawn from (:func:`worker_seed`), far from the
+validation and held-out seeds."""
 
 @dataclasses.dataclass(frozen=True)
 class TrainConfig:
@@ -83,7 +84,8 @@ class TrainConfig:
         env_id: a registered usm-gym environment id.
         timesteps: total environment steps.
         seed: seed of worker 0 (worker k: seed + k) and of the networks.
-        n_envs: parallel environments (subprocesses when > 1); the hyperparameter file's when 0.
+        n_envs: parallel environments (subprocesses when > 1); the hyperparameter file's when
+            None.
         env_kwargs: keyword arguments of ``gym.make``.
         hyperparameters: the algorithm's section of ``agents/hyperparams/<algo>.yml``.
         eval_every: environment steps between periodic evaluations (0: none).
@@ -97,36 +99,40 @@ class TrainConfig:
     env_id: str
     timesteps: int
     seed: int = 0
-    n_envs: int = 0
+    n_envs: int | None = None
     env_kwargs: dict = dataclasses.field(default_factory=dict)
     hyperparameters: dict = dataclasses.field(default_factory=dict)
     eval_every: int = 50_000
     checkpoint_every: int = 50_000
     eval_episodes: int = 6
 
-    def resolved(self) -> TrainConfig:
+    def resolved(self, allowed_imports: Sequence[str] = ()) -> TrainConfig:
         """Check every field and fill in the hyperparameters and the number of environments;
         the budget is ``timesteps`` alone (the file's ``n_timesteps`` is dropped), and a PPO
         ``eval_every`` shorter than one rollout is rounded up to one (:func:`rollout_steps`).
+        ``allowed_imports``: modules beyond usm-gym's own that a ``callback`` may import
+        (:func:`~agents.hyperparameters.make_callbacks`).
 
         Raises:
             TrainingError: naming the field and what it must be.
         """
         from usm_gym.registration import ENVIRONMENTS
 
-        if self.algo not in ALGORITHMS:
+        if not isinstance(self.algo, str) or self.algo not in ALGORITHMS:
             raise TrainingError(f"unknown algorithm {self.algo!r}; valid: {list(ALGORITHMS)}")
-        if self.env_id not in ENVIRONMENTS:
+        if not isinstance(self.env_id, str) or self.env_id not in ENVIRONMENTS:
             raise TrainingError(f"unknown env {self.env_id!r}; valid: {sorted(ENVIRONMENTS)}")
         for name, minimum in (
             ("timesteps", 1),
             ("seed", 0),
-            ("n_envs", 0),
+            ("n_envs", 1),
             ("eval_every", 0),
             ("checkpoint_every", 1),
             ("eval_episodes", 1),
         ):
             value = getattr(self, name)
+            if name == "n_envs" and value is None:
+                continue
             if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
                 raise TrainingError(f"{name} must be an integer >= {minimum}, got {value!r}")
         if self.eval_episodes > MAX_EVAL_EPISODES:
@@ -141,7 +147,7 @@ class TrainConfig:
         )
         hyperparameters.pop("n_timesteps", None)
         check_hyperparameters(self.algo, hyperparameters)
-        check_callbacks(self.algo, self.env_id, hyperparameters.get("callback"))
+        check_callbacks(self.algo, self.env_id, hyperparameters.get("callback"), allowed_imports)
         n_envs = self.n_envs or int(hyperparameters.get("n_envs", 1))
         resolved = dataclasses.replace(
             self, hyperparameters=hyperparameters, n_envs=n_envs,
@@ -173,70 +179,6 @@ def rollout_steps(config: TrainConfig) -> int:
     return int(config.hyperparameters.get("n_steps", default)) * config.n_envs
 
 
-def check_hyperparameters(algo: str, hyperparameters: dict) -> None:
-    """Refuse keys that are neither the algorithm's constructor arguments nor
-    :data:`RUN_KEYS` (listing the valid ones), and non-numbers where the argument is numeric.
-
-    Raises:
-        TrainingError: naming the key.
-    """
-    parameters = inspect.signature(algorithm_class(algo)).parameters
-    arguments = {k: p for k, p in parameters.items() if k not in NOT_CONSTRUCTOR_ARGUMENTS}
-    valid = sorted(set(arguments) | set(RUN_KEYS))
-    unknown = sorted(set(hyperparameters) - set(valid))
-    if unknown:
-        raise TrainingError(
-            f"unknown {algo} hyperparameters {unknown} (usm-gym train handles no rl-zoo3 "
-            f"wrappers or schedules); valid: {valid}"
-        )
-    for key, value in hyperparameters.items():
-        default = {"n_envs": 1, "noise_std": 0.1}.get(key)
-        default = arguments[key].default if key in arguments else default
-        if isinstance(default, bool) or not isinstance(default, int | float):
-            continue  # not a numeric argument (None, a class, a dict, a string)
-        if isinstance(value, tuple | list) and key == "train_freq":  # SB3's (n, "step")
-            continue
-        number = isinstance(value, int | float) and not isinstance(value, bool)
-        if isinstance(default, int) and not (number and float(value).is_integer()):
-            raise TrainingError(f"hyperparameter {key} must be an integer, got {value!r}")
-        if not (number and np.isfinite(value)):
-            raise TrainingError(f"hyperparameter {key} must be a finite number, got {value!r}")
-    if hyperparameters.get("n_envs", 1) < 1:
-        raise TrainingError(f"hyperparameter n_envs must be >= 1, got {hyperparameters['n_envs']}")
-    noise = hyperparameters.get("noise_type")
-    if noise is not None and noise not in NOISE_TYPES:
-        raise TrainingError(f"unknown noise_type {noise!r}; valid: {list(NOISE_TYPES)}")
-
-
-def load_hyperparameters(
-    algo: str, env_id: str = "usm_gym/TrackResidual-v0", path: Path | None = None
-) -> dict:
-    """The ``env_id`` section of ``agents/hyperparams/<algo>.yml`` (or of the file ``path``, in
-    the same format), the file rl-zoo3 reads too (one section per env id).
-
-    Raises:
-        TrainingError: for an unknown algorithm, an unreadable file or an env id without a
-            section.
-    """
-    import yaml
-
-    if algo not in ALGORITHMS:
-        raise TrainingError(f"unknown algorithm {algo!r}; valid: {list(ALGORITHMS)}")
-    try:
-        if path is None:
-            text = resources.files("agents").joinpath("hyperparams", f"{algo}.yml").read_text()
-        else:
-            text = Path(path).read_text()
-        sections = yaml.safe_load(text)
-    except (OSError, yaml.YAMLError) as error:
-        raise TrainingError(f"cannot read the hyperparameter file {path}: {error}") from None
-    if not isinstance(sections, dict):
-        raise TrainingError(f"{path} is not a hyperparameter file (sections by env id)")
-    if env_id not in sections:
-        raise TrainingError(f"{algo}.yml has no section {env_id!r}; it has {sorted(sections)}")
-    return dict(sections[env_id])
-
-
 def parse_env_kwargs(pairs: list[str]) -> dict:
     """``["current=None", "trajectory=random"]`` -> ``{"current": None, "trajectory": "random"}``:
     values are Python literals where they parse as one, strings otherwise (also used for
@@ -259,16 +201,20 @@ def train(
     resume: bool = False,
     progress: bool = True,
     on_evaluation: Callable[[dict], None] | None = None,
+    allowed_imports: Sequence[str] = (),
 ) -> Path:
     """Train (or continue training) and write the run folder; returns the final model's path.
 
     ``on_evaluation`` receives each periodic evaluation's record (``timesteps``,
-    ``mean_return``, ``mean_rms_error``), as ``usm-gym tune`` reports them to Ray Tune.
-    Everything is checked before the run folder is created or changed: the configuration
-    (:meth:`TrainConfig.resolved`), the env kwargs (one env is built), the hyperparameters
-    (the model is built), the saved run and checkpoint on ``resume``. An interrupt (Ctrl-C)
-    writes a checkpoint, closes the workers (which ignore SIGINT themselves, so that a Ctrl-C
-    to the process group reaches only this process) and then propagates.
+    ``learned_steps``, ``mean_return``, ``mean_rms_error``), as ``usm-gym tune`` reports them
+    to Ray Tune. ``allowed_imports``: modules beyond usm-gym's own that a ``callback`` may
+    import. Everything is checked before the run folder is created or changed: the
+    configuration (:meth:`TrainConfig.resolved`), the env kwargs (one env is built), the
+    hyperparameters (the model is built), the saved run and checkpoint on ``resume``. A folder
+    whose run stopped before its first checkpoint is started again. An interrupt (Ctrl-C)
+    writes the checkpoint of the last rollout's start (:class:`~agents.checkpoints.Snapshot`),
+    closes the workers (which ignore SIGINT themselves, so that a Ctrl-C to the process group
+    reaches only this process) and then propagates.
 
     Raises:
         TrainingError: for bad names or values, an ``out`` that is a file, an existing run
@@ -280,7 +226,7 @@ def train(
     if out.exists() and not out.is_dir():
         raise TrainingError(f"--out {out} is a file, not a run folder")
     original_eval_every = config.eval_every
-    config = config.resolved()
+    config = config.resolved(allowed_imports)
     if config.eval_every != original_eval_every:
         print(
             f"note: eval_every {original_eval_every} is shorter than one PPO rollout "
@@ -288,26 +234,35 @@ def train(
             f"{config.eval_every} steps",
             file=sys.stderr,
         )
-    saved = out / "config.json"
+    saved, done = out / "config.json", 0
     if resume:
         _refuse_differences(read_saved_config(out), config)
-    elif saved.exists():
+        if not (out / CHECKPOINT).exists():
+            raise TrainingError(f"nothing to resume: the run in {out} stopped before its first "
+                                "checkpoint; start it again without --resume")
+        done = saved_counters(out / CHECKPOINT)["num_timesteps"]
+        if done > config.timesteps:
+            raise TrainingError(f"the run in {out} has done {done} steps, more than "
+                                f"--timesteps {config.timesteps}; give a larger total")
+    elif saved.exists() and (out / CHECKPOINT).exists():
         raise TrainingError(f"{out} already holds a run; pass --resume or another --out")
+    elif saved.exists():
+        print(f"note: the run in {out} stopped before its first checkpoint; starting it again",
+              file=sys.stderr)
     check_env_kwargs(config.env_id, config.env_kwargs)
-    venv = _make_vec_env(config, out if resume else None)
+    venv = _make_vec_env(config, config.seed)
     try:
-        model = _load_checkpoint(config, out, venv) if resume else _new_model(config, out, venv)
-        if model.num_timesteps > config.timesteps:
-            raise TrainingError(
-                f"the run in {out} has done {model.num_timesteps} steps, more than "
-                f"--timesteps {config.timesteps}; give a larger total"
-            )
+        model = _new_model(config, out, venv)  # SB3 seeds the workers with the model's seed
+        if resume:
+            load_checkpoint(model, venv, out)
+            venv.seed(worker_seed(config.seed, done))  # the first reset of learn draws these
     except BaseException:
         venv.close()
         raise
     out.mkdir(parents=True, exist_ok=True)
-    _atomic_write_text(saved, json.dumps(config.to_json(), indent=2) + "\n")
-    callbacks = _callbacks(config, out, venv, progress, on_evaluation)
+    atomic_write_text(saved, json.dumps(config.to_json(), indent=2) + "\n")
+    callbacks, boundary = _callbacks(config, out, venv, progress, on_evaluation,
+                                     allowed_imports)
     try:
         model.learn(
             total_timesteps=max(config.timesteps - model.num_timesteps, 0),
@@ -316,6 +271,8 @@ def train(
             callback=callbacks,
         )
     except KeyboardInterrupt:
+        if boundary.snapshot is not None:
+            boundary.snapshot.restore(model, venv)
         save_checkpoint(model, venv, out)
         close_interrupted(venv)
         raise
@@ -324,9 +281,18 @@ def train(
         raise
     venv.close()
     save_checkpoint(model, venv, out)
-    _atomic_save_model(model, out / "model.zip")
+    atomic_save_model(model, out / "model.zip")
     save_normalization(venv, out / "normalization.npz")
     return out / "model.zip"
+
+
+def worker_seed(seed: int, steps: int) -> int:
+    """The first worker's seed of a run resumed after ``steps`` steps (worker k: + k): drawn
+    from (seed, steps) in :data:`RESUMED_SEEDS`, so that a resumed run meets new episodes,
+    and the same ones each time it is resumed from that checkpoint."""
+    low, high = RESUMED_SEEDS
+    draw = int(np.random.SeedSequence([seed, steps]).generate_state(1, np.uint64)[0])
+    return low + draw % (high - low - 256)
 
 
 def close_interrupted(venv, timeout: float = 5.0) -> None:
@@ -349,35 +315,6 @@ def close_interrupted(venv, timeout: float = 5.0) -> None:
         if process.is_alive():
             process.terminate()
     inner.waiting, inner.closed = False, True
-
-
-def save_checkpoint(model, venv, out: Path) -> None:
-    """Write ``checkpoint.zip`` (and the normalisation statistics, and an off-policy
-    algorithm's replay buffer) atomically."""
-    _atomic_save_model(model, out / "checkpoint.zip")
-    if getattr(model, "replay_buffer", None) is not None:
-        path = out / REPLAY_BUFFER_FILE
-        temporary = path.with_name(path.name + ".tmp")
-        model.save_replay_buffer(temporary)
-        os.replace(temporary, path)
-    if hasattr(venv, "obs_rms"):
-        # VecNormalize drops its workers when pickled (VecNormalize.load reads this back)
-        _atomic_write_bytes(out / "checkpoint_vecnormalize.pkl", pickle.dumps(venv))
-
-
-def save_normalization(venv, path: Path) -> None:
-    """The observation statistics the agent needs at deployment, as plain arrays."""
-    if not hasattr(venv, "obs_rms"):
-        return
-    arrays = {
-        "mean": venv.obs_rms.mean,
-        "var": venv.obs_rms.var,
-        "clip_obs": np.array(venv.clip_obs),
-        "epsilon": np.array(venv.epsilon),
-    }
-    buffer = io.BytesIO()
-    np.savez(buffer, **arrays)
-    _atomic_write_bytes(path, buffer.getvalue())
 
 
 def check_env_kwargs(env_id: str, env_kwargs: dict) -> None:
@@ -404,87 +341,33 @@ def ignore_interrupts_in_workers(env):
     return env
 
 
-# --- pieces --------------------------------------------------------------------------------
-def algorithm_class(algo: str):
-    from sb3_contrib import ARS
-    from stable_baselines3 import PPO, SAC, TD3
-
-    return {"ppo": PPO, "sac": SAC, "td3": TD3, "ars": ARS}[algo]
-
-
-def _model_kwargs(config: TrainConfig, venv) -> dict:
-    """SB3 constructor kwargs from the hyperparameter section (rl-zoo3's conventions)."""
-    import torch
-
-    parameters = inspect.signature(algorithm_class(config.algo)).parameters
-    kwargs = {}
-    for key, value in config.hyperparameters.items():
-        if key in RUN_KEYS:
-            continue
-        default = parameters[key].default
-        integer = isinstance(default, int) and not isinstance(default, bool)
-        kwargs[key] = int(value) if integer and isinstance(value, float) else value  # 2e5
-    if isinstance(kwargs.get("policy_kwargs"), str):
-        try:  # our own file, rl-zoo3's format: dict(...)
-            kwargs["policy_kwargs"] = eval(
-                kwargs["policy_kwargs"], {"__builtins__": {}, "dict": dict, "nn": torch.nn}
-            )
-        except Exception as error:  # a user's expression: any error is theirs
-            message = f"hyperparameter policy_kwargs does not evaluate: {error}"
-            raise TrainingError(message) from None
-    if "noise_type" in config.hyperparameters:
-        from stable_baselines3.common.noise import NormalActionNoise
-
-        size = venv.action_space.shape[0]
-        std = float(config.hyperparameters["noise_std"])
-        kwargs["action_noise"] = NormalActionNoise(np.zeros(size), std * np.ones(size))
-    return kwargs
-
-
-def _make_vec_env(config: TrainConfig, resume_from: Path | None):
-    """SB3's ``make_vec_env``: worker k's first episode is seeded with seed + k, each env in a
-    Monitor; subprocesses for more than one env (the ``module:id`` form makes a fresh worker
-    import usm_gym and so register its envs); VecNormalize as the hyperparameters say."""
+def _make_vec_env(config: TrainConfig, seed: int):
+    """SB3's ``make_vec_env``: worker k's first episode is seeded with ``seed`` + k, each env in
+    a Monitor; subprocesses for more than one env (the ``module:id`` form makes a fresh worker
+    import usm_gym and so register its envs); VecNormalize as the hyperparameters say (its
+    statistics fresh: a resume loads them, :func:`~agents.checkpoints.load_checkpoint`)."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     venv = make_vec_env(
         f"usm_gym:{config.env_id}",
         n_envs=config.n_envs,
-        seed=config.seed,
+        seed=seed,
         vec_env_cls=SubprocVecEnv if config.n_envs > 1 else DummyVecEnv,
         env_kwargs={"render_mode": None, **config.env_kwargs},
         wrapper_class=ignore_interrupts_in_workers,
     )
-    normalize = config.hyperparameters.get("normalize")
-    if not normalize:
+    options = normalize_options(config.hyperparameters.get("normalize"))
+    if options is None:
         return venv
-    try:
-        options = ast.literal_eval(normalize) if isinstance(normalize, str) else {}
-        if not isinstance(options, dict):
-            raise ValueError("not a dict")
-    except (ValueError, SyntaxError) as error:
-        venv.close()
-        raise TrainingError(f"hyperparameter normalize must be a dict literal ({error})") from None
     if "gamma" in config.hyperparameters:  # the return it normalises by (as rl-zoo3 does)
         options.setdefault("gamma", config.hyperparameters["gamma"])
-    statistics = None if resume_from is None else resume_from / "checkpoint_vecnormalize.pkl"
-    try:
-        if statistics is not None and statistics.exists():
-            return VecNormalize.load(str(statistics), venv)
-        return VecNormalize(venv, **options)
-    except Exception as error:  # unpickling a corrupt file raises almost anything
-        venv.close()
-        if statistics is not None and statistics.exists():
-            raise TrainingError(
-                f"{statistics} is corrupt ({type(error).__name__}: {error}); it was left as it is"
-            ) from None
-        raise TrainingError(f"hyperparameter normalize: {error}") from None
+    return VecNormalize(venv, **options)
 
 
 def _new_model(config: TrainConfig, out: Path, venv):
     algorithm = algorithm_class(config.algo)
-    kwargs = _model_kwargs(config, venv)
+    kwargs = model_kwargs(config.algo, config.hyperparameters, venv.action_space.shape[0])
     try:
         model = algorithm(
             config.hyperparameters.get("policy", "MlpPolicy"),
@@ -495,7 +378,7 @@ def _new_model(config: TrainConfig, out: Path, venv):
             verbose=0,
             **kwargs,
         )
-    except (TypeError, ValueError, AssertionError, KeyError) as error:
+    except (TypeError, ValueError, AssertionError, KeyError, RuntimeError) as error:
         message = f"the {config.algo} hyperparameters are refused by SB3: {error}"
         raise TrainingError(message) from None
     zero_output_layer(model)
@@ -545,14 +428,18 @@ def read_saved_config(out: Path) -> dict:
         required = fields - set(added)
         if not isinstance(previous, dict) or not required <= set(previous) <= fields:
             raise ValueError(f"its keys are not {sorted(fields)}")
-    except (ValueError, UnicodeDecodeError) as error:
+        for key, kind in (("algo", str), ("env_id", str), ("env_kwargs", dict),
+                          ("hyperparameters", dict)):
+            if not isinstance(previous[key], kind):
+                raise ValueError(f"its {key} is not a {kind.__name__}: {previous[key]!r}")
+    except (ValueError, UnicodeDecodeError, RecursionError) as error:
         raise TrainingError(f"{saved} is corrupt ({error}); it was left as it is") from None
     legacy = saved_env_kwargs(previous["env_id"], previous["env_kwargs"])
     previous["env_kwargs"] = json.loads(json.dumps(legacy))  # as a saved file holds them
     return {**added, **previous}
 
 
-def resume_config(out: Path, given: dict) -> TrainConfig:
+def resume_config(out: Path, given: dict, allowed_imports: Sequence[str] = ()) -> TrainConfig:
     """The saved configuration of the run in ``out`` with the fields in ``given`` (what the
     user passed; ``hyperparameters`` are overrides of the saved ones) applied. Only
     ``timesteps`` may change: any other given field that differs from the saved one is
@@ -572,7 +459,8 @@ def resume_config(out: Path, given: dict) -> TrainConfig:
         overrides["hyperparameters"] = {**previous["hyperparameters"], **given["hyperparameters"]}
     requested = dataclasses.replace(config, **overrides)
     if "eval_every" in given:  # compared as resolved, as it was saved
-        requested = dataclasses.replace(requested, eval_every=requested.resolved().eval_every)
+        resolved = requested.resolved(allowed_imports)
+        requested = dataclasses.replace(requested, eval_every=resolved.eval_every)
     _refuse_differences(previous, requested)
     return requested
 
@@ -588,160 +476,28 @@ def _refuse_differences(previous: dict, config: TrainConfig) -> None:
         raise TrainingError("--resume with another configuration: " + "; ".join(differences))
 
 
-def _load_checkpoint(config: TrainConfig, out: Path, venv):
-    path = out / "checkpoint.zip"
-    if not path.exists():
-        raise TrainingError(f"nothing to resume: {path} does not exist")
-    try:
-        with zipfile.ZipFile(path) as archive:
-            bad = archive.testzip()
-        if bad is not None:
-            raise zipfile.BadZipFile(f"bad member {bad}")
-        model = algorithm_class(config.algo).load(
-            path, env=venv, device="cpu", tensorboard_log=str(out / "tb")
-        )
-        if hasattr(model, "load_replay_buffer") and (out / REPLAY_BUFFER_FILE).exists():
-            model.load_replay_buffer(out / REPLAY_BUFFER_FILE)
-        return model
-    except (zipfile.BadZipFile, OSError, ValueError, KeyError, RuntimeError,
-            pickle.UnpicklingError, EOFError) as error:
-        raise TrainingError(
-            f"checkpoint {path} is corrupt ({error}); it was left as it is"
-        ) from None
+ON_POLICY = ("ppo", "ars")
+"""Algorithms that hold the rollout under way in memory only (a checkpoint inside one would
+count steps a resume never learns from)."""
 
 
-def next_multiple(done: int, every: int) -> int:
-    """The first multiple of ``every`` after ``done`` steps: where a schedule that started at
-    step 0 goes on after a resume."""
-    return (done // every + 1) * every
+def _callbacks(config: TrainConfig, out: Path, venv, progress: bool, on_evaluation=None,
+               allowed_imports: Sequence[str] = ()):
+    """The run's callbacks (:mod:`agents.callbacks`), and its :class:`RolloutBoundary`."""
+    from stable_baselines3.common.callbacks import CallbackList
 
+    from agents.callbacks import FinalLog, PeriodicEvaluation, Progress, RolloutBoundary
 
-def _callbacks(config: TrainConfig, out: Path, venv, progress: bool, on_evaluation=None):
-    from stable_baselines3.common.callbacks import BaseCallback, CallbackList
-
-    class Checkpoint(BaseCallback):
-        def _on_training_start(self) -> None:
-            self.next = next_multiple(self.num_timesteps, config.checkpoint_every)
-
-        def _on_step(self) -> bool:
-            if self.num_timesteps >= self.next:
-                save_checkpoint(self.model, venv, out)
-                self.next += config.checkpoint_every
-            return True
-
-    class PeriodicEvaluation(BaseCallback):
-        """Deterministic episodes on ``config.eval_seeds``, logged to TensorBoard and
-        ``evaluations.json``."""
-
-        def __init__(self) -> None:
-            super().__init__()
-            path = out / "evaluations.json"
-            self.records = json.loads(path.read_text()) if path.exists() else []
-            self.best = max((r["mean_return"] for r in self.records), default=-np.inf)
-
-        def _on_training_start(self) -> None:
-            if config.eval_every:
-                self.next = next_multiple(self.num_timesteps, config.eval_every)
-
-        def _on_step(self) -> bool:
-            if config.eval_every and self.num_timesteps >= self.next:
-                self.next += config.eval_every
-                record = periodic_evaluation(self.model, venv, config)
-                self.records.append({"timesteps": self.num_timesteps, **record})
-                for key, value in record.items():
-                    self.logger.record(f"eval/{key}", value)
-                _atomic_write_text(
-                    out / "evaluations.json", json.dumps(self.records, indent=2) + "\n"
-                )
-                if record["mean_return"] > self.best:  # the validation seeds' best so far
-                    self.best = record["mean_return"]
-                    _atomic_save_model(self.model, out / "best_model.zip")
-                    save_normalization(venv, out / "best_normalization.npz")
-                if on_evaluation is not None:
-                    on_evaluation(self.records[-1])
-            return True
-
-    class Progress(BaseCallback):
-        """A tqdm bar over the run's whole budget: the steps done so far, the rate and the
-        time left (SB3's own bar counts only this call's steps)."""
-
-        def _on_training_start(self) -> None:
-            from tqdm.auto import tqdm
-
-            self.bar = tqdm(
-                total=config.timesteps, initial=self.num_timesteps, unit="step", smoothing=0.05
-            )
-
-        def _on_step(self) -> bool:
-            self.bar.update(self.num_timesteps - self.bar.n)
-            return True
-
-        def _on_training_end(self) -> None:
-            self.bar.close()
-
-    class FinalLog(BaseCallback):
-        """Write what the logger holds when training ends (the last update's ``train/*``
-        scalars, which SB3 dumps only at the start of the next rollout)."""
-
-        def _on_step(self) -> bool:
-            return True
-
-        def _on_training_end(self) -> None:
-            self.logger.dump(self.num_timesteps)
-
-    schedules = make_callbacks(config.hyperparameters.get("callback"))  # first: the others see
-    callbacks = [*schedules, Checkpoint(), PeriodicEvaluation(), FinalLog()]  # this step's
-    return CallbackList(callbacks + ([Progress()] if progress else []))
-
-
-def check_callbacks(algo: str, env_id: str, spec: object) -> None:
-    """Refuse a ``callback`` entry that does not build (:func:`make_callbacks`), a schedule for
-    another algorithm (its ``algorithms``) or a residual schedule on another env."""
-    for callback in make_callbacks(spec):
-        name = type(callback).__name__
-        algorithms = getattr(callback, "algorithms", None)
-        if algorithms is not None and algo not in algorithms:
-            raise TrainingError(f"callback {name} works with {list(algorithms)}, not {algo}")
-        if getattr(callback, "residual_env", False) and env_id != RESIDUAL_ENV_ID:
-            raise TrainingError(f"callback {name}: its schedules need {RESIDUAL_ENV_ID}, "
-                                f"not {env_id}")
-
-
-def make_callbacks(spec: object) -> list:
-    """The callbacks of a hyperparameter ``callback`` entry, in rl-zoo3's format (a
-    ``module.Class`` path, a ``{path: kwargs}`` dict, or a list of them; None: none).
-
-    Raises:
-        TrainingError: for another format, a path that is not a callback class, or kwargs the
-            class refuses.
-    """
-    import importlib
-
-    from stable_baselines3.common.callbacks import BaseCallback
-
-    entries = [] if spec is None else spec if isinstance(spec, list) else [spec]
-    callbacks = []
-    for entry in entries:
-        if isinstance(entry, str):
-            path, kwargs = entry, {}
-        elif isinstance(entry, dict) and len(entry) == 1:
-            path, kwargs = next(iter(entry.items()))
-        else:
-            raise TrainingError(f"hyperparameter callback: {entry!r} is neither 'module.Class' "
-                                "nor {'module.Class': {kwargs}}")
-        module_name, _, name = str(path).rpartition(".")
-        try:
-            cls = getattr(importlib.import_module(module_name), name)
-        except (ImportError, AttributeError, ValueError):
-            raise TrainingError(f"hyperparameter callback: no class {path!r} "
-                                "(usm-gym's schedules: agents.schedules)") from None
-        if not (isinstance(cls, type) and issubclass(cls, BaseCallback)):
-            raise TrainingError(f"hyperparameter callback: {path} is not an SB3 callback class")
-        try:
-            callbacks.append(cls(**(kwargs or {})))
-        except (TypeError, ValueError) as error:
-            raise TrainingError(f"hyperparameter callback {path}: {error}") from None
-    return callbacks
+    boundary = RolloutBoundary(out, venv, config.checkpoint_every, config.algo in ON_POLICY)
+    evaluation = PeriodicEvaluation(
+        out, config.eval_every, boundary,
+        lambda model: periodic_evaluation(model, venv, config), venv, on_evaluation,
+    )
+    schedules = make_callbacks(config.hyperparameters.get("callback"), allowed_imports)
+    # the schedules first, so that the others see this step's values
+    callbacks = [*schedules, boundary, evaluation, FinalLog()]
+    callbacks += [Progress(config.timesteps)] if progress else []
+    return CallbackList(callbacks), boundary
 
 
 class TrainingPolicy:
@@ -776,22 +532,3 @@ def periodic_evaluation(model, venv, config: TrainConfig) -> dict:
         "mean_return": float(np.mean([m["return"] for m in metrics])),
         "mean_rms_error": float(np.mean([m["rms_position_error"] for m in metrics])),
     }
-
-
-def _atomic_save_model(model, path: Path) -> None:
-    temporary = path.with_name(path.name + ".tmp")
-    with open(temporary, "wb") as handle:
-        model.save(handle)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(temporary, path)
-
-
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    temporary = path.with_name(path.name + ".tmp")
-    temporary.write_bytes(data)
-    os.replace(temporary, path)
-
-
-def _atomic_write_text(path: Path, text: str) -> None:
-    _atomic_write_bytes(path, text.encode())

@@ -30,6 +30,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import json
+import math
 import os
 import socket
 import time
@@ -71,6 +72,8 @@ class Sweep:
         cpus_per_trial: CPUs Ray reserves for each trial; a trial runs that many envs
             (:attr:`n_envs`).
         address: None (Ray on this machine) or a cluster address.
+        allowed_imports: modules beyond usm-gym's own that a hyperparameter ``callback`` may
+            import (``--allow-import``).
     """
 
     algo: str
@@ -85,6 +88,7 @@ class Sweep:
     eval_every: int = 10_000
     cpus_per_trial: float = 1.0
     address: str | None = None
+    allowed_imports: tuple[str, ...] = ()
 
     @property
     def n_envs(self) -> int:
@@ -109,14 +113,28 @@ class Sweep:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
                 raise TrainingError(f"{name} must be an integer >= {minimum}, got {value!r}")
-        if not self.cpus_per_trial > 0:
-            raise TrainingError(f"cpus_per_trial must be > 0, got {self.cpus_per_trial}")
+        if self.eval_every > self.timesteps:
+            raise TrainingError(
+                f"eval_every ({self.eval_every}) must be at most timesteps ({self.timesteps}): "
+                "the scheduler compares trials at their periodic evaluations"
+            )
+        cpus = os.cpu_count() or 1
+        if isinstance(self.cpus_per_trial, bool) or not isinstance(
+            self.cpus_per_trial, int | float
+        ) or not 0 < self.cpus_per_trial < math.inf:
+            raise TrainingError(f"cpus_per_trial must be a finite number > 0, "
+                                f"got {self.cpus_per_trial!r}")
+        if self.address is None and self.cpus_per_trial > cpus:
+            raise TrainingError(f"cpus_per_trial ({self.cpus_per_trial}) is more than this "
+                                f"machine's {cpus} CPUs: no trial could start")
         _check_space(self.space)
-        example = {section: _first_values(self.space.get(section, {})) for section in SECTIONS}
         base = load_hyperparameters(self.algo, self.env_id)
-        config = trial_config(self, {**example, "seed": 0}, base)
-        config.resolved()
-        check_env_kwargs(self.env_id, config.env_kwargs)
+        for example in _examples(self.space):
+            config = trial_config(self, {**example, "seed": 0}, base)
+            config.resolved(self.allowed_imports)
+        for env_kwargs in {json.dumps(e.get("env_kwargs", {}), sort_keys=True): e["env_kwargs"]
+                           for e in _examples(self.space)}.values():
+            check_env_kwargs(self.env_id, {**config.env_kwargs, **env_kwargs})
         return self
 
 
@@ -371,6 +389,7 @@ def _trainable(sweep: Sweep):
             resume=(run / "checkpoint.zip").exists(),
             progress=False,
             on_evaluation=report,
+            allowed_imports=sweep.allowed_imports,
         )
 
     return trial
@@ -438,8 +457,43 @@ def _check_space(space: dict) -> None:
             (kind, argument), = value.items()
             if not isinstance(argument, list) or not argument:
                 raise TrainingError(f"{section}.{key}: {kind} needs a list, got {argument!r}")
-            if kind in ("uniform", "loguniform", "randint") and len(argument) != 2:
-                raise TrainingError(f"{section}.{key}: {kind} needs [low, high], got {argument}")
+            if kind in ("uniform", "loguniform", "randint"):
+                _check_bounds(f"{section}.{key}", kind, argument)
+
+
+def _check_bounds(name: str, kind: str, bounds: list) -> None:
+    """[low, high] of a range distribution: finite numbers (integers for randint), low < high,
+    low > 0 for loguniform."""
+    numbers = all(isinstance(b, int | float) and not isinstance(b, bool) and math.isfinite(b)
+                  for b in bounds)
+    integers = all(isinstance(b, int) and not isinstance(b, bool) for b in bounds)
+    if len(bounds) != 2 or not numbers or (kind == "randint" and not integers):
+        kinds = "integers" if kind == "randint" else "finite numbers"
+        raise TrainingError(f"{name}: {kind} needs [low, high] of {kinds}, got {bounds}")
+    low, high = bounds
+    if not low < high:
+        raise TrainingError(f"{name}: {kind} needs low < high, got {bounds}")
+    if kind == "loguniform" and low <= 0:
+        raise TrainingError(f"{name}: loguniform needs low > 0, got {bounds}")
+
+
+def _examples(space: dict) -> list[dict]:
+    """Configurations that between them hold every value a trial can get at the edges: each
+    grid or choice value, each range's low bound and its high bound (randint's high is
+    exclusive: high - 1), one key varied at a time from the first values."""
+    first = {section: _first_values(space.get(section, {})) for section in SECTIONS}
+    examples = [first]
+    for section in SECTIONS:
+        for key, value in space.get(section, {}).items():
+            if not isinstance(value, dict):
+                continue
+            (kind, argument), = value.items()
+            values = argument[1:] if kind in ("grid", "choice") else [argument[1]]
+            if kind == "randint":
+                values = [argument[1] - 1]
+            for item in values:
+                examples.append({**first, section: {**first[section], key: item}})
+    return examples
 
 
 def _first_values(entries: dict) -> dict:

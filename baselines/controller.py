@@ -42,12 +42,30 @@ from baselines.controller_kernels import (
 from baselines.joint_limits import DEFAULT_ALPHA
 from usm_gym import mjcf, mujoco_c
 from usm_gym.design_kinematics import KINEMATICS_BACKENDS
-from usm_gym.validation import as_bool, as_choice, as_finite_number, as_integer
+from usm_gym.validation import (
+    as_bool,
+    as_choice,
+    as_episode_starts,
+    as_finite_number,
+    as_integer,
+    as_real_array,
+)
 from usm_gym.water import DEFAULT_ADDED_MASS_COEFFICIENT
 
 GJM_MODELS = ("rigid", "hydrodynamic")
 """The momentum the GJM keeps zero: the rigid body's (the thesis's) or body plus entrained water."""
 COMPILED_MODES = (True, False, "auto")
+MAX_DAMPING = 1e3
+"""Largest damping factor of the IK (``lambda_max``, ``lambda_w``, ``lambda_min``): they enter
+squared, and 1e155 overflows (NaN actions)."""
+MAX_BASE_RATE_WEIGHT = 1e3
+"""Largest base-rate task weight: its rows enter squared beside the end-effector task's, and
+1e6 made the solve lose every digit (NaN actions from the second step)."""
+EXACT_SOLVERS = ("pseudoinverse", "weighted_pseudoinverse")
+"""Solvers without damping (eq. 3.36-3.40): they need no more task rows than joints."""
+QUATERNION_TOLERANCE = 1e-3
+"""How far from 1 the norm of an observed quaternion may be (the env's are unit to float
+precision; a zero or unnormalised quaternion is no orientation)."""
 
 
 class EndEffectorTask(NamedTuple):
@@ -250,7 +268,7 @@ class Controller:
         self.gjm = as_choice(gjm, "gjm", GJM_MODELS)
         if compiled not in COMPILED_MODES or not isinstance(compiled, bool | str):
             raise ValueError(f"compiled must be True, False or 'auto', got {compiled!r}")
-        env = raw_observation_env(env).unwrapped
+        env = raw_env(env).unwrapped
         self.robot = env.robot
         added_mass = DEFAULT_ADDED_MASS_COEFFICIENT if self.gjm == "hydrodynamic" else None
         self.design = KINEMATICS_BACKENDS[self.kinematics](self.robot, added_mass)
@@ -271,6 +289,15 @@ class Controller:
             raise ValueError("jacobian='equilibrium' is a position Jacobian: it needs task_dof=3")
         if self.task_dof == 6 and task.quasi_static_weight > 0.0:
             raise ValueError("quasi_static_weight is for position tasks: it needs task_dof=3")
+        rows = self.task_dof + (3 if self.joints.base_rate is not None else 0)
+        if self.joints.solver.method in EXACT_SOLVERS and rows > self.robot.n_joints:
+            raise ValueError(
+                f"ik={self.joints.solver.method!r} inverts J J^T, which needs at most as many "
+                f"task rows as joints ({self.robot.n_joints}); this task has {rows} "
+                f"({self.task_dof} of the end effector"
+                f"{' and 3 of the base-rate task' if rows > self.task_dof else ''}): use a "
+                "damped solver (ik='dls' or 'weighted_dls') or a 3-DOF task without it"
+            )
         self.action_size = env.action_space.shape[0]
         self.kernel_settings = self._kernel_settings()
         self.state = ControllerState()
@@ -292,21 +319,18 @@ class Controller:
         """Action(s) for one observation (obs_dim,) or a batch (n_envs, obs_dim).
 
         ``episode_start`` (n_envs,) marks environments whose episode just began: their state is
-        reset. ``state`` and ``deterministic`` exist for SB3 compatibility (the controller is
-        deterministic and keeps its state itself); the returned state is None.
+        reset (a single bool marks every row). ``state`` and ``deterministic`` exist for SB3
+        compatibility (the controller is deterministic and keeps its state itself); the
+        returned state is None.
+
+        Raises:
+            ValueError: for another shape, entries that are not real numbers (bools, strings,
+                objects and complex numbers are not coerced), a non-finite entry, a quaternion
+                far from unit length, or an ``episode_start`` that does not fit the batch.
         """
-        observation = np.asarray(observation, dtype=np.float64)
-        single = observation.ndim == 1
-        batch = observation[None] if single else observation
-        size = self.structure["phase"].stop
-        if batch.ndim != 2 or batch.shape[1] != size:
-            raise ValueError(
-                f"observation must have shape ({size},) or (n_envs, {size}), "
-                f"got {observation.shape}"
-            )
-        starts = None
-        if episode_start is not None:
-            starts = np.flatnonzero(np.asarray(episode_start, dtype=bool).reshape(-1))
+        batch, single = self._check_observation(observation)
+        starts = as_episode_starts(episode_start, len(batch))
+        starts = None if starts is None else np.flatnonzero(starts)
         actions = self._batch_actions(batch, starts).astype(np.float32)
         return (actions[0] if single else actions), None
 
@@ -314,8 +338,32 @@ class Controller:
         """The action (action_size,) for one observation in float64, not rounded to float32
         as :meth:`predict` rounds it (for analysis: central differences of the closed loop
         resolve what the rounding would drown)."""
-        observation = np.asarray(observation, dtype=np.float64)
-        return self._batch_actions(observation[None], None)[0]
+        batch, single = self._check_observation(observation)
+        if not single:
+            raise ValueError(f"exact_action takes one observation, got shape {batch.shape}")
+        return self._batch_actions(batch, None)[0]
+
+    def _check_observation(self, observation: object) -> tuple[np.ndarray, bool]:
+        """The observations as a float64 batch (n, obs_dim), and whether one was given."""
+        size = self.structure["phase"].stop
+        expected = f"({size},) or (n_envs, {size})"
+        array = as_real_array(observation, f"observation of shape {expected}")
+        single = array.ndim == 1
+        batch = array[None] if single else array
+        if batch.ndim != 2 or batch.shape[1] != size or not len(batch):
+            raise ValueError(f"observation must have shape {expected}, got {array.shape}")
+        if not np.isfinite(batch).all():
+            rows = sorted(set(np.nonzero(~np.isfinite(batch))[0].tolist()))
+            raise ValueError(f"observation must be finite; rows {rows} are not")
+        for name in ("base_quat", "ee_quat", "ref_quat"):
+            if name in self.structure:
+                norms = np.linalg.norm(batch[:, self.structure[name]], axis=1)
+                if not np.all(np.abs(norms - 1.0) <= QUATERNION_TOLERANCE):
+                    raise ValueError(
+                        f"observation's {name} must be a unit quaternion (|q| within "
+                        f"{QUATERNION_TOLERANCE} of 1), got |q| = {norms.tolist()}"
+                    )
+        return batch, single
 
     @property
     def parts(self) -> tuple:
@@ -454,12 +502,14 @@ class Controller:
                 robot.max_thrust)
 
 
-def raw_observation_env(env: gym.Env) -> gym.Env:
+def raw_env(env: gym.Env) -> gym.Env:
     """``env`` if its observations are the usm-gym env's own; otherwise raise.
 
-    The policies index the observation by the env's ``observation_structure``, in SI units: a
-    wrapper that changes the observation (NormalizeObservation, FrameStack, ...) would make them
-    act on wrong numbers without a sign of it.
+    The policies index the observation by the env's ``observation_structure``, in SI units, and
+    their actions are the env's normalised ones: a wrapper that changes the observation
+    (NormalizeObservation, FrameStack, ...) would make them act on wrong numbers, and one that
+    changes the action (RescaleAction, ClipAction, ...) would make the env receive other
+    commands than they compute, both without a sign of it.
     """
     if not isinstance(env, gym.Env):
         if hasattr(env, "num_envs"):
@@ -480,6 +530,14 @@ def raw_observation_env(env: gym.Env) -> gym.Env:
                 f"{type(layer).__name__} changes the observations, and the policy reads the raw "
                 "usm-gym observation: build the policy on the env inside that wrapper (the "
                 "residual wrapper in agents does so for you)"
+            )
+        if isinstance(layer, gym.ActionWrapper) or layer.action_space != getattr(
+            inner, "action_space", layer.action_space
+        ):
+            raise ValueError(
+                f"{type(layer).__name__} changes the actions, and the policy's actions are the "
+                "usm-gym env's own: build the policy on the env inside that wrapper and step "
+                "that env with them"
             )
         layer = inner
     if not hasattr(layer, "observation_structure"):
@@ -517,9 +575,9 @@ def _check_joint_part(joints: JointPart) -> JointPart:
     solver = JointSolver(
         as_choice(solver.method, "ik", SOLVERS),
         as_finite_number(solver.epsilon, "epsilon", minimum=0.0, strict=True),
-        gain(solver.lambda_max, "lambda_max"),
-        gain(solver.lambda_w, "lambda_w"),
-        gain(solver.lambda_min, "lambda_min"),
+        as_finite_number(solver.lambda_max, "lambda_max", minimum=0.0, maximum=MAX_DAMPING),
+        as_finite_number(solver.lambda_w, "lambda_w", minimum=0.0, maximum=MAX_DAMPING),
+        as_finite_number(solver.lambda_min, "lambda_min", minimum=0.0, maximum=MAX_DAMPING),
         as_finite_number(solver.limit_alpha, "limit_alpha", minimum=0.0, strict=True),
     )
     base_rate = joints.base_rate
@@ -527,7 +585,9 @@ def _check_joint_part(joints: JointPart) -> JointPart:
         if not isinstance(base_rate, BaseRateTask):
             raise ValueError(f"base_rate must be a BaseRateTask or None, got {base_rate!r}")
         base_rate = BaseRateTask(
-            gain(base_rate.weight, "stabilize_weight"), gain(base_rate.gain, "stabilize_gain")
+            as_finite_number(base_rate.weight, "stabilize_weight", minimum=0.0,
+                             maximum=MAX_BASE_RATE_WEIGHT),
+            gain(base_rate.gain, "stabilize_gain"),
         )
     servo = as_bool(joints.servo_compensation, "servo_compensation")
     return JointPart(task, base_rate, solver, servo)

@@ -631,7 +631,7 @@ def test_the_ramps_hold_their_value_through_each_ars_iteration(tmp_path, monkeyp
 
     make_callbacks = agents.training.make_callbacks
     monkeypatch.setattr(agents.training, "make_callbacks",
-                        lambda spec: [*make_callbacks(spec), Spy()])
+                        lambda spec, allowed=(): [*make_callbacks(spec, allowed), Spy()])
     monkeypatch.setattr(agents.schedules, "UPDATE_STEPS", 1)
     config = tiny_config(tmp_path, "ars", timesteps=1000)
     steps = 800
@@ -655,16 +655,16 @@ def test_the_ramps_hold_their_value_through_each_ars_iteration(tmp_path, monkeyp
 
 
 def test_an_off_policy_resume_keeps_its_replay_buffer(tmp_path):
-    from stable_baselines3 import SAC
+    from agents.checkpoints import REPLAY_BUFFER, saved_counters
 
     out = tmp_path / "sac"
     config = tiny_config(tmp_path, "sac", timesteps=128)
     train(config, out, progress=False)
     train(TrainConfig(**{**config.__dict__, "timesteps": 192}), out, resume=True, progress=False)
-    model = SAC.load(out / "checkpoint.zip", device="cpu")
-    model.load_replay_buffer(out / "checkpoint_replay_buffer.pkl")
-    assert model.num_timesteps == 192
-    assert model.replay_buffer.size() == 192  # the first run's 128 transitions came back
+    assert saved_counters(out / "checkpoint.zip")["num_timesteps"] == 192
+    with np.load(out / REPLAY_BUFFER) as buffer:  # the first run's 128 transitions came back
+        assert int(buffer["pos"]) == 192 and not buffer["full"]
+        assert np.abs(buffer["observations"][:192]).sum(axis=-1).min() > 0.0
 
 
 def test_train_is_interrupted_resumed_and_guards_its_checkpoint(tmp_path, monkeypatch):

@@ -16,7 +16,7 @@ import pytest
 
 import usm_gym  # noqa: F401  (registers the environments)
 from agents import load_pretrained
-from agents.pretrained import Agent
+from agents.pretrained import Agent, condition_kwargs
 from agents.residual import (
     LEGACY_GATE_KWARGS,
     LEGACY_RESIDUAL_KWARGS,
@@ -169,11 +169,11 @@ def test_evaluate_refuses_an_out_that_is_a_file_before_evaluating(capsys, monkey
         (["--env-kwargs", "gravity=0"], "bad env kwargs for usm_gym/TrackResidual-v0"),
         (["--env-kwargs", "current=storm"], "current must be None, a 3-vector or 'random'"),
         (["--hyperparams", "gamma_typo=0.9"], "unknown ppo hyperparameters ['gamma_typo']"),
-        (["--hyperparams", "learning_rate=abc"], "learning_rate must be a finite number"),
+        (["--hyperparams", "learning_rate=abc"], "learning_rate must be a number or a schedule"),
         (["--hyperparams", "n_epochs=2.5"], "n_epochs must be an integer"),
         (["--hyperparams", "frame_stack=4"], "unknown ppo hyperparameters ['frame_stack']"),
-        (["--hyperparams", "policy_kwargs=dict(net_arch=["], "policy_kwargs does not evaluate"),
-        (["--n-envs", "-1"], "n_envs must be an integer >= 0"),
+        (["--hyperparams", "policy_kwargs=dict(net_arch=["], "policy_kwargs does not parse"),
+        (["--n-envs", "-1"], "--n-envs must be >= 1, got -1"),
         (["--checkpoint-every", "0"], "checkpoint_every must be an integer >= 1"),
         (["--eval-every", "-1"], "eval_every must be an integer >= 0"),
         (["--eval-episodes", "0"], "eval_episodes must be an integer >= 1"),
@@ -219,7 +219,7 @@ def test_a_resume_of_nothing_creates_no_directory(capsys, tmp_path):
 def test_corrupt_run_files_are_refused_and_left_as_they_are(tiny_run, capsys, tmp_path):
     import shutil
 
-    for name, junk in (("config.json", b"{not json"), ("checkpoint_vecnormalize.pkl", b"junk")):
+    for name, junk in (("config.json", b"{not json"), ("checkpoint_normalization.npz", b"junk")):
         run = tmp_path / name
         shutil.copytree(tiny_run, run)
         (run / name).write_bytes(junk)
@@ -311,7 +311,9 @@ def test_a_run_records_the_defaults_that_changed_and_an_older_run_keeps_its_own(
     shutil.copytree(tiny_run, run)
     older = {**config, "env_kwargs": {"episode_seconds": 0.5}}
     (run / "config.json").write_text(json.dumps(older))
-    env = Agent(run).make_env()
+    # the env an agent of that run would load (its model, trained on 162 features, would not)
+    env = gym.make(RESIDUAL_ENV_ID, **condition_kwargs(
+        saved_env_kwargs(RESIDUAL_ENV_ID, older["env_kwargs"])))
     assert env.get_wrapper_attr("gate_floor") is None
     assert env.observation_space.shape == (79,)  # no drift lengths, no history
     assert reach_gains(env) == [0.0, 0.0] and fix_weights(env) == [1.0] * 3
@@ -444,12 +446,14 @@ def test_periodic_evaluation_and_evaluate_agree_to_the_digit(episodes, tiny_run,
 
 
 def test_vec_normalize_discounts_rewards_with_the_algorithm_s_gamma(tmp_path):
-    import pickle
+    from agents.training import TrainConfig, _make_vec_env
 
     arguments = ["train", "--timesteps", "64", "--out", str(tmp_path / "run"), *TINY]
     assert main([*arguments, "gamma=0.9", "--eval-every", "0"]) == 0
-    statistics = pickle.loads((tmp_path / "run" / "checkpoint_vecnormalize.pkl").read_bytes())
-    assert statistics.gamma == 0.9
+    config = TrainConfig(**json.loads((tmp_path / "run" / "config.json").read_text()))
+    venv = _make_vec_env(config, config.seed)  # as the run built it
+    assert venv.gamma == 0.9
+    venv.close()
 
 
 def test_every_registered_env_has_its_own_hyperparameter_section():

@@ -41,7 +41,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     for module in COMMAND_MODULES:  # each layer adds its own subcommands
         importlib.import_module(module).add_commands(commands)
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:  # the subcommand's usage, not the top level's
+        commands.choices[args.command].error(f"unrecognized arguments: {' '.join(unknown)}")
     return args.handler(args)
 
 

@@ -107,3 +107,26 @@ def as_rotation_matrix(value: object, name: str = "R") -> np.ndarray:
             f"det R = +1); got |R R^T - I|max = {error:.3g}, det = {determinant:.3g}"
         )
     return rotation
+
+
+def as_episode_starts(value: object, rows: int) -> np.ndarray | None:
+    """SB3's ``episode_start`` for a batch of ``rows`` observations as a bool array (rows,):
+    None stays None, a scalar marks every row, a sequence must have one entry per row.
+
+    Raises:
+        ValueError: for another length or entries that are not bools (or 0 and 1).
+    """
+    if value is None:
+        return None
+    array = np.asarray(value)
+    if array.dtype.kind not in "biu" or not np.isin(array, (0, 1)).all():
+        raise ValueError(f"episode_start must hold bools, got {value!r}")
+    if array.ndim == 0:
+        return np.full(rows, bool(array))
+    array = array.reshape(-1)
+    if array.size != rows:
+        raise ValueError(
+            f"episode_start must be a bool or have one entry per observation ({rows}), "
+            f"got {array.size}"
+        )
+    return array.astype(bool)

@@ -57,6 +57,9 @@ ENERGY_WEIGHT = 1e-3
 """Default reward weight per joule drawn [1/J]."""
 ACTION_RATE_WEIGHT = 1e-2
 """Default reward weight per squared action change."""
+MAX_REWARD_WEIGHT = 1e6
+"""Largest reward weight (and divergence penalty) accepted: a weight near the largest float
+turns an ordinary step's reward into -inf."""
 DIVERGENCE_PENALTY = 100.0
 """Default penalty, once, on the step the simulation diverges."""
 
@@ -147,17 +150,11 @@ class Task:
         self.episode_seconds = as_finite_number(
             seconds, "episode_seconds", minimum=0.0, strict=True, maximum=MAX_EPISODE_SECONDS
         )
-        self.tracking_weight = as_finite_number(tracking_weight, "tracking_weight", minimum=0.0)
-        self.orientation_weight = as_finite_number(
-            orientation_weight, "orientation_weight", minimum=0.0
-        )
-        self.energy_weight = as_finite_number(energy_weight, "energy_weight", minimum=0.0)
-        self.action_rate_weight = as_finite_number(
-            action_rate_weight, "action_rate_weight", minimum=0.0
-        )
-        self.divergence_penalty = as_finite_number(
-            divergence_penalty, "divergence_penalty", minimum=0.0
-        )
+        self.tracking_weight = _weight(tracking_weight, "tracking_weight")
+        self.orientation_weight = _weight(orientation_weight, "orientation_weight")
+        self.energy_weight = _weight(energy_weight, "energy_weight")
+        self.action_rate_weight = _weight(action_rate_weight, "action_rate_weight")
+        self.divergence_penalty = _weight(divergence_penalty, "divergence_penalty")
         self.trajectory: trajectories.Trajectory | None = None
         self.position_error = np.zeros(3)
         self._true_reference = np.zeros(0)
@@ -337,3 +334,8 @@ def _check_trajectory_setting(setting: TrajectorySetting) -> None:
             "trajectory must be a name, a Trajectory, a callable t -> (position, velocity), "
             f"or sampled arrays; got {type(setting).__name__}"
         )
+
+
+def _weight(value: object, name: str) -> float:
+    """A reward weight: a finite real number in [0, :data:`MAX_REWARD_WEIGHT`]."""
+    return as_finite_number(value, name, minimum=0.0, maximum=MAX_REWARD_WEIGHT)

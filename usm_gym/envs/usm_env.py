@@ -168,11 +168,11 @@ class USMEnv(MujocoEnv, EzPickle):
     | sensor_noise | "ideal" | ``"ideal"``, ``"realistic"`` or ``{group: std}`` (see :mod:`usm_gym.sensors`) |
     | control_dt | 0.02 | [s], a multiple of the 2 ms physics step, at most 1 s |
     | episode_seconds | task's | episode length [s], at least one control step and at most 3600 s; the env truncates after it |
-    | tracking_weight | 10.0 | per metre of position error |
+    | tracking_weight | 10.0 | per metre of position error (each weight 0-1e6) |
     | orientation_weight | 1.0 | per radian of orientation error (PoseTrack) |
     | energy_weight | 1e-3 | per joule |
     | action_rate_weight | 1e-2 | per squared action change |
-    | divergence_penalty | 100.0 | once, when the simulation diverges |
+    | divergence_penalty | 100.0 | once, when the simulation diverges (0-1e6) |
     | energy_model | EnergyModel() | thruster and joint power model (:mod:`usm_gym.energy`); the env evaluates its formulas, compiled, at its fields |
     | render_mode, width, height, camera_name | None, 640, 480, "track" | Gymnasium rendering (``"human"``, ``"rgb_array"`` or ``"depth_array"``; width and height 1-8192 pixels); ``"track"`` follows the robot, ``"side"`` and ``"top"`` are fixed |
 
