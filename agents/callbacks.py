@@ -117,7 +117,12 @@ class Progress(BaseCallback):
         return True
 
     def _on_training_end(self) -> None:
-        self.bar.close()
+        self.close()
+
+    def close(self) -> None:
+        """Close the bar (also after an interrupt, when training does not end)."""
+        if getattr(self, "bar", None) is not None:
+            self.bar.close()
 
 
 class FinalLog(BaseCallback):

@@ -69,11 +69,11 @@ def normalization_arrays(venv) -> dict[str, np.ndarray] | None:
     if not hasattr(venv, "obs_rms"):
         return None
     return {
-        "mean": np.asarray(venv.obs_rms.mean, np.float64),
-        "var": np.asarray(venv.obs_rms.var, np.float64),
+        "mean": np.array(venv.obs_rms.mean, np.float64),
+        "var": np.array(venv.obs_rms.var, np.float64),
         "count": np.array(venv.obs_rms.count, np.float64),
-        "return_mean": np.asarray(venv.ret_rms.mean, np.float64),
-        "return_var": np.asarray(venv.ret_rms.var, np.float64),
+        "return_mean": np.array(venv.ret_rms.mean, np.float64),
+        "return_var": np.array(venv.ret_rms.var, np.float64),
         "return_count": np.array(venv.ret_rms.count, np.float64),
         "clip_obs": np.array(venv.clip_obs),
         "epsilon": np.array(venv.epsilon),
@@ -108,9 +108,15 @@ def restore_normalization(venv, path: Path) -> None:
                 raise ValueError(f"{key} has shape {arrays[key].shape}, not {shape}")
     except (OSError, ValueError, KeyError, zipfile.BadZipFile, EOFError) as error:
         raise TrainingError(f"{path} is corrupt ({error}); it was left as it is") from None
-    venv.obs_rms.mean, venv.obs_rms.var = arrays["mean"], arrays["var"]
+    set_normalization(venv, arrays)
+
+
+def set_normalization(venv, arrays: dict[str, np.ndarray]) -> None:
+    """Set a VecNormalize's running statistics from :func:`normalization_arrays`' arrays."""
+    venv.obs_rms.mean, venv.obs_rms.var = arrays["mean"].copy(), arrays["var"].copy()
     venv.obs_rms.count = float(arrays["count"])
-    venv.ret_rms.mean, venv.ret_rms.var = arrays["return_mean"], arrays["return_var"]
+    venv.ret_rms.mean = arrays["return_mean"].copy()
+    venv.ret_rms.var = arrays["return_var"].copy()
     venv.ret_rms.count = float(arrays["return_count"])
 
 
@@ -236,11 +242,7 @@ class Snapshot:
             model.weights = torch.nn.utils.parameters_to_vector(
                 model.policy.parameters()).detach()
         if self.normalization is not None:
-            arrays = self.normalization
-            venv.obs_rms.mean, venv.obs_rms.var = arrays["mean"], arrays["var"]
-            venv.obs_rms.count = float(arrays["count"])
-            venv.ret_rms.mean, venv.ret_rms.var = arrays["return_mean"], arrays["return_var"]
-            venv.ret_rms.count = float(arrays["return_count"])
+            set_normalization(venv, self.normalization)
 
 
 def save_checkpoint(model, venv, out: Path) -> None:

@@ -48,6 +48,7 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "batch_size": (1, INF, False),
     "n_epochs": (1, INF, False),
     "ent_coef": (0.0, INF, False),
+    "target_entropy": (-INF, INF, False),
     "vf_coef": (0.0, INF, False),
     "max_grad_norm": (0.0, INF, True),
     "target_kl": (0.0, INF, True),
@@ -82,6 +83,8 @@ POLICY_OBJECTS = {
 prefixes are the same names), and where they live."""
 OBJECT_KEYS = ("activation_fn", "optimizer_class")
 """``policy_kwargs`` keys whose string value in a YAML mapping names a :data:`POLICY_OBJECTS`."""
+BUFFER_KWARGS = ("rollout_buffer_kwargs", "replay_buffer_kwargs")
+"""Hyperparameters that are a dict of keyword arguments (of SB3's buffers)."""
 NORMALIZE_OPTIONS = ("norm_obs", "norm_reward", "clip_obs", "clip_reward", "gamma", "epsilon")
 """The VecNormalize options a ``normalize`` hyperparameter may give."""
 TRUSTED_CALLBACK_PACKAGES = ("agents",)
@@ -157,6 +160,10 @@ def check_hyperparameters(algo: str, hyperparameters: dict) -> None:
         default = {"n_envs": 1, "noise_std": 0.1}.get(key)
         default = arguments[key].default if key in arguments else default
         _check_value(key, value, default)
+    policy = hyperparameters.get("policy", "MlpPolicy")
+    aliases = sorted(algorithm_class(algo).policy_aliases)
+    if policy not in aliases:
+        raise TrainingError(f"unknown {algo} policy {policy!r}; valid: {aliases}")
     n_top, n_delta = hyperparameters.get("n_top"), hyperparameters.get("n_delta", 8)
     if n_top is not None and n_top > n_delta:
         raise TrainingError(f"hyperparameter n_top ({n_top}) must be at most n_delta ({n_delta})")
@@ -176,8 +183,16 @@ def _check_value(key: str, value: Any, default: Any) -> None:
     if key in SCHEDULED_KEYS and isinstance(value, str):
         schedule_value(key, value)
         return
-    if key == "ent_coef" and isinstance(value, str) and isinstance(default, str):  # SAC's
-        _automatic_entropy(value)
+    if key in ("ent_coef", "target_entropy") and isinstance(value, str) and isinstance(
+        default, str
+    ):  # SAC's "auto"
+        _automatic_entropy(key, value)
+        return
+    if key in BUFFER_KWARGS:
+        if value is not None and not (isinstance(value, dict)
+                                      and all(isinstance(name, str) for name in value)):
+            raise TrainingError(f"hyperparameter {key} must be a dict of keyword arguments, "
+                                f"got {value!r}")
         return
     if key == "train_freq" and isinstance(value, list | tuple):  # SB3's (n, "step")
         if len(value) != 2 or value[1] not in ("step", "episode"):
@@ -205,17 +220,18 @@ def _check_value(key: str, value: Any, default: Any) -> None:
         raise TrainingError(f"hyperparameter {key} must be {limits}, got {value!r}")
 
 
-def _automatic_entropy(text: str) -> None:
-    """SAC's ``ent_coef`` of ``"auto"`` or ``"auto_<initial value > 0>"``."""
+def _automatic_entropy(key: str, text: str) -> None:
+    """SAC's ``ent_coef`` (``"auto"`` or ``"auto_<initial value > 0>"``) or ``target_entropy``
+    (``"auto"``)."""
     _, separator, number = text.partition("_")
     try:
-        valid = text == "auto" or (text.startswith("auto_") and separator
-                                   and 0.0 < float(number) < INF)
+        valid = text == "auto" or (key == "ent_coef" and text.startswith("auto_")
+                                   and separator and 0.0 < float(number) < INF)
     except ValueError:
         valid = False
     if not valid:
-        raise TrainingError(f"hyperparameter ent_coef must be a number >= 0, 'auto' or "
-                            f"'auto_<number > 0>', got {text!r}")
+        forms = "'auto' or 'auto_<number > 0>'" if key == "ent_coef" else "'auto'"
+        raise TrainingError(f"hyperparameter {key} must be a number or {forms}, got {text!r}")
 
 
 def schedule_value(key: str, text: str) -> float:

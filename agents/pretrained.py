@@ -15,6 +15,7 @@ import numpy as np
 
 from agents.hold import HeldPolicy, per_step
 from agents.residual import RESIDUAL_DEFAULTS, saved_env_kwargs
+from usm_gym.validation import as_episode_starts
 
 PRETRAINED = ("track-residual", "track-scratch")
 """Names of the shipped agents (folders in ``agents/pretrained``)."""
@@ -110,10 +111,14 @@ class Agent:
         action in between (:class:`~agents.hold.HeldPolicy`).
 
         Raises:
-            ValueError: for another shape, a non-numeric dtype or a non-finite entry.
+            ValueError: for another shape, a non-numeric dtype, a non-finite entry, or an
+                ``episode_start`` that does not fit the batch.
         """
-        return self._policy.predict(self._check_observation(observation), state=state,
-                                    episode_start=episode_start, deterministic=deterministic)
+        observation = self._check_observation(observation)
+        rows = 1 if observation.ndim == 1 else len(observation)
+        return self._policy.predict(observation, state=state,
+                                    episode_start=as_episode_starts(episode_start, rows),
+                                    deterministic=deterministic)
 
     def _network_predict(self, observation, state=None, episode_start=None, deterministic=True):
         return self.model.predict(self.normalize(observation), state=state,
@@ -218,7 +223,7 @@ def load_model(config: dict[str, Any], path: Path):
     try:
         model = algorithm_class(algo)(hyperparameters.get("policy", "MlpPolicy"), venv,
                                       device="cpu", verbose=0, **kwargs)
-    except (TypeError, ValueError, AssertionError, KeyError, RuntimeError) as error:
+    except (TypeError, ValueError, AssertionError, KeyError, RuntimeError, MemoryError) as error:
         raise ValueError(f"the agent's {algo} hyperparameters are refused by SB3: {error}"
                          ) from None
     finally:

@@ -271,12 +271,14 @@ def train(
             callback=callbacks,
         )
     except KeyboardInterrupt:
+        _close_progress(callbacks)
         if boundary.snapshot is not None:
             boundary.snapshot.restore(model, venv)
         save_checkpoint(model, venv, out)
         close_interrupted(venv)
         raise
     except BaseException:  # a crash in an env or a callback: the workers go too
+        _close_progress(callbacks)
         close_interrupted(venv)
         raise
     venv.close()
@@ -284,6 +286,12 @@ def train(
     atomic_save_model(model, out / "model.zip")
     save_normalization(venv, out / "normalization.npz")
     return out / "model.zip"
+
+
+def _close_progress(callbacks) -> None:
+    for callback in callbacks.callbacks:
+        if hasattr(callback, "close"):
+            callback.close()
 
 
 def worker_seed(seed: int, steps: int) -> int:
@@ -378,7 +386,7 @@ def _new_model(config: TrainConfig, out: Path, venv):
             verbose=0,
             **kwargs,
         )
-    except (TypeError, ValueError, AssertionError, KeyError, RuntimeError) as error:
+    except (TypeError, ValueError, AssertionError, KeyError, RuntimeError, MemoryError) as error:
         message = f"the {config.algo} hyperparameters are refused by SB3: {error}"
         raise TrainingError(message) from None
     zero_output_layer(model)

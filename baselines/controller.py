@@ -502,6 +502,17 @@ class Controller:
                 robot.max_thrust)
 
 
+_CHANGING_WRAPPERS = (
+    (gym.ObservationWrapper, "observation_space", "observations",
+     "the policy reads the raw usm-gym observation: build the policy on the env inside that "
+     "wrapper (the residual wrapper in agents does so for you)"),
+    (gym.ActionWrapper, "action_space", "actions",
+     "the policy's actions are the usm-gym env's own: build the policy on the env inside that "
+     "wrapper and step that env with them"),
+)
+"""Wrappers a policy must not be built through: (class, space, what changes, what to do)."""
+
+
 def raw_env(env: gym.Env) -> gym.Env:
     """``env`` if its observations are the usm-gym env's own; otherwise raise.
 
@@ -523,22 +534,11 @@ def raw_env(env: gym.Env) -> gym.Env:
     layer = env
     while isinstance(layer, gym.Wrapper):
         inner = layer.env
-        if isinstance(layer, gym.ObservationWrapper) or layer.observation_space != getattr(
-            inner, "observation_space", layer.observation_space
-        ):
-            raise ValueError(
-                f"{type(layer).__name__} changes the observations, and the policy reads the raw "
-                "usm-gym observation: build the policy on the env inside that wrapper (the "
-                "residual wrapper in agents does so for you)"
-            )
-        if isinstance(layer, gym.ActionWrapper) or layer.action_space != getattr(
-            inner, "action_space", layer.action_space
-        ):
-            raise ValueError(
-                f"{type(layer).__name__} changes the actions, and the policy's actions are the "
-                "usm-gym env's own: build the policy on the env inside that wrapper and step "
-                "that env with them"
-            )
+        for kind, space, what, advice in _CHANGING_WRAPPERS:
+            if isinstance(layer, kind) or getattr(layer, space) != getattr(
+                inner, space, getattr(layer, space)
+            ):
+                raise ValueError(f"{type(layer).__name__} changes the {what}, and {advice}")
         layer = inner
     if not hasattr(layer, "observation_structure"):
         raise TypeError(f"expected a usm-gym environment, got {type(layer).__name__}")

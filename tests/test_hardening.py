@@ -176,6 +176,8 @@ def test_an_interrupt_mid_rollout_checkpoints_the_rollouts_start_and_resumes_exa
     from agents.checkpoints import saved_counters
 
     assert saved_counters(out / CHECKPOINT)["num_timesteps"] == 64  # not 100
+    with np.load(out / NORMALIZATION) as statistics:  # the reset's and those 64 steps'
+        assert round(float(statistics["count"])) == 1 + 64
     resumed = tiny_config(timesteps=192, checkpoint_every=1000,
                           hyperparameters={"callback": ["interrupting.RecordSeeds"]})
     with pytest.raises(TrainingError, match="another configuration"):
@@ -243,7 +245,9 @@ def test_resume_of_a_checkpoint_of_another_algorithm_is_one_line(tmp_path, capsy
         ("ppo", ["learning_rate=lin_-1"], "learning_rate must be a number or a schedule"),
         ("ppo", ["normalize_advantage=1"], "normalize_advantage must be True or False"),
         ("ars", ["n_top=9"], "n_top (9) must be at most n_delta (8)"),
-        ("sac", ["ent_coef=automatic"], "ent_coef must be a number >= 0, 'auto'"),
+        ("sac", ["ent_coef=automatic"], "ent_coef must be a number or 'auto'"),
+        ("sac", ["replay_buffer_kwargs=lin_-1"], "replay_buffer_kwargs must be a dict"),
+        ("ppo", ["policy=CnnPolicyy"], "unknown ppo policy 'CnnPolicyy'"),
         ("ppo", ["normalize={'clip_obs': -1}"], "normalize option clip_obs"),
         ("ppo", ["normalize={'norm_rewards': True}"], "unknown normalize options"),
         ("ppo", ["_init_setup_model=False"], "unknown ppo hyperparameters"),
