@@ -480,7 +480,8 @@ def _check_bounds(name: str, kind: str, bounds: list) -> None:
 def _examples(space: dict) -> list[dict]:
     """Configurations that between them hold every value a trial can get at the edges: each
     grid or choice value, each range's low bound and its high bound (randint's high is
-    exclusive: high - 1), one key varied at a time from the first values."""
+    exclusive: high - 1) and, for a continuous range, a value inside it (a float, which an
+    integer kwarg refuses), one key varied at a time from the first values."""
     first = {section: _first_values(space.get(section, {})) for section in SECTIONS}
     examples = [first]
     for section in SECTIONS:
@@ -488,9 +489,13 @@ def _examples(space: dict) -> list[dict]:
             if not isinstance(value, dict):
                 continue
             (kind, argument), = value.items()
-            values = argument[1:] if kind in ("grid", "choice") else [argument[1]]
-            if kind == "randint":
+            if kind in ("grid", "choice"):
+                values = argument[1:]
+            elif kind == "randint":
                 values = [argument[1] - 1]
+            else:  # a continuous range: its high bound and a float inside it
+                low, high = argument
+                values = [high, (low + high) / 2 if kind == "uniform" else math.sqrt(low * high)]
             for item in values:
                 examples.append({**first, section: {**first[section], key: item}})
     return examples

@@ -1,5 +1,7 @@
 """The Gymnasium environments: API conformance, physics, conventions, energy, reward, rendering."""
 
+import warnings
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -17,6 +19,12 @@ ENV_IDS = sorted(ENVIRONMENTS)
 BASE_ENV_IDS = [env_id for env_id in ENV_IDS if "Residual" not in env_id]
 
 
+UNBOUNDED_SPACE_WARNINGS = ("minimum value is -infinity", "maximum value is infinity")
+"""The checkers' warnings that the observation space is unbounded, which it is by design (as
+Gymnasium's MuJoCo envs', whose own tests ignore the same two): positions, velocities and
+integrals have no bound."""
+
+
 def rotation_about_x(angle):
     c, s = np.cos(angle), np.sin(angle)
     return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
@@ -26,9 +34,13 @@ def rotation_about_x(angle):
 def test_gymnasium_and_sb3_env_checkers_pass(env_id):
     # a random current, realistic noise: check_env also resets twice with one seed and compares
     env = gym.make(env_id, current="random", sensor_noise="realistic")
-    gym_check_env(env.unwrapped, skip_render_check=True)
-    sb3_check_env(env.unwrapped, warn=True)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        gym_check_env(env.unwrapped, skip_render_check=True)
+        sb3_check_env(env.unwrapped, warn=True)
     env.close()
+    messages = {str(warning.message) for warning in caught}
+    assert {m for m in messages if not any(u in m for u in UNBOUNDED_SPACE_WARNINGS)} == set()
 
 
 @pytest.mark.parametrize("env_id", BASE_ENV_IDS)

@@ -296,6 +296,8 @@ def test_named_schedules_and_objects_build(tmp_path):
          "randint needs [low, high] of integers"),
         ({"space": {"env_kwargs": {"max_current_speed": {"choice": [0.1, 9.0]}}}},
          "max_current_speed must be finite"),
+        ({"space": {"env_kwargs": {"observe_history": {"uniform": [0, 1]}}}},
+         "observe_history must be an integer, got 0.5"),
     ],
 )
 def test_a_sweep_is_checked_whole_before_ray_starts(changes, message):
@@ -464,3 +466,15 @@ def test_crafted_model_files_run_no_code_on_resume_or_on_load(tmp_path):
     train(tiny_config(timesteps=128), out, resume=True, progress=False)
     assert not marker.exists()
     assert (out / NORMALIZATION).exists()
+
+
+def test_the_training_fuzzer_finds_no_problem_in_its_quick_parts(tmp_path):
+    from conftest import load_benchmark
+
+    fuzz = load_benchmark("fuzz_training")
+    tally = fuzz.Tally()
+    fuzz.fuzz_code_values(tally, tmp_path)
+    fuzz.fuzz_spaces(tally, np.random.default_rng(2), 40)
+    fuzz.fuzz_policy_inputs(tally, np.random.default_rng(3), 10)
+    assert tally.problems == []
+    assert tally.counts["refused"] > 50  # it tried what it should refuse
