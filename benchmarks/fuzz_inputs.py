@@ -29,7 +29,7 @@ import gymnasium as gym
 import numpy as np
 
 import usm_gym  # noqa: F401  (registers the environments)
-from agents.residual import RESIDUAL_DEFAULTS
+from agents.residual import RESIDUAL_DEFAULTS, ResidualWrapper
 from baselines import ReferencePolicy, TraditionalPolicy
 from usm_gym.energy import EnergyModel
 from usm_gym.envs import USMEnv
@@ -123,8 +123,12 @@ def tries():
             yield f"{env_id} {name}={value!r}", _env(env_id, {**short, name: value}), wrong
         for name, value, wrong in fuzz_arguments(Task.__init__, {"self": 0, **short}):
             yield f"{env_id} {name}={value!r}", _env(env_id, {**short, name: value}), wrong
+    accepts_none = {name for name, parameter in inspect.signature(ResidualWrapper).parameters
+                    .items() if parameter.default is None}  # None: the documented default
     for key, default in RESIDUAL_DEFAULTS.items():
         for value, wrong in values_for(kind(default)):
+            if value is None and key in accepts_none:
+                continue
             kwargs = {"episode_seconds": 1.0, key: value}
             yield f"TrackResidual {key}={value!r}", _env("usm_gym/TrackResidual-v0", kwargs), wrong
     for policy_class in (ReferencePolicy, TraditionalPolicy):

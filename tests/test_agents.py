@@ -514,6 +514,7 @@ def tiny_config(tmp_path, algo="ppo", timesteps=256, **extra):
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["ppo", "sac", "ars"])
 def test_sac_ppo_and_ars_learn_and_a_saved_agent_predicts_the_same(algo, tmp_path):
     out = tmp_path / algo
@@ -549,6 +550,7 @@ def test_zero_output_layer_makes_the_first_residual_exactly_zero(tmp_path):
     np.testing.assert_array_equal(ars.weights.numpy(), vector.detach().numpy())
 
 
+@pytest.mark.slow
 def test_the_actor_warmup_keeps_the_residual_exactly_zero_until_it_ends(tmp_path):
     import torch
 
@@ -570,6 +572,7 @@ def test_the_actor_warmup_keeps_the_residual_exactly_zero_until_it_ends(tmp_path
     assert moved.policy.actor(observations, deterministic=True).abs().max() > 0
 
 
+@pytest.mark.slow
 def test_the_residual_ramp_and_the_current_curriculum_reach_the_envs(tmp_path, monkeypatch):
     import agents.schedules
     import agents.training
@@ -612,6 +615,7 @@ def test_the_residual_ramp_and_the_current_curriculum_reach_the_envs(tmp_path, m
                         hyperparameters={**TINY_PPO, "callback": callback}).resolved()
 
 
+@pytest.mark.slow
 def test_the_ramps_hold_their_value_through_each_ars_iteration(tmp_path, monkeypatch):
     """Every candidate of one ARS iteration (mirrored pairs on common episodes) meets the same
     curriculum speed and residual scale: the value that the ramp gives at the iteration's
@@ -654,6 +658,7 @@ def test_the_ramps_hold_their_value_through_each_ars_iteration(tmp_path, monkeyp
         np.testing.assert_allclose(rows, [[speed * fraction, scale * fraction]] * len(rows))
 
 
+@pytest.mark.slow
 def test_an_off_policy_resume_keeps_its_replay_buffer(tmp_path):
     from agents.checkpoints import REPLAY_BUFFER, saved_counters
 
@@ -667,6 +672,7 @@ def test_an_off_policy_resume_keeps_its_replay_buffer(tmp_path):
         assert np.abs(buffer["observations"][:192]).sum(axis=-1).min() > 0.0
 
 
+@pytest.mark.slow
 def test_train_is_interrupted_resumed_and_guards_its_checkpoint(tmp_path, monkeypatch):
     import agents.training
 
@@ -702,6 +708,7 @@ def test_train_is_interrupted_resumed_and_guards_its_checkpoint(tmp_path, monkey
     assert (out / "checkpoint.zip").read_bytes() == bytes(corrupt)  # left as it was
 
 
+@pytest.mark.slow
 def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     out = tmp_path / "cli-run"
     arguments = ["train", "--algo", "ppo", "--timesteps", "128", "--out", str(out)]
@@ -780,6 +787,7 @@ def test_the_shipped_agent_acts_on_track_residual():
         load_pretrained("track-champion")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("algo", "small"),
     [

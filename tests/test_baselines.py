@@ -152,6 +152,7 @@ def test_equilibrium_puts_the_cob_straight_above_the_com(robot, rng):
         assert np.abs(kinematics.restoring_forces(robot, q, R_eq)).max() < 1e-9
 
 
+@pytest.mark.slow
 def test_predicted_equilibrium_tilt_matches_the_settled_simulation():
     """Joints held, hydrostatics and fluid damping on: after 100 s the base's tilt (gravity's
     direction in the base frame) is the predicted one. Rotation about the vertical is not fixed

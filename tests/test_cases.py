@@ -105,6 +105,7 @@ def test_every_case_runs_and_writes_a_well_formed_report(short_results, tmp_path
     assert table.count("\n| ") == len(CASE_KEYS) + 2  # header, separator, one row per case
 
 
+@pytest.mark.slow
 def test_the_report_figures_are_written(tmp_path):
     """The one figure test: a traditional and a restoring-force case, with snapshots."""
     cases = [dataclasses.replace(case, seconds=2.2) for case in select_cases("0,8")]

@@ -432,6 +432,7 @@ def test_vector_envs_step(mode):
     assert not terminated.any()
 
 
+@pytest.mark.slow
 def test_sb3_subproc_vec_env_steps():
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv

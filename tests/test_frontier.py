@@ -23,6 +23,7 @@ def test_the_pareto_front_keeps_exactly_the_undominated_points():
     assert frontier.pareto_front(points) == [0, 5, 2, 1]
 
 
+@pytest.mark.slow
 def test_the_same_controller_under_two_labels_is_evaluated_once():
     frontier = load_frontier()
     entries = frontier.controllers()
@@ -48,6 +49,7 @@ def test_the_same_controller_under_two_labels_is_evaluated_once():
     assert len(set(same.values())) < len(entries)
 
 
+@pytest.mark.slow
 def test_the_frontier_command_runs_end_to_end(tmp_path):
     frontier = load_frontier()
     readme = tmp_path / "README.md"
@@ -76,6 +78,7 @@ def test_the_frontier_command_runs_end_to_end(tmp_path):
         frontier.main(["--only", "oracle", "--out", str(tmp_path / "g")])
 
 
+@pytest.mark.slow
 def test_add_runs_only_the_missing_controllers_and_gives_a_full_runs_numbers(
     tmp_path, monkeypatch
 ):

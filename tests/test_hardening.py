@@ -468,6 +468,7 @@ def test_crafted_model_files_run_no_code_on_resume_or_on_load(tmp_path):
     assert (out / NORMALIZATION).exists()
 
 
+@pytest.mark.slow
 def test_the_training_fuzzer_finds_no_problem_in_its_quick_parts(tmp_path):
     from conftest import load_benchmark
 

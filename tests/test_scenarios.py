@@ -56,6 +56,7 @@ def candidates_episodes(callbacks) -> np.ndarray:
     return first.reshape(ITERATIONS, candidates, EPISODES + 1, -1)
 
 
+@pytest.mark.slow
 def test_every_candidate_of_an_iteration_meets_the_same_episodes_and_each_iteration_new_ones():
     first = candidates_episodes([CommonScenarios()])
     for iteration in first:

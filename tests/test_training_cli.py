@@ -369,6 +369,7 @@ def sigint_not_ignored():
         signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("target", ["process group", "main process"])
 def test_ctrl_c_writes_the_checkpoint_closes_the_workers_and_exits_130(target, tmp_path):
     """Two subprocess workers (the default); SIGINT to the whole group, as a terminal's
@@ -411,6 +412,7 @@ def test_hyperparams_prints_the_installed_file_that_rl_zoo3_reads(capsys):
     one_line_error(capsys, "valid: ['ppo', 'sac', 'td3', 'ars']")
 
 
+@pytest.mark.slow
 def test_rl_zoo3_enjoy_starts_with_the_zoo_extra():
     """rl-zoo3's enjoy script imports requests (listed in the zoo extra)."""
     result = subprocess.run(
@@ -420,6 +422,7 @@ def test_rl_zoo3_enjoy_starts_with_the_zoo_extra():
 
 
 # --- training and evaluation agree -----------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("episodes", [None, 2])
 def test_periodic_evaluation_and_evaluate_agree_to_the_digit(episodes, tiny_run, tmp_path):
     """The best agent on the periodic-evaluation seeds (the first six, or ``--eval-episodes``),
@@ -470,6 +473,7 @@ def test_every_registered_env_has_its_own_hyperparameter_section():
         load_hyperparameters("ppo", "usm_gym/Swim-v0")
 
 
+@pytest.mark.slow
 def test_evaluate_runs_every_named_classical_controller(capsys):
     from baselines.policies import NAMED_POLICIES
 

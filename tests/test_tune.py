@@ -43,6 +43,7 @@ def sweep(tmp_path_factory):
     ray.shutdown()
 
 
+@pytest.mark.slow
 def test_a_sweep_writes_its_summary_with_the_crashed_trial_and_a_best_file(sweep, tmp_path):
     out = sweep / "out"
     summary = (out / "summary.md").read_text()
@@ -64,6 +65,7 @@ def test_a_sweep_writes_its_summary_with_the_crashed_trial_and_a_best_file(sweep
     assert config["hyperparameters"]["n_steps"] == 64 and config["n_envs"] == 1
 
 
+@pytest.mark.slow
 def test_a_resumed_sweep_does_not_repeat_finished_trials(sweep):
     """Tune's own record of each trial's reports (result.json) gains nothing for the finished
     trial; the crashed one runs (and crashes) again."""
@@ -117,6 +119,7 @@ def test_an_unreachable_cluster_fails_in_seconds(tmp_path, capsys):
     assert Path(tmp_path / "space.yml").exists()
 
 
+@pytest.mark.slow
 def test_an_interrupted_sweep_resumes_without_repeating_finished_trials(tmp_path):
     """Two trials one after the other (each holds both CPUs); Ctrl-C once the first has
     finished; the resumed sweep runs the second and leaves the first as it was."""
