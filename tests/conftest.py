@@ -16,6 +16,21 @@ from usm_gym.physics import USMPhysics  # noqa: E402
 from usm_gym.robot import load_robot  # noqa: E402
 
 BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+RL_EXTRA = all(importlib.util.find_spec(name) is not None
+               for name in ("stable_baselines3", "sb3_contrib", "torch"))
+"""Whether the ``rl`` extra is installed: without it the modules that import it are not
+collected and the tests marked ``rl`` skip (``pip install -e ".[test]"`` runs them all)."""
+collect_ignore = [] if RL_EXTRA else ["test_hardening.py", "test_scenarios.py",
+                                      "interrupting.py"]
+
+
+def pytest_collection_modifyitems(config, items):
+    if RL_EXTRA:
+        return
+    skip = pytest.mark.skip(reason="needs the rl extra: pip install -e '.[rl]'")
+    for item in items:
+        if "rl" in item.keywords:
+            item.add_marker(skip)
 
 
 def load_benchmark(name: str):

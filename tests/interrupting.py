@@ -28,3 +28,21 @@ class RecordSeeds(BaseCallback):
 
     def _on_step(self) -> bool:
         return True
+
+
+SCENARIOS: list[tuple[int, int]] = []
+"""(updates so far, scenario seed) at each ARS iteration's start (:class:`RecordScenarios`)."""
+
+
+class RecordScenarios(BaseCallback):
+    """Append each iteration's (updates so far, scenario seed) to :data:`SCENARIOS` (after
+    ``agents.scenarios.CommonScenarios`` in the callback list)."""
+
+    def _on_rollout_start(self) -> None:
+        from agents.scenarios import common_scenarios_wrapper
+
+        SCENARIOS.append((self.model._n_updates, common_scenarios_wrapper(self.model)
+                          .scenario_seed))
+
+    def _on_step(self) -> bool:
+        return True

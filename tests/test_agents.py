@@ -31,6 +31,8 @@ from usm_gym.cli import main
 from usm_gym.envs import TrackEnv
 from usm_gym.mjcf import LINK_NAMES
 
+pytestmark = pytest.mark.rl  # the agents need the rl extra
+
 KWARGS = {
     "trajectory": "random",
     "sensor_noise": "realistic",

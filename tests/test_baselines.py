@@ -449,6 +449,7 @@ def test_policies_do_not_read_the_simulator(monkeypatch):
     np.testing.assert_array_equal(actual, expected)
 
 
+@pytest.mark.rl
 def test_policies_refuse_envs_whose_observations_are_changed():
     import gymnasium as gym
     from stable_baselines3.common.vec_env import DummyVecEnv

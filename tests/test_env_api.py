@@ -280,6 +280,7 @@ def test_human_rendering_without_a_display_is_refused_up_front(monkeypatch):
         TrackEnv(render_mode="human")
 
 
+@pytest.mark.rl
 def test_reward_terms_are_also_flat_info_keys_that_monitor_logs():
     from stable_baselines3.common.monitor import Monitor
 

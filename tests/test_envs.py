@@ -6,7 +6,6 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
-from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import usm_gym  # noqa: F401  (registers the environments)
 from usm_gym import kinematics
@@ -33,6 +32,7 @@ def rotation_about_x(angle):
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_gymnasium_and_sb3_env_checkers_pass(env_id):
     # a random current, realistic noise: check_env also resets twice with one seed and compares
+    sb3_check_env = pytest.importorskip("stable_baselines3.common.env_checker").check_env
     env = gym.make(env_id, current="random", sensor_noise="realistic")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -413,6 +413,7 @@ def test_rgb_array_frame_shows_the_robot():
 
 
 def test_record_video_wrapper_writes_a_file(tmp_path):
+    pytest.importorskip("moviepy")  # the video extra
     env = gym.make("usm_gym/Track-v0", render_mode="rgb_array", width=160, height=120)
     env = gym.wrappers.RecordVideo(env, str(tmp_path), episode_trigger=lambda episode: True)
     env.reset(seed=0)
@@ -432,6 +433,7 @@ def test_vector_envs_step(mode):
     assert not terminated.any()
 
 
+@pytest.mark.rl
 @pytest.mark.slow
 def test_sb3_subproc_vec_env_steps():
     from stable_baselines3.common.env_util import make_vec_env

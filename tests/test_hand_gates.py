@@ -31,6 +31,7 @@ def test_the_hand_gate_opens_with_the_mass_centres_drift():
     assert abs(gates[0] - 0.25) < 1e-6 and gates[-1] > 0.4
 
 
+@pytest.mark.rl
 @pytest.mark.slow
 def test_a_floor_lifts_a_hand_gate_and_runs_an_agent_on_its_own_env(capsys):
     """--floor L0,K applies gate_floor to every row: a constant gate of 0 in a current is

@@ -64,6 +64,7 @@ def test_the_held_policy_decides_every_k_calls_and_restarts_with_an_episode():
     np.testing.assert_array_equal(second[:, 0], [1.0, 2.0])  # row 1 restarted, row 0 holds
 
 
+@pytest.mark.rl
 @pytest.mark.slow
 def test_an_agent_trained_on_held_decisions_holds_them_on_the_per_step_env(tmp_path):
     config = TrainConfig(

@@ -67,6 +67,7 @@ def test_replica_zero_is_the_frontiers_run_and_ideal_sensors_leave_nothing_to_re
     assert ideal[1] == ideal[0] == ideal[2]
 
 
+@pytest.mark.rl
 def test_an_agents_replica_zero_is_its_own_episode_and_later_ones_differ():
     from agents.comparison import condition_kwargs
     from agents.pretrained import load_agent

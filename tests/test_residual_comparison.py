@@ -44,6 +44,7 @@ def test_the_goals_say_met_exactly_where_the_numbers_meet_them():
     assert comparison.dominating(rows["c"], agent, classical) == ["base", "cheap"]
 
 
+@pytest.mark.rl
 @pytest.mark.slow
 def test_the_comparison_command_runs_end_to_end(tmp_path):
     comparison = load_comparison()
@@ -70,6 +71,7 @@ def test_the_comparison_command_runs_end_to_end(tmp_path):
     assert (tmp_path / "r" / "frontier.png").stat().st_size > 10_000
 
 
+@pytest.mark.rl
 @pytest.mark.slow
 def test_the_classical_rows_can_come_from_the_frontiers_record(tmp_path):
     """With --classical-from, the classical rows are the record's (here marked by an energy no
@@ -144,6 +146,7 @@ def test_a_runs_goals_are_checked_against_a_frontier_of_its_seeds(tmp_path):
         seeds.goals_met(run, results, env_rows, args)
 
 
+@pytest.mark.rl
 @pytest.mark.slow
 def test_gate_episodes_records_the_gate_each_action_sets(capsys):
     """gate_episodes: a constant residual holds g exactly at the asked gate in every step,

@@ -1,6 +1,8 @@
 """Common random numbers for ARS (agents.scenarios): every candidate of one iteration meets the
 same episodes, each iteration new ones, and a resumed run the ones it would have met."""
 
+import json
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -97,3 +99,43 @@ def test_common_scenarios_is_refused_for_algorithms_that_are_not_ars():
     with pytest.raises(TrainingError, match="works with \\['ars'\\], not sac"):
         TrainConfig("sac", "usm_gym/TrackResidual-v0", 10,
                     hyperparameters={"callback": "agents.scenarios.CommonScenarios"}).resolved()
+
+
+def test_a_resumed_run_meets_the_scenarios_the_uninterrupted_run_met(tmp_path):
+    """Interrupted inside its second iteration and resumed, an ARS run meets the same scenario
+    seed at each iteration as the run that was never interrupted."""
+    import sys
+    from pathlib import Path
+
+    from agents.checkpoints import saved_counters
+    from agents.training import train
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    import interrupting
+
+    hyperparameters = {"policy": "LinearPolicy", "n_envs": 1, "n_delta": 2, "n_top": 1,
+                       "n_eval_episodes": 1}
+    record = ["agents.scenarios.CommonScenarios", "interrupting.RecordScenarios"]
+
+    def config(callbacks: list) -> TrainConfig:
+        return TrainConfig("ars", "usm_gym/TrackResidual-v0", 36, 0, 1, dict(KWARGS),
+                           {**hyperparameters, "callback": callbacks}, 0, 1000)
+
+    interrupting.SCENARIOS.clear()
+    train(config(record), tmp_path / "whole", progress=False, allowed_imports=("interrupting",))
+    whole = list(interrupting.SCENARIOS)
+    assert [updates for updates, _ in whole] == [0, 1, 2]  # 3 iterations of 12 decisions
+
+    interrupting.SCENARIOS.clear()
+    interrupted = [*record, {"interrupting.InterruptAt": {"steps": 18}}]
+    out = tmp_path / "resumed"
+    with pytest.raises(KeyboardInterrupt):
+        train(config(interrupted), out, progress=False, allowed_imports=("interrupting",))
+    saved = json.loads((out / "config.json").read_text())
+    saved["hyperparameters"]["callback"] = record  # the interrupt stays behind
+    (out / "config.json").write_text(json.dumps(saved))
+    model = train(config(record), out, resume=True, progress=False,
+                  allowed_imports=("interrupting",))
+    assert saved_counters(model)["num_timesteps"] == 36  # the budget, from the iteration's start
+    met = interrupting.SCENARIOS  # the second iteration again from its start, then the third
+    assert met == [whole[0], whole[1], whole[1], whole[2]]

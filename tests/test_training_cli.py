@@ -28,6 +28,8 @@ from agents.residual import (
 from baselines.policies import FUSED_FIX_WEIGHT
 from usm_gym.cli import main
 
+pytestmark = pytest.mark.rl  # the agents need the rl extra
+
 REPO = Path(__file__).resolve().parents[1]
 TINY = ["--env-kwargs", "episode_seconds=0.5", "--n-envs", "1", "--no-progress"]
 TINY += ["--hyperparams", "n_steps=64", "batch_size=32", "n_epochs=1"]
