@@ -1,6 +1,6 @@
 """Residual reinforcement learning on top of the classical controllers (Stable-Baselines3).
 
-:class:`ResidualWrapper` (and the registered ``usm_gym/TrackResidual-v0``) lets an agent learn a
+:class:`ResidualWrapper` (and the registered ``usm_gym/TrackResidual-v1``) lets an agent learn a
 correction of a classical controller of :mod:`baselines`; :mod:`agents.training` trains agents
 (``usm-gym train``) with the schedules of :mod:`agents.schedules`, :mod:`agents.comparison`
 compares them with the classical policies (``usm-gym evaluate``), and :func:`load_pretrained`

@@ -10,7 +10,7 @@ from pathlib import Path
 
 TRAIN_DEFAULTS = {
     "algo": "ppo",
-    "env": "usm_gym/TrackResidual-v0",
+    "env": "usm_gym/TrackResidual-v1",
     "seed": 0,
     "n_envs": None,
     "env_kwargs": [],
@@ -62,7 +62,7 @@ def _add_train(commands: argparse._SubParsersAction) -> None:
         "--timesteps if you like; other flags may be left out.",
     )
     train.add_argument("--algo", default=None, help="ppo, sac, td3 or ars (default: ppo)")
-    train.add_argument("--env", default=None, help="env id (default: usm_gym/TrackResidual-v0)")
+    train.add_argument("--env", default=None, help="env id (default: usm_gym/TrackResidual-v1)")
     train.add_argument(
         "--timesteps", type=int, default=None, help="total environment steps (for a new run)"
     )
@@ -138,7 +138,7 @@ def _add_evaluate(commands: argparse._SubParsersAction) -> None:
         + ", ".join(_policy_names())
         + " (default: reference)",
     )
-    evaluate.add_argument("--env", default="usm_gym/Track-v0", help="env id (default: %(default)s)")
+    evaluate.add_argument("--env", default="usm_gym/Track-v1", help="env id (default: %(default)s)")
     evaluate.add_argument(
         "--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="the condition"
     )
@@ -159,7 +159,7 @@ def _add_tune(commands: argparse._SubParsersAction) -> None:
     )
     tune.add_argument("--algo", default="ppo", help="ppo, sac, td3 or ars (default: %(default)s)")
     tune.add_argument(
-        "--env", default="usm_gym/TrackResidual-v0", help="env id (default: %(default)s)"
+        "--env", default="usm_gym/TrackResidual-v1", help="env id (default: %(default)s)"
     )
     tune.add_argument("--space", required=True, help="the search space, a YAML file")
     tune.add_argument("--samples", type=int, default=1, help="random samples per grid point")

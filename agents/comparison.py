@@ -2,13 +2,14 @@
 
 Every policy runs the same seeded episodes of the same condition (a usm-gym env id and its
 kwargs): the classical policies on that env, a trained agent on the env it was trained on
-(``usm_gym/TrackResidual-v0`` wraps Track-v0 with the same kwargs, so the trajectory, noise and
+(``usm_gym/TrackResidual-v1`` wraps Track-v1 with the same kwargs, so the trajectory, noise and
 current of each seed are the same).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -17,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.pretrained import Agent, load_agent
-from agents.residual import TRACK_RESIDUAL_DEFAULTS
+from agents.residual import RESIDUAL_DEFAULTS, RESIDUAL_ENV_ID, TRACK_RESIDUAL_DEFAULTS
 from agents.training import HELD_OUT_SEED, PERIODIC_EVAL_SEEDS
 from baselines.evaluation import Rollout, rollout, tracking_metrics
 from baselines.policies import NAMED_POLICIES, make_named_policy
@@ -25,8 +26,8 @@ from baselines.policies import NAMED_POLICIES, make_named_policy
 CLASSICAL_POLICIES = tuple(NAMED_POLICIES)
 """The classical controllers ``usm-gym evaluate --policy`` runs by name
 (:data:`baselines.policies.NAMED_POLICIES`)."""
-BASE_ENVS = ("usm_gym/Track-v0", "usm_gym/Reach-v0", "usm_gym/PoseTrack-v0")
-AGENT_CONDITION_ENVS = {"usm_gym/TrackResidual-v0": "usm_gym/Track-v0"}
+BASE_ENVS = ("usm_gym/Track-v1", "usm_gym/Reach-v1", "usm_gym/PoseTrack-v1")
+AGENT_CONDITION_ENVS = {"usm_gym/TrackResidual-v1": "usm_gym/Track-v1"}
 """The base env whose conditions an agent's env runs (an agent trained on a base env itself
 runs on that one)."""
 METRICS = (
@@ -54,7 +55,7 @@ class PolicyResult:
 
 
 def condition_kwargs(kwargs: dict) -> dict:
-    """A Track-v0 condition with every kwarg that TrackResidual-v0 sets otherwise made explicit,
+    """A Track-v1 condition with every kwarg that TrackResidual-v1 sets otherwise made explicit,
     so that an agent's env runs exactly the condition the classical policies run."""
     from usm_gym.envs import TrackEnv
     from usm_gym.envs.usm_env import kwarg_defaults
@@ -148,13 +149,21 @@ def results_table(results: Sequence[PolicyResult]) -> str:
         "|" + " --- |" * len(header),
     ]
     for result in results:
-        own = {k: v for k, v in result.env_kwargs.items() if k not in shared}
+        own = {k: v for k, v in result.env_kwargs.items() if k not in shared
+               and not _is_default(result.env_id, k, v)}
         env = result.env_id.removeprefix("usm_gym/")
         env += f" ({_format_kwargs(own)})" if own else ""
         values = [f"{result.mean(key) * scale:.2f}" for key, _, scale in METRICS]
         cells = [result.label, env, str(len(result.episodes)), *values]
         rows.append("| " + " | ".join(cells) + " |")
     return "\n".join(rows)
+
+
+def _is_default(env_id: str, key: str, value: object) -> bool:
+    """Whether ``value`` is the residual env's default for ``key`` (as JSON holds it): the
+    versioned id says it, so the table leaves it out."""
+    return env_id == RESIDUAL_ENV_ID and key in RESIDUAL_DEFAULTS and json.loads(
+        json.dumps(RESIDUAL_DEFAULTS[key])) == json.loads(json.dumps(value))
 
 
 def _shared_kwargs(kwargs: Sequence[dict]) -> dict:

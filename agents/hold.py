@@ -2,7 +2,7 @@
 
 A gate between two controllers plays out over seconds (a stationkeeping integral builds, the
 base drifts back), so deciding it every 20 ms with gamma 0.99 leaves the critic a 2 s horizon
-of 100 near-identical decisions. ``decision_steps`` k (a ``usm_gym/TrackResidual-v0`` kwarg)
+of 100 near-identical decisions. ``decision_steps`` k (a ``usm_gym/TrackResidual-v1`` kwarg)
 trains on the semi-MDP instead: :class:`ActionHold` repeats each action for k control steps and
 returns the sum of their rewards, so one decision is k dt long and gamma discounts per decision.
 

@@ -104,7 +104,7 @@ def algorithm_class(algo: str):
 
 
 def load_hyperparameters(
-    algo: str, env_id: str = "usm_gym/TrackResidual-v0", path: Path | None = None
+    algo: str, env_id: str = "usm_gym/TrackResidual-v1", path: Path | None = None
 ) -> dict:
     """The ``env_id`` section of ``agents/hyperparams/<algo>.yml`` (or of the file ``path``, in
     the same format), the file rl-zoo3 reads too (one section per env id).

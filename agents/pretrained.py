@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 
 from agents.hold import HeldPolicy, per_step
-from agents.residual import RESIDUAL_DEFAULTS, saved_env_kwargs
+from agents.residual import RESIDUAL_DEFAULTS
+from usm_gym.registration import check_env_id
 from usm_gym.validation import as_episode_starts
 
 PRETRAINED = ("track-residual", "track-scratch")
@@ -62,8 +63,6 @@ class Agent:
                 raise ValueError(f"{folder} is not a trained agent: it has no {name}")
         self.folder = folder
         self.config: dict[str, Any] = read_agent_config(folder / "config.json")
-        self.config["env_kwargs"] = saved_env_kwargs(self.config["env_id"],
-                                                     self.config["env_kwargs"])
         self.model = load_model(self.config, folder / model_name)
         self._normalization = None
         statistics = folder / f"{prefix}normalization.npz"
@@ -83,8 +82,12 @@ class Agent:
         return range(self.config["seed"], self.config["seed"] + self.config["n_envs"])
 
     def condition_kwargs(self, **condition: Any) -> dict:
-        """The kwargs of its env for an evaluation condition (:func:`condition_kwargs`)."""
-        return condition_kwargs(self.config["env_kwargs"], **condition)
+        """The kwargs of its env for an evaluation condition: the residual kwargs it was
+        trained with (but ``decision_steps``: :meth:`predict` holds its actions itself, so that
+        the env records every control step) and the given Track-v1 kwargs."""
+        _, trained = per_step(None, self.config["env_kwargs"])
+        kept = {k: v for k, v in trained.items() if k in TRAINED_KWARGS}
+        return {**kept, **condition}
 
     def make_env(self, **condition: Any):
         """``gym.make`` of its env with :meth:`condition_kwargs`."""
@@ -152,15 +155,6 @@ class Agent:
         return array.astype(np.float64)
 
 
-def condition_kwargs(env_kwargs: dict[str, Any], **condition: Any) -> dict:
-    """The kwargs of an agent's env for an evaluation condition: the residual kwargs it was
-    trained with (``env_kwargs``, but ``decision_steps``: the agent holds its actions itself,
-    so that the env records every control step) and the given Track-v0 kwargs."""
-    _, trained = per_step(None, env_kwargs)
-    kept = {k: v for k, v in trained.items() if k in TRAINED_KWARGS}
-    return {**kept, **condition}
-
-
 CONFIG_TYPES = {"algo": str, "env_id": str, "env_kwargs": dict, "hyperparameters": dict,
                 "seed": int, "n_envs": int}
 """The fields of a run's ``config.json`` that loading its agent reads, and their types."""
@@ -186,6 +180,10 @@ def read_agent_config(path: Path) -> dict[str, Any]:
             raise ValueError(f"{path}: {key} must be a {kind.__name__}, got {value!r}")
     if config["algo"] not in ALGORITHMS:
         raise ValueError(f"{path}: unknown algo {config['algo']!r}; valid: {list(ALGORITHMS)}")
+    try:
+        check_env_id(config["env_id"])
+    except ValueError as error:
+        raise ValueError(f"{path}: the agent cannot be loaded: {error}") from None
     return config
 
 

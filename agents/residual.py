@@ -35,6 +35,7 @@ the restoring-force compensation of the stationkeeping rungs whole.
 from __future__ import annotations
 
 import collections
+import copy
 import inspect
 from collections.abc import Mapping
 from typing import Any
@@ -145,45 +146,31 @@ with no penalty on the residual itself (the energy weight prices what the gate s
 agent was trained with ``decision_steps=10`` and holds its decisions itself on this per-step
 env (:mod:`agents.hold`). Read-only: the lists are shared."""
 
-RESIDUAL_ENV_ID = "usm_gym/TrackResidual-v0"
+RESIDUAL_ENV_ID = "usm_gym/TrackResidual-v1"
 """The env of :func:`make_track_residual` (the residual schedules of :mod:`agents.schedules`
-need it; :func:`saved_env_kwargs` reads its saved runs)."""
-LEGACY_RESIDUAL_KWARGS = {
-    "gate_floor": NO_FLOOR,
-    "observe_drift_norms": False,
-    "base_policy": "stable-hydro-quasi-static",
-    "observe_history": 0,
-    "history_stride": 1,
-}
-"""Residual kwargs whose default changed after runs had been trained with the old one, and
-that old value (no floor and no drift lengths until the ``ars-gentle`` agent shipped; the base
-on the measured end-effector fix until the ``ars-fused`` agent shipped; no history until the
-``ars-history`` agent shipped). A
-saved run that does not give one ran with this value (:func:`saved_env_kwargs`), and every
-new run records the value it runs with (:func:`recorded_env_kwargs`), so that loading or
-resuming a run never picks up a later default."""
-LEGACY_GATE_KWARGS = {
-    "gate_policy": [
-        "stable-hydro-quasi-static-soft-mass-center", "stable-hydro-quasi-static-mass-center"
-    ],
-}
-"""The same for the gate space alone (the other spaces refuse a ``gate_policy``): the ladder
-without the reach push, the default until the ``ars-reach`` agent shipped (every run since
-records its ladder, so a run without one is older)."""
+need it)."""
+GATE_KWARGS = ("gate_policy", "gate_policy_kwargs", "gate_offset")
+"""Residual kwargs of the gate space alone (the other spaces refuse them)."""
 
 
 def recorded_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> dict:
-    """A new run's ``env_kwargs`` with each :func:`legacy_kwargs` key that it leaves out (or,
-    for ``gate_floor``, gives as None) set to the value its env runs with (on
-    ``RESIDUAL_ENV_ID``)."""
+    """A new run's ``env_kwargs`` with every residual kwarg (:data:`RESIDUAL_DEFAULTS`) that
+    it leaves out set to the value its env runs with (on ``RESIDUAL_ENV_ID``; the gate space's
+    own, :data:`GATE_KWARGS`, only in that space; ``gate_floor=None`` as the space's floor),
+    so that a run's ``config.json`` says what it ran with."""
     kwargs = dict(env_kwargs)
     if env_id != RESIDUAL_ENV_ID:
         return kwargs
+    space = kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"])
     if kwargs.get("gate_floor") is None:  # None: the space's default floor
-        kwargs["gate_floor"] = default_gate_floor(
-            kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"]))
-    for key in legacy_kwargs(kwargs):
-        kwargs.setdefault(key, RESIDUAL_DEFAULTS[key])
+        kwargs["gate_floor"] = default_gate_floor(space)
+    if "gate_policy" in kwargs and "gate_policy_kwargs" not in kwargs:  # none for each rung
+        names = kwargs["gate_policy"]
+        rungs = len(names) if isinstance(names, list | tuple) else None
+        kwargs["gate_policy_kwargs"] = None if rungs is None else [None] * rungs
+    for key, value in RESIDUAL_DEFAULTS.items():
+        if space == "gate" or key not in GATE_KWARGS:
+            kwargs.setdefault(key, copy.deepcopy(value))
     return kwargs
 
 
@@ -191,21 +178,6 @@ def default_gate_floor(residual_space: str) -> tuple[float, float]:
     """The floor that ``gate_floor=None`` means: ``RESIDUAL_DEFAULTS``'s for the gate space,
     :data:`NO_FLOOR` for the others."""
     return RESIDUAL_DEFAULTS["gate_floor"] if residual_space == "gate" else NO_FLOOR
-
-
-def legacy_kwargs(env_kwargs: Mapping[str, Any]) -> dict:
-    """The old values of the changed defaults that apply to a run with these ``env_kwargs``:
-    :data:`LEGACY_RESIDUAL_KWARGS`, and in the gate space :data:`LEGACY_GATE_KWARGS` too."""
-    space = env_kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"])
-    return {**LEGACY_RESIDUAL_KWARGS, **(LEGACY_GATE_KWARGS if space == "gate" else {})}
-
-
-def saved_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> dict:
-    """A saved run's ``env_kwargs`` with the :func:`legacy_kwargs` value of each key it does
-    not give (a run from before that key's default changed)."""
-    if env_id != RESIDUAL_ENV_ID:
-        return dict(env_kwargs)
-    return {**legacy_kwargs(env_kwargs), **env_kwargs}
 
 
 TRACK_RESIDUAL_DEFAULTS = {
@@ -217,10 +189,10 @@ TRACK_RESIDUAL_DEFAULTS = {
     "still_water_probability": 0.3,
     "energy_weight": 0.05,
 }
-"""Track-v0 kwargs that ``usm_gym/TrackResidual-v0`` sets differently: the training conditions
+"""Track-v1 kwargs that ``usm_gym/TrackResidual-v1`` sets differently: the training conditions
 (random reachable trajectories, restoring forces, realistic sensor noise, and in 70 % of the
 episodes a horizontal current of 0-0.2 m/s, in 30 % still water), and an energy weight of
-0.05 per joule, 50 times Track-v0's: at 10 per metre of tracking error per step, 1 cm of RMS
+0.05 per joule, 50 times Track-v1's: at 10 per metre of tracking error per step, 1 cm of RMS
 error over a 16 s episode (800 steps) is worth 1,600 J. At that price the default ladder held
 at a constant gate over the default floor scores -98.3 at 0.5 and -96.1 at 1 on the first 24
 validation seeds, and the shipped agent -91.6 (its agent card)."""
@@ -462,7 +434,7 @@ class ResidualWrapper(gym.Wrapper):
         residual = as_real_array(residual, f"residual of shape {shape}")
         if residual.shape != shape or not np.isfinite(residual).all():
             raise ValueError(f"residual must be a finite array of shape {shape}, got {residual!r}")
-        residual = np.clip(residual, -1.0, 1.0).astype(np.float32)  # as Track-v0 clips
+        residual = np.clip(residual, -1.0, 1.0).astype(np.float32)  # as Track-v1 clips
         acting = self._smoothed(residual)
         gate = self.gate(acting) if self.residual_space == "gate" else None
         base = self._base_action
@@ -737,9 +709,8 @@ def make_base_policy(
 
 
 def base_policy_name(env_kwargs: Mapping[str, Any]) -> str:
-    """The named classical controller that a saved run's base is: ``base_policy`` (the value it
-    ran with when not given, :func:`saved_env_kwargs`) with its ``base_policy_kwargs``, matched
-    part by part
+    """The named classical controller that a saved run's base is: ``base_policy`` (the
+    default when not given) with its ``base_policy_kwargs``, matched part by part
     (:attr:`baselines.Controller.parts`) among :data:`baselines.policies.NAMED_POLICIES`, so
     that a run trained on ``stable-hydro-quasi-static`` with ``{"fix_weight": 0.6}`` is
     compared with ``stable-hydro-quasi-static-fused``, never with its namesake.
@@ -748,7 +719,6 @@ def base_policy_name(env_kwargs: Mapping[str, Any]) -> str:
         ValueError: when no named controller is that base (the comparison would have no
             classical row for it).
     """
-    env_kwargs = saved_env_kwargs(RESIDUAL_ENV_ID, env_kwargs)
     name = env_kwargs.get("base_policy", RESIDUAL_DEFAULTS["base_policy"])
     overrides = env_kwargs.get("base_policy_kwargs")
     if not overrides:
@@ -793,9 +763,9 @@ def make_gate_policies(env: gym.Env, names: object, overrides: object = None) ->
 
 
 def make_track_residual(**kwargs: Any) -> ResidualWrapper:
-    """``usm_gym/TrackResidual-v0``: Track-v0 under a classical base controller plus a residual.
+    """``usm_gym/TrackResidual-v1``: Track-v1 under a classical base controller plus a residual.
 
-    Takes every Track-v0 kwarg (defaults: :data:`TRACK_RESIDUAL_DEFAULTS`, the training
+    Takes every Track-v1 kwarg (defaults: :data:`TRACK_RESIDUAL_DEFAULTS`, the training
     conditions) and the residual's (:data:`RESIDUAL_DEFAULTS`): ``base_policy`` names the base
     controller (:data:`baselines.policies.NAMED_POLICIES`; default
     ``"stable-hydro-quasi-static-fused"``, the hydrodynamic GJM arm with the quasi-static

@@ -32,7 +32,7 @@ class Schedule(BaseCallback):
     """A schedule over the first ``steps`` environment steps.
 
     Attributes (of the class): ``algorithms``, the algorithms it works with (None: any);
-    ``residual_env``, whether it needs ``usm_gym/TrackResidual-v0``.
+    ``residual_env``, whether it needs ``usm_gym/TrackResidual-v1``.
     """
 
     algorithms: tuple[str, ...] | None = None

@@ -60,11 +60,8 @@ from agents.hyperparameters import (
     model_kwargs,
     normalize_options,
 )
-from agents.residual import (
-    legacy_kwargs,
-    recorded_env_kwargs,
-    saved_env_kwargs,
-)
+from agents.residual import recorded_env_kwargs
+from usm_gym.registration import check_env_id
 
 MAX_EVAL_EPISODES = 100
 PERIODIC_EVAL_SEEDS = tuple(range(10_000, 10_000 + MAX_EVAL_EPISODES))
@@ -116,12 +113,12 @@ class TrainConfig:
         Raises:
             TrainingError: naming the field and what it must be.
         """
-        from usm_gym.registration import ENVIRONMENTS
-
         if not isinstance(self.algo, str) or self.algo not in ALGORITHMS:
             raise TrainingError(f"unknown algorithm {self.algo!r}; valid: {list(ALGORITHMS)}")
-        if not isinstance(self.env_id, str) or self.env_id not in ENVIRONMENTS:
-            raise TrainingError(f"unknown env {self.env_id!r}; valid: {sorted(ENVIRONMENTS)}")
+        try:
+            check_env_id(self.env_id)
+        except ValueError as error:
+            raise TrainingError(str(error)) from None
         for name, minimum in (
             ("timesteps", 1),
             ("seed", 0),
@@ -442,8 +439,10 @@ def read_saved_config(out: Path) -> dict:
                 raise ValueError(f"its {key} is not a {kind.__name__}: {previous[key]!r}")
     except (ValueError, UnicodeDecodeError, RecursionError) as error:
         raise TrainingError(f"{saved} is corrupt ({error}); it was left as it is") from None
-    legacy = saved_env_kwargs(previous["env_id"], previous["env_kwargs"])
-    previous["env_kwargs"] = json.loads(json.dumps(legacy))  # as a saved file holds them
+    try:
+        check_env_id(previous["env_id"])
+    except ValueError as error:
+        raise TrainingError(f"the run in {out} cannot be resumed: {error}") from None
     return {**added, **previous}
 
 
@@ -459,10 +458,8 @@ def resume_config(out: Path, given: dict, allowed_imports: Sequence[str] = ()) -
     previous = read_saved_config(out)
     config = TrainConfig(**previous)
     overrides = dict(given)
-    if "env_kwargs" in overrides:  # a changed default is no change of the run's
-        saved = previous["env_kwargs"]
-        legacy = {key: saved[key] for key in legacy_kwargs(saved) if key in saved}
-        overrides["env_kwargs"] = {**legacy, **given["env_kwargs"]}
+    if "env_kwargs" in overrides:  # what the run recorded beside what was given
+        overrides["env_kwargs"] = {**previous["env_kwargs"], **given["env_kwargs"]}
     if "hyperparameters" in overrides:
         overrides["hyperparameters"] = {**previous["hyperparameters"], **given["hyperparameters"]}
     requested = dataclasses.replace(config, **overrides)

@@ -17,7 +17,7 @@ BENCHMARK_CONDITIONS: dict[str, tuple[str, dict]] = {
     ),
     "c": ("thesis maneuver", {"trajectory": "thesis"}),
 }
-"""The comparison's three conditions, Track-v0 kwargs with restoring forces: (a) random
+"""The comparison's three conditions, Track-v1 kwargs with restoring forces: (a) random
 reachable trajectories, realistic sensor noise, still water; (b) the same in a horizontal
 current of up to 0.2 m/s drawn per episode; (c) the thesis maneuver with ideal sensors."""
 

@@ -441,7 +441,7 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
     ),
 }
 """The classical controllers by name (``usm-gym evaluate --policy``, the frontier, the base of
-``usm_gym/TrackResidual-v0``)."""
+``usm_gym/TrackResidual-v1``)."""
 
 
 def make_named_policy(name: str, env: gym.Env, **overrides: Any) -> Controller:

@@ -121,7 +121,7 @@ def heading_metrics(record: Rollout) -> dict[str, float]:
 def episode_currents(seed: int, episodes: int) -> np.ndarray:
     """(episodes, 3) the current [m/s] in F_I that each seeded episode of the condition
     draws."""
-    env = gym.make("usm_gym/Track-v0", **condition_kwargs(BENCHMARK_CONDITIONS[CONDITION][1]))
+    env = gym.make("usm_gym/Track-v1", **condition_kwargs(BENCHMARK_CONDITIONS[CONDITION][1]))
     currents = []
     for k in range(episodes):
         env.reset(seed=seed + k)
@@ -228,7 +228,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     from tqdm import tqdm
 
     try:
-        results = compare(args.policies, args.agents, "usm_gym/Track-v0",
+        results = compare(args.policies, args.agents, "usm_gym/Track-v1",
                           BENCHMARK_CONDITIONS[CONDITION][1], args.episodes, args.seed,
                           progress=lambda items: tqdm(items, desc="policies"),
                           metrics=heading_metrics)

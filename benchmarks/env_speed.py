@@ -9,7 +9,7 @@ from a copy of the same state, and over the env's own physics without the env ar
 (``frame_skip`` steps of added mass, ``mj_step2``, ``mj_step1`` in one compiled call; bare
 ``mj_step`` has no added mass). The speed issue's goal: at most 1.25, ahead of every Gymnasium
 v5 MuJoCo env, some of which (:data:`GYMNASIUM_ENVS`) are timed the same way in the same run.
-Track-v0 with ``added_mass=False`` is the row whose physics is bare MuJoCo.
+Track-v1 with ``added_mass=False`` is the row whose physics is bare MuJoCo.
 Episode resets are not timed. Then the cost of the water's inertia, a Track ``env.step``
 with the default water over one with ``added_mass=False`` (the added-mass issue's goal: at most
 1.5); the steps per second of the residual env, which runs its base controller in every step, with
@@ -104,7 +104,7 @@ def main() -> None:
     )
     print("| " + " | ".join(header) + " |\n|" + " --- |" * len(header))
     variants = [(env_id, {}) for env_id in ENVIRONMENTS if "Residual" not in env_id]
-    variants += [("usm_gym/Track-v0", {"added_mass": False})]
+    variants += [("usm_gym/Track-v1", {"added_mass": False})]
     variants += [(env_id, {}) for env_id in GYMNASIUM_ENVS]
     for env_id, kwargs in variants:
         wrapped = gym.make(env_id, **kwargs)
@@ -130,16 +130,16 @@ def main() -> None:
             f"| {over_physics:.2f} |"
         )
     actions = rng.uniform(-0.2, 0.2, (EPISODE_STEPS, 15)).astype(np.float32)
-    water = [Stepper(gym.make("usm_gym/Track-v0", added_mass=on), "env", actions)
+    water = [Stepper(gym.make("usm_gym/Track-v1", added_mass=on), "env", actions)
              for on in (True, False)]
     times = interleaved(water, args.chunks, args.chunk)
     print(
-        "\nTrack-v0 env.step with added mass over without (goal <= 1.5): "
+        "\nTrack-v1 env.step with added mass over without (goal <= 1.5): "
         f"{np.median(times[:, 0] / times[:, 1]):.2f}"
     )
     steppers = []
     for space in RESIDUAL_SPACES_TIMED:
-        residual = gym.make("usm_gym/TrackResidual-v0", residual_space=space)
+        residual = gym.make("usm_gym/TrackResidual-v1", residual_space=space)
         zero = np.zeros((EPISODE_STEPS, *residual.action_space.shape), dtype=np.float32)
         steppers.append(Stepper(residual, "env", zero))
     times = interleaved(steppers, args.chunks, args.chunk)
@@ -148,11 +148,11 @@ def main() -> None:
     ratios = ", ".join(f"{space} {np.median(times[:, k] / times[:, -1]):.2f}"
                        for k, space in enumerate(RESIDUAL_SPACES_TIMED[:-1]))
     print(
-        f"\nTrackResidual-v0 (its base controller in every step), steps/s: {speeds}; "
+        f"\nTrackResidual-v1 (its base controller in every step), steps/s: {speeds}; "
         f"step time over the thruster residual's: {ratios}"
     )
-    frame = seconds_per_frame("usm_gym/Track-v0")
-    print(f"\none rgb_array frame, 640x480, Track-v0 camera 'track': {frame * 1e3:.1f} ms")
+    frame = seconds_per_frame("usm_gym/Track-v1")
+    print(f"\none rgb_array frame, 640x480, Track-v1 camera 'track': {frame * 1e3:.1f} ms")
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ Run: ``python benchmarks/frontier.py [--episodes 12] [--seed 20000] [--out docs/
 [--readme README.md]`` (about 20 minutes on one core); ``--add`` runs only the controllers
 that ``--out``'s ``frontier.json`` (same seeds, episodes and length) does not have yet and
 writes everything again with them (the simulation is deterministic: the same numbers as a
-full run). Conditions, all Track-v0 with restoring
+full run). Conditions, all Track-v1 with restoring
 forces: (a) still water, random reachable trajectories, realistic sensor noise; (b) the same
 with a random current of up to 0.2 m/s; (c) the thesis maneuver (ideal sensors, no current), as
 ``benchmarks/residual_comparison.py``. Each controller's mean RMS position error is drawn
@@ -209,7 +209,7 @@ def same_controllers(entries: dict[str, Callable[[gym.Env], Controller]]) -> dic
     model and GJM): the named controllers and the sweeps overlap (``stable-station`` is the
     sweep's K = 8 default, ``stable-hydro-soft-station`` its softest hydrodynamic point), and one
     evaluation serves them all."""
-    env = gym.make("usm_gym/Track-v0")
+    env = gym.make("usm_gym/Track-v1")
     first: dict[tuple, str] = {}
     same = {}
     for label, make in entries.items():
@@ -284,10 +284,10 @@ def episode_metrics(
 ) -> list[dict]:
     """:func:`baselines.evaluation.tracking_metrics` of each seeded episode (seeds ``seed``,
     ``seed + 1``, ...; :func:`baselines.evaluation.evaluate`) of the controller ``factory``
-    builds on Track-v0 with ``kwargs`` (``wrapper``, if given, wraps the env the episodes run
+    builds on Track-v1 with ``kwargs`` (``wrapper``, if given, wraps the env the episodes run
     on; the controller is built on the plain one)."""
     extra = {} if episode_seconds is None else {"episode_seconds": episode_seconds}
-    env = gym.make("usm_gym/Track-v0", **kwargs, **extra)
+    env = gym.make("usm_gym/Track-v1", **kwargs, **extra)
     policy = factory(env)
     run_env = env if wrapper is None else wrapper(env)
     metrics = evaluate(policy, run_env, episodes, seed)["episodes"]

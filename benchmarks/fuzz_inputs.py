@@ -36,10 +36,10 @@ from usm_gym.envs import USMEnv
 from usm_gym.envs.tasks import Task
 
 ENV_IDS = (
-    "usm_gym/Track-v0",
-    "usm_gym/Reach-v0",
-    "usm_gym/PoseTrack-v0",
-    "usm_gym/TrackResidual-v0",
+    "usm_gym/Track-v1",
+    "usm_gym/Reach-v1",
+    "usm_gym/PoseTrack-v1",
+    "usm_gym/TrackResidual-v1",
 )
 NOT_A_NUMBER = (True, "1", "nan", None, [1.0], {}, object(), 1j)
 NOT_FINITE = (np.nan, np.inf, -np.inf, 1e300, -1e300)
@@ -130,7 +130,7 @@ def tries():
             if value is None and key in accepts_none:
                 continue
             kwargs = {"episode_seconds": 1.0, key: value}
-            yield f"TrackResidual {key}={value!r}", _env("usm_gym/TrackResidual-v0", kwargs), wrong
+            yield f"TrackResidual {key}={value!r}", _env("usm_gym/TrackResidual-v1", kwargs), wrong
     for policy_class in (ReferencePolicy, TraditionalPolicy):
         for name, value, wrong in fuzz_arguments(policy_class, {"env": 0}):
             label = f"{policy_class.__name__}({name}={value!r})"
@@ -153,14 +153,14 @@ def _env(env_id: str, kwargs: dict):
 def _energy(name: str, value: object):
     def make():
         model = EnergyModel(**{name: value})
-        return gym.make("usm_gym/Track-v0", episode_seconds=1.0, energy_model=model), None
+        return gym.make("usm_gym/Track-v1", episode_seconds=1.0, energy_model=model), None
 
     return make
 
 
 def _policy(policy_class, kwargs: dict):
     def make():
-        env = gym.make("usm_gym/Track-v0", episode_seconds=1.0)
+        env = gym.make("usm_gym/Track-v1", episode_seconds=1.0)
         return env, policy_class(env, **kwargs)
 
     return make
@@ -174,7 +174,7 @@ def _reset_options():
 
 def _reset(name: str, value: object):
     def make():
-        env = gym.make("usm_gym/Track-v0", episode_seconds=1.0)
+        env = gym.make("usm_gym/Track-v1", episode_seconds=1.0)
         env.reset(seed=0, options={name: value})
         return env, None
 
@@ -200,7 +200,7 @@ def _step(action: np.ndarray):
             return action, None
 
     def make():
-        return gym.make("usm_gym/Track-v0", episode_seconds=1.0), Fixed()
+        return gym.make("usm_gym/Track-v1", episode_seconds=1.0), Fixed()
 
     return make
 

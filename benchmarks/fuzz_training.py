@@ -137,7 +137,7 @@ def tiny_config(algo: str, hyperparameters: dict, timesteps: int = 64) -> TrainC
     base = {**load_hyperparameters(algo), **TINY[algo], "n_envs": 1,
             "policy_kwargs": "dict(net_arch=[8])" if algo != "ars" else "dict(with_bias=True)"}
     base.pop("callback", None)
-    return TrainConfig(algo=algo, env_id="usm_gym/TrackResidual-v0", timesteps=timesteps,
+    return TrainConfig(algo=algo, env_id="usm_gym/TrackResidual-v1", timesteps=timesteps,
                        n_envs=1, env_kwargs=dict(TINY_ENV), eval_every=0,
                        checkpoint_every=timesteps, hyperparameters={**base, **hyperparameters})
 
@@ -301,7 +301,7 @@ def fuzz_spaces(tally: Tally, rng: np.random.Generator, cases: int) -> None:
         kind = str(rng.choice(["grid", "choice", "uniform", "loguniform", "randint"]))
         argument = list(arguments[rng.integers(len(arguments))])
         space = {section: {key: {kind: argument}}}
-        sweep = Sweep(algo="ppo", env_id="usm_gym/TrackResidual-v0", timesteps=20_000,
+        sweep = Sweep(algo="ppo", env_id="usm_gym/TrackResidual-v1", timesteps=20_000,
                       space=space, out="unused")
         try:
             sweep.checked()

@@ -3,7 +3,7 @@
 Run: ``python benchmarks/gate_episodes.py [AGENT] [--condition b] [--seed 20000] [--episodes 12]
 [--gates 0.5 0.75] [--floor L0,K]``, AGENT a shipped agent's name (default ``track-residual``)
 or a run folder of ``usm-gym train`` (its ``best_model.zip``). The agent must act in the gate
-space of ``TrackResidual-v0``. For each seeded episode of one of the comparison's conditions
+space of ``TrackResidual-v1``. For each seeded episode of one of the comparison's conditions
 (:data:`baselines.evaluation.BENCHMARK_CONDITIONS`) it prints the agent's RMS position error and
 energy (thrusters + joints), its gate g over the episode's control steps (``info["gate"]``:
 mean, least, largest, and the share of steps below ``--low``), and the RMS error and energy of the
@@ -27,7 +27,7 @@ from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
 
 
 class GateLog(gym.Wrapper):
-    """Keeps the gate g that each step of ``env`` (a gate-space ``TrackResidual-v0``) applied,
+    """Keeps the gate g that each step of ``env`` (a gate-space ``TrackResidual-v1``) applied,
     ``info["gate"]``, since its last reset."""
 
     def __init__(self, env: gym.Env) -> None:

@@ -5,14 +5,14 @@ The reference points for the gate agents' model card: what a schedule of the dri
 constant gate, scores without learning, beside trained agents on the same episodes.
 
 Run: ``python benchmarks/hand_gates.py A,B [A,B ...] [--agent RUN_OR_NAME ...] [--floor L0,K]
-[--seed 10000] [--episodes 24]`` for the training mix of ``usm_gym/TrackResidual-v0`` (mean
+[--seed 10000] [--episodes 24]`` for the training mix of ``usm_gym/TrackResidual-v1`` (mean
 return at its energy price, and RMS error [cm] and energy [J] over its current and its
 still-water episodes), or with ``--conditions`` for the benchmark's three conditions (12
 episodes each by default). ``--agent`` adds a row per agent (a shipped name, or a run folder's
 best checkpoint) on its own env; ``--floor`` runs every row with ``gate_floor=(L0, K)`` (a
 hand gate with a floor: g = max(a + b l, K (l - L0))), the agents too (``0,0``: no floor);
 without it each row runs as it does by default, an agent with the floor it was trained (or
-shipped) with, a hand gate over ``TrackResidual-v0``'s default floor. The seeds default to the
+shipped) with, a hand gate over ``TrackResidual-v1``'s default floor. The seeds default to the
 validation seeds (10000 on); held-out seeds start at 20000.
 """
 
@@ -58,7 +58,7 @@ def episodes(gate: tuple[float, float] | Agent, kwargs: dict, seed: int,
     if isinstance(gate, Agent):
         env, policy = gate.make_env(**kwargs), gate
     else:
-        env = gym.make("usm_gym/TrackResidual-v0", observe_drift_norms=True,
+        env = gym.make("usm_gym/TrackResidual-v1", observe_drift_norms=True,
                        observe_history=0, **kwargs)  # the drift length second-last
         policy = HandGate(env, *gate)
     rows = []

@@ -48,7 +48,7 @@ SETTINGS: dict[str, dict[str, float]] = {
     "neither fix's noise": {k: v for k, v in REALISTIC.items() if k not in FIXES},
     "ideal": {},
 }
-"""The sensor settings (``sensor_noise`` of Track-v0), in the table's order."""
+"""The sensor settings (``sensor_noise`` of Track-v1), in the table's order."""
 POLICIES = (
     "stable-hydro-damped-mass-center-reach",
     "stable-hydro-damped-mass-center-reach-fused",

@@ -41,7 +41,7 @@ class NoiseReplica(gym.Wrapper):
     ``replica`` 0 leaves the episode as it is; replica k > 0 reseeds the env's generator with
     (seed, k) once the reset has drawn the episode (trajectory, current, start, the first
     observation), so every later observation's noise is a new draw of the same distribution.
-    Track-v0 draws nothing else after its reset."""
+    Track-v1 draws nothing else after its reset."""
 
     def __init__(self, env: gym.Env, replica: int) -> None:
         super().__init__(env)

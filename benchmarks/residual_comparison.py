@@ -3,7 +3,7 @@ controller of the frontier, three conditions, held-out seeds.
 
 Run: ``python benchmarks/residual_comparison.py [--episodes 12] [--out docs/residual]
 [--readme README.md] [--classical-from docs/frontier/frontier.json]`` (about 15 minutes on
-one core; a few with the frontier's record of the same seeds). Conditions, all Track-v0 with
+one core; a few with the frontier's record of the same seeds). Conditions, all Track-v1 with
 restoring forces (:data:`baselines.evaluation.BENCHMARK_CONDITIONS`, as
 ``benchmarks/frontier.py``): (a) still water, random reachable trajectories, realistic sensor
 noise; (b) the same with a random current of up to 0.2 m/s; (c) the thesis maneuver (ideal
@@ -202,7 +202,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             rows[key][label] = evaluate_condition(
                 entries[label], kwargs, args.episodes, args.seed, args.episode_seconds
             )
-        results = compare(sorted({"reference", base}), list(PRETRAINED), "usm_gym/Track-v0",
+        results = compare(sorted({"reference", base}), list(PRETRAINED), "usm_gym/Track-v1",
                           {**kwargs, **extra}, args.episodes, args.seed)
         episodes[key] = {result.label: result for result in results}
         for label in PRETRAINED:

@@ -74,7 +74,7 @@ def base_name(run: Path) -> str:
 @functools.cache
 def still_water_episodes(name: str, episodes: int, seed: int) -> list[dict[str, float]]:
     """The named controller's still-water episodes (once per name, for every run on it)."""
-    env = gym.make("usm_gym/Track-v0", **condition_kwargs(BENCHMARK_CONDITIONS["a"][1]))
+    env = gym.make("usm_gym/Track-v1", **condition_kwargs(BENCHMARK_CONDITIONS["a"][1]))
     return episodes_of(make_named_policy(name, env), env, episodes, seed)
 
 

@@ -20,7 +20,7 @@ oracle over the replicas is what distinguishes the controllers in an episode: th
 could learn to use. Writes ``oracle.md`` and ``oracle.json`` to ``--out``.
 
 Validation seeds are the default (10000): the script chooses nothing, it bounds what a learned
-gate (``TrackResidual-v0``'s gate space) can win; ``--seed 20000`` gives the held-out seeds.
+gate (``TrackResidual-v1``'s gate space) can win; ``--seed 20000`` gives the held-out seeds.
 """
 
 from __future__ import annotations

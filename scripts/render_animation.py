@@ -1,7 +1,7 @@
 """Animate the reference policy on the thesis maneuver for the README.
 
 Run: ``python scripts/render_animation.py [--out docs/reference_policy.gif]`` (about 15 s on one
-core). Track-v0 with restoring forces, the thesis's full controller (Case 8: GJM, position
+core). Track-v1 with restoring forces, the thesis's full controller (Case 8: GJM, position
 feedback, attitude damping), 16 s at 10 frames per second, from the env's ``track`` camera; the
 green marker is the reference. Needs an OpenGL backend (``MUJOCO_GL=egl`` headless).
 """

@@ -67,7 +67,7 @@ def test_zero_residual_reproduces_the_base_policy_bit_for_bit(space, base):
     plain = TrackEnv(**KWARGS, episode_seconds=2.0, energy_weight=weight)
     policy = make_named_policy(base, plain)
     residual_env = gym.make(
-        "usm_gym/TrackResidual-v0", **KWARGS, episode_seconds=2.0,
+        "usm_gym/TrackResidual-v1", **KWARGS, episode_seconds=2.0,
         base_policy=base, residual_space=space,
         gate_offset=0.0,  # the gate of a zero residual: the base (the default 0.5: test_frontier)
         gate_floor=NO_FLOOR,  # the default floor lifts it once the mass centre drifts 5 cm
@@ -91,7 +91,7 @@ def test_zero_residual_reproduces_the_base_policy_bit_for_bit(space, base):
 
 
 def test_spaces_and_the_appended_base_action_and_offsets():
-    env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", residual_space="thrusters",
+    env = gym.make("usm_gym/TrackResidual-v1", sensor_noise="ideal", residual_space="thrusters",
                    residual_scale=0.5, residual_weight=0.05, observe_mass_center=False,
                    observe_drift_norms=False, observe_history=0)
     assert env.action_space == gym.spaces.Box(-1, 1, (7,), np.float32)
@@ -117,29 +117,29 @@ def test_spaces_and_the_appended_base_action_and_offsets():
         np.testing.assert_allclose(observation[70:73], error, atol=1e-6)
     assert np.linalg.norm(drift) > 1e-4  # 50 % thrust on every thruster moves the base
     assert info["reward_terms"]["residual"] == pytest.approx(-0.05 * 7 * 0.25)
-    assert gym.make("usm_gym/TrackResidual-v0", residual_space="all").action_space.shape == (15,)
-    assert gym.make("usm_gym/TrackResidual-v0").action_space.shape == (1,)  # gate by default
-    assert gym.make("usm_gym/TrackResidual-v0", residual_space="wrench").action_space.shape == (6,)
+    assert gym.make("usm_gym/TrackResidual-v1", residual_space="all").action_space.shape == (15,)
+    assert gym.make("usm_gym/TrackResidual-v1").action_space.shape == (1,)  # gate by default
+    assert gym.make("usm_gym/TrackResidual-v1", residual_space="wrench").action_space.shape == (6,)
     bare = gym.make(
-        "usm_gym/TrackResidual-v0", observe_base_action=False, observe_offsets=False,
+        "usm_gym/TrackResidual-v1", observe_base_action=False, observe_offsets=False,
         observe_mass_center=False, observe_drift_norms=False, observe_history=0,
     )
     assert bare.observation_space.shape == (49,)
     default = 49 + 15 + OFFSET_FEATURES + MASS_CENTER_FEATURES + DRIFT_NORM_FEATURES
     # and by default the one of 50 control steps before (observe_history=1, history_stride=50)
-    shape = gym.make("usm_gym/TrackResidual-v0").observation_space.shape
+    shape = gym.make("usm_gym/TrackResidual-v1").observation_space.shape
     assert shape == (2 * default,) == (162,)
     with pytest.raises(ValueError, match="residual_scale"):
-        gym.make("usm_gym/TrackResidual-v0", residual_scale=-1.0)
+        gym.make("usm_gym/TrackResidual-v1", residual_scale=-1.0)
     spaces_named = "valid: \\['thrusters', 'joints', 'all', 'wrench', 'gate'\\]"
     with pytest.raises(ValueError, match=spaces_named):
-        gym.make("usm_gym/TrackResidual-v0", residual_space="fins")
+        gym.make("usm_gym/TrackResidual-v1", residual_space="fins")
     with pytest.raises(ValueError, match="valid: \\['reference', 'reference-stable'"):
-        gym.make("usm_gym/TrackResidual-v0", base_policy="oracle")
+        gym.make("usm_gym/TrackResidual-v1", base_policy="oracle")
     with pytest.raises(ValueError, match="unknown base_policy_kwargs \\['gain'\\]"):
-        gym.make("usm_gym/TrackResidual-v0", base_policy_kwargs={"gain": 3.0})
+        gym.make("usm_gym/TrackResidual-v1", base_policy_kwargs={"gain": 3.0})
     with pytest.raises(ValueError, match="wrench_limits"):
-        gym.make("usm_gym/TrackResidual-v0", wrench_limits=(40.0,))
+        gym.make("usm_gym/TrackResidual-v1", wrench_limits=(40.0,))
 
 
 def _plant_mass_center(env) -> np.ndarray:
@@ -152,7 +152,7 @@ def test_the_mass_center_stays_put_without_external_force_and_follows_the_plants
     # In vacuum, with no restoring forces and no thrust, momentum is conserved from rest: the
     # arm swings the base about, the centre of mass stays where it was (to the integrator's
     # precision), and the feature is MuJoCo's own subtree COM, not the design model's guess.
-    env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", hydrodynamics=False,
+    env = gym.make("usm_gym/TrackResidual-v1", sensor_noise="ideal", hydrodynamics=False,
                    hydrostatics=False, observe_mass_center=True, episode_seconds=4.0,
                    gate_offset=0.0, gate_floor=NO_FLOOR,  # a zero gate, no floor: no thrust
                    observe_drift_norms=False, observe_history=0)  # mass-centre features last
@@ -171,7 +171,7 @@ def test_the_mass_center_stays_put_without_external_force_and_follows_the_plants
     assert np.linalg.norm(observation[base_pos] - base_start) > 0.01
     assert np.linalg.norm(observation[-6:-3]) < 1e-4
     # a current carries the centre of mass downstream
-    env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", current=[0.0, 0.15, 0.0],
+    env = gym.make("usm_gym/TrackResidual-v1", sensor_noise="ideal", current=[0.0, 0.15, 0.0],
                    observe_mass_center=True, episode_seconds=4.0, gate_offset=0.0,
                    gate_floor=NO_FLOOR, observe_drift_norms=False, observe_history=0)
     env.reset(seed=2)
@@ -185,7 +185,7 @@ def test_drift_norms_are_the_horizontal_lengths_whatever_the_currents_heading():
     # (what a linear policy needs to answer both alike) are the horizontal norms of them.
     lengths, signed = [], []
     for current in ([0.15, 0.0, 0.0], [-0.15, 0.0, 0.0]):
-        env = gym.make("usm_gym/TrackResidual-v0", sensor_noise="ideal", current=current,
+        env = gym.make("usm_gym/TrackResidual-v1", sensor_noise="ideal", current=current,
                        observe_drift_norms=True, episode_seconds=2.0, gate_offset=0.0,
                        observe_history=0)
         assert env.observation_space.shape == (
@@ -215,8 +215,8 @@ def test_an_agent_can_observe_the_drift_lengths_alone():
     # depend on what the agent observes), while the controllers still get the raw observation.
     kwargs = {"sensor_noise": "ideal", "current": [0.0, -0.15, 0.0], "episode_seconds": 2.0,
               "observe_history": 0}
-    full = gym.make("usm_gym/TrackResidual-v0", **kwargs, observe_drift_norms=True)
-    alone = gym.make("usm_gym/TrackResidual-v0", **kwargs, **ONLY_LENGTHS)
+    full = gym.make("usm_gym/TrackResidual-v1", **kwargs, observe_drift_norms=True)
+    alone = gym.make("usm_gym/TrackResidual-v1", **kwargs, **ONLY_LENGTHS)
     assert alone.observation_space.shape == (DRIFT_NORM_FEATURES,)
     full_observation, _ = full.reset(seed=5)
     observation, _ = alone.reset(seed=5)
@@ -229,7 +229,7 @@ def test_an_agent_can_observe_the_drift_lengths_alone():
         np.testing.assert_allclose(observation, full_observation[-2:], rtol=1e-6)
     assert observation[0] > 0.02
     with pytest.raises(ValueError, match="observe something"):
-        gym.make("usm_gym/TrackResidual-v0", **{**ONLY_LENGTHS, "observe_drift_norms": False})
+        gym.make("usm_gym/TrackResidual-v1", **{**ONLY_LENGTHS, "observe_drift_norms": False})
 
 
 def test_a_history_appends_the_past_observations_at_its_stride():
@@ -237,8 +237,8 @@ def test_a_history_appends_the_past_observations_at_its_stride():
     # applied actions are the plain env's, and the past ones are its observations 3 and 6
     # control steps earlier (the reset's standing in before the episode's first steps).
     kwargs = {**KWARGS, "episode_seconds": 1.0}
-    plain = gym.make("usm_gym/TrackResidual-v0", **kwargs, observe_history=0)
-    stacked = gym.make("usm_gym/TrackResidual-v0", **kwargs, observe_history=2,
+    plain = gym.make("usm_gym/TrackResidual-v1", **kwargs, observe_history=0)
+    stacked = gym.make("usm_gym/TrackResidual-v1", **kwargs, observe_history=2,
                        history_stride=3)
     n = plain.observation_space.shape[0]
     assert stacked.observation_space.shape == (3 * n,)
@@ -260,7 +260,7 @@ def test_a_history_appends_the_past_observations_at_its_stride():
     for bad in ({"observe_history": -1}, {"observe_history": 11}, {"observe_history": 1.5},
                 {"observe_history": True}, {"history_stride": 0}, {"history_stride": 101}):
         with pytest.raises(ValueError, match="observe_history|history_stride"):
-            gym.make("usm_gym/TrackResidual-v0", **bad)
+            gym.make("usm_gym/TrackResidual-v1", **bad)
 
 
 def test_residual_smoothing_low_passes_the_residual_and_leaves_a_zero_one_the_base():
@@ -269,8 +269,8 @@ def test_residual_smoothing_low_passes_the_residual_and_leaves_a_zero_one_the_ba
     # bit; each reset starts u from zero again.
     kwargs = {**KWARGS, "episode_seconds": 1.0, "residual_space": "thrusters",
               "residual_scale": 0.5}
-    plain = gym.make("usm_gym/TrackResidual-v0", **kwargs)
-    smooth = gym.make("usm_gym/TrackResidual-v0", **kwargs, residual_smoothing=0.2)
+    plain = gym.make("usm_gym/TrackResidual-v1", **kwargs)
+    smooth = gym.make("usm_gym/TrackResidual-v1", **kwargs, residual_smoothing=0.2)
     assert smooth.get_wrapper_attr("residual_smoothing") == 0.2
     plain.reset(seed=5)
     smooth.reset(seed=5)
@@ -292,7 +292,7 @@ def test_residual_smoothing_low_passes_the_residual_and_leaves_a_zero_one_the_ba
             np.testing.assert_allclose(info["applied_action"][8:], applied, atol=1e-7)
     for bad in (-1.0, 0.01, 11.0, float("nan")):
         with pytest.raises(ValueError, match="residual_smoothing"):
-            gym.make("usm_gym/TrackResidual-v0", residual_smoothing=bad)
+            gym.make("usm_gym/TrackResidual-v1", residual_smoothing=bad)
 
 
 def test_a_held_agent_with_a_history_sees_what_it_saw_in_training():
@@ -310,13 +310,13 @@ def test_a_held_agent_with_a_history_sees_what_it_saw_in_training():
             seen[self.key].append(np.array(observation))
             return np.array([np.tanh(observation[:49].sum())], np.float32), state
 
-    held = gym.make("usm_gym/TrackResidual-v0", **kwargs, decision_steps=4)
+    held = gym.make("usm_gym/TrackResidual-v1", **kwargs, decision_steps=4)
     agent = Recording("held")
     observation, _ = held.reset(seed=11)
     for _ in range(6):
         observation, *_ = held.step(agent.predict(observation)[0])
     policy, per_step_kwargs = per_step(Recording("per_step"), {**kwargs, "decision_steps": 4})
-    env = gym.make("usm_gym/TrackResidual-v0", **per_step_kwargs)
+    env = gym.make("usm_gym/TrackResidual-v1", **per_step_kwargs)
     observation, _ = env.reset(seed=11)
     start = True
     for _ in range(21):
@@ -331,9 +331,9 @@ def test_a_held_agent_with_a_history_sees_what_it_saw_in_training():
 
 def test_drift_shaping_is_the_potential_difference_of_the_base_drift():
     kwargs = {"sensor_noise": "ideal", "residual_space": "wrench", "episode_seconds": 1.0}
-    shaped = gym.make("usm_gym/TrackResidual-v0", **kwargs, drift_shaping=50.0,
+    shaped = gym.make("usm_gym/TrackResidual-v1", **kwargs, drift_shaping=50.0,
                       shaping_gamma=0.9)
-    plain = gym.make("usm_gym/TrackResidual-v0", **kwargs)
+    plain = gym.make("usm_gym/TrackResidual-v1", **kwargs)
     observation, _ = shaped.reset(seed=4)
     plain.reset(seed=4)
     base_pos = shaped.unwrapped.observation_structure["base_pos"]
@@ -356,7 +356,7 @@ def test_the_wrench_residual_realises_the_requested_wrench_through_b_of_q():
     from usm_gym.kinematics import thrust_configuration_matrix
 
     env = gym.make(
-        "usm_gym/TrackResidual-v0", sensor_noise="ideal", residual_space="wrench",
+        "usm_gym/TrackResidual-v1", sensor_noise="ideal", residual_space="wrench",
         residual_scale=1.0,
     )
     wrapper = env.get_wrapper_attr("requested_wrench").__self__
@@ -385,7 +385,7 @@ def test_the_gate_blends_the_second_controllers_thrusts_into_the_base():
     controller runs on the same raw observations as a plain copy of it does."""
     kwargs = {**KWARGS, "episode_seconds": 2.0}
     env = gym.make(
-        "usm_gym/TrackResidual-v0", **kwargs, residual_space="gate", residual_scale=0.8,
+        "usm_gym/TrackResidual-v1", **kwargs, residual_space="gate", residual_scale=0.8,
         gate_offset=0.0, gate_policy="stable-station", gate_policy_kwargs={"station_kp": 150.0},
         gate_floor=NO_FLOOR,
     )
@@ -410,15 +410,15 @@ def test_the_gate_blends_the_second_controllers_thrusts_into_the_base():
         np.testing.assert_allclose(info["applied_action"][8:], expected, atol=1e-6)
     assert np.abs(gate_action[8:]).max() > 0.01  # the gate controller is thrusting
     with pytest.raises(ValueError, match="unknown gate_policy_kwargs \\['gain'\\]"):
-        gym.make("usm_gym/TrackResidual-v0", residual_space="gate", gate_policy="stable-station",
+        gym.make("usm_gym/TrackResidual-v1", residual_space="gate", gate_policy="stable-station",
                  gate_policy_kwargs={"gain": 1.0})
     with pytest.raises(ValueError, match="valid: \\['reference'"):
-        gym.make("usm_gym/TrackResidual-v0", residual_space="gate", gate_policy="oracle")
+        gym.make("usm_gym/TrackResidual-v1", residual_space="gate", gate_policy="oracle")
     with pytest.raises(ValueError, match="for residual_space='gate'"):
-        gym.make("usm_gym/TrackResidual-v0", residual_space="thrusters",
+        gym.make("usm_gym/TrackResidual-v1", residual_space="thrusters",
                  gate_policy="traditional")
     # the gate is the default space: its kwargs apply to the default ladder without naming it
-    default = gym.make("usm_gym/TrackResidual-v0", gate_policy_kwargs=[{"center_kp": 150.0}, None])
+    default = gym.make("usm_gym/TrackResidual-v1", gate_policy_kwargs=[{"center_kp": 150.0}, None])
     rungs = default.get_wrapper_attr("gate_policies")
     assert rungs[0].thrusters.kp == 150.0 and rungs[0].thrusters.reach_kp == REACH_GAIN
     assert rungs[1].thrusters == MASS_CENTER_DEFAULTS._replace(reach_kp=REACH_GAIN)
@@ -430,7 +430,7 @@ def test_a_gate_ladder_walks_from_the_base_through_its_rungs():
     kwargs = {**KWARGS, "episode_seconds": 2.0}
     soft = {"station_kp": 25.0, "station_ko": 50.0, "station_kd": 15.0, "station_ki": 0.0}
     env = gym.make(
-        "usm_gym/TrackResidual-v0", **kwargs, residual_scale=2.0, gate_offset=0.0,
+        "usm_gym/TrackResidual-v1", **kwargs, residual_scale=2.0, gate_offset=0.0,
         gate_policy=["stable-station", "stable-station"], gate_policy_kwargs=[soft, None],
         gate_floor=NO_FLOOR,
     )
@@ -455,12 +455,12 @@ def test_a_gate_ladder_walks_from_the_base_through_its_rungs():
     np.testing.assert_allclose(info["applied_action"][8:], np.clip(ladder[2], -1, 1), atol=1e-6)
     assert np.abs(ladder[2] - ladder[1]).max() > 0.01  # the rungs differ
     with pytest.raises(ValueError, match="must be a list of 2 dicts"):
-        gym.make("usm_gym/TrackResidual-v0", gate_policy=["stable-station", "traditional"],
+        gym.make("usm_gym/TrackResidual-v1", gate_policy=["stable-station", "traditional"],
                  gate_policy_kwargs=soft)
     with pytest.raises(ValueError, match="non-empty list"):
-        gym.make("usm_gym/TrackResidual-v0", gate_policy=[])
+        gym.make("usm_gym/TrackResidual-v1", gate_policy=[])
     with pytest.raises(ValueError, match="residual_scale"):
-        gym.make("usm_gym/TrackResidual-v0", gate_policy=["stable-station"] * 2,
+        gym.make("usm_gym/TrackResidual-v1", gate_policy=["stable-station"] * 2,
                  residual_scale=3.5)
 
 
@@ -473,8 +473,8 @@ class _ZeroPolicy:
 
 
 def test_the_base_policy_sees_raw_observations_under_normalize_observation():
-    normalized = gym.wrappers.NormalizeObservation(gym.make("usm_gym/TrackResidual-v0", **KWARGS))
-    plain = gym.make("usm_gym/TrackResidual-v0", **KWARGS)
+    normalized = gym.wrappers.NormalizeObservation(gym.make("usm_gym/TrackResidual-v1", **KWARGS))
+    plain = gym.make("usm_gym/TrackResidual-v1", **KWARGS)
     normalized.reset(seed=3)
     plain.reset(seed=3)
     for _ in range(30):
@@ -506,7 +506,7 @@ def tiny_config(tmp_path, algo="ppo", timesteps=256, **extra):
         }
     return TrainConfig(
         algo=algo,
-        env_id="usm_gym/TrackResidual-v0",
+        env_id="usm_gym/TrackResidual-v1",
         timesteps=timesteps,
         env_kwargs={"episode_seconds": 1.0},
         hyperparameters=hyperparameters,
@@ -526,7 +526,7 @@ def test_sac_ppo_and_ars_learn_and_a_saved_agent_predicts_the_same(algo, tmp_pat
     head = {"ppo": lambda p: p.action_net, "sac": lambda p: p.actor.mu,
             "ars": lambda p: p.action_net[0]}[algo](agent.model.policy)
     assert np.abs(head.weight.detach().numpy()).max() > 0.0  # moved away from the zero start
-    env = gym.make("usm_gym/TrackResidual-v0", episode_seconds=1.0)
+    env = gym.make("usm_gym/TrackResidual-v1", episode_seconds=1.0)
     observation, _ = env.reset(seed=20_000)
     action, _ = agent.predict(observation)
     again, _ = load_agent(out).predict(observation)
@@ -540,7 +540,7 @@ def test_zero_output_layer_makes_the_first_residual_exactly_zero(tmp_path):
     from sb3_contrib import ARS
     from stable_baselines3 import PPO
 
-    env = gym.make("usm_gym/TrackResidual-v0")
+    env = gym.make("usm_gym/TrackResidual-v1")
     observation, _ = env.reset(seed=0)
     ars = ARS("MlpPolicy", env, zero_policy=False, device="cpu")  # ARS searches over a vector
     for model in (PPO("MlpPolicy", env, n_steps=64, device="cpu"), ars):
@@ -602,8 +602,8 @@ def test_the_residual_ramp_and_the_current_curriculum_reach_the_envs(tmp_path, m
     expected = [(t, scale * min(1.0, (t - 1) / 128), speed * (t - 1) / 256)
                 for t in (64, 128, 192, 256)]
     np.testing.assert_allclose(seen, expected)
-    with pytest.raises(TrainingError, match="need usm_gym/TrackResidual-v0"):
-        TrainConfig("sac", "usm_gym/Track-v0", 10, hyperparameters=hyperparameters).resolved()
+    with pytest.raises(TrainingError, match="need usm_gym/TrackResidual-v1"):
+        TrainConfig("sac", "usm_gym/Track-v1", 10, hyperparameters=hyperparameters).resolved()
     for callback, message in [
         ({"agents.schedules.ActorWarmup": {"steps": 10}}, "works with \\['sac', 'td3'\\], not ppo"),
         ({"agents.schedules.ActorWarmup": {"steps": -1}}, "steps must be an integer >= 0"),
@@ -613,7 +613,7 @@ def test_the_residual_ramp_and_the_current_curriculum_reach_the_envs(tmp_path, m
         ([3], "is neither"),
     ]:
         with pytest.raises(TrainingError, match=message):
-            TrainConfig("ppo", "usm_gym/TrackResidual-v0", 10,
+            TrainConfig("ppo", "usm_gym/TrackResidual-v1", 10,
                         hyperparameters={**TINY_PPO, "callback": callback}).resolved()
 
 
@@ -718,12 +718,8 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     arguments += ["--hyperparams", "n_steps=64", "batch_size=32", "n_epochs=1"]
     assert main([*arguments, "--no-progress"]) == 0
     config = json.loads((out / "config.json").read_text())
-    recorded = {"episode_seconds": 1.0, "gate_floor": [0.05, 10.0], "observe_drift_norms": True,
-                "gate_policy": RESIDUAL_DEFAULTS["gate_policy"],
-                "base_policy": RESIDUAL_DEFAULTS["base_policy"],
-                "observe_history": RESIDUAL_DEFAULTS["observe_history"],
-                "history_stride": RESIDUAL_DEFAULTS["history_stride"]}
-    assert config["env_kwargs"] == recorded and config["n_envs"] == 1  # the defaults it ran
+    recorded = json.loads(json.dumps({**RESIDUAL_DEFAULTS, "episode_seconds": 1.0}))
+    assert config["env_kwargs"] == recorded and config["n_envs"] == 1  # every default it ran
     assert config["hyperparameters"]["n_steps"] == 64
     evaluations = json.loads((out / "evaluations.json").read_text())
     assert len(evaluations) >= 1
@@ -737,11 +733,13 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     evaluate += ["--env-kwargs", "episode_seconds=1.0", "--episodes", "2", "--out", str(report)]
     assert main(evaluate) == 0
     table = capsys.readouterr().out
-    assert "| reference | Track-v0 | 2 |" in table and "| traditional | Track-v0 | 2 |" in table
-    ladder, base = RESIDUAL_DEFAULTS["gate_policy"], RESIDUAL_DEFAULTS["base_policy"]
-    own = (f"(gate_floor=[0.05, 10.0], observe_drift_norms=True, base_policy='{base}', "
-           f"observe_history=1, history_stride=50, gate_policy={ladder})")  # recorded and ran
-    assert f"| cli-run | TrackResidual-v0 {own} | 2 |" in table
+    assert "| reference | Track-v1 | 2 |" in table and "| traditional | Track-v1 | 2 |" in table
+    assert "| cli-run | TrackResidual-v1 | 2 |" in table  # its id's defaults: none to list
+    ran = json.loads((report / "evaluation.json").read_text())["policies"]["cli-run"]
+    assert ran["env"] == "usm_gym/TrackResidual-v1"
+    for key in ("gate_floor", "observe_drift_norms", "base_policy", "observe_history",
+                "history_stride", "gate_policy"):  # recorded, and what it ran with
+        assert ran["env_kwargs"][key] == recorded[key], key
     assert "Condition (every row): " in table and "episode_seconds=1.0" in table
     for name in ("evaluation.md", "evaluation.json", "error.png", "rms.png"):
         assert (report / name).stat().st_size > 0
@@ -774,7 +772,7 @@ def test_the_shipped_agent_acts_on_track_residual():
         trained.pop(key, None)
     assert trained.pop("decision_steps") == 10
     assert "decision_steps" not in agent.condition_kwargs()
-    env = gym.make("usm_gym/TrackResidual-v0")
+    env = gym.make("usm_gym/TrackResidual-v1")
     assert trained.pop("residual_scale", None) in (
         None, env.get_wrapper_attr("residual_scale")  # the default None: the ladder's two rungs
     )
@@ -800,30 +798,30 @@ def test_the_shipped_agent_acts_on_track_residual():
 )
 def test_rl_zoo3_trains_with_the_shipped_hyperparameters(algo, small, tmp_path):
     command = [sys.executable, "-m", "rl_zoo3.train", "--algo", algo]
-    command += ["--env", "usm_gym/TrackResidual-v0", "--gym-packages", "usm_gym"]
+    command += ["--env", "usm_gym/TrackResidual-v1", "--gym-packages", "usm_gym"]
     command += ["--conf-file", str(REPO / "agents" / "hyperparams" / f"{algo}.yml")]
     command += ["-n", "128", "--eval-freq", "-1", "--log-folder", str(tmp_path), "--seed", "0"]
     command += ["--hyperparams", *small]
     command += ["--env-kwargs", "episode_seconds:1.0"]
     result = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert result.returncode == 0, result.stderr[-2000:]
-    assert list(tmp_path.rglob("usm_gym-TrackResidual-v0.zip"))  # rl-zoo3 names it so
+    assert list(tmp_path.rglob("usm_gym-TrackResidual-v1.zip"))  # rl-zoo3 names it so
 
 
 def test_the_gate_offset_is_refused_outside_the_gate_space_and_beyond_the_ladder():
     """g_0 lies in [0, number of rungs] and belongs to the gate space only; None (the default:
     0.5 for the gate) and 0 are accepted by every space."""
     with pytest.raises(ValueError, match="gate_offset is for residual_space='gate'"):
-        gym.make("usm_gym/TrackResidual-v0", residual_space="thrusters", gate_offset=0.5)
+        gym.make("usm_gym/TrackResidual-v1", residual_space="thrusters", gate_offset=0.5)
     with pytest.raises(ValueError, match="gate_offset must be .* <= 2.0, got 2.5"):
-        gym.make("usm_gym/TrackResidual-v0", gate_offset=2.5)
+        gym.make("usm_gym/TrackResidual-v1", gate_offset=2.5)
     with pytest.raises(ValueError, match="gate_offset must be .* >= 0.0"):
-        gym.make("usm_gym/TrackResidual-v0", gate_offset=-0.1)
-    env = gym.make("usm_gym/TrackResidual-v0", residual_space="thrusters", gate_offset=0.0)
+        gym.make("usm_gym/TrackResidual-v1", gate_offset=-0.1)
+    env = gym.make("usm_gym/TrackResidual-v1", residual_space="thrusters", gate_offset=0.0)
     assert env.get_wrapper_attr("gate_offset") == 0.0
-    assert gym.make("usm_gym/TrackResidual-v0", residual_space="wrench").get_wrapper_attr(
+    assert gym.make("usm_gym/TrackResidual-v1", residual_space="wrench").get_wrapper_attr(
         "gate_offset") == 0.0
-    default = gym.make("usm_gym/TrackResidual-v0")
+    default = gym.make("usm_gym/TrackResidual-v1")
     assert default.get_wrapper_attr("gate_offset") == RESIDUAL_DEFAULTS["gate_offset"] == 0.5
     assert default.get_wrapper_attr("residual_scale") == 1.5  # g reaches the top rung at r = 1
     gate = default.get_wrapper_attr("gate")
@@ -841,9 +839,9 @@ def test_the_gate_floor_raises_a_low_gate_with_the_mass_centres_drift():
     for no thrust in a current, and a floor that never binds leaves the env bit for bit."""
     kwargs = {"sensor_noise": "ideal", "current": [0.15, 0.0, 0.0], "episode_seconds": 2.0,
               "observe_drift_norms": True, "observe_history": 0}  # the lengths last
-    floored = gym.make("usm_gym/TrackResidual-v0", **kwargs, gate_floor=(0.01, 20.0))
-    far = gym.make("usm_gym/TrackResidual-v0", **kwargs, gate_floor=(100.0, 20.0))
-    plain = gym.make("usm_gym/TrackResidual-v0", **kwargs, gate_floor=NO_FLOOR)
+    floored = gym.make("usm_gym/TrackResidual-v1", **kwargs, gate_floor=(0.01, 20.0))
+    far = gym.make("usm_gym/TrackResidual-v1", **kwargs, gate_floor=(100.0, 20.0))
+    plain = gym.make("usm_gym/TrackResidual-v1", **kwargs, gate_floor=NO_FLOOR)
     observations = [env.reset(seed=6)[0] for env in (floored, far, plain)]
     none = np.array([-1.0], np.float32)  # g_0 + s r < 0: the agent asks for the base alone
     gates = []
@@ -861,25 +859,25 @@ def test_the_gate_floor_raises_a_low_gate_with_the_mass_centres_drift():
     high = np.array([1.0], np.float32)  # above the floor the agent's gate stands
     assert floored.step(high)[4]["gate"] == pytest.approx(2.0)
     with pytest.raises(ValueError, match="gate_floor is for residual_space='gate'"):
-        gym.make("usm_gym/TrackResidual-v0", residual_space="thrusters", gate_floor=(0.0, 5.0))
+        gym.make("usm_gym/TrackResidual-v1", residual_space="thrusters", gate_floor=(0.0, 5.0))
     with pytest.raises(ValueError, match="gate_floor must be"):
-        gym.make("usm_gym/TrackResidual-v0", gate_floor=5.0)
+        gym.make("usm_gym/TrackResidual-v1", gate_floor=5.0)
     with pytest.raises(ValueError, match="gate_floor k must be .* >= 0.0"):
-        gym.make("usm_gym/TrackResidual-v0", gate_floor=(0.0, -1.0))
+        gym.make("usm_gym/TrackResidual-v1", gate_floor=(0.0, -1.0))
 
 
 def test_the_default_floor_belongs_to_the_gate_and_a_zero_slope_is_none():
     """None (the default) is the shipped agent's floor in the gate space and none elsewhere; a
     slope of 0 is no floor in every space (and no drift tracked for it)."""
-    default = gym.make("usm_gym/TrackResidual-v0")
+    default = gym.make("usm_gym/TrackResidual-v1")
     assert default.get_wrapper_attr("gate_floor") == RESIDUAL_DEFAULTS["gate_floor"]
     assert RESIDUAL_DEFAULTS["gate_floor"] == (0.05, 10.0)
     for space in ("thrusters", "joints", "all", "wrench"):
-        env = gym.make("usm_gym/TrackResidual-v0", residual_space=space)
+        env = gym.make("usm_gym/TrackResidual-v1", residual_space=space)
         assert env.get_wrapper_attr("gate_floor") is None, space
-        env = gym.make("usm_gym/TrackResidual-v0", residual_space=space, gate_floor=NO_FLOOR)
+        env = gym.make("usm_gym/TrackResidual-v1", residual_space=space, gate_floor=NO_FLOOR)
         assert env.get_wrapper_attr("gate_floor") is None, space
-    env = gym.make("usm_gym/TrackResidual-v0", gate_floor=(0.3, 0.0), observe_mass_center=False,
+    env = gym.make("usm_gym/TrackResidual-v1", gate_floor=(0.3, 0.0), observe_mass_center=False,
                    observe_drift_norms=False)
     assert env.get_wrapper_attr("gate_floor") is None
     assert not env.get_wrapper_attr("_track_center")

@@ -454,12 +454,12 @@ def test_policies_refuse_envs_whose_observations_are_changed():
     import gymnasium as gym
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    env = gym.wrappers.NormalizeObservation(gym.make("usm_gym/Track-v0"))
+    env = gym.wrappers.NormalizeObservation(gym.make("usm_gym/Track-v1"))
     with pytest.raises(ValueError, match="NormalizeObservation changes the observations"):
         ReferencePolicy(env)
     with pytest.raises(ValueError, match="FlattenObservation|changes the observations"):
-        TraditionalPolicy(gym.wrappers.FrameStackObservation(gym.make("usm_gym/Track-v0"), 2))
-    vec_env = DummyVecEnv([lambda: gym.make("usm_gym/Track-v0")])
+        TraditionalPolicy(gym.wrappers.FrameStackObservation(gym.make("usm_gym/Track-v1"), 2))
+    vec_env = DummyVecEnv([lambda: gym.make("usm_gym/Track-v1")])
     with pytest.raises(TypeError, match="vec_env.envs\\[0\\]"):
         ReferencePolicy(vec_env)
     ReferencePolicy(vec_env.envs[0])  # an env with only bookkeeping wrappers is fine

@@ -34,7 +34,7 @@ def records():
     robot's axis and against it."""
     runs = {}
     for name, speed in (("with", 0.15), ("against", -0.15)):
-        env = gym.make("usm_gym/Track-v0", trajectory="random", sensor_noise="ideal",
+        env = gym.make("usm_gym/Track-v1", trajectory="random", sensor_noise="ideal",
                        current=[speed, 0.0, 0.0], episode_seconds=6.0)
         policy = make_named_policy("stable-hydro-quasi-static-soft-mass-center", env)
         runs[name] = rollout(policy, env, seed=3)
@@ -75,7 +75,7 @@ def test_the_reach_push_brings_the_reference_back_within_reach_from_noisy_measur
     runs = {}
     for name in ("stable-hydro-quasi-static-soft-mass-center",
                  "stable-hydro-quasi-static-soft-mass-center-reach"):
-        env = gym.make("usm_gym/Track-v0", trajectory="random", sensor_noise="realistic",
+        env = gym.make("usm_gym/Track-v1", trajectory="random", sensor_noise="realistic",
                        current=[-0.15, 0.0, 0.0], episode_seconds=6.0)
         runs[name] = heading.heading_metrics(rollout(make_named_policy(name, env), env, seed=3))
         env.close()

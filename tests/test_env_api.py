@@ -44,7 +44,7 @@ def test_evaluate_gives_the_same_result_on_a_fresh_and_a_used_env():
 
 
 def test_envs_pickle_and_copy_and_the_copies_behave_like_the_original():
-    env = gym.make("usm_gym/Track-v0", current=[0.1, 0.0, 0.0], sensor_noise="realistic")
+    env = gym.make("usm_gym/Track-v1", current=[0.1, 0.0, 0.0], sensor_noise="realistic")
     expected = run(env, ACTIONS, seed=4)
     for clone in (pickle.loads(pickle.dumps(env)), copy.deepcopy(env)):
         np.testing.assert_array_equal(run(clone, ACTIONS, seed=4), expected)
@@ -67,7 +67,7 @@ def test_mujoco_state_resets_count_as_divergence(corrupt, index):
 
 @pytest.mark.parametrize("seconds", [1.0, 5.0])
 def test_episode_seconds_drive_truncation_through_gym_make(seconds):
-    env = gym.make("usm_gym/Track-v0", episode_seconds=seconds)
+    env = gym.make("usm_gym/Track-v1", episode_seconds=seconds)
     env.reset(seed=0)
     steps, truncated = 0, False
     while not truncated:
@@ -285,7 +285,7 @@ def test_reward_terms_are_also_flat_info_keys_that_monitor_logs():
     from stable_baselines3.common.monitor import Monitor
 
     env = Monitor(
-        gym.make("usm_gym/TrackResidual-v0", episode_seconds=0.1),
+        gym.make("usm_gym/TrackResidual-v1", episode_seconds=0.1),
         info_keywords=("reward_tracking", "reward_residual"),
     )
     env.reset(seed=0)

@@ -12,13 +12,13 @@ import usm_gym  # noqa: F401  (registers the environments)
 
 CONDITIONS = [
     (
-        "usm_gym/Track-v0",
+        "usm_gym/Track-v1",
         {"trajectory": "random", "sensor_noise": "realistic", "current": "random"},
     ),
-    ("usm_gym/Reach-v0", {"sensor_noise": "realistic"}),
-    ("usm_gym/PoseTrack-v0", {"sensor_noise": "realistic", "current": [0.1, -0.05, 0.0]}),
-    ("usm_gym/TrackResidual-v0", {}),
-    ("usm_gym/Track-v0", {"added_mass": False, "trajectory": "random"}),
+    ("usm_gym/Reach-v1", {"sensor_noise": "realistic"}),
+    ("usm_gym/PoseTrack-v1", {"sensor_noise": "realistic", "current": [0.1, -0.05, 0.0]}),
+    ("usm_gym/TrackResidual-v1", {}),
+    ("usm_gym/Track-v1", {"added_mass": False, "trajectory": "random"}),
 ]
 
 
@@ -56,7 +56,7 @@ def test_a_copy_mid_episode_continues_it_bit_for_bit(env_id, kwargs, how):
 
 
 def test_a_copy_is_independent_and_a_fresh_env_still_copies():
-    env = gym.make("usm_gym/Track-v0", trajectory="random", sensor_noise="realistic")
+    env = gym.make("usm_gym/Track-v1", trajectory="random", sensor_noise="realistic")
     fresh = copy.deepcopy(env)  # before reset: rebuilt from its kwargs, needs a reset
     with pytest.raises(gym.error.ResetNeeded):
         fresh.step(np.zeros(15))

@@ -55,7 +55,7 @@ def test_observation_structure_tiles_the_observation(env_id):
     np.testing.assert_allclose(observation[structure["base_quat"]], [1, 0, 0, 0], atol=1e-7)
     np.testing.assert_allclose(observation[structure["base_pos"]], 0.0, atol=1e-7)
     np.testing.assert_allclose(observation[structure["ee_pos"]], [3.2948, 0, -0.1199], atol=1e-4)
-    if env_id != "usm_gym/Reach-v0":
+    if env_id != "usm_gym/Reach-v1":
         np.testing.assert_allclose(
             observation[structure["ref_pos"]], observation[structure["ee_pos"]], atol=1e-6
         )
@@ -414,7 +414,7 @@ def test_rgb_array_frame_shows_the_robot():
 
 def test_record_video_wrapper_writes_a_file(tmp_path):
     pytest.importorskip("moviepy")  # the video extra
-    env = gym.make("usm_gym/Track-v0", render_mode="rgb_array", width=160, height=120)
+    env = gym.make("usm_gym/Track-v1", render_mode="rgb_array", width=160, height=120)
     env = gym.wrappers.RecordVideo(env, str(tmp_path), episode_trigger=lambda episode: True)
     env.reset(seed=0)
     for _ in range(10):
@@ -425,7 +425,7 @@ def test_record_video_wrapper_writes_a_file(tmp_path):
 
 @pytest.mark.parametrize("mode", ["sync", "async"])
 def test_vector_envs_step(mode):
-    envs = gym.make_vec("usm_gym/Track-v0", num_envs=2, vectorization_mode=mode)
+    envs = gym.make_vec("usm_gym/Track-v1", num_envs=2, vectorization_mode=mode)
     observations, _ = envs.reset(seed=0)
     observations, rewards, terminated, truncated, _ = envs.step(envs.action_space.sample())
     envs.close()
@@ -440,7 +440,7 @@ def test_sb3_subproc_vec_env_steps():
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     # "module:id" makes each fresh worker process import usm_gym (and so register its envs)
-    envs = make_vec_env("usm_gym:usm_gym/Reach-v0", n_envs=2, vec_env_cls=SubprocVecEnv, seed=0)
+    envs = make_vec_env("usm_gym:usm_gym/Reach-v1", n_envs=2, vec_env_cls=SubprocVecEnv, seed=0)
     envs.reset()
     observations, rewards, dones, _ = envs.step(np.zeros((2, 15)))
     envs.close()

@@ -9,7 +9,7 @@ from conftest import load_benchmark
 def make_env():
     import gymnasium as gym
 
-    return gym.make("usm_gym/Track-v0")
+    return gym.make("usm_gym/Track-v1")
 
 
 def load_frontier():
@@ -135,10 +135,10 @@ def test_a_ladder_held_at_one_gate_is_its_frontier_controller(gate):
 
     frontier = load_frontier()
     kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
-    ladder = gym.make("usm_gym/TrackResidual-v0", **kwargs, residual_scale=2.0, gate_offset=0.0,
+    ladder = gym.make("usm_gym/TrackResidual-v1", **kwargs, residual_scale=2.0, gate_offset=0.0,
                       base_policy="stable-hydro-no-thrusters",
                       gate_policy=["stable-hydro-soft-station", "stable-station"])
-    plain = gym.make("usm_gym/Track-v0", **kwargs)
+    plain = gym.make("usm_gym/Track-v1", **kwargs)
     assert_held_gate_is(ladder, frontier.controllers()[frontier.ladder_label(gate)](plain), gate)
 
 
@@ -153,11 +153,11 @@ def test_the_damped_arm_mass_center_ladder_held_at_one_gate_is_its_frontier_cont
 
     frontier = load_frontier()
     kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
-    ladder = gym.make("usm_gym/TrackResidual-v0", **kwargs, base_policy="stable-hydro-damped",
+    ladder = gym.make("usm_gym/TrackResidual-v1", **kwargs, base_policy="stable-hydro-damped",
                       gate_policy=["stable-hydro-damped-mass-center"] * 2,
                       gate_policy_kwargs=[SOFT_MASS_CENTER, None], gate_offset=0.0,
                       residual_scale=2.0)
-    plain = gym.make("usm_gym/Track-v0", **kwargs)
+    plain = gym.make("usm_gym/Track-v1", **kwargs)
     label = frontier.mass_center_label(*frontier.mass_center_ladder_gains(gate))
     assert_held_gate_is(ladder, frontier.controllers()[label](plain), gate)
 
@@ -182,7 +182,7 @@ def test_a_zero_residual_around_a_gate_offset_is_the_quasi_static_ladder_held_th
     without the push, the agents' before) that is the frontier's mass-centre controller at the
     interpolated gains (the reach gain K_r times g up to the first rung, K_r above it; the arm
     and the rungs on the same fix); a residual of -g_0 / s turns the thrusters off (the base
-    alone), +(2 - g_0) / s reaches the top rung. TrackResidual-v0's defaults are the fused
+    alone), +(2 - g_0) / s reaches the top rung. TrackResidual-v1's defaults are the fused
     ladder around g_0 = 0.5 with s = 1.5: a residual of (g - 0.5) / 1.5 holds them at g."""
     import gymnasium as gym
     import numpy as np
@@ -199,19 +199,19 @@ def test_a_zero_residual_around_a_gate_offset_is_the_quasi_static_ladder_held_th
     }
     reach = 0.0 if rungs == "no reach push" else REACH_GAIN * min(gate, 1.0)
     controllers = frontier.controllers()
-    plain = gym.make("usm_gym/Track-v0", **kwargs)
+    plain = gym.make("usm_gym/Track-v1", **kwargs)
     label = frontier.mass_center_label(*frontier.mass_center_ladder_gains(gate),
                                        frontier.QUASI_STATIC, reach)
     label += f" {frontier.FUSED}" if fused else ""
-    assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs, **ladder_kwargs),
+    assert_held_gate_is(gym.make("usm_gym/TrackResidual-v1", **kwargs, **ladder_kwargs),
                         controllers[label](plain), gate, residual=0.0)
     if fused:  # the defaults' ladder
-        assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs),
+        assert_held_gate_is(gym.make("usm_gym/TrackResidual-v1", **kwargs),
                             controllers[label](plain), gate, residual=(gate - 0.5) / 1.5)
     top = controllers[QUASI_STATIC_LADDERS[rungs][1]](plain)
-    assert_held_gate_is(gym.make("usm_gym/TrackResidual-v0", **kwargs, **ladder_kwargs),
+    assert_held_gate_is(gym.make("usm_gym/TrackResidual-v1", **kwargs, **ladder_kwargs),
                         top, 2.0, residual=(2.0 - gate) / 1.5)
-    off = gym.make("usm_gym/TrackResidual-v0", **kwargs, **ladder_kwargs)
+    off = gym.make("usm_gym/TrackResidual-v1", **kwargs, **ladder_kwargs)
     off.reset(seed=5)
     for residual in (-gate / 1.5, -1.0):
         info = off.step(np.array([residual], np.float32))[4]

@@ -16,8 +16,8 @@ def test_the_hand_gate_opens_with_the_mass_centres_drift():
     kwargs = {"observe_drift_norms": True, "sensor_noise": "ideal",
               "current": [0.15, 0.0, 0.0], "episode_seconds": 2.0}
     with pytest.raises(ValueError, match="observe_history=0"):  # the default has a history
-        _module().HandGate(gym.make("usm_gym/TrackResidual-v0", **kwargs), 0.25, 10.0)
-    env = gym.make("usm_gym/TrackResidual-v0", **kwargs, observe_history=0)
+        _module().HandGate(gym.make("usm_gym/TrackResidual-v1", **kwargs), 0.25, 10.0)
+    env = gym.make("usm_gym/TrackResidual-v1", **kwargs, observe_history=0)
     policy = _module().HandGate(env, 0.25, 10.0)
     observation, _ = env.reset(seed=1)
     gates, lengths = [], []

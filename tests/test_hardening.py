@@ -37,7 +37,7 @@ def tiny_config(**changes) -> TrainConfig:
     from agents.hyperparameters import load_hyperparameters
 
     base = {**load_hyperparameters("ppo"), **TINY_PPO, **changes.pop("hyperparameters", {})}
-    fields = {"algo": "ppo", "env_id": "usm_gym/TrackResidual-v0", "timesteps": 128,
+    fields = {"algo": "ppo", "env_id": "usm_gym/TrackResidual-v1", "timesteps": 128,
               "n_envs": 1, "env_kwargs": dict(TINY_ENV), "hyperparameters": base,
               "eval_every": 0, "checkpoint_every": 64, **changes}
     return TrainConfig(**fields)
@@ -75,7 +75,7 @@ def test_a_normalize_dict_is_what_the_run_normalises_with(tmp_path):
 
 def test_controllers_and_the_residual_env_refuse_action_wrappers():
     for wrapper in (lambda env: RescaleAction(env, 0.0, 2.0), ClipAction):
-        env = wrapper(gym.make("usm_gym/Track-v0"))
+        env = wrapper(gym.make("usm_gym/Track-v1"))
         with pytest.raises(ValueError, match="changes the actions"):
             ReferencePolicy(env)
         with pytest.raises(ValueError, match="changes the actions"):
@@ -301,7 +301,7 @@ def test_named_schedules_and_objects_build(tmp_path):
     ],
 )
 def test_a_sweep_is_checked_whole_before_ray_starts(changes, message):
-    settings = {"algo": "ppo", "env_id": "usm_gym/TrackResidual-v0", "timesteps": 20_000,
+    settings = {"algo": "ppo", "env_id": "usm_gym/TrackResidual-v1", "timesteps": 20_000,
                 "space": {}, "out": "unused", **changes}
     with pytest.raises(TrainingError) as error:
         Sweep(**settings).checked()
@@ -321,7 +321,7 @@ def test_evaluate_user_errors_are_one_line(arguments, message, capsys):
     one_line_error(capsys, message)
 
 
-@pytest.mark.parametrize("config", [{}, {"algo": "ppo", "env_id": "usm_gym/Track-v0",
+@pytest.mark.parametrize("config", [{}, {"algo": "ppo", "env_id": "usm_gym/Track-v1",
                                           "env_kwargs": None, "hyperparameters": {},
                                           "seed": 0, "n_envs": 1}])
 def test_evaluate_an_agent_with_a_broken_config_is_one_line(config, tmp_path, capsys):
@@ -353,7 +353,7 @@ def test_an_unknown_flag_shows_the_subcommands_usage(capsys):
 @pytest.mark.parametrize("name", ["tracking_weight", "energy_weight", "action_rate_weight"])
 def test_huge_reward_weights_are_refused(name):
     with pytest.raises(ValueError, match=f"{name} must be finite and >= 0.0 and <= 1000000.0"):
-        gym.make("usm_gym/Track-v0", **{name: 1e308})
+        gym.make("usm_gym/Track-v1", **{name: 1e308})
     with pytest.raises(ValueError, match="residual_weight must be finite"):
         make_track_residual(residual_weight=1e308)
 
@@ -365,7 +365,7 @@ def test_a_named_controller_that_does_not_fit_the_env_is_named():
 
 
 def test_ik_settings_that_give_nan_are_refused_at_construction():
-    pose = gym.make("usm_gym/PoseTrack-v0")
+    pose = gym.make("usm_gym/PoseTrack-v1")
     for ik in ("pseudoinverse", "weighted_pseudoinverse"):
         with pytest.raises(ValueError, match="at most as many task rows as joints"):
             ReferencePolicy(pose, stabilize=True, ik=ik)
@@ -378,7 +378,7 @@ def test_ik_settings_that_give_nan_are_refused_at_construction():
 def test_the_largest_accepted_ik_settings_act_finitely():
     for kwargs in ({"stabilize": True, "stabilize_weight": 1e3}, {"lambda_w": 1e3},
                    {"lambda_max": 1e3, "lambda_min": 1e3}):
-        for env_id in ("usm_gym/Track-v0", "usm_gym/PoseTrack-v0"):
+        for env_id in ("usm_gym/Track-v1", "usm_gym/PoseTrack-v1"):
             env = gym.make(env_id)
             policy = ReferencePolicy(env, **kwargs)
             observation, _ = env.reset(seed=1)

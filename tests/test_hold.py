@@ -13,9 +13,9 @@ DETERMINISTIC = {"sensor_noise": "ideal", "current": None, "trajectory": "thesis
 
 
 def test_one_held_step_is_k_control_steps_with_the_rewards_summed():
-    held = gym.make("usm_gym/TrackResidual-v0", **DETERMINISTIC, decision_steps=10,
+    held = gym.make("usm_gym/TrackResidual-v1", **DETERMINISTIC, decision_steps=10,
                     episode_seconds=0.5)
-    plain = gym.make("usm_gym/TrackResidual-v0", **DETERMINISTIC, episode_seconds=0.5)
+    plain = gym.make("usm_gym/TrackResidual-v1", **DETERMINISTIC, episode_seconds=0.5)
     assert held.get_wrapper_attr("steps") == 10
     held_observation, _ = held.reset(seed=0)
     observation, _ = plain.reset(seed=0)
@@ -32,9 +32,9 @@ def test_one_held_step_is_k_control_steps_with_the_rewards_summed():
         assert held_reward == pytest.approx(total, rel=1e-12)
     assert held_truncated and truncated
     with pytest.raises(ValueError, match="decision_steps must be <= 100"):
-        gym.make("usm_gym/TrackResidual-v0", decision_steps=500)
+        gym.make("usm_gym/TrackResidual-v1", decision_steps=500)
     with pytest.raises(ValueError, match="decision_steps must be an integer"):
-        gym.make("usm_gym/TrackResidual-v0", decision_steps=2.5)
+        gym.make("usm_gym/TrackResidual-v1", decision_steps=2.5)
 
 
 class _Counter:
@@ -68,7 +68,7 @@ def test_the_held_policy_decides_every_k_calls_and_restarts_with_an_episode():
 @pytest.mark.slow
 def test_an_agent_trained_on_held_decisions_holds_them_on_the_per_step_env(tmp_path):
     config = TrainConfig(
-        algo="sac", env_id="usm_gym/TrackResidual-v0", timesteps=64,
+        algo="sac", env_id="usm_gym/TrackResidual-v1", timesteps=64,
         env_kwargs={"episode_seconds": 1.0, "decision_steps": 4},
         hyperparameters={"n_envs": 1, "policy": "MlpPolicy", "learning_starts": 16,
                          "batch_size": 16, "policy_kwargs": "dict(net_arch=[16])"},

@@ -27,17 +27,17 @@ def rollout_observations(env, seed, steps=40):
 def test_a_noise_replica_keeps_the_episode_and_redraws_only_the_noise():
     """Replica 0 is the episode itself; replica 1 has its trajectory, current and first
     observation but new noise after it; with ideal sensors there is nothing to redraw, so the
-    replica is the episode bit for bit (Track-v0 draws nothing else after its reset)."""
+    replica is the episode bit for bit (Track-v1 draws nothing else after its reset)."""
     replica_env = load_replicas().NoiseReplica
     noisy = BENCHMARK_CONDITIONS["b"][1]
-    structure = gym.make("usm_gym/Track-v0").unwrapped.observation_structure
+    structure = gym.make("usm_gym/Track-v1").unwrapped.observation_structure
     reference = structure["ref_pos"]
     seed = 10_007
-    plain, current = rollout_observations(gym.make("usm_gym/Track-v0", **noisy), seed)
+    plain, current = rollout_observations(gym.make("usm_gym/Track-v1", **noisy), seed)
     same, same_current = rollout_observations(
-        replica_env(gym.make("usm_gym/Track-v0", **noisy), 0), seed)
+        replica_env(gym.make("usm_gym/Track-v1", **noisy), 0), seed)
     other, other_current = rollout_observations(
-        replica_env(gym.make("usm_gym/Track-v0", **noisy), 1), seed)
+        replica_env(gym.make("usm_gym/Track-v1", **noisy), 1), seed)
     np.testing.assert_array_equal(same, plain)
     np.testing.assert_array_equal(other[0], plain[0])
     np.testing.assert_array_equal(other[:, reference], plain[:, reference])
@@ -45,13 +45,13 @@ def test_a_noise_replica_keeps_the_episode_and_redraws_only_the_noise():
     assert np.linalg.norm(current) > 0.0
     assert not np.allclose(other[1:], plain[1:])
     ideal = {**noisy, "sensor_noise": "ideal"}
-    clean, _ = rollout_observations(gym.make("usm_gym/Track-v0", **ideal), seed)
-    replica, _ = rollout_observations(replica_env(gym.make("usm_gym/Track-v0", **ideal), 3), seed)
+    clean, _ = rollout_observations(gym.make("usm_gym/Track-v1", **ideal), seed)
+    replica, _ = rollout_observations(replica_env(gym.make("usm_gym/Track-v1", **ideal), 3), seed)
     np.testing.assert_array_equal(replica, clean)
     with pytest.raises(ValueError, match=">= 0"):
-        replica_env(gym.make("usm_gym/Track-v0"), -1)
+        replica_env(gym.make("usm_gym/Track-v1"), -1)
     with pytest.raises(ValueError, match="seed"):
-        replica_env(gym.make("usm_gym/Track-v0"), 1).reset()
+        replica_env(gym.make("usm_gym/Track-v1"), 1).reset()
 
 
 def test_replica_zero_is_the_frontiers_run_and_ideal_sensors_leave_nothing_to_redraw():

@@ -133,9 +133,9 @@ def test_a_runs_goals_are_checked_against_a_frontier_of_its_seeds(tmp_path):
     # the still-water bound compares with the base's own episode on seed 10000
     results["a"] = episode(50.0, 30.0)
     assert "1a-episodes" in seeds.goals_met(run, results, env_rows, args).split(" | ")[1]
-    # a run that names no base is older than the fused default: it ran on the one before
+    # a run that names no base ran on its versioned id's default
     (run / "config.json").write_text(json.dumps({"env_kwargs": {}}))
-    assert seeds.base_name(run) == "stable-hydro-quasi-static" != base
+    assert seeds.base_name(run) == "stable-hydro-quasi-static-fused"
     # a base with kwargs is the named controller with the same parts, or refused
     (run / "config.json").write_text(json.dumps(
         {"env_kwargs": {"base_policy_kwargs": {"fix_weight": FUSED_FIX_WEIGHT}}}))

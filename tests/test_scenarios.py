@@ -47,7 +47,7 @@ def candidates_episodes(callbacks) -> np.ndarray:
     shape (iterations, candidates, episodes + 1, observation): each candidate is one reset()
     (evaluate_policy's) and EPISODES automatic resets, the last of which starts an episode
     nobody plays."""
-    envs = DummyVecEnv([lambda: gym.make("usm_gym/TrackResidual-v0", **KWARGS)])
+    envs = DummyVecEnv([lambda: gym.make("usm_gym/TrackResidual-v1", **KWARGS)])
     recorder = FirstObservations(envs)
     model = ARS("LinearPolicy", VecNormalize(recorder, norm_reward=False), n_delta=N_DELTA,
                 n_eval_episodes=EPISODES, delta_std=0.5, seed=3, device="cpu",
@@ -80,13 +80,13 @@ def test_scenario_seeds_come_from_the_run_seed_and_iteration_alone_apart_from_ev
 
 
 def test_the_wrapper_goes_right_above_the_envs_once_and_passes_resets_through_unset():
-    envs = DummyVecEnv([lambda: gym.make("usm_gym/TrackResidual-v0", **KWARGS)])
+    envs = DummyVecEnv([lambda: gym.make("usm_gym/TrackResidual-v1", **KWARGS)])
     normalized = VecNormalize(envs, norm_reward=False)
     model = ARS("LinearPolicy", normalized, device="cpu")
     wrapper = common_scenarios_wrapper(model)
     assert normalized.venv is wrapper and wrapper.venv is envs and model.get_env() is normalized
     assert common_scenarios_wrapper(model) is wrapper
-    bare = ARS("LinearPolicy", DummyVecEnv([lambda: gym.make("usm_gym/Reach-v0")]), device="cpu")
+    bare = ARS("LinearPolicy", DummyVecEnv([lambda: gym.make("usm_gym/Reach-v1")]), device="cpu")
     assert isinstance(common_scenarios_wrapper(bare), VecCommonScenarios)
     assert bare.get_env() is common_scenarios_wrapper(bare)
     first = wrapper.reset().copy()
@@ -97,7 +97,7 @@ def test_the_wrapper_goes_right_above_the_envs_once_and_passes_resets_through_un
 
 def test_common_scenarios_is_refused_for_algorithms_that_are_not_ars():
     with pytest.raises(TrainingError, match="works with \\['ars'\\], not sac"):
-        TrainConfig("sac", "usm_gym/TrackResidual-v0", 10,
+        TrainConfig("sac", "usm_gym/TrackResidual-v1", 10,
                     hyperparameters={"callback": "agents.scenarios.CommonScenarios"}).resolved()
 
 
@@ -118,7 +118,7 @@ def test_a_resumed_run_meets_the_scenarios_the_uninterrupted_run_met(tmp_path):
     record = ["agents.scenarios.CommonScenarios", "interrupting.RecordScenarios"]
 
     def config(callbacks: list) -> TrainConfig:
-        return TrainConfig("ars", "usm_gym/TrackResidual-v0", 36, 0, 1, dict(KWARGS),
+        return TrainConfig("ars", "usm_gym/TrackResidual-v1", 36, 0, 1, dict(KWARGS),
                            {**hyperparameters, "callback": callbacks}, 0, 1000)
 
     interrupting.SCENARIOS.clear()

@@ -16,15 +16,8 @@ import pytest
 
 import usm_gym  # noqa: F401  (registers the environments)
 from agents import load_pretrained
-from agents.pretrained import Agent, condition_kwargs
-from agents.residual import (
-    LEGACY_GATE_KWARGS,
-    LEGACY_RESIDUAL_KWARGS,
-    RESIDUAL_DEFAULTS,
-    RESIDUAL_ENV_ID,
-    recorded_env_kwargs,
-    saved_env_kwargs,
-)
+from agents.pretrained import Agent
+from agents.residual import RESIDUAL_DEFAULTS, RESIDUAL_ENV_ID, recorded_env_kwargs
 from baselines.policies import FUSED_FIX_WEIGHT
 from usm_gym.cli import main
 
@@ -104,13 +97,13 @@ def test_cases_without_the_plots_extra_says_so_before_running(monkeypatch, capsy
     assert not (tmp_path / "cases").exists()
 
 
-# --- TrackResidual-v0 kwargs -----------------------------------------------------------------
+# --- TrackResidual-v1 kwargs -----------------------------------------------------------------
 def test_track_residual_without_hydrodynamics_drops_its_default_current():
-    env = gym.make("usm_gym/TrackResidual-v0", hydrodynamics=False)
+    env = gym.make("usm_gym/TrackResidual-v1", hydrodynamics=False)
     env.reset(seed=0)
     np.testing.assert_array_equal(env.unwrapped.current, 0.0)
     with pytest.raises(ValueError, match="needs hydrodynamics"):  # asked for: still an error
-        gym.make("usm_gym/TrackResidual-v0", hydrodynamics=False, current="random")
+        gym.make("usm_gym/TrackResidual-v1", hydrodynamics=False, current="random")
 
 
 @pytest.mark.parametrize(
@@ -129,7 +122,7 @@ def test_track_residual_without_hydrodynamics_drops_its_default_current():
 )
 def test_track_residual_refuses_bad_kwargs(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        gym.make("usm_gym/TrackResidual-v0", **kwargs)
+        gym.make("usm_gym/TrackResidual-v1", **kwargs)
 
 
 def test_the_readme_states_the_residual_defaults():
@@ -148,9 +141,9 @@ def test_evaluate_refuses_an_agent_on_another_task(capsys, monkeypatch):
     import agents.comparison
 
     monkeypatch.setattr(agents.comparison, "rollout", lambda *a, **k: pytest.fail("ran"))
-    arguments = ["evaluate", "--agent", "track-residual", "--env", "usm_gym/PoseTrack-v0"]
+    arguments = ["evaluate", "--agent", "track-residual", "--env", "usm_gym/PoseTrack-v1"]
     assert main(arguments) == 2
-    one_line_error(capsys, "acts on usm_gym/TrackResidual-v0 (the usm_gym/Track-v0 task)")
+    one_line_error(capsys, "acts on usm_gym/TrackResidual-v1 (the usm_gym/Track-v1 task)")
 
 
 def test_evaluate_refuses_an_out_that_is_a_file_before_evaluating(capsys, monkeypatch, tmp_path):
@@ -168,7 +161,7 @@ def test_evaluate_refuses_an_out_that_is_a_file_before_evaluating(capsys, monkey
 @pytest.mark.parametrize(
     ("arguments", "message"),
     [
-        (["--env-kwargs", "gravity=0"], "bad env kwargs for usm_gym/TrackResidual-v0"),
+        (["--env-kwargs", "gravity=0"], "bad env kwargs for usm_gym/TrackResidual-v1"),
         (["--env-kwargs", "current=storm"], "current must be None, a 3-vector or 'random'"),
         (["--hyperparams", "gamma_typo=0.9"], "unknown ppo hyperparameters ['gamma_typo']"),
         (["--hyperparams", "learning_rate=abc"], "learning_rate must be a number or a schedule"),
@@ -281,67 +274,44 @@ def test_resume_reads_the_saved_configuration_and_keeps_the_schedule(tiny_run, c
     assert Agent(run).model.num_timesteps == 256
 
 
-def test_a_run_records_the_defaults_that_changed_and_an_older_run_keeps_its_own(
-    tiny_run, tmp_path
+def test_a_run_records_every_residual_kwarg_and_a_run_on_a_retired_id_is_refused(
+    tiny_run, capsys, tmp_path
 ):
-    """A changed default never reaches a saved run: a new run records the gate floor, the
-    drift lengths, the base and the gate's ladder it trains with; one saved without them
-    (before those defaults) loads with neither floor nor lengths (79 observations), the base
-    on the measured end-effector fix and the ladder without the reach push, and resumes so,
-    also when the resume repeats the run's own --env-kwargs."""
+    """A new run's config.json holds every residual kwarg it ran with, so that loading it
+    needs nothing but its versioned id; a run saved on a retired -v0 id is refused on resume
+    and on load with one line that names what replaced it."""
     import shutil
 
-    def reach_gains(env) -> list[float]:
-        return [rung.thrusters.reach_kp for rung in env.get_wrapper_attr("gate_policies")]
-
-    def fix_weights(env) -> list[float]:
-        controllers = [env.get_wrapper_attr("base_policy"), *env.get_wrapper_attr("gate_policies")]
-        return [controller.joints.task.fix_weight for controller in controllers]
-
     config = json.loads((tiny_run / "config.json").read_text())
-    assert config["env_kwargs"]["gate_floor"] == [0.05, 10.0]
-    assert config["env_kwargs"]["observe_drift_norms"] is True
-    assert config["env_kwargs"]["gate_policy"] == RESIDUAL_DEFAULTS["gate_policy"]
-    assert config["env_kwargs"]["base_policy"] == RESIDUAL_DEFAULTS["base_policy"]
-    assert config["env_kwargs"]["observe_history"] == RESIDUAL_DEFAULTS["observe_history"] == 1
-    assert config["env_kwargs"]["history_stride"] == RESIDUAL_DEFAULTS["history_stride"] == 50
+    assert config["env_id"] == RESIDUAL_ENV_ID == "usm_gym/TrackResidual-v1"
+    recorded = config["env_kwargs"]
+    assert set(RESIDUAL_DEFAULTS) <= set(recorded)
+    assert recorded["gate_floor"] == [0.05, 10.0] and recorded["observe_history"] == 1
+    assert recorded["gate_policy"] == RESIDUAL_DEFAULTS["gate_policy"]
     env = Agent(tiny_run).make_env()
     assert env.get_wrapper_attr("gate_floor") == (0.05, 10.0)
-    assert reach_gains(env) == [500.0, 500.0]
-    assert fix_weights(env) == [FUSED_FIX_WEIGHT] * 3
+    assert [rung.thrusters.reach_kp for rung in env.get_wrapper_attr("gate_policies")] == [
+        500.0, 500.0]
+    controllers = [env.get_wrapper_attr("base_policy"), *env.get_wrapper_attr("gate_policies")]
+    assert [c.joints.task.fix_weight for c in controllers] == [FUSED_FIX_WEIGHT] * 3
     run = tmp_path / "old"
     shutil.copytree(tiny_run, run)
-    older = {**config, "env_kwargs": {"episode_seconds": 0.5}}
-    (run / "config.json").write_text(json.dumps(older))
-    # the env an agent of that run would load (its model, trained on 162 features, would not)
-    env = gym.make(RESIDUAL_ENV_ID, **condition_kwargs(
-        saved_env_kwargs(RESIDUAL_ENV_ID, older["env_kwargs"])))
-    assert env.get_wrapper_attr("gate_floor") is None
-    assert env.observation_space.shape == (79,)  # no drift lengths, no history
-    assert reach_gains(env) == [0.0, 0.0] and fix_weights(env) == [1.0] * 3
-    for key in ("gate_floor", "gate_policy", "base_policy"):  # trained before these defaults
-        del config["env_kwargs"][key]
-    (run / "config.json").write_text(json.dumps(config))
-    arguments = ["train", "--resume", "--out", str(run), "--timesteps", "192"]
-    assert main([*arguments, "--env-kwargs", "episode_seconds=0.5"]) == 0
-    resumed = json.loads((run / "config.json").read_text())["env_kwargs"]
-    assert resumed == {"episode_seconds": 0.5, "gate_floor": [0.0, 0.0],
-                       "observe_drift_norms": True,
-                       "base_policy": LEGACY_RESIDUAL_KWARGS["base_policy"],
-                       "observe_history": 1, "history_stride": 50, **LEGACY_GATE_KWARGS}
-    env = Agent(run).make_env()
-    assert env.get_wrapper_attr("gate_floor") is None and reach_gains(env) == [0.0, 0.0]
-    assert fix_weights(env) == [1.0] * 3
+    (run / "config.json").write_text(json.dumps({**config,
+                                                 "env_id": "usm_gym/TrackResidual-v0"}))
+    assert main(["train", "--resume", "--out", str(run), "--timesteps", "192"]) == 2
+    one_line_error(capsys, "usm_gym/TrackResidual-v0 is retired")
+    with pytest.raises(ValueError, match="today's definitions are usm_gym/TrackResidual-v1"):
+        Agent(run)
 
 
-def test_a_space_without_a_gate_records_and_loads_no_ladder():
-    """The legacy ladder belongs to the gate space alone: the other spaces refuse a
-    gate_policy, so neither a new run's record nor an old run's load gives them one."""
+def test_a_space_without_a_gate_records_no_ladder_and_builds():
+    """The gate's own kwargs belong to the gate space alone: the other spaces refuse them, so
+    a run's record in another space holds none, and its env builds from the record."""
     for space in ("thrusters", "wrench"):
-        kwargs = {"residual_space": space}
-        assert "gate_policy" not in recorded_env_kwargs(RESIDUAL_ENV_ID, kwargs)
-        assert "gate_policy" not in saved_env_kwargs(RESIDUAL_ENV_ID, kwargs)
-    assert saved_env_kwargs(RESIDUAL_ENV_ID, {})["gate_policy"] == LEGACY_GATE_KWARGS["gate_policy"]
+        kwargs = recorded_env_kwargs(RESIDUAL_ENV_ID, {"residual_space": space})
+        assert not {"gate_policy", "gate_policy_kwargs", "gate_offset"} & set(kwargs)
+        assert kwargs["gate_floor"] == (0.0, 0.0)
+        gym.make(RESIDUAL_ENV_ID, episode_seconds=0.1, **kwargs).close()
 
 
 def test_the_progress_bar_counts_the_whole_budget(tiny_run, capsys, tmp_path):
@@ -409,7 +379,7 @@ def test_ctrl_c_writes_the_checkpoint_closes_the_workers_and_exits_130(target, t
 def test_hyperparams_prints_the_installed_file_that_rl_zoo3_reads(capsys):
     assert main(["hyperparams", "ppo"]) == 0
     path = Path(capsys.readouterr().out.strip())
-    assert path.is_file() and "usm_gym/TrackResidual-v0:" in path.read_text()
+    assert path.is_file() and "usm_gym/TrackResidual-v1:" in path.read_text()
     assert main(["hyperparams", "a2c"]) == 2
     one_line_error(capsys, "valid: ['ppo', 'sac', 'td3', 'ars']")
 
@@ -483,4 +453,4 @@ def test_evaluate_runs_every_named_classical_controller(capsys):
     assert main([*arguments, "--env-kwargs", "episode_seconds=0.2"]) == 0
     table = capsys.readouterr().out
     for name in NAMED_POLICIES:
-        assert f"| {name} | Track-v0 | 1 |" in table
+        assert f"| {name} | Track-v1 | 1 |" in table

@@ -77,7 +77,7 @@ def test_a_resumed_sweep_does_not_repeat_finished_trials(sweep):
 
 
 def test_early_stopped_and_crashed_trials_are_marked():
-    sweep = Sweep(algo="ppo", env_id="usm_gym/TrackResidual-v0", timesteps=256, space={})
+    sweep = Sweep(algo="ppo", env_id="usm_gym/TrackResidual-v1", timesteps=256, space={})
     history = [{"timesteps": 64, "mean_return": -3.0, "mean_rms_error": 0.02, "time_total_s": 4.0}]
     config = {"seed": 1, "hyperparameters": {"learning_rate": 1e-4}}
     stopped = summarize_trial("trial_a", config, history, None, sweep)

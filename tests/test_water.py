@@ -280,12 +280,12 @@ def test_cross_flow_drag_force_matches_the_cylinder_formula(drag_coefficient):
 )
 def test_water_arguments_are_checked(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        gym.make("usm_gym/Track-v0", **kwargs)
+        gym.make("usm_gym/Track-v1", **kwargs)
 
 
 def test_random_actions_for_a_minute_stay_finite_and_seeded_runs_match():
     def run() -> np.ndarray:
-        env = gym.make("usm_gym/Track-v0", episode_seconds=60.0, current="random")
+        env = gym.make("usm_gym/Track-v1", episode_seconds=60.0, current="random")
         env.action_space.seed(7)
         observation, _ = env.reset(seed=7)
         for _ in range(3000):
@@ -302,7 +302,7 @@ def test_random_actions_for_a_minute_stay_finite_and_seeded_runs_match():
 
 
 def test_an_ideal_fluid_has_no_drag_or_lift():
-    env = gym.make("usm_gym/Track-v0", drag_and_lift=False, current=[0.0, 0.5, 0.0]).unwrapped
+    env = gym.make("usm_gym/Track-v1", drag_and_lift=False, current=[0.0, 0.5, 0.0]).unwrapped
     env.reset(seed=0)
     mujoco.mj_forward(env.model, env.data)
     assert np.abs(env.data.qfrc_fluid).max() < 1e-9  # a steady current pushes nothing

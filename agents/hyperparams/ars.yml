@@ -1,11 +1,11 @@
 # rl-zoo3 hyperparameters for usm-gym, also read by `usm-gym train --algo ars` (sb3-contrib's
 # Augmented Random Search: a linear policy on normalised observations, its weights moved along
 # the random directions whose mirrored perturbations score best).
-# python -m rl_zoo3.train --algo ars --env usm_gym/TrackResidual-v0 --gym-packages usm_gym \
+# python -m rl_zoo3.train --algo ars --env usm_gym/TrackResidual-v1 --gym-packages usm_gym \
 #   --conf-file "$(usm-gym hyperparams ars)"
 # The CommonScenarios callback has every candidate of one iteration meet the same episodes
 # (common random numbers, agents/scenarios.py); n_eval_episodes of them per candidate.
-usm_gym/TrackResidual-v0: &usm
+usm_gym/TrackResidual-v1: &usm
   n_envs: 1
   n_timesteps: 307200
   policy: 'LinearPolicy'
@@ -19,9 +19,9 @@ usm_gym/TrackResidual-v0: &usm
   callback: agents.scenarios.CommonScenarios
 
 # The same settings for the other envs (one section per env id, as rl-zoo3 reads them).
-usm_gym/Track-v0:
+usm_gym/Track-v1:
   <<: *usm
-usm_gym/Reach-v0:
+usm_gym/Reach-v1:
   <<: *usm
-usm_gym/PoseTrack-v0:
+usm_gym/PoseTrack-v1:
   <<: *usm

@@ -1,7 +1,7 @@
 # rl-zoo3 hyperparameters for usm-gym, also read by `usm-gym train --algo td3`.
-# python -m rl_zoo3.train --algo td3 --env usm_gym/TrackResidual-v0 --gym-packages usm_gym \
+# python -m rl_zoo3.train --algo td3 --env usm_gym/TrackResidual-v1 --gym-packages usm_gym \
 #   --conf-file "$(usm-gym hyperparams td3)"
-usm_gym/TrackResidual-v0: &usm
+usm_gym/TrackResidual-v1: &usm
   n_envs: 1
   n_timesteps: !!float 2e5
   policy: 'MlpPolicy'
@@ -18,10 +18,10 @@ usm_gym/TrackResidual-v0: &usm
   policy_kwargs: "dict(net_arch=[128, 128])"
 
 # The same settings for the other envs (one section per env id, as rl-zoo3 reads them):
-# PPO from scratch on Track-v0 is the track-scratch agent.
-usm_gym/Track-v0:
+# PPO from scratch on Track-v1 is the track-scratch agent.
+usm_gym/Track-v1:
   <<: *usm
-usm_gym/Reach-v0:
+usm_gym/Reach-v1:
   <<: *usm
-usm_gym/PoseTrack-v0:
+usm_gym/PoseTrack-v1:
   <<: *usm

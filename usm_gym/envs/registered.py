@@ -7,7 +7,7 @@ from usm_gym.envs.usm_env import USMEnv
 
 
 class TrackEnv(USMEnv):
-    """``usm_gym/Track-v0``: 3-DOF end-effector position tracking in F_I
+    """``usm_gym/Track-v1``: 3-DOF end-effector position tracking in F_I
     (:class:`~usm_gym.envs.tasks.TrackingTask`).
 
     Default reference: the thesis maneuver (back-left-up, 0.566 m summed over the axes, motion
@@ -20,14 +20,14 @@ class TrackEnv(USMEnv):
 
 
 class ReachEnv(USMEnv):
-    """``usm_gym/Reach-v0``: reach a random reachable point and hold it, 10 s episodes
+    """``usm_gym/Reach-v1``: reach a random reachable point and hold it, 10 s episodes
     (:class:`~usm_gym.envs.tasks.ReachTask`). See :class:`USMEnv`."""
 
     task_class = ReachTask
 
 
 class PoseTrackEnv(USMEnv):
-    """``usm_gym/PoseTrack-v0``: 6-DOF tracking of end-effector position and orientation
+    """``usm_gym/PoseTrack-v1``: 6-DOF tracking of end-effector position and orientation
     (:class:`~usm_gym.envs.tasks.PoseTrackingTask`).
 
     Default reference: a smooth reachable pose trajectory drawn per episode, 16 s episodes. The
