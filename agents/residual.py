@@ -84,10 +84,8 @@ from the measured base pose and joints through the design model) displaced from 
 measured position (3) [m] and its time integral (3) [m s], clamped to
 +-``OFFSET_INTEGRAL_LIMIT`` per axis, in F_I. Without thrust and current the total momentum
 stays about zero, so the centre of mass stays about where it was however the arm swings the
-base (in still water under the default base controller it moved at most 7.3 cm horizontally
-over 16 s in six episodes, with realistic sensor noise, while the base drifted up to 35 cm);
-a current carries it away (about 0.5 m in 8 s at 0.12 m/s): a current detector that the base's
-own drift is not."""
+base, and a current carries it away: a current detector that the base's own drift is not
+(measured: ``docs/experiments/residual-defaults.md``)."""
 DRIFT_NORM_FEATURES = 2
 """Observation features of ``observe_drift_norms``: the horizontal length (x, y in F_I) of the
 centre of mass's displacement from its start [m] and of its time integral [m s] (the
@@ -131,20 +129,15 @@ RESIDUAL_DEFAULTS = {
     "shaping_gamma": 0.99,
     "decision_steps": 1,
 }
-"""Residual kwargs of :func:`make_track_residual` and their defaults (see
-:class:`ResidualWrapper`): the shipped agent's, a gate g = max(0.5 + 1.5 r, 0) in [0, 2] up a
-ladder from the quasi-static arm without thrusters (``stable-hydro-quasi-static-fused``)
-through soft mass-centre keeping with the reach push
-(``stable-hydro-quasi-static-soft-mass-center-reach-fused``) to the default one with it
-(``stable-hydro-quasi-static-mass-center-reach-fused``), every rung on the fused end-effector
-fix (:data:`baselines.policies.FUSED_FIX_WEIGHT`), around the ladder held at 0.5 (a zero
-residual),
-trained under a floor that lifts the gate from 5 cm of the mass centre's drift (first rung at
-15 cm, top rung at 25 cm), observing the centre of mass's drift and its horizontal lengths,
-and beside its observation the one of 1 s (50 control steps, five decisions) before it,
-with no penalty on the residual itself (the energy weight prices what the gate spends); the
-agent was trained with ``decision_steps=10`` and holds its decisions itself on this per-step
-env (:mod:`agents.hold`). Read-only: the lists are shared."""
+"""Residual kwargs of :func:`make_track_residual` (``TrackResidual-v1``) and their defaults (see
+:class:`ResidualWrapper`): a gate g = clip(0.5 + 1.5 r, 0, 2) up a ladder from the base
+``stable-hydro-quasi-static-fused`` (no thrust) through soft mass-centre keeping with the reach
+push to the default one with it, every rung on the fused end-effector fix
+(:data:`baselines.policies.FUSED_FIX_WEIGHT`); a floor that lifts the gate from 5 cm of the
+mass centre's horizontal drift (the first rung at 15 cm, the top one at 25 cm); the
+observation with the base action, the offsets, the mass centre's drift and its horizontal
+lengths, and the observation of 50 control steps (1 s) before; no penalty on the residual.
+The shipped agent's recipe on it: its model card. Read-only: the lists are shared."""
 
 RESIDUAL_ENV_ID = "usm_gym/TrackResidual-v1"
 """The env of :func:`make_track_residual` (the residual schedules of :mod:`agents.schedules`
@@ -193,9 +186,8 @@ TRACK_RESIDUAL_DEFAULTS = {
 (random reachable trajectories, restoring forces, realistic sensor noise, and in 70 % of the
 episodes a horizontal current of 0-0.2 m/s, in 30 % still water), and an energy weight of
 0.05 per joule, 50 times Track-v1's: at 10 per metre of tracking error per step, 1 cm of RMS
-error over a 16 s episode (800 steps) is worth 1,600 J. At that price the default ladder held
-at a constant gate over the default floor scores -98.3 at 0.5 and -96.1 at 1 on the first 24
-validation seeds, and the shipped agent -91.6 (its agent card)."""
+error over a 16 s episode (800 steps) is worth 1,600 J (how the default ladder scores at that
+price: ``docs/experiments/residual-defaults.md``)."""
 
 
 class ResidualWrapper(gym.Wrapper):

@@ -31,82 +31,50 @@ from usm_gym.validation import as_bool, as_choice
 
 THRUSTER_MODES = ("attitude", "stationkeeping", "mass_center", "none")
 STATION_CLIK_GAIN = 8.0
-"""The CLIK gain K [1/s] of the named "stable-station" controller: with the thrusters holding
-the base, the hydrostatic pendulum that limits K to the thesis's 3 is held down; chosen with
-:data:`STATION_DEFAULTS` by the same sweep."""
+"""The CLIK gain K [1/s] of the named "stable-station" controller, chosen with
+:data:`STATION_DEFAULTS` (how: ``docs/experiments/controller-gains.md``)."""
 STATION_DEFAULTS = Stationkeeping(100.0, 200.0, 100.0, 30.0, 0.5)
-"""ReferencePolicy's stationkeeping gains (thrusters="stationkeeping"): of the sweep in
-``benchmarks/frontier.py`` on validation seeds (``--seed 10000``), the lowest mean RMS error
-over its three conditions at no more mean energy than the thesis's controller (its
-``select_defaults``), at K = 3 (1.20 / 1.74 / 0.32 cm at 1451 / 1539 / 1193 J there) and at
-K = 8 (1.21 / 1.39 / 0.12 cm at 2906 / 3083 / 1137 J), the sweep's best overall."""
+"""ReferencePolicy's stationkeeping gains (thrusters="stationkeeping"), chosen by the sweep
+of ``benchmarks/frontier.py`` on validation seeds (``docs/experiments/controller-gains.md``)."""
 
 MASS_CENTER_DEFAULTS = MassCenterKeeping(100.0, 100.0, 5.0, 0.5, 200.0)
-"""ReferencePolicy's mass-centre keeping gains (thrusters="mass_center"): of the sweep in
-``benchmarks/frontier.py`` (``MASS_CENTER_SWEEP``, on the arm of ``stable-hydro-damped``) on
-validation seeds (``--seed 10000``), the lowest mean RMS error over its three conditions at no
-more mean energy than the thesis's controller, the rule of :data:`STATION_DEFAULTS`: 0.53 /
-0.48 / 0.28 cm at 2541 / 3327 / 380 J. The rate damping K_w carries the accuracy (K_w = 0:
-1.16 / 1.19 / 0.59 cm at 131 / 228 / 67 J); cheaper points of the sweep (K_p 50, K_d 100,
-K_w 100: 0.55 / 0.54 / 0.26 cm at 967 / 1644 / 164 J) are on the frontier too."""
+"""ReferencePolicy's mass-centre keeping gains (thrusters="mass_center"), chosen by
+``benchmarks/frontier.py``'s ``MASS_CENTER_SWEEP`` on validation seeds, the rule of
+:data:`STATION_DEFAULTS` (``docs/experiments/controller-gains.md``)."""
 
 SOFT_MASS_CENTER = {
     "center_kp": 100.0, "center_kd": 100.0, "center_ki": 5.0, "center_rate_kd": 30.0,
 }
-"""Soft mass-centre keeping (K_p 100, K_d 100, K_i 5, K_w 30) of the frontier's sweep: on the
-damped arm held-out 0.99 cm at 389 J in a current, where stationkeeping needs 1,042 J for
-1.34 cm (``docs/frontier``); the first rung of the shipped residual agent's ladder."""
+"""Soft mass-centre keeping (K_p 100, K_d 100, K_i 5, K_w 30), a point of the frontier's
+sweep and the first rung of the residual env's default ladder
+(``docs/experiments/controller-gains.md``)."""
 
 REACH_GAIN = 500.0
-"""K_r [N/m] of the reach push (``center_reach_kp``) of the named "...-reach" controllers: of
-K_r = 500, 1000, 2000 (``benchmarks/frontier.py``'s ``REACH_SWEEP``, the end-effector
-estimate's time constant 1 s) on the soft and the default mass-centre keeping, each on the
-damped and the quasi-static arm, the lowest mean RMS error over the four and the frontier's
-three conditions on validation seeds (10000-10011): 0.434 cm (1000: 0.436, 2000: 0.451; without
-the push 0.498). It takes still water from 0.69 to 0.49 cm on the soft quasi-static rung
-(445 -> 513 J) and from 0.53 to 0.43 cm on the default damped one; in a current it answers
-the error a current carrying the robot back along its axis leaves (``benchmarks/
-current_heading.py``; held-out, the damped arm's default keeping goes from 0.82 to 0.53 cm)."""
+"""K_r [N/m] of the reach push (``center_reach_kp``) of the named "...-reach" controllers,
+chosen by ``benchmarks/frontier.py``'s ``REACH_SWEEP`` on validation seeds
+(``docs/experiments/controller-gains.md``)."""
 
 SOFT_STATION = {"station_kp": 25.0, "station_ko": 50.0, "station_kd": 15.0, "station_ki": 0.0}
-"""The softest stationkeeping gains of the frontier's sweep (``benchmarks/frontier.py``): on the
-hydrodynamic arm at K = 6, the cheapest of its points on the still-water and thesis-maneuver
-fronts (held-out 1.14 cm at 272 J and 0.20 cm at 221 J), but 6.7 cm in a current."""
+"""The softest stationkeeping gains of the frontier's sweep (``benchmarks/frontier.py``;
+``docs/experiments/controller-gains.md``)."""
 
 HYDRO_CLIK_GAIN = 6.0
-"""The CLIK gain K [1/s] of the named "stable-hydro-no-thrusters" controller: of K = 3, 5, 6, 7,
-8 with the hydrodynamic GJM, the base-rate task and no thrusters, the lowest mean RMS error over
-the frontier's three conditions on validation seeds (10000-10011; 1.07 / 30.71 / 1.06 cm). The
-GJM that knows the water's added mass predicts the base's reaction better, so CLIK needs less
-correction and tolerates a higher gain than the rigid GJM's 3."""
+"""The CLIK gain K [1/s] of the named "stable-hydro-no-thrusters" controller (the
+hydrodynamic GJM, the base-rate task, no thrusters), chosen on validation seeds
+(``docs/experiments/controller-gains.md``)."""
 
 DAMPED_VELOCITY_GAIN = 8.0
 DAMPED_BASE_RATE_GAIN = 0.15
-"""D (``velocity_gain``) and the base-rate task's k (``stabilize_gain`` [1/s]) of the named
-"stable-hydro-damped" controller: the arm of "stable-hydro-no-thrusters" with the measured
-end-effector velocity's error added to CLIK. Of D = 2, 3, 4, 6, 8, 10 and k = 0.15, 0.2, 0.3,
-0.5 (``python benchmarks/velocity_damping.py``), the lowest mean RMS error over the frontier's
-three conditions on validation seeds (10000-10011) among the settings with no closed-loop mode
-above +0.01/s at any of ``benchmarks/stability.py``'s 23 holds (half the +0.02/s the
-no-thruster controller is asked for, a margin for holds outside them): +0.004/s, 0.79 / 30.59 /
-0.56 cm at 28 / 107 / 68 J (k = 1, D = 0: +0.273/s, 1.07 / 30.71 / 1.06 cm;
-``docs/stability/velocity_damping.md``). CLIK alone sees
-the end-effector's position only; the servos' lag and the base's swing show in its velocity
-first, and damping that velocity error takes the phase lag out of the loop that made the
-slow oscillations grow; the weaker base-rate task leaves less of the arm to it. Chosen on those
-23 holds, it is not stable everywhere: with ``--random 100`` 6 of 103 holds have a joint drift
-above +0.02/s (largest +0.22/s; 17 of 103 without the damping)."""
+"""D (``velocity_gain``, :data:`DAMPED_VELOCITY_GAIN`) and the base-rate task's k
+(``stabilize_gain`` [1/s]) of the named "stable-hydro-damped" controller: the arm of
+"stable-hydro-no-thrusters" with the measured end-effector velocity's error added to CLIK,
+chosen by ``python benchmarks/velocity_damping.py`` and ``benchmarks/stability.py``
+(``docs/stability/velocity_damping.md``, ``docs/experiments/controller-gains.md``)."""
 
 QUASI_STATIC_WEIGHT = 0.3
 """b of the quasi-static secondary task (:func:`baselines.ik.quasi_static_correction`) of the
-named "stable-hydro-quasi-static" controller: of b = 0.2, 0.3, 0.5 on the arm of
-``stable-hydro-damped``, the fewest holds above +0.02/s over the 103 of ``python
-benchmarks/stability.py --random 100`` (1, largest +0.049/s; 0.2: 2, +0.071; 0.5: 1, +0.093;
-without it 6, +0.22), and on 100 holds of another seed (12345), not used to choose it, 3 of 100
-(+0.21/s) against 6 (+0.33/s): one a drift where J_eq J# is nearly singular, two a 1.4 s roll
-oscillation it does not address (``benchmarks/stability.py --config-seed 12345``). On
-validation seeds it tracks still water to 0.71 cm (0.79 cm without) and the thesis maneuver
-to 0.27 cm (0.56 cm) without any thruster."""
+named "stable-hydro-quasi-static" controller, chosen by ``python benchmarks/stability.py
+--random 100`` (``docs/experiments/controller-gains.md``)."""
 
 IK_METHODS = SOLVERS
 """The ``ik`` methods (:mod:`baselines.ik`'s solvers)."""
