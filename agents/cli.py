@@ -188,8 +188,9 @@ def tune_command(args: argparse.Namespace) -> int:
         require_rl_extra("usm-gym tune")
         if importlib.util.find_spec("ray") is None:
             raise ImportError("ray", name="ray")
+        from agents.search_space import load_space
         from agents.training import TrainingError
-        from agents.tune import Sweep, load_space, run_sweep
+        from agents.tune import Sweep, run_sweep
     except ImportError as error:
         return _missing_extra("tune", "ray", error)
     try:
