@@ -162,17 +162,26 @@ def _add_tune(commands: argparse._SubParsersAction) -> None:
         "--env", default="usm_gym/TrackResidual-v1", help="env id (default: %(default)s)"
     )
     tune.add_argument("--space", required=True, help="the search space, a YAML file")
-    tune.add_argument("--samples", type=int, default=1, help="random samples per grid point")
+    tune.add_argument("--samples", type=int, default=1,
+                      help="random samples per grid point (default: %(default)s)")
     tune.add_argument("--timesteps", type=int, required=True, help="steps per trial")
     tune.add_argument("--out", required=True, help="storage folder (or URI) of the sweep")
-    tune.add_argument("--seeds", type=int, default=1, help="training seeds per configuration")
+    tune.add_argument("--seeds", type=int, default=1,
+                      help="training seeds per configuration (default: %(default)s)")
     tune.add_argument("--address", default=None, help="a Ray cluster: auto or ray://host:10001")
     tune.add_argument("--cpus-per-trial", type=float, default=1.0, help="default: %(default)s")
-    tune.add_argument("--eval-every", type=int, default=10_000, help="default: %(default)s")
     tune.add_argument(
-        "--metric", default="mean_return", help="mean_return or mean_rms_error (validation)"
+        "--eval-every", type=int, default=10_000,
+        help="steps between the periodic evaluations the scheduler compares trials at (default: "
+        "%(default)s, shorter than train's 50000 so that a sweep's short trials are compared "
+        "several times)",
     )
-    tune.add_argument("--scheduler", default="asha", help="asha, median or none")
+    tune.add_argument(
+        "--metric", default="mean_return",
+        help="mean_return or mean_rms_error (validation; default: %(default)s)"
+    )
+    tune.add_argument("--scheduler", default="asha",
+                      help="asha, median or none (default: %(default)s)")
     tune.add_argument("--resume", action="store_true", help="continue the sweep in --out")
     _add_allow_import(tune)
     tune.set_defaults(handler=tune_command)
@@ -305,7 +314,26 @@ def train_command(args: argparse.Namespace) -> int:
         )
         return 130
     print(f"wrote {model} in {time.perf_counter() - start:.0f} s")
+    print(evaluation_summary(Path(args.out)))
     return 0
+
+
+def evaluation_summary(out: Path) -> str:
+    """One line on a run's periodic evaluations: the last, and the best that
+    ``best_model.zip`` holds (returns and RMS errors in cm on the validation seeds)."""
+    import json
+
+    path = out / "evaluations.json"
+    records = json.loads(path.read_text()) if path.exists() else []
+    if not records:
+        return "no periodic evaluation (--eval-every 0, or fewer steps than it)"
+    last, best = records[-1], max(records, key=lambda record: record["mean_return"])
+
+    def score(record: dict) -> str:
+        return (f"return {record['mean_return']:.1f}, RMS {100 * record['mean_rms_error']:.2f} "
+                f"cm at step {record['timesteps']}")
+
+    return f"validation: last {score(last)}; best (best_model.zip) {score(best)}"
 
 
 def evaluate_command(args: argparse.Namespace) -> int:
@@ -365,7 +393,8 @@ def evaluate_command(args: argparse.Namespace) -> int:
         record = {"env": args.env, "env_kwargs": kwargs, "seed": seed, "policies": rows}
         (out / "evaluation.json").write_text(json.dumps(record, indent=2, default=repr) + "\n")
         written = write_figures(results, out)
-        print("wrote " + ", ".join(str(path) for path in [out / "evaluation.md", *written]))
+        files = [out / "evaluation.md", out / "evaluation.json", *written]
+        print("wrote " + ", ".join(str(path) for path in files))
     return 0
 
 

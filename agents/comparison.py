@@ -202,7 +202,9 @@ def write_figures(results: Sequence[PolicyResult], out: Path, title: str = "") -
         values = [episode["rms_position_error"] * 100 for episode in result.episodes]
         axis.bar(index, np.mean(values), color="0.8", edgecolor="0.3")
         axis.plot(np.full(len(values), index), values, "k.", alpha=0.6)
-    axis.set_xticks(range(len(results)), [result.label for result in results])
+    axis.set_xticks(range(len(results)), [result.label for result in results],
+                    rotation=20 if len(results) > 2 else 0, ha="right" if len(results) > 2
+                    else "center")  # long controller names would overlap level
     axis.set(ylabel="RMS |e_p| [cm]", title=title or "held-out episodes")
     figure.tight_layout()
     rms_path = out / "rms.png"

@@ -18,6 +18,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from usm_gym.validation import did_you_mean
+
 ALGORITHMS = ("ppo", "sac", "td3", "ars")
 """SB3's PPO, SAC and TD3, and sb3-contrib's ARS (random search over the policy's weights)."""
 RUN_KEYS = (
@@ -153,8 +155,8 @@ def check_hyperparameters(algo: str, hyperparameters: dict) -> None:
     unknown = sorted(set(hyperparameters) - set(valid))
     if unknown:
         raise TrainingError(
-            f"unknown {algo} hyperparameters {unknown} (usm-gym train handles no rl-zoo3 "
-            f"wrappers); valid: {valid}"
+            f"unknown {algo} hyperparameters {unknown}{did_you_mean(unknown, valid)} (usm-gym "
+            f"train handles no rl-zoo3 wrappers); valid: {valid}"
         )
     for key, value in hyperparameters.items():
         default = {"n_envs": 1, "noise_std": 0.1}.get(key)

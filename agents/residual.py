@@ -57,6 +57,7 @@ from usm_gym.validation import (
     as_finite_number,
     as_integer,
     as_real_array,
+    did_you_mean,
 )
 
 RESIDUAL_SPACES = {
@@ -772,6 +773,7 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
     needs the water's forces).
     """
     from usm_gym.envs import TrackEnv
+    from usm_gym.envs.usm_env import kwarg_defaults
 
     residual = {key: kwargs.pop(key) for key in list(kwargs) if key in RESIDUAL_DEFAULTS}
     name = residual.pop("base_policy", RESIDUAL_DEFAULTS["base_policy"])
@@ -785,12 +787,15 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
     defaults = dict(TRACK_RESIDUAL_DEFAULTS)
     if kwargs.get("hydrodynamics") is False and "current" not in kwargs:
         defaults["current"] = None
-    try:
-        env = TrackEnv(**{**defaults, **kwargs})
-    except ValueError as error:
-        if str(error).startswith("unknown kwargs"):
-            raise ValueError(f"{error}; residual kwargs: {list(RESIDUAL_DEFAULTS)}") from None
-        raise
+    track = list(kwarg_defaults(TrackEnv))
+    unknown = sorted(set(kwargs) - set(track))
+    if unknown:
+        raise ValueError(
+            f"unknown kwargs {unknown} for TrackResidual"
+            f"{did_you_mean(unknown, [*track, *RESIDUAL_DEFAULTS])}; Track kwargs: {track}; "
+            f"residual kwargs: {list(RESIDUAL_DEFAULTS)}"
+        )
+    env = TrackEnv(**{**defaults, **kwargs})
     gate = None
     if residual.get("residual_space", RESIDUAL_DEFAULTS["residual_space"]) == "gate":
         gate = make_gate_policies(env, gate_name, gate_overrides)

@@ -479,3 +479,51 @@ def test_the_training_fuzzer_finds_no_problem_in_its_quick_parts(tmp_path):
     fuzz.fuzz_policy_inputs(tally, np.random.default_rng(3), 10)
     assert tally.problems == []
     assert tally.counts["refused"] > 50  # it tried what it should refuse
+
+
+# --- messages and output (issue 43's command-line list) ------------------------------------------
+@pytest.mark.parametrize(
+    ("make", "match"),
+    [
+        (lambda: gym.make("usm_gym/Track-v1", tracking_weigth=1.0),
+         "did you mean 'tracking_weight'"),
+        (lambda: make_track_residual(curent=None), "did you mean 'current'"),
+        (lambda: make_track_residual(residual_scal=1.0), "did you mean 'residual_scale'"),
+        (lambda: make_named_policy("stable-hydro-damped-mass-centre", TrackEnv()),
+         "did you mean 'stable-hydro-damped-mass-center'"),
+        (lambda: tiny_config(hyperparameters={"n_epoch": 1}).resolved(),
+         "did you mean 'n_epochs'"),
+    ],
+)
+def test_a_misspelt_name_gets_the_likely_one(make, match):
+    with pytest.raises(ValueError, match=match):
+        make()
+
+
+def test_train_prints_its_validation_scores_and_evaluate_names_every_file(tmp_path, capsys):
+    out = tmp_path / "run"
+    arguments = ["train", "--timesteps", "128", "--out", str(out), "--env-kwargs",
+                 "episode_seconds=0.5", "--n-envs", "1", "--no-progress", "--eval-every", "64",
+                 "--hyperparams", "n_steps=64", "batch_size=32", "n_epochs=1",
+                 "policy_kwargs=dict(net_arch=[8])"]
+    assert main(arguments) == 0
+    printed = capsys.readouterr().out
+    records = json.loads((out / "evaluations.json").read_text())
+    best = max(records, key=lambda record: record["mean_return"])
+    assert (f"best (best_model.zip) return {best['mean_return']:.1f}, RMS "
+            f"{100 * best['mean_rms_error']:.2f} cm at step {best['timesteps']}") in printed
+    report = tmp_path / "report"
+    assert main(["evaluate", "--policy", "reference", "--env-kwargs", "episode_seconds=0.2",
+                 "--episodes", "1", "--out", str(report)]) == 0
+    wrote = capsys.readouterr().out.splitlines()[-1]
+    assert all(str(report / name) in wrote for name in ("evaluation.md", "evaluation.json",
+                                                        "error.png", "rms.png"))
+
+
+def test_tune_help_shows_every_default(capsys):
+    with pytest.raises(SystemExit):
+        main(["tune", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    for default in ("(default: 1)", "default: mean_return", "(default: asha)",
+                    "(default: 10000, shorter than train's 50000"):
+        assert default in text, default

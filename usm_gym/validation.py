@@ -79,11 +79,24 @@ def as_integer(value: object, name: str, *, minimum: int | None = None) -> int:
 
 
 def as_choice(value: object, name: str, valid: tuple[str, ...] | list[str]) -> str:
-    """Return ``value`` if it is one of the ``valid`` names, else raise ``ValueError`` listing
-    them (also for an unhashable or non-string value)."""
+    """Return ``value`` if it is one of the ``valid`` names, else raise ``ValueError`` naming
+    the likeliest ones and listing them all (also for an unhashable or non-string value)."""
     if not isinstance(value, str) or value not in valid:
-        raise ValueError(f"unknown {name} {value!r}; valid: {list(valid)}")
+        raise ValueError(f"unknown {name} {value!r}{did_you_mean(value, valid)}; "
+                         f"valid: {list(valid)}")
     return value
+
+
+def did_you_mean(given: object, valid) -> str:
+    """``" (did you mean 'x'?)"`` for the valid names closest to ``given`` (each of a list of
+    given names), or ``""`` when none is close."""
+    import difflib
+
+    names = [given] if isinstance(given, str) else list(given) if isinstance(
+        given, list | tuple | set) else []
+    close = [match for name in names if isinstance(name, str)
+             for match in difflib.get_close_matches(name, [str(v) for v in valid], n=1)]
+    return f" (did you mean {', '.join(map(repr, close))}?)" if close else ""
 
 
 def as_bool(value: object, name: str) -> bool:

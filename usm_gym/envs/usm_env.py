@@ -40,6 +40,7 @@ from usm_gym.validation import (
     as_finite_array,
     as_finite_number,
     as_real_array,
+    did_you_mean,
 )
 from usm_gym.water import (
     DEFAULT_ADDED_MASS_COEFFICIENT,
@@ -714,7 +715,8 @@ def _make_task(env_class: type[USMEnv], kwargs: dict) -> Task:
     unknown = sorted(set(kwargs) - set(valid))
     if unknown:
         raise ValueError(
-            f"unknown kwargs {unknown} for {env_class.__name__}; env kwargs: "
+            f"unknown kwargs {unknown} for {env_class.__name__}"
+            f"{did_you_mean(unknown, [*env_kwargs(), *valid])}; env kwargs: "
             f"{list(env_kwargs())}; task kwargs ({env_class.task_class.__name__}): "
             f"{list(valid)}"
         )
