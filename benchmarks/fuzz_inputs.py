@@ -15,13 +15,14 @@ actions get wrong dtypes, shapes and values. Every try ends in one of:
 - exception: any other exception.
 
 The goal of the hardening issue: zero of the last three. The script prints the counts and every
-try in the last three categories.
+try in the last three categories, and exits 1 if there is one.
 """
 
 from __future__ import annotations
 
 import argparse
 import inspect
+import sys
 import warnings
 from collections import Counter
 
@@ -205,7 +206,7 @@ def _step(action: np.ndarray):
     return make
 
 
-def main() -> None:
+def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=5, help="steps per accepted try")
     args = parser.parse_args()
@@ -219,7 +220,8 @@ def main() -> None:
     print("\n".join(findings))
     total = sum(counts.values())
     print(f"{total} tries: " + ", ".join(f"{k} {v}" for k, v in sorted(counts.items())))
+    return 1 if findings else 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -82,8 +82,8 @@ def as_choice(value: object, name: str, valid: tuple[str, ...] | list[str]) -> s
     """Return ``value`` if it is one of the ``valid`` names, else raise ``ValueError`` naming
     the likeliest ones and listing them all (also for an unhashable or non-string value)."""
     if not isinstance(value, str) or value not in valid:
-        raise ValueError(f"unknown {name} {value!r}{did_you_mean(value, valid)}; "
-                         f"valid: {list(valid)}")
+        hint = did_you_mean(value, valid) if isinstance(value, str) else ""  # a name misspelt
+        raise ValueError(f"unknown {name} {value!r}{hint}; valid: {list(valid)}")
     return value
 
 
