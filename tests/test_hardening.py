@@ -527,3 +527,15 @@ def test_tune_help_shows_every_default(capsys):
     for default in ("(default: 1)", "default: mean_return", "(default: asha)",
                     "(default: 10000, shorter than train's 50000"):
         assert default in text, default
+
+
+@pytest.mark.slow
+def test_the_input_fuzzer_finds_nothing_silent_or_raising():
+    """``benchmarks/fuzz_inputs.py`` in full (about 1,500 tries, 35 s): every try refused or
+    run, none accepted silently, none raising another exception."""
+    from conftest import load_benchmark
+
+    fuzz = load_benchmark("fuzz_inputs")
+    outcomes = [(label, fuzz.classify(try_, wrong, 2)) for label, try_, wrong in fuzz.tries()]
+    assert len(outcomes) > 1000
+    assert [(label, o) for label, o in outcomes if o not in ("refused", "ran")] == []
