@@ -294,6 +294,19 @@ def write_summary(rows: list[TrialSummary], out: Path, sweep: Sweep) -> list[Pat
     return written + ([figure] if figure else [])
 
 
+def trial_label(row: TrialSummary, rows: list[TrialSummary]) -> str:
+    """What tells ``row`` apart from the other trials: the sampled values that differ between
+    them (``key=value``), its seed when the seeds differ, and its status."""
+    def values(other: TrialSummary) -> dict:
+        return {**other.hyperparameters, **other.env_kwargs, "seed": other.seed}
+
+    own = values(row)
+    varying = [key for key in own if any(values(other).get(key) != own[key] for other in rows)]
+    sampled = ", ".join(f"{key}={own[key]:.3g}" if isinstance(own[key], float)
+                        else f"{key}={own[key]}" for key in varying)
+    return f"{sampled or row.trial} ({row.status})"
+
+
 def _scores_figure(rows: list[TrialSummary], path: Path, metric: str) -> Path | None:
     try:
         import matplotlib
@@ -302,14 +315,14 @@ def _scores_figure(rows: list[TrialSummary], path: Path, metric: str) -> Path | 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, axis = plt.subplots(figsize=(7, 4))
+    figure, axis = plt.subplots(figsize=(9, 4))
     for row in rows:
         if row.scores:
             steps, scores = zip(*row.scores, strict=True)
-            axis.plot(steps, scores, "o-", ms=3, label=f"{row.trial[:24]} ({row.status})")
+            axis.plot(steps, scores, "o-", ms=3, label=trial_label(row, rows))
     axis.set(xlabel="environment steps", ylabel=f"validation {metric}",
              title="periodic evaluation per trial")
-    axis.legend(fontsize=6)
+    axis.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     plt.close(figure)

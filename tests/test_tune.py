@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("ray")
 
-from agents.tune import Sweep, summarize_trial  # noqa: E402
+from agents.tune import Sweep, summarize_trial, trial_label  # noqa: E402
 from usm_gym.cli import main  # noqa: E402
 
 SPACE = """
@@ -87,6 +87,20 @@ def test_early_stopped_and_crashed_trials_are_marked():
     assert summarize_trial("trial_b", config, full, None, sweep).status == "finished"
     crashed = summarize_trial("trial_c", config, [], ValueError("bad\nthe reason"), sweep)
     assert crashed.status == "error: ValueError: the reason" and crashed.best_rms is None
+
+
+def test_a_trials_legend_label_holds_the_values_that_tell_it_apart():
+    sweep = Sweep(algo="ppo", env_id="usm_gym/TrackResidual-v1", timesteps=256, space={})
+    history = [{"timesteps": 64, "mean_return": -3.0, "mean_rms_error": 0.02, "time_total_s": 4.0}]
+    rows = [summarize_trial(f"trial_{name}_with_a_long_ray_name_0001", {
+        "seed": seed, "hyperparameters": {"learning_rate": rate, "n_steps": 64},
+        "env_kwargs": {"residual_scale": 0.25}}, history, None, sweep)
+        for name, seed, rate in (("a", 0, 1e-4), ("b", 1, 3.16e-4), ("c", 0, 3.16e-4))]
+    labels = [trial_label(row, rows) for row in rows]
+    assert labels == ["learning_rate=0.0001, seed=0 (early-stopped)",
+                      "learning_rate=0.000316, seed=1 (early-stopped)",
+                      "learning_rate=0.000316, seed=0 (early-stopped)"]
+    assert trial_label(rows[0], rows[:1]) == f"{rows[0].trial} (early-stopped)"  # nothing varies
 
 
 @pytest.mark.parametrize(
