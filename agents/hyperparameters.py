@@ -70,8 +70,9 @@ RANGES: dict[str, tuple[float, float, bool]] = {
     "noise_std": (0.0, INF, False),
     "n_envs": (1, INF, False),
 }
-"""(low, high, whether low is excluded) of each numeric hyperparameter; ``gradient_steps`` is
-at least 1 or -1 (as many as environment steps), ``n_top`` at most ``n_delta``."""
+"""(low, high, whether low is excluded) of each numeric hyperparameter, an integer where low
+is one; ``gradient_steps`` is at least 1 or -1 (as many as environment steps), ``n_top`` at most
+``n_delta``."""
 SCHEDULES = {"lin": "a linear decay from the number to 0 over the run (rl-zoo3's lin_<number>)"}
 """Named schedules a ``learning_rate``, ``clip_range`` or ``delta_std`` may be."""
 SCHEDULED_KEYS = ("learning_rate", "clip_range", "delta_std")
@@ -206,7 +207,8 @@ def _check_value(key: str, value: Any, default: Any) -> None:
     if value is None and default is None:
         return
     number = isinstance(value, int | float) and not isinstance(value, bool)
-    integer = isinstance(default, int) and not isinstance(default, bool)
+    low, high, strict = RANGES.get(key, (-INF, INF, False))
+    integer = isinstance(low, int) if key in RANGES else isinstance(default, int)
     if integer and not (number and math.isfinite(value) and float(value).is_integer()):
         raise TrainingError(f"hyperparameter {key} must be an integer, got {value!r}")
     if not (number and math.isfinite(value)):
@@ -215,7 +217,6 @@ def _check_value(key: str, value: Any, default: Any) -> None:
         if value != -1 and value < 1:
             raise TrainingError(f"hyperparameter gradient_steps must be >= 1 or -1, got {value}")
         return
-    low, high, strict = RANGES.get(key, (-INF, INF, False))
     if (value <= low if strict else value < low) or value > high:
         bound = f"> {low}" if strict else f">= {low}"
         limits = bound if high == INF else f"{bound} and <= {high}"

@@ -49,7 +49,7 @@ from agents.training import TrainConfig, train
 from agents.tune import Sweep
 from usm_gym.cli import main
 
-BAD_VALUES = (True, False, "1", "abc", None, [], {}, [1, 2, 3], -1, 0, 0.5, 1, 3, -1e9,
+BAD_VALUES = (True, False, "1", "abc", None, [], {}, [1, 2, 3], -1, 0, 0.5, 1, 2.5, 3, -1e9,
               math.nan, math.inf, "lin_0.1", "lin_-1", "auto", "auto_-1", 1j)
 TINY = {"ppo": {"n_steps": 32, "batch_size": 16, "n_epochs": 1},
         "sac": {"learning_starts": 8, "buffer_size": 200, "batch_size": 8},

@@ -245,6 +245,7 @@ def test_resume_of_a_checkpoint_of_another_algorithm_is_one_line(tmp_path, capsy
         ("ppo", ["learning_rate=lin_-1"], "learning_rate must be a number or a schedule"),
         ("ppo", ["normalize_advantage=1"], "normalize_advantage must be True or False"),
         ("ars", ["n_top=9"], "n_top (9) must be at most n_delta (8)"),
+        ("ars", ["n_top=2.5"], "n_top must be an integer"),
         ("sac", ["ent_coef=automatic"], "ent_coef must be a number or 'auto'"),
         ("sac", ["replay_buffer_kwargs=lin_-1"], "replay_buffer_kwargs must be a dict"),
         ("ppo", ["policy=CnnPolicyy"], "unknown ppo policy 'CnnPolicyy'"),
