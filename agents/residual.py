@@ -57,7 +57,7 @@ from usm_gym.validation import (
     as_finite_number,
     as_integer,
     as_real_array,
-    did_you_mean,
+    refuse_unknown_kwargs,
 )
 
 RESIDUAL_SPACES = {
@@ -787,14 +787,8 @@ def make_track_residual(**kwargs: Any) -> ResidualWrapper:
     defaults = dict(TRACK_RESIDUAL_DEFAULTS)
     if kwargs.get("hydrodynamics") is False and "current" not in kwargs:
         defaults["current"] = None
-    track = list(kwarg_defaults(TrackEnv))
-    unknown = sorted(set(kwargs) - set(track))
-    if unknown:
-        raise ValueError(
-            f"unknown kwargs {unknown} for TrackResidual"
-            f"{did_you_mean(unknown, [*track, *RESIDUAL_DEFAULTS])}; Track kwargs: {track}; "
-            f"residual kwargs: {list(RESIDUAL_DEFAULTS)}"
-        )
+    refuse_unknown_kwargs(kwargs, {"Track kwargs": list(kwarg_defaults(TrackEnv)),
+                                   "residual kwargs": list(RESIDUAL_DEFAULTS)}, "TrackResidual")
     env = TrackEnv(**{**defaults, **kwargs})
     gate = None
     if residual.get("residual_space", RESIDUAL_DEFAULTS["residual_space"]) == "gate":

@@ -143,3 +143,14 @@ def as_episode_starts(value: object, rows: int) -> np.ndarray | None:
             f"got {array.size}"
         )
     return array.astype(bool)
+
+
+def refuse_unknown_kwargs(given, groups: dict[str, list[str]], owner: str) -> None:
+    """Raise ``ValueError`` if a key of ``given`` is in none of ``groups`` (a label -> the
+    kwargs it holds): the unknown keys, the likely ones and every group."""
+    valid = [name for names in groups.values() for name in names]
+    unknown = sorted(set(given) - set(valid))
+    if unknown:
+        listed = "; ".join(f"{label}: {names}" for label, names in groups.items())
+        raise ValueError(f"unknown kwargs {unknown} for {owner}{did_you_mean(unknown, valid)}; "
+                         f"{listed}")

@@ -40,7 +40,7 @@ from usm_gym.validation import (
     as_finite_array,
     as_finite_number,
     as_real_array,
-    did_you_mean,
+    refuse_unknown_kwargs,
 )
 from usm_gym.water import (
     DEFAULT_ADDED_MASS_COEFFICIENT,
@@ -711,15 +711,10 @@ def kwarg_defaults(env_class: type[USMEnv]) -> dict[str, Any]:
 def _make_task(env_class: type[USMEnv], kwargs: dict) -> Task:
     """The env's task from the kwargs that are not the env's own (dm_control's split: the task
     owns its settings, so a task with a new kwarg needs no change here)."""
-    valid = task_kwargs(env_class.task_class)
-    unknown = sorted(set(kwargs) - set(valid))
-    if unknown:
-        raise ValueError(
-            f"unknown kwargs {unknown} for {env_class.__name__}"
-            f"{did_you_mean(unknown, [*env_kwargs(), *valid])}; env kwargs: "
-            f"{list(env_kwargs())}; task kwargs ({env_class.task_class.__name__}): "
-            f"{list(valid)}"
-        )
+    refuse_unknown_kwargs(kwargs, {
+        "env kwargs": list(env_kwargs()),
+        f"task kwargs ({env_class.task_class.__name__})": list(task_kwargs(env_class.task_class)),
+    }, env_class.__name__)
     return env_class.task_class(**kwargs)
 
 
