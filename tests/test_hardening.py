@@ -540,3 +540,20 @@ def test_the_input_fuzzer_finds_nothing_silent_or_raising():
     outcomes = [(label, fuzz.classify(try_, wrong, 2)) for label, try_, wrong in fuzz.tries()]
     assert len(outcomes) > 1000
     assert [(label, o) for label, o in outcomes if o not in ("refused", "ran")] == []
+
+
+@pytest.mark.parametrize("name", ["track-residual", "track-scratch"])
+def test_a_shipped_agent_loaded_without_pickles_acts_as_sb3s_own_load(name):
+    """The model rebuilt from config.json with the file's tensors alone predicts what SB3's
+    ``load`` (which unpickles the file's data; safe here, the files are ours) predicts."""
+    from agents import load_pretrained
+    from agents.hyperparameters import algorithm_class
+
+    agent = load_pretrained(name)
+    reference = algorithm_class(agent.config["algo"]).load(agent.folder / "model.zip",
+                                                           device="cpu")
+    observations = np.random.default_rng(0).normal(size=(50, agent.observation_size))
+    ours, _ = agent.model.predict(observations.astype(np.float32), deterministic=True)
+    theirs, _ = reference.predict(observations.astype(np.float32), deterministic=True)
+    np.testing.assert_array_equal(ours, theirs)
+    assert agent.model.num_timesteps == reference.num_timesteps
