@@ -21,6 +21,7 @@ per ``predict`` (``compiled=True``), or from Python with the design model's Pyth
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import NamedTuple
 
 import gymnasium as gym
@@ -63,9 +64,6 @@ MAX_BASE_RATE_WEIGHT = 1e3
 1e6 made the solve lose every digit (NaN actions from the second step)."""
 EXACT_SOLVERS = ("pseudoinverse", "weighted_pseudoinverse")
 """Solvers without damping (eq. 3.36-3.40): they need no more task rows than joints."""
-QUATERNION_TOLERANCE = 1e-3
-"""How far from 1 the norm of an observed quaternion may be (the env's are unit to float
-precision; a zero or unnormalised quaternion is no orientation)."""
 
 
 class EndEffectorTask(NamedTuple):
@@ -325,13 +323,16 @@ class Controller:
 
         Raises:
             ValueError: for another shape, entries that are not real numbers (bools, strings,
-                objects and complex numbers are not coerced), a non-finite entry, a quaternion
-                far from unit length, or an ``episode_start`` that does not fit the batch.
+                objects and complex numbers are not coerced), a non-finite entry, a zero
+                quaternion (any other is normalised), or an ``episode_start`` that does not fit
+                the batch.
         """
         batch, single = self._check_observation(observation)
         starts = as_episode_starts(episode_start, len(batch))
         starts = None if starts is None else np.flatnonzero(starts)
-        actions = self._batch_actions(batch, starts).astype(np.float32)
+        actions = self._batch_actions(batch, starts)
+        self._check_actions(batch, actions)
+        actions = actions.astype(np.float32)
         return (actions[0] if single else actions), None
 
     def exact_action(self, observation: np.ndarray) -> np.ndarray:
@@ -341,29 +342,35 @@ class Controller:
         batch, single = self._check_observation(observation)
         if not single:
             raise ValueError(f"exact_action takes one observation, got shape {batch.shape}")
-        return self._batch_actions(batch, None)[0]
+        actions = self._batch_actions(batch, None)
+        self._check_actions(batch, actions)
+        return actions[0]
 
     def _check_observation(self, observation: object) -> tuple[np.ndarray, bool]:
-        """The observations as a float64 batch (n, obs_dim), and whether one was given."""
+        """The observations as a float64 batch (n, obs_dim), and whether one was given (on
+        every step of every controller: the cheap checks only, messages only on error)."""
         size = self.structure["phase"].stop
-        expected = f"({size},) or (n_envs, {size})"
-        array = as_real_array(observation, f"observation of shape {expected}")
+        array = as_real_array(observation, "observation")
         single = array.ndim == 1
         batch = array[None] if single else array
         if batch.ndim != 2 or batch.shape[1] != size or not len(batch):
-            raise ValueError(f"observation must have shape {expected}, got {array.shape}")
-        if not np.isfinite(batch).all():
+            raise ValueError(f"observation must have shape ({size},) or (n_envs, {size}), "
+                             f"got {array.shape}")
+        if not math.isfinite(batch.sum()) and not np.isfinite(batch).all():  # (sum: cheap)
             rows = sorted(set(np.nonzero(~np.isfinite(batch))[0].tolist()))
             raise ValueError(f"observation must be finite; rows {rows} are not")
-        for name in ("base_quat", "ee_quat", "ref_quat"):
-            if name in self.structure:
-                norms = np.linalg.norm(batch[:, self.structure[name]], axis=1)
-                if not np.all(np.abs(norms - 1.0) <= QUATERNION_TOLERANCE):
-                    raise ValueError(
-                        f"observation's {name} must be a unit quaternion (|q| within "
-                        f"{QUATERNION_TOLERANCE} of 1), got |q| = {norms.tolist()}"
-                    )
         return batch, single
+
+    def _check_actions(self, batch: np.ndarray, actions: np.ndarray) -> None:
+        """Raise if the actions are not finite: the kernels normalise each quaternion (as
+        MuJoCo does), so only a zero one is no orientation, and it gives NaN."""
+        if math.isfinite(actions.sum()):
+            return
+        zero = [name for name in ("base_quat", "ee_quat", "ref_quat") if name in self.structure
+                and not np.linalg.norm(batch[:, self.structure[name]], axis=1).all()]
+        what = f"a zero quaternion in {zero}" if zero else "no valid observation"
+        raise ValueError(f"observation gave non-finite actions: {what} (each quaternion must be "
+                         "a unit quaternion (w, x, y, z), or at least not zero)")
 
     @property
     def parts(self) -> tuple:

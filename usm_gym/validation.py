@@ -132,7 +132,9 @@ def as_episode_starts(value: object, rows: int) -> np.ndarray | None:
     if value is None:
         return None
     array = np.asarray(value)
-    if array.dtype.kind not in "biu" or not np.isin(array, (0, 1)).all():
+    if array.dtype.kind != "b" and not (
+        array.dtype.kind in "iu" and ((array == 0) | (array == 1)).all()
+    ):  # (np.isin costs 30 us, a call of every controller step)
         raise ValueError(f"episode_start must hold bools, got {value!r}")
     if array.ndim == 0:
         return np.full(rows, bool(array))
