@@ -17,6 +17,7 @@ from agents.checkpoints import (
     save_checkpoint,
     save_normalization,
 )
+from agents.run_config import read_evaluations
 
 
 def next_multiple(done: int, every: int) -> int:
@@ -64,8 +65,7 @@ class PeriodicEvaluation(BaseCallback):
         super().__init__()
         self.out, self.eval_every, self.boundary = out, eval_every, boundary
         self.evaluate, self.venv, self.on_evaluation = evaluate, venv, on_evaluation
-        path = out / "evaluations.json"
-        self.records = json.loads(path.read_text()) if path.exists() else []
+        self.records = read_evaluations(out)
         self.best = max((r["mean_return"] for r in self.records), default=-np.inf)
 
     def _on_training_start(self) -> None:

@@ -178,7 +178,7 @@ def _add_tune(commands: argparse._SubParsersAction) -> None:
     )
     tune.add_argument(
         "--metric", default="mean_return",
-        help="mean_return or mean_rms_error (validation; default: %(default)s)"
+        help="mean_return or mean_rms_error_m (validation; default: %(default)s)"
     )
     tune.add_argument("--scheduler", default="asha",
                       help="asha, median or none (default: %(default)s)")
@@ -227,6 +227,7 @@ def tune_command(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 130
     print(f"wrote {Path(args.out) / 'summary.md'}")
+    print(f"the trials' TensorBoard logs: tensorboard --logdir {Path(args.out) / 'sweep'}")
     return 0
 
 
@@ -321,16 +322,15 @@ def train_command(args: argparse.Namespace) -> int:
 def evaluation_summary(out: Path) -> str:
     """One line on a run's periodic evaluations: the last, and the best that
     ``best_model.zip`` holds (returns and RMS errors in cm on the validation seeds)."""
-    import json
+    from agents.run_config import read_evaluations
 
-    path = out / "evaluations.json"
-    records = json.loads(path.read_text()) if path.exists() else []
+    records = read_evaluations(out)
     if not records:
         return "no periodic evaluation (--eval-every 0, or fewer steps than it)"
     last, best = records[-1], max(records, key=lambda record: record["mean_return"])
 
     def score(record: dict) -> str:
-        return (f"return {record['mean_return']:.1f}, RMS {100 * record['mean_rms_error']:.2f} "
+        return (f"return {record['mean_return']:.1f}, RMS {100 * record['mean_rms_error_m']:.2f} "
                 f"cm at step {record['timesteps']}")
 
     return f"validation: last {score(last)}; best (best_model.zip) {score(best)}"

@@ -31,8 +31,8 @@ AGENT_CONDITION_ENVS = {"usm_gym/TrackResidual-v1": "usm_gym/Track-v1"}
 """The base env whose conditions an agent's env runs (an agent trained on a base env itself
 runs on that one)."""
 METRICS = (
-    ("rms_position_error", "RMS error [cm]", 100.0),
-    ("final_position_error", "final error [cm]", 100.0),
+    ("rms_position_error_m", "RMS error [cm]", 100.0),
+    ("final_position_error_m", "final error [cm]", 100.0),
     ("thruster_energy", "thruster energy [J]", 1.0),
     ("joint_energy", "joint energy [J]", 1.0),
     ("return", "return", 1.0),
@@ -199,7 +199,7 @@ def write_figures(results: Sequence[PolicyResult], out: Path, title: str = "") -
 
     figure, axis = plt.subplots(figsize=(7, 3.2))
     for index, result in enumerate(results):
-        values = [episode["rms_position_error"] * 100 for episode in result.episodes]
+        values = [episode["rms_position_error_m"] * 100 for episode in result.episodes]
         axis.bar(index, np.mean(values), color="0.8", edgecolor="0.3")
         axis.plot(np.full(len(values), index), values, "k.", alpha=0.6)
     axis.set_xticks(range(len(results)), [result.label for result in results],

@@ -208,3 +208,18 @@ def refuse_differences(previous: dict, config: TrainConfig) -> None:
     ]
     if differences:
         raise TrainingError("--resume with another configuration: " + "; ".join(differences))
+
+
+RENAMED_SCORES = {"mean_rms_error": "mean_rms_error_m"}
+"""Scores of ``evaluations.json`` renamed in 0.3.0 (old name -> new): results carry their
+unit in the key."""
+
+
+def read_evaluations(run: Path) -> list[dict]:
+    """A run's periodic evaluations (``evaluations.json``; an empty list if there is none yet),
+    old score names (:data:`RENAMED_SCORES`) read under their current ones."""
+    path = Path(run) / "evaluations.json"
+    if not path.exists():
+        return []
+    return [{RENAMED_SCORES.get(key, key): value for key, value in record.items()}
+            for record in json.loads(path.read_text())]

@@ -91,7 +91,7 @@ def train(
     """Train (or continue training) and write the run folder; returns the final model's path.
 
     ``on_evaluation`` receives each periodic evaluation's record (``timesteps``,
-    ``learned_steps``, ``mean_return``, ``mean_rms_error``), as ``usm-gym tune`` reports them
+    ``learned_steps``, ``mean_return``, ``mean_rms_error_m``), as ``usm-gym tune`` reports them
     to Ray Tune. ``allowed_imports``: modules beyond usm-gym's own that a ``callback`` may
     import. Everything is checked before the run folder is created or changed: the
     configuration (:meth:`TrainConfig.resolved`), the env kwargs (one env is built), the
@@ -358,5 +358,5 @@ def periodic_evaluation(model, venv, config: TrainConfig) -> dict:
     env.close()
     return {
         "mean_return": float(np.mean([m["return"] for m in metrics])),
-        "mean_rms_error": float(np.mean([m["rms_position_error"] for m in metrics])),
+        "mean_rms_error_m": float(np.mean([m["rms_position_error_m"] for m in metrics])),
     }

@@ -33,6 +33,7 @@ import json
 import math
 import os
 import socket
+import sys
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -47,7 +48,7 @@ from agents.training import (
     load_hyperparameters,
 )
 
-METRICS = {"mean_return": "max", "mean_rms_error": "min"}
+METRICS = {"mean_return": "max", "mean_rms_error_m": "min"}
 """Periodic-evaluation scores a sweep can optimise, with their direction."""
 SCHEDULERS = ("asha", "median", "none")
 EXPERIMENT = "sweep"
@@ -163,8 +164,10 @@ def run_sweep(sweep: Sweep, resume: bool = False):
     experiment = f"{storage.rstrip('/')}/{EXPERIMENT}"
     if resume and "://" not in storage and not Path(experiment).is_dir():
         raise TrainingError(f"nothing to resume: {experiment} does not exist")
+    _quiet_ray(local=sweep.address is None)
     _connect(sweep.address)
     from ray import tune
+    from ray.tune.logger import CSVLoggerCallback, JsonLoggerCallback
 
     trainable = tune.with_resources(_trainable(sweep), {"cpu": sweep.cpus_per_trial})
     if resume:
@@ -181,6 +184,9 @@ def run_sweep(sweep: Sweep, resume: bool = False):
                 storage_path=storage,
                 failure_config=tune.FailureConfig(max_failures=0),
                 checkpoint_config=tune.CheckpointConfig(num_to_keep=1),
+                # Tune's progress.csv and result.json; each trial's TensorBoard logs are its
+                # run folder's (SB3's), so Tune's own TensorBoard logger is left out
+                callbacks=[CSVLoggerCallback(), JsonLoggerCallback()],
                 verbose=1,
             ),
         )
@@ -229,7 +235,7 @@ def summarize_trial(
         status = "early-stopped"
     else:
         status = "finished"
-    rms = [record["mean_rms_error"] for record in history]
+    rms = [record["mean_rms_error_m"] for record in history]
     returns = [record["mean_return"] for record in history]
     return TrialSummary(
         trial=Path(path).name,
@@ -377,6 +383,27 @@ def _scheduler(sweep: Sweep):
         return MedianStoppingRule(time_attr="timesteps", metric=sweep.metric, mode=mode,
                                   grace_period=sweep.eval_every)
     return None
+
+
+RAY_SETTINGS = {
+    "TUNE_DISABLE_AUTO_CALLBACK_LOGGERS": "1",
+    "TUNE_WARN_EXCESSIVE_EXPERIMENT_CHECKPOINT_SYNC_THRESHOLD_S": "0",
+}
+"""Environment settings of a sweep, where the user has not set them: Tune adds no logger
+beyond the sweep's own (its TensorBoard logger would print a hint at Ray's session folder, not
+the trials), and does not warn that a checkpoint at every evaluation of a short trial snapshots
+its state often (that is what the sweep asks for)."""
+
+
+def _quiet_ray(local: bool) -> None:
+    """Apply :data:`RAY_SETTINGS` (a variable the user set is kept), before Ray is imported.
+    A ``local`` cluster (started here) names the token authentication that Ray gives it by
+    default, ``RAY_AUTH_MODE=token``, so that Ray does not warn that it chose it; only where Ray
+    is not imported yet, as Ray reads the variable on import and its cluster must agree."""
+    named = local and "ray" not in sys.modules
+    settings = {**RAY_SETTINGS, **({"RAY_AUTH_MODE": "token"} if named else {})}
+    for name, value in settings.items():
+        os.environ.setdefault(name, value)
 
 
 def _storage(out: str) -> str:

@@ -69,7 +69,7 @@ def rms_figure(results: Sequence[CaseResult], path: Path) -> None:
         f"Case {r.case.key}\n{r.case.title.replace(' + ', chr(10) + '+ ').replace(', ', chr(10))}"
         for r in results
     ]
-    ours = [100 * r.metrics["rms_position_error"] for r in results]
+    ours = [100 * r.metrics["rms_position_error_m"] for r in results]
     thesis = [100 * (r.case.thesis_value or np.nan) for r in results]
     positions = np.arange(len(results))
     figure, axes = plt.subplots(figsize=(10, 4.2))

@@ -1,4 +1,4 @@
-"""Writing the case benchmark's results: JSON, a Markdown table, figures, the README block."""
+"""Writing the case benchmark's results: JSON, a Markdown table, figures, the manual's block."""
 
 from __future__ import annotations
 
@@ -7,10 +7,11 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from baselines.cases import CaseResult, results_json, results_table
+from baselines.pages import check_block, link, rewrite_block
 
-README_START = "<!-- cases:start (written by usm-gym cases --readme) -->"
-README_END = "<!-- cases:end -->"
-README_FIGURES = ("rms_cases_5_8.png", "case8_tracking.png", "energy.png")
+BLOCK_START = "<!-- cases:start (written by usm-gym cases --page) -->"
+BLOCK_END = "<!-- cases:end -->"
+PAGE_FIGURES = ("rms_cases_5_8.png", "case8_tracking.png", "energy.png")
 
 
 def write_report(
@@ -60,7 +61,7 @@ def _write_figures(results: Sequence[CaseResult], out: Path) -> list[Path]:
             path = out / f"case{key}_thrusters.png"
             case_figures.thrusters_figure(result, path)
             written.append(path)
-    restoring = [r for r in results if r.case.metric == "rms_position_error"]
+    restoring = [r for r in results if r.case.metric == "rms_position_error_m"]
     if restoring:
         written.append(out / "rms_cases_5_8.png")
         case_figures.rms_figure(restoring, written[-1])
@@ -69,9 +70,9 @@ def _write_figures(results: Sequence[CaseResult], out: Path) -> list[Path]:
     return written
 
 
-def check_output(out: Path, readme: Path | None = None) -> None:
-    """Raise ``ValueError`` unless ``out`` can be written and ``readme`` (if any) has the case
-    block and lies at or above ``out``: checked before any simulation runs."""
+def check_output(out: Path, page: Path | None = None) -> None:
+    """Raise ``ValueError`` unless ``out`` can be written and ``page`` (if any) has the case
+    block: checked before any simulation runs."""
     try:
         out.mkdir(parents=True, exist_ok=True)
         probe = out / ".usm-gym-write-test"
@@ -79,38 +80,14 @@ def check_output(out: Path, readme: Path | None = None) -> None:
         probe.unlink()
     except OSError as error:
         raise ValueError(f"cannot write to --out {str(out)!r}: {error.strerror}") from None
-    if readme is None:
-        return
-    try:
-        text = readme.read_text()
-    except OSError as error:
-        raise ValueError(f"cannot read --readme {str(readme)!r}: {error.strerror}") from None
-    if README_START not in text or README_END not in text:
-        raise ValueError(f"{readme} has no '{README_START}' ... '{README_END}' block")
-    if not out.resolve().is_relative_to(readme.resolve().parent):
-        raise ValueError(f"--out {str(out)!r} must lie inside the README's folder")
+    if page is not None:
+        check_block(page, BLOCK_START, BLOCK_END)
 
 
-def update_readme(readme: Path, out: Path, results: Sequence[CaseResult]) -> None:
-    """Replace the README's block between the case markers with the table and figures."""
-    check_output(out, readme)
-    relative = out.resolve().relative_to(readme.resolve().parent)
+def update_page(page: Path, out: Path, results: Sequence[CaseResult]) -> None:
+    """Replace the page's block between the case markers with the table and the figures of
+    :data:`PAGE_FIGURES` (linked relative to the page)."""
     figures = "\n".join(
-        f"![{name}]({relative / name})" for name in README_FIGURES if (out / name).exists()
+        f"![{name}]({link(page, out / name)})" for name in PAGE_FIGURES if (out / name).exists()
     )
-    body = f"{results_table(results)}\n\n{figures}"
-    rewrite_readme_block(readme, README_START, README_END, body)
-
-
-def rewrite_readme_block(readme: Path, start: str, end: str, body: str) -> None:
-    """Replace what lies between the ``start`` and ``end`` marker lines of ``readme`` with
-    ``body`` (the markers stay).
-
-    Raises:
-        SystemExit: if the README lacks either marker.
-    """
-    text = readme.read_text()
-    if start not in text or end not in text:
-        raise SystemExit(f"{readme} has no block between {start!r} and {end!r}")
-    before, rest = text.split(start, 1)
-    readme.write_text(f"{before}{start}\n{body}\n{end}{rest.split(end, 1)[1]}")
+    rewrite_block(page, BLOCK_START, BLOCK_END, f"{results_table(results)}\n\n{figures}")

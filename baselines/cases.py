@@ -144,7 +144,7 @@ CASES: tuple[Case, ...] = (
         "none",
         False,
         8.0,
-        "final_position_error",
+        "final_position_error_m",
         0.022,
         "position deviation about 2.2 cm at t = 8 s",
     ),
@@ -155,7 +155,7 @@ CASES: tuple[Case, ...] = (
         "velocity",
         False,
         8.0,
-        "final_position_error",
+        "final_position_error_m",
         0.015,
         "position deviation about 1.5 cm at t = 8 s",
     ),
@@ -166,7 +166,7 @@ CASES: tuple[Case, ...] = (
         "position",
         False,
         8.0,
-        "final_position_error",
+        "final_position_error_m",
         None,
         "position deviation of millimetres at t = 8 s",
     ),
@@ -177,7 +177,7 @@ CASES: tuple[Case, ...] = (
         "none",
         False,
         8.0,
-        "max_velocity_error",
+        "max_velocity_error_m_s",
         0.012,
         "largest velocity error 1.2 cm/s (slow, at most 1 cm/s commanded)",
         size_scale=SLOW_SIZE_SCALE,
@@ -189,7 +189,7 @@ CASES: tuple[Case, ...] = (
         "none",
         False,
         8.0,
-        "max_velocity_error",
+        "max_velocity_error_m_s",
         0.071,
         "largest velocity error 7.1 cm/s (fast)",
         speed_scale=3.0,
@@ -201,7 +201,7 @@ CASES: tuple[Case, ...] = (
         "none",
         True,
         16.0,
-        "rms_position_error",
+        "rms_position_error_m",
         0.263,
         "RMS of the position error norm 26.3 cm",
     ),
@@ -212,7 +212,7 @@ CASES: tuple[Case, ...] = (
         "velocity",
         True,
         16.0,
-        "rms_position_error",
+        "rms_position_error_m",
         0.133,
         "RMS of the position error norm 13.3 cm",
     ),
@@ -223,7 +223,7 @@ CASES: tuple[Case, ...] = (
         "position",
         True,
         16.0,
-        "rms_position_error",
+        "rms_position_error_m",
         0.011,
         "RMS of the position error norm 1.1 cm",
     ),
@@ -234,7 +234,7 @@ CASES: tuple[Case, ...] = (
         "position",
         True,
         16.0,
-        "rms_position_error",
+        "rms_position_error_m",
         0.004,
         "RMS of the position error norm 0.4 cm",
         attitude_damping=True,
@@ -417,11 +417,13 @@ def run_cases(
 
 
 METRIC_UNITS = {
-    "max_thrust": ("N", 1.0),
-    "final_position_error": ("cm", 100.0),
-    "rms_position_error": ("cm", 100.0),
-    "max_velocity_error": ("cm/s", 100.0),
+    "max_thrust": ("max thrust", "N", 1.0),
+    "final_position_error_m": ("final position error", "cm", 100.0),
+    "rms_position_error_m": ("rms position error", "cm", 100.0),
+    "max_velocity_error_m_s": ("max velocity error", "cm/s", 100.0),
 }
+"""How the table shows each case metric: its name, the unit shown and the factor from the
+metric's own unit (the key's: metres, metres per second, newtons) to it."""
 
 
 def results_table(results: Iterable[CaseResult]) -> str:
@@ -438,8 +440,7 @@ def results_table(results: Iterable[CaseResult]) -> str:
     rows = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
     for result in results:
         case = result.case
-        unit, scale = METRIC_UNITS[case.metric]
-        name = case.metric.replace("_", " ")
+        name, unit, scale = METRIC_UNITS[case.metric]
         thesis = case.thesis_text
         rows.append(
             f"| {case.key} | {case.setting} | {name} [{unit}] | {result.value * scale:.2f} | "

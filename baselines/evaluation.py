@@ -139,9 +139,9 @@ def rollout(
 def tracking_metrics(record: Rollout) -> dict[str, float]:
     """Figures of merit of one rollout (those the thesis reports, and energy).
 
-    * ``rms_position_error``: RMS over time of the position error norm [m] (Cases 5-8).
-    * ``final_position_error``: position error norm at the last sample [m] (Cases 1-3).
-    * ``max_velocity_error``: largest velocity error of any axis at any time [m/s] (Case 4).
+    * ``rms_position_error_m``: RMS over time of the position error norm [m] (Cases 5-8).
+    * ``final_position_error_m``: position error norm at the last sample [m] (Cases 1-3).
+    * ``max_velocity_error_m_s``: largest velocity error of any axis at any time [m/s] (Case 4).
     * ``max_thrust``: largest commanded thrust magnitude [N] (Case 0).
     * ``thruster_energy``, ``joint_energy``: energy drawn over the episode [J].
     * ``return``: the sum of the rewards.
@@ -149,9 +149,9 @@ def tracking_metrics(record: Rollout) -> dict[str, float]:
     """
     error_norm = np.linalg.norm(record.position_error, axis=1)
     return {
-        "rms_position_error": float(np.sqrt(np.mean(error_norm**2))),
-        "final_position_error": float(error_norm[-1]),
-        "max_velocity_error": float(np.abs(record.velocity_error).max()),
+        "rms_position_error_m": float(np.sqrt(np.mean(error_norm**2))),
+        "final_position_error_m": float(error_norm[-1]),
+        "max_velocity_error_m_s": float(np.abs(record.velocity_error).max()),
         "max_thrust": float(np.abs(record.thrusts).max()),
         "thruster_energy": float(record.thruster_energy[-1]),
         "joint_energy": float(record.joint_energy[-1]),

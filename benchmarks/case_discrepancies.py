@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines.cases import CASES, make_environment, make_policy
+from baselines.cases import CASES, METRIC_UNITS, make_environment, make_policy
 from baselines.evaluation import rollout, tracking_metrics
 from baselines.policies import ReferencePolicy
 from usm_gym import trajectories
@@ -93,9 +93,9 @@ def main() -> None:
 
     def add(key, change, value):
         case = CASE[key]
-        unit, scale = ("cm/s", 100) if case.metric == "max_velocity_error" else ("cm", 100)
-        thesis = "-" if case.thesis_value is None else f"{case.thesis_value * scale:.2f}"
-        rows.append(f"| {key} | {change} | {case.metric} | {value * scale:.2f} {unit} | {thesis} |")
+        name, unit, scale = METRIC_UNITS[case.metric]
+        thesis = "-" if case.thesis_value is None else f"{case.thesis_value * scale:.2f} {unit}"
+        rows.append(f"| {key} | {change} | {name} | {value * scale:.2f} {unit} | {thesis} |")
 
     for key in ("1", "4-slow", "4-fast"):
         case = CASE[key]

@@ -70,7 +70,7 @@ shipped agent's first rung among them)."""
 AGENTS = ("track-residual",)
 MARKERS = "osD^v<>Xph"
 """The figure's markers, reused in turn when there are more rows (every row is drawn)."""
-ERRORS = ("rms_position_error", "axial_rms_error", "across_rms_error")
+ERRORS = ("rms_position_error_m", "axial_rms_error", "across_rms_error")
 
 
 def start_axis(record: Rollout) -> np.ndarray:
@@ -148,15 +148,15 @@ def heading_rows(results: Sequence[PolicyResult], currents: np.ndarray) -> dict:
             by_class[name] = {"episodes": len(chosen), **{
                 key: float(np.mean([values[k] for k in chosen])) if chosen else None
                 for key, values in errors.items()}}
-        total = sum(errors["rms_position_error"])
-        back = sum(e for e, c in zip(errors["rms_position_error"], classes, strict=True)
+        total = sum(errors["rms_position_error_m"])
+        back = sum(e for e, c in zip(errors["rms_position_error_m"], classes, strict=True)
                    if c == TOWARD_BASE)
         rows[result.label] = {
             "axial_current": axial,
             "classes": classes,
             **errors,
             "energy": [m["thruster_energy"] + m["joint_energy"] for m in episodes],
-            "mean_rms_position_error": total / len(episodes),
+            "mean_rms_position_error_m": total / len(episodes),
             "toward_base_share": back / total,
             "by_class": by_class,
         }
@@ -178,9 +178,9 @@ def table(rows: dict) -> str:
     header += ["share of the error toward the base", "toward the base: along the axis, across"]
     lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
     for label, row in rows.items():
-        cells = [f"`{label}`", f"{row['mean_rms_position_error'] * 100:.2f} cm"]
+        cells = [f"`{label}`", f"{row['mean_rms_position_error_m'] * 100:.2f} cm"]
         for name in CLASSES:
-            value = row["by_class"][name]["rms_position_error"]
+            value = row["by_class"][name]["rms_position_error_m"]
             cells.append("-" if value is None else f"{value * 100:.2f} cm")
         back = row["by_class"][TOWARD_BASE]
         cells.append(f"{row['toward_base_share'] * 100:.0f} %")
@@ -201,7 +201,7 @@ def figure(rows: dict, path: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for (label, row), marker in zip(rows.items(), itertools.cycle(MARKERS)):
-        ax.scatter(row["axial_current"], np.array(row["rms_position_error"]) * 100, s=22,
+        ax.scatter(row["axial_current"], np.array(row["rms_position_error_m"]) * 100, s=22,
                    marker=marker, alpha=0.7, label=label)
     for bound in (-AXIAL_THRESHOLD, AXIAL_THRESHOLD):
         ax.axvline(bound, color="0.6", lw=0.8, ls="--")

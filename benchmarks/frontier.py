@@ -6,7 +6,8 @@ arm, and the quasi-static arm's with the reach push), the reach push's gains, an
 keeping on the fused end-effector fix (:data:`FUSED`), three conditions, held-out seeds.
 
 Run: ``python benchmarks/frontier.py [--episodes 12] [--seed 20000] [--out docs/frontier]
-[--readme README.md]`` (about 20 minutes on one core); ``--add`` runs only the controllers
+[--page docs/controllers.md]`` (about 20 minutes on one core); ``--add`` runs only the
+controllers
 that ``--out``'s ``frontier.json`` (same seeds, episodes and length) does not have yet and
 writes everything again with them (the simulation is deterministic: the same numbers as a
 full run). Conditions, all Track-v1 with restoring
@@ -15,11 +16,11 @@ with a random current of up to 0.2 m/s; (c) the thesis maneuver (ideal sensors, 
 ``benchmarks/residual_comparison.py``. Each controller's mean RMS position error is drawn
 against its mean energy (thrusters plus joints) per 16 s episode, one panel per condition, with
 the Pareto front (no other controller both more accurate and cheaper). Writes
-``frontier.md``, ``frontier.json`` and ``frontier.png`` to ``--out`` and, with ``--readme``,
-the README block between the frontier markers. The default stationkeeping gains of
+``frontier.md``, ``frontier.json`` and ``frontier.png`` to ``--out`` and, with ``--page``,
+the page's block between the frontier markers. The default stationkeeping gains of
 ``ReferencePolicy`` were chosen by running this sweep on validation seeds (``--seed 10000``),
 by the lowest mean of the three conditions' RMS errors, and so were its mass-centre keeping
-gains among :data:`MASS_CENTER_SWEEP`; the README's table is on held-out seeds.
+gains among :data:`MASS_CENTER_SWEEP`; the manual's table is on held-out seeds.
 """
 
 from __future__ import annotations
@@ -34,8 +35,8 @@ import numpy as np
 
 import usm_gym  # noqa: F401  (registers the environments)
 from baselines import Controller, ReferencePolicy
-from baselines.case_report import rewrite_readme_block
 from baselines.evaluation import BENCHMARK_CONDITIONS, evaluate
+from baselines.pages import check_block, link, rewrite_block
 from baselines.policies import (
     DAMPED_ARM,
     FUSED_FIX_WEIGHT,
@@ -134,8 +135,8 @@ QUASI_STATIC = "quasi-static"
 (:data:`baselines.policies.QUASI_STATIC_ARM`)."""
 MASS_CENTER_ARMS = {DAMPED: DAMPED_ARM, QUASI_STATIC: QUASI_STATIC_ARM}
 """The arms of the mass-centre keeping entries, by label suffix."""
-README_START = "<!-- frontier:start (written by benchmarks/frontier.py --readme) -->"
-README_END = "<!-- frontier:end -->"
+BLOCK_START = "<!-- frontier:start (written by benchmarks/frontier.py --page) -->"
+BLOCK_END = "<!-- frontier:end -->"
 
 
 def controllers() -> dict[str, Callable[[gym.Env], Controller]]:
@@ -301,7 +302,7 @@ def condition_row(metrics: Sequence[dict]) -> dict[str, float]:
     thrusters = float(np.mean([m["thruster_energy"] for m in metrics]))
     joints = float(np.mean([m["joint_energy"] for m in metrics]))
     return {
-        "rms_position_error": float(np.mean([m["rms_position_error"] for m in metrics])),
+        "rms_position_error_m": float(np.mean([m["rms_position_error_m"] for m in metrics])),
         "thruster_energy": thrusters,
         "joint_energy": joints,
         "energy": thrusters + joints,
@@ -359,7 +360,7 @@ def select_defaults(
 
     budget = mean("reference", "energy")
     affordable = [label for label in labels if mean(label, "energy") <= budget]
-    return min(affordable, key=lambda label: mean(label, "rms_position_error"), default=None)
+    return min(affordable, key=lambda label: mean(label, "rms_position_error_m"), default=None)
 
 
 def table(
@@ -372,7 +373,7 @@ def table(
     labels = [label for label in next(iter(results.values())) if label not in agents]
     fronts = {}
     for key, rows in results.items():
-        points = [(rows[label]["rms_position_error"], rows[label]["energy"]) for label in labels]
+        points = [(rows[label]["rms_position_error_m"], rows[label]["energy"]) for label in labels]
         fronts[key] = {labels[i] for i in pareto_front(points)}
     if front_only:
         labels = [label for label in labels if any(label in f for f in fronts.values())]
@@ -384,7 +385,7 @@ def table(
         for key, rows in results.items():
             row = rows[label]
             mark = " *" if label in fronts[key] else ""
-            cells.append(f"{row['rms_position_error'] * 100:.2f} cm, {row['energy']:.0f} J{mark}")
+            cells.append(f"{row['rms_position_error_m'] * 100:.2f} cm, {row['energy']:.0f} J{mark}")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -405,7 +406,7 @@ def figure(
     for axis, (key, rows) in zip(np.atleast_1d(axes), results.items(), strict=True):
         labels = [label for label in rows if label not in agents]
         points = [
-            (rows[label]["rms_position_error"] * 100, rows[label]["energy"]) for label in labels
+            (rows[label]["rms_position_error_m"] * 100, rows[label]["energy"]) for label in labels
         ]
         errors, energies = zip(*points, strict=True)
         swept = [i for i, label in enumerate(labels) if label not in NAMED_POLICIES]
@@ -423,7 +424,7 @@ def figure(
         axis.plot([energies[i] for i in front], [errors[i] for i in front], "C3-", lw=1.2,
                   label="Pareto front")
         for number, label in enumerate(label for label in agents if label in rows):
-            energy, error = rows[label]["energy"], rows[label]["rms_position_error"] * 100
+            energy, error = rows[label]["energy"], rows[label]["rms_position_error_m"] * 100
             axis.scatter([energy], [error], marker="*", s=140, c=f"C{number + 1}", zorder=3,
                          label=label)
         axis.set(xscale="log", yscale="log", xlabel="energy per episode [J] (thrusters + joints)",
@@ -459,7 +460,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--seed", type=int, default=20_000, help="first seed (held-out)")
     parser.add_argument("--out", default="docs/frontier", help="folder for table and figure")
-    parser.add_argument("--readme", default=None, help="README whose frontier block to rewrite")
+    parser.add_argument("--page", default=None,
+                        help="Markdown page whose frontier block to rewrite (docs/controllers.md)")
     which = parser.add_mutually_exclusive_group()
     which.add_argument("--only", nargs="*", default=None, help="controller labels to run")
     which.add_argument(
@@ -470,6 +472,11 @@ def main(argv: Sequence[str] | None = None) -> None:
         "--episode-seconds", type=float, default=None, help="shorter episodes (quick checks)"
     )
     args = parser.parse_args(argv)
+    if args.page:
+        try:
+            check_block(Path(args.page), BLOCK_START, BLOCK_END)
+        except ValueError as error:
+            raise SystemExit(str(error)) from None
     from tqdm import tqdm
 
     entries = controllers()
@@ -509,11 +516,11 @@ def main(argv: Sequence[str] | None = None) -> None:
         chosen = select_defaults(results, candidates)
         if chosen is not None:
             print(f"\nlowest mean RMS at no more mean energy than `reference`: {chosen}")
-    if args.readme:
-        figure_link = f"![The classical frontier]({(out / 'frontier.png').as_posix()})"
-        body = f"{summary}\n\n{text}\n\n{figure_link}"
-        rewrite_readme_block(Path(args.readme), README_START, README_END, body)
-        print(f"rewrote the frontier block of {args.readme}")
+    if args.page:
+        page = Path(args.page)
+        figure_link = f"![The classical frontier]({link(page, out / 'frontier.png')})"
+        rewrite_block(page, BLOCK_START, BLOCK_END, f"{summary}\n\n{text}\n\n{figure_link}")
+        print(f"rewrote the frontier block of {page}")
 
 
 if __name__ == "__main__":

@@ -57,7 +57,7 @@ class ConstantResidual:
 def episode_row(policy, env: GateLog, seed: int) -> dict[str, float | np.ndarray]:
     """RMS error [m], energy [J] and the gates of one seeded episode of ``policy``."""
     metrics = tracking_metrics(rollout(policy, env, seed))
-    return {"rms": metrics["rms_position_error"],
+    return {"rms_m": metrics["rms_position_error_m"],
             "energy": metrics["thruster_energy"] + metrics["joint_energy"],
             "gates": np.array(env.gates)}
 
@@ -102,9 +102,9 @@ def table(rows: list[dict], gates: Sequence[float], low: float) -> str:
     for row in rows:
         agent, *held = row["runs"]
         g = agent["gates"]
-        cells = [str(row["seed"]), f"{agent['rms'] * 100:.2f} cm, {agent['energy']:.0f} J",
+        cells = [str(row["seed"]), f"{agent['rms_m'] * 100:.2f} cm, {agent['energy']:.0f} J",
                  f"{g.mean():.2f}, {g.min():.2f}, {g.max():.2f}", f"{(g < low).mean():.2f}"]
-        cells += [f"{run['rms'] * 100:.2f} cm, {run['energy']:.0f} J" for run in held]
+        cells += [f"{run['rms_m'] * 100:.2f} cm, {run['energy']:.0f} J" for run in held]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

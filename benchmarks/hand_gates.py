@@ -74,7 +74,7 @@ def summary(rows: Sequence[dict]) -> str:
     """Mean RMS error [cm] / energy [J] of some episodes."""
     if not rows:
         return "-"
-    rms = np.mean([row["rms_position_error"] for row in rows]) * 100
+    rms = np.mean([row["rms_position_error_m"] for row in rows]) * 100
     return f"{rms:.2f} cm / {np.mean([row['energy'] for row in rows]):.0f} J"
 
 

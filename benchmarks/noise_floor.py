@@ -96,7 +96,7 @@ def table(results: dict, episodes: int, seed: int) -> str:
         lines += ["", f"({key}) {BENCHMARK_CONDITIONS[key][0]}", "",
                   "| policy | " + " | ".join(SETTINGS) + " |", "|" + " --- |" * (len(SETTINGS) + 1)]
         for name, cells in rows.items():
-            text = [f"{c['rms_position_error'] * 100:.2f} cm, {c['energy']:.0f} J"
+            text = [f"{c['rms_position_error_m'] * 100:.2f} cm, {c['energy']:.0f} J"
                     for c in cells.values()]
             lines.append(f"| `{name}` | " + " | ".join(text) + " |")
     return "\n".join(lines)
@@ -114,7 +114,7 @@ def figure(results: dict, path: Path) -> None:
     for ax, (key, rows) in zip(axes[0], results.items(), strict=True):
         names = list(rows)
         for s, setting in enumerate(SETTINGS):
-            errors = [rows[name][setting]["rms_position_error"] * 100 for name in names]
+            errors = [rows[name][setting]["rms_position_error_m"] * 100 for name in names]
             ax.bar(np.arange(len(names)) + (s - (len(SETTINGS) - 1) / 2) * width, errors, width,
                    label=setting)
         ax.set_xticks(np.arange(len(names)))

@@ -113,7 +113,7 @@ def paired_difference(
         raise ValueError(f"need two equal runs of >= 2 replicas, got {len(first)} and "
                          f"{len(other)}")
     result = {}
-    for key in ("rms_position_error", "energy"):
+    for key in ("rms_position_error_m", "energy"):
         d = np.array([o[key] - f[key] for f, o in zip(first, other, strict=True)])
         result[key] = (float(d.mean()), float(d.std(ddof=1) / np.sqrt(len(d))))
     return result
@@ -123,7 +123,7 @@ def report(runs: dict[str, list[dict[str, float]]]) -> str:
     """Each policy's replicas, mean and spread, and the paired differences from the first."""
     lines = []
     for name, rows in runs.items():
-        errors = np.array([r["rms_position_error"] for r in rows]) * 100
+        errors = np.array([r["rms_position_error_m"] for r in rows]) * 100
         energies = np.array([r["energy"] for r in rows])
         each = ", ".join(f"{e:.3f} cm {j:.0f} J" for e, j in zip(errors, energies, strict=True))
         lines.append(f"{name}: {errors.mean():.3f} +- {errors.std(ddof=1):.3f} cm, "
@@ -131,7 +131,7 @@ def report(runs: dict[str, list[dict[str, float]]]) -> str:
     first, *others = runs
     for name in others:
         d = paired_difference(runs[first], runs[name])
-        (de, se), (dj, sj) = d["rms_position_error"], d["energy"]
+        (de, se), (dj, sj) = d["rms_position_error_m"], d["energy"]
         lines.append(f"{name} - {first}: {de * 100:+.3f} +- {se * 100:.3f} cm, "
                      f"{dj:+.0f} +- {sj:.0f} J (mean +- standard error over the replicas)")
     return "\n".join(lines)

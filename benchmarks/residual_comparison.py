@@ -2,7 +2,8 @@
 controller of the frontier, three conditions, held-out seeds.
 
 Run: ``python benchmarks/residual_comparison.py [--episodes 12] [--out docs/residual]
-[--readme README.md] [--classical-from docs/frontier/frontier.json]`` (about 15 minutes on
+[--page docs/residual-rl.md] [--readme README.md] [--cards] [--classical-from
+docs/frontier/frontier.json]`` (about 15 minutes on
 one core; a few with the frontier's record of the same seeds). Conditions, all Track-v1 with
 restoring forces (:data:`baselines.evaluation.BENCHMARK_CONDITIONS`, as
 ``benchmarks/frontier.py``): (a) still water, random reachable trajectories, realistic sensor
@@ -14,8 +15,9 @@ classical controllers and the stationkeeping gain sweep) and every shipped agent
 (:data:`agents.pretrained.PRETRAINED`). Writes ``comparison.md``, ``comparison.json`` and
 ``frontier.png`` (the frontier with the agents on it), per condition ``error.png`` and
 ``rms.png`` (each agent, its base controller and the thesis's reference), the residual-RL goals
-checked against the numbers and, with ``--readme``, the README block between the residual
-markers.
+checked against the numbers; with ``--page`` the manual's block between the residual markers,
+with ``--readme`` the README's results at a glance (:func:`glance`), with ``--cards`` the
+held-out results of every shipped agent's model card (:func:`card`).
 """
 
 from __future__ import annotations
@@ -37,13 +39,21 @@ from agents.comparison import PolicyResult, compare, write_figures  # noqa: E402
 from agents.pretrained import PRETRAINED, load_pretrained  # noqa: E402
 from agents.residual import base_policy_name  # noqa: E402
 from agents.training import HELD_OUT_SEED  # noqa: E402
-from baselines.case_report import rewrite_readme_block  # noqa: E402
 from baselines.evaluation import BENCHMARK_CONDITIONS  # noqa: E402
+from baselines.pages import check_block, link, rewrite_block  # noqa: E402
+from baselines.policies import NAMED_POLICIES  # noqa: E402
 
 CONDITIONS = BENCHMARK_CONDITIONS
 RESIDUAL_AGENT = "track-residual"
-README_START = "<!-- residual:start (written by benchmarks/residual_comparison.py --readme) -->"
-README_END = "<!-- residual:end -->"
+BLOCK_START = "<!-- residual:start (written by benchmarks/residual_comparison.py --page) -->"
+BLOCK_END = "<!-- residual:end -->"
+GLANCE_START = "<!-- glance:start (written by benchmarks/residual_comparison.py --readme) -->"
+GLANCE_END = "<!-- glance:end -->"
+CARD_START = "<!-- heldout:start (written by benchmarks/residual_comparison.py --cards) -->"
+CARD_END = "<!-- heldout:end -->"
+CARDS = Path(__file__).resolve().parents[1] / "agents" / "pretrained"
+"""The shipped agents' folders, each with its model card ``README.md``."""
+NAMED = frozenset(NAMED_POLICIES)
 
 
 def agent_base(name: str) -> str:
@@ -57,7 +67,7 @@ def dominating(rows: dict[str, dict], label: str, classical: Sequence[str]) -> l
     mine = rows[label]
     return [
         other for other in classical
-        if rows[other]["rms_position_error"] < mine["rms_position_error"]
+        if rows[other]["rms_position_error_m"] < mine["rms_position_error_m"]
         and rows[other]["energy"] < mine["energy"]
     ]
 
@@ -101,15 +111,15 @@ def goal_checks(
     checks = []
     for key, (name, _) in CONDITIONS.items():
         mine, theirs = rows[key][agent], rows[key][base]
-        better = mine["rms_position_error"] < theirs["rms_position_error"]
+        better = mine["rms_position_error_m"] < theirs["rms_position_error_m"]
         checks.append(GoalCheck(
             f"1{key}", f"1. ({key}) {name}: mean RMS below its base `{base}`",
-            f"{mine['rms_position_error'] * 100:.2f} vs "
-            f"{theirs['rms_position_error'] * 100:.2f} cm",
+            f"{mine['rms_position_error_m'] * 100:.2f} vs "
+            f"{theirs['rms_position_error_m'] * 100:.2f} cm",
             better,
         ))
     worst = max(
-        mine["rms_position_error"] - theirs["rms_position_error"]
+        mine["rms_position_error_m"] - theirs["rms_position_error_m"]
         for mine, theirs in zip(episodes["a"][agent].episodes, episodes["a"][base].episodes,
                                 strict=True)
     )
@@ -128,18 +138,83 @@ def goal_checks(
             not better_and_cheaper,
         ))
     current = rows["b"]
-    most_accurate = min(classical, key=lambda label: current[label]["rms_position_error"])
+    most_accurate = min(classical, key=lambda label: current[label]["rms_position_error_m"])
     best = current[most_accurate]
     mine = current[agent]
     checks.append(GoalCheck(
         "3b", "3. (b) more accurate than every classical controller, at less energy than the most "
         "accurate of them",
-        f"{mine['rms_position_error'] * 100:.2f} cm at {mine['energy']:.0f} J; `{most_accurate}` "
-        f"{best['rms_position_error'] * 100:.2f} cm at {best['energy']:.0f} J",
-        mine["rms_position_error"] < best["rms_position_error"]
+        f"{mine['rms_position_error_m'] * 100:.2f} cm at {mine['energy']:.0f} J; `{most_accurate}` "
+        f"{best['rms_position_error_m'] * 100:.2f} cm at {best['energy']:.0f} J",
+        mine["rms_position_error_m"] < best["rms_position_error_m"]
         and mine["energy"] < best["energy"],
     ))
     return checks
+
+
+def glance_rows(rows: dict[str, dict[str, dict]], base: str) -> list[tuple[str, str]]:
+    """The front page's rows as (label, what it is): the shipped residual agent, its base, the
+    thesis's controller and, per condition, the most accurate named classical controller."""
+    shown = [(RESIDUAL_AGENT, "the shipped agent"), (base, "its base")]
+    return _with_bars(rows, shown, NAMED, "the most accurate named controller")
+
+
+def card_rows(rows: dict[str, dict[str, dict]], agent: str, base: str | None,
+              classical: Sequence[str]) -> list[tuple[str, str]]:
+    """A model card's rows as (label, what it is): the agent, its base (a residual agent's),
+    the thesis's controller and, per condition, the most accurate classical controller."""
+    shown = [(agent, "this agent")] + ([(base, "its base")] if base else [])
+    return _with_bars(rows, shown, frozenset(classical), "the most accurate classical controller")
+
+
+def _with_bars(rows: dict[str, dict[str, dict]], shown: list[tuple[str, str]],
+               candidates: frozenset[str], what: str) -> list[tuple[str, str]]:
+    """``shown``, the thesis's controller, and per condition the most accurate of the
+    ``candidates`` (each label once)."""
+    shown = [*shown, ("reference", "the thesis's controller")]
+    for key, (name, _) in CONDITIONS.items():
+        among = [label for label in rows[key] if label in candidates]
+        best = min(among, key=lambda label: rows[key][label]["rms_position_error_m"])
+        if best not in dict(shown):
+            shown.append((best, f"{what}, ({key}) {name}"))
+    return shown
+
+
+def rows_table(rows: dict[str, dict[str, dict]], shown: Sequence[tuple[str, str]],
+               bold: str) -> str:
+    """Markdown: one row per (label, what it is) of ``shown``, RMS error [cm] and energy [J]
+    per condition; ``bold`` (an agent's label) in bold."""
+    conditions = " | ".join(f"({key}) {name}" for key, (name, _) in CONDITIONS.items())
+    lines = [f"| policy | {conditions} |", "| --- |" + " --- |" * len(CONDITIONS)]
+    for label, what in shown:
+        cells = [f"{rows[key][label]['rms_position_error_m'] * 100:.2f} cm, "
+                 f"{rows[key][label]['energy']:.0f} J" for key in CONDITIONS]
+        name = f"**{label}**" if label == bold else f"`{label}`"
+        lines.append(f"| {name} ({what}) | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def glance(rows: dict[str, dict[str, dict]], base: str, checks: Sequence[GoalCheck],
+           figure_link: str, seeds: str) -> str:
+    """The README's results at a glance: :func:`glance_rows` in the three conditions, the
+    figure, and the goals met and missed."""
+    missed = [check.name for check in checks if not check.met]
+    verdict = (f"{len(checks) - len(missed)} of {len(checks)} goals met"
+               + (f"; missed: {', '.join(missed)}" if missed else ""))
+    return (f"Mean RMS position error and energy (thrusters + joints) per 16 s episode, "
+            f"held-out {seeds}, realistic sensors in (a) and (b). Command: "
+            f"`python benchmarks/residual_comparison.py`.\n\n"
+            + rows_table(rows, glance_rows(rows, base), RESIDUAL_AGENT)
+            + f"\n\n{figure_link}\n\nThe residual agent's goals: {verdict} (the goals and what "
+            "limits them: [docs/residual-rl.md](docs/residual-rl.md#results)).")
+
+
+def card(rows: dict[str, dict[str, dict]], agent: str, base: str | None,
+         classical: Sequence[str], seeds: str) -> str:
+    """A shipped agent's held-out results for its model card (:func:`card_rows`)."""
+    return (f"Mean RMS position error and energy (thrusters + joints) per 16 s episode, "
+            f"held-out {seeds}. Command: `python benchmarks/residual_comparison.py --cards`."
+            "\n\n" + rows_table(rows, card_rows(rows, agent, base, classical), agent))
 
 
 def recorded_rows(
@@ -166,7 +241,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--seed", type=int, default=HELD_OUT_SEED)
     parser.add_argument("--out", default="docs/residual", help="folder for tables and figures")
-    parser.add_argument("--readme", default=None, help="README whose residual block to rewrite")
+    parser.add_argument("--page", default=None,
+                        help="Markdown page whose residual block to rewrite (docs/residual-rl.md)")
+    parser.add_argument("--readme", default=None,
+                        help="README whose results-at-a-glance block to rewrite")
+    parser.add_argument("--cards", action="store_true",
+                        help="rewrite the held-out block of every shipped agent's model card")
     parser.add_argument("--episode-seconds", type=float, default=None,
                         help="shorter episodes (quick checks)")
     parser.add_argument("--classical-from", default=None, metavar="FRONTIER_JSON",
@@ -177,6 +257,15 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help="classical controllers to run (quick checks; the agent's base and "
                         "the reference always run)")
     args = parser.parse_args(argv)
+    blocks = [(args.page, BLOCK_START, BLOCK_END), (args.readme, GLANCE_START, GLANCE_END)]
+    blocks += [(CARDS / name / "README.md" if args.cards else None, CARD_START, CARD_END)
+               for name in PRETRAINED]
+    for page, start, end in blocks:
+        try:
+            if page:
+                check_block(Path(page), start, end)
+        except ValueError as error:
+            raise SystemExit(str(error)) from None
     from tqdm import tqdm
 
     out = Path(args.out)
@@ -213,26 +302,44 @@ def main(argv: Sequence[str] | None = None) -> None:
                       title=f"({key}) {name}")
     figure(rows, out / "frontier.png", agents=PRETRAINED)
     text = table(rows, agents=PRETRAINED, front_only=True)
-    checks = "\n".join(goals(rows, episodes, classical, base))
+    goal_table = "\n".join(goals(rows, episodes, classical, base))
     seeds = f"seeds {args.seed}-{args.seed + args.episodes - 1}"
     record = {"seed": args.seed, "episodes": args.episodes, "base": base, "results": rows,
               "agent_episodes": {key: {label: by_label[label].episodes for label in by_label}
                                  for key, by_label in episodes.items()}}
     (out / "comparison.json").write_text(json.dumps(record, indent=2) + "\n")
-    body = (
-        f"Held-out episodes ({args.episodes} per condition, {seeds}): mean RMS position error "
-        f"and energy (thrusters + joints) per episode, the shipped agents and the classical "
-        f"controllers on a condition's Pareto front (* : on it; the full list is "
-        f"`docs/frontier`). `{RESIDUAL_AGENT}` sits on `{base}`. Command: "
-        f"`python benchmarks/residual_comparison.py`.\n\n{text}\n\n"
-        f"![The agents on the classical frontier]({(out / 'frontier.png').as_posix()})\n\n"
-        f"The residual-RL issue's goals, checked on these numbers:\n\n{checks}"
-    )
-    print(body)
-    (out / "comparison.md").write_text(f"{README_START}\n{body}\n{README_END}\n")
+    checks = goal_checks(rows, episodes, classical, base)
+    picture = out / "frontier.png"
+
+    def body(page: Path) -> str:
+        return (
+            f"Held-out episodes ({args.episodes} per condition, {seeds}): mean RMS position error "
+            f"and energy (thrusters + joints) per episode, the shipped agents and the classical "
+            f"controllers on a condition's Pareto front (* : on it; the full list is "
+            f"the frontier's table). `{RESIDUAL_AGENT}` sits on `{base}`. Command: "
+            f"`python benchmarks/residual_comparison.py`.\n\n{text}\n\n"
+            f"![The agents on the classical frontier]({link(page, picture)})\n\n"
+            f"The residual-RL goals, checked on these numbers:\n\n{goal_table}"
+        )
+
+    print(body(out / "comparison.md"))
+    (out / "comparison.md").write_text(
+        f"{BLOCK_START}\n{body(out / 'comparison.md')}\n{BLOCK_END}\n")
+    if args.page:
+        rewrite_block(Path(args.page), BLOCK_START, BLOCK_END, body(Path(args.page)))
+        print(f"rewrote the residual block of {args.page}")
     if args.readme:
-        rewrite_readme_block(Path(args.readme), README_START, README_END, body)
-        print(f"rewrote the residual block of {args.readme}")
+        readme = Path(args.readme)
+        figure_link = f"![The shipped agent on the classical frontier]({link(readme, picture)})"
+        rewrite_block(readme, GLANCE_START, GLANCE_END,
+                      glance(rows, base, checks, figure_link, seeds))
+        print(f"rewrote the results at a glance of {readme}")
+    if args.cards:
+        for name in PRETRAINED:
+            path = CARDS / name / "README.md"
+            rewrite_block(path, CARD_START, CARD_END, card(
+                rows, name, base if name == RESIDUAL_AGENT else None, classical, seeds))
+            print(f"rewrote the held-out results of {path}")
 
 
 if __name__ == "__main__":

@@ -37,6 +37,7 @@ from residual_comparison import RESIDUAL_AGENT, goal_checks, recorded_rows  # no
 from agents.comparison import PolicyResult, condition_kwargs  # noqa: E402
 from agents.pretrained import Agent  # noqa: E402
 from agents.residual import base_policy_name  # noqa: E402
+from agents.run_config import read_evaluations  # noqa: E402
 from agents.training import HELD_OUT_SEED  # noqa: E402
 from baselines.evaluation import BENCHMARK_CONDITIONS, evaluate  # noqa: E402
 from baselines.policies import make_named_policy  # noqa: E402
@@ -44,8 +45,7 @@ from baselines.policies import make_named_policy  # noqa: E402
 
 def validation_return(run: Path) -> float:
     """The best periodic evaluation's mean return (validation seeds) of a run."""
-    records = json.loads((run / "evaluations.json").read_text())
-    return max(record["mean_return"] for record in records)
+    return max(record["mean_return"] for record in read_evaluations(run))
 
 
 def episodes_of(policy, env, episodes: int, seed: int) -> list[dict[str, float]]:
@@ -120,14 +120,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     for run, rows in results.items():
         config = json.loads((run / "config.json").read_text())
         cells = [f"`{run.name}`", str(config["seed"]), f"{validation_return(run):.0f}"]
-        cells += [f"{rows[key]['rms_position_error'] * 100:.2f} cm, {rows[key]['energy']:.0f} J"
+        cells += [f"{rows[key]['rms_position_error_m'] * 100:.2f} cm, {rows[key]['energy']:.0f} J"
                   for key in BENCHMARK_CONDITIONS]
         if classical is not None:
             cells.append(goals_met(run, episodes[run], classical, args))
         lines.append("| " + " | ".join(cells) + " |")
     cells = ["mean +- std", "", ""]
     for key in BENCHMARK_CONDITIONS:
-        errors = [rows[key]["rms_position_error"] * 100 for rows in results.values()]
+        errors = [rows[key]["rms_position_error_m"] * 100 for rows in results.values()]
         energies = [rows[key]["energy"] for rows in results.values()]
         cells.append(f"{np.mean(errors):.2f} +- {np.std(errors):.2f} cm, "
                      f"{np.mean(energies):.0f} +- {np.std(energies):.0f} J")

@@ -68,7 +68,7 @@ def hindsight_oracle(errors: np.ndarray, energies: np.ndarray) -> dict[str, floa
     picks = np.argmin(errors, axis=0)
     episodes = np.arange(errors.shape[1])
     return {
-        "rms_position_error": float(errors[picks, episodes].mean()),
+        "rms_position_error_m": float(errors[picks, episodes].mean()),
         "energy": float(energies[picks, episodes].mean()),
         "picks": np.bincount(picks, minlength=errors.shape[0]).tolist(),
     }
@@ -83,7 +83,7 @@ def per_episode(
     metrics = episode_metrics(
         controllers()[label], BENCHMARK_CONDITIONS[condition][1], episodes, seed, episode_seconds,
         wrapper=lambda env: NoiseReplica(env, replica))
-    return {"rms_position_error": [m["rms_position_error"] for m in metrics],
+    return {"rms_position_error_m": [m["rms_position_error_m"] for m in metrics],
             "energy": [m["thruster_energy"] + m["joint_energy"] for m in metrics]}
 
 
@@ -102,7 +102,7 @@ def measure(
         raise ValueError(f"need episodes >= 1 and replicas >= 2, got {episodes} and {replicas}")
     runs = {label: per_episode(label, condition, episodes, seed, 0, episode_seconds)
             for label in tqdm(labels, desc="controllers", unit="controller")}
-    best = min(runs, key=lambda label: np.mean(runs[label]["rms_position_error"]))
+    best = min(runs, key=lambda label: np.mean(runs[label]["rms_position_error_m"]))
     copies = [runs[best]] + [per_episode(best, condition, episodes, seed, k, episode_seconds)
                              for k in tqdm(range(1, replicas), desc="replicas", unit="replica")]
     return {
@@ -115,7 +115,7 @@ def measure(
 
 
 def _oracle(rows: Sequence[dict[str, list[float]]]) -> dict:
-    return hindsight_oracle([r["rms_position_error"] for r in rows], [r["energy"] for r in rows])
+    return hindsight_oracle([r["rms_position_error_m"] for r in rows], [r["energy"] for r in rows])
 
 
 def table(result: dict, condition: str, episodes: int, seed: int, command: str) -> str:
@@ -135,13 +135,13 @@ def table(result: dict, condition: str, episodes: int, seed: int, command: str) 
     ]
     for label, run in runs.items():
         lines.append(f"| `{label}` | "
-                     f"{cell(np.mean(run['rms_position_error']), np.mean(run['energy']))} | |")
+                     f"{cell(np.mean(run['rms_position_error_m']), np.mean(run['energy']))} | |")
     oracle, replica = result["oracle"], result["replica_oracle"]
     picks = " / ".join(map(str, oracle["picks"]))
     lines.append(f"| hindsight oracle over the {len(runs)} controllers | "
-                 f"{cell(oracle['rms_position_error'], oracle['energy'])} | {picks} |")
+                 f"{cell(oracle['rms_position_error_m'], oracle['energy'])} | {picks} |")
     lines.append(f"| hindsight oracle over {len(result['replicas'])} noise replicas of `{best}` | "
-                 f"{cell(replica['rms_position_error'], replica['energy'])} | "
+                 f"{cell(replica['rms_position_error_m'], replica['energy'])} | "
                  f"{' / '.join(map(str, replica['picks']))} |")
     return "\n".join(lines)
 

@@ -167,9 +167,9 @@ def random_trajectories(episodes: int) -> None:
     print("| --- | --- | --- | --- | --- |")
     for name, kwargs in (("default", {}), ("stabilize=True", {"stabilize": True})):
         result = evaluate(ReferencePolicy(env, **kwargs), env, episodes=episodes, seed=100)
-        worst = max(episode["rms_position_error"] for episode in result["episodes"])
+        worst = max(episode["rms_position_error_m"] for episode in result["episodes"])
         print(
-            f"| {name} | {result['rms_position_error'] * 100:.2f} | {worst * 100:.2f} | "
+            f"| {name} | {result['rms_position_error_m'] * 100:.2f} | {worst * 100:.2f} | "
             f"{result['thruster_energy']:.0f} | {result['joint_energy']:.1f} |"
         )
 

@@ -71,7 +71,7 @@ def main() -> None:
     print("| --- " * (4 + len(CONDITIONS)) + "|")
     scores = []
     for d, k, rate, results in rows:
-        errors = [100 * r["rms_position_error"] for r in results.values()]
+        errors = [100 * r["rms_position_error_m"] for r in results.values()]
         cells = "".join(
             f" {e:.2f} cm, {r['energy']:.0f} J |" for e, r in zip(errors, results.values(),
                                                                    strict=True)

@@ -584,7 +584,7 @@ def test_the_residual_ramp_and_the_current_curriculum_reach_the_envs(tmp_path, m
     def record(model, venv, config):
         seen.append((model.num_timesteps, *venv.get_attr("residual_scale"),
                      *venv.get_attr("max_current_speed")))
-        return {"mean_return": 0.0, "mean_rms_error": 0.0}
+        return {"mean_return": 0.0, "mean_rms_error_m": 0.0}
 
     monkeypatch.setattr(agents.training, "periodic_evaluation", record)
     monkeypatch.setattr(agents.schedules, "UPDATE_STEPS", 1)

@@ -273,7 +273,7 @@ def test_gjm_beats_the_fixed_base_jacobian_on_a_free_floating_robot():
     gjm = tracking_metrics(rollout(ReferencePolicy(env, feedback="none"), env, seed=0))
     fixed = TraditionalPolicy(env, kp=0.0, ko=0.0, kd=0.0)  # the arm's IK alone, no thrust
     fixed_base = tracking_metrics(rollout(fixed, env, seed=0))
-    assert gjm["final_position_error"] < 0.2 * fixed_base["final_position_error"]
+    assert gjm["final_position_error_m"] < 0.2 * fixed_base["final_position_error_m"]
 
 
 def test_with_hydrostatics_feedback_and_attitude_damping_help():
@@ -284,8 +284,8 @@ def test_with_hydrostatics_feedback_and_attitude_damping_help():
     position = rollout(ReferencePolicy(env, feedback="position", attitude_damping=False), env, 0)
     damped = rollout(ReferencePolicy(env, feedback="position", attitude_damping=True), env, 0)
     assert (
-        tracking_metrics(position)["rms_position_error"]
-        < 0.5 * tracking_metrics(open_loop)["rms_position_error"]
+        tracking_metrics(position)["rms_position_error_m"]
+        < 0.5 * tracking_metrics(open_loop)["rms_position_error_m"]
     )
 
     def rms_after_trajectory(record):
@@ -413,9 +413,9 @@ def test_tracking_metrics_on_synthetic_trajectories():
     velocity = np.zeros((4, 3))
     velocity[2, 1] = -0.7
     metrics = tracking_metrics(synthetic_rollout(error, velocity))
-    assert metrics["rms_position_error"] == pytest.approx(np.sqrt((9 + 0 + 16 + 0.25) / 4))
-    assert metrics["final_position_error"] == pytest.approx(0.5)
-    assert metrics["max_velocity_error"] == pytest.approx(0.7)
+    assert metrics["rms_position_error_m"] == pytest.approx(np.sqrt((9 + 0 + 16 + 0.25) / 4))
+    assert metrics["final_position_error_m"] == pytest.approx(0.5)
+    assert metrics["max_velocity_error_m_s"] == pytest.approx(0.7)
     assert metrics["thruster_energy"] == 5.0 and metrics["joint_energy"] == 2.0
     assert metrics["joint_limit_saturations"] == 3.0
     assert metrics["return"] == 0.0 + 1.0 + 2.0 + 3.0
@@ -425,11 +425,11 @@ def test_evaluate_averages_seeded_episodes():
     env = ReachEnv(hydrostatics=False, episode_seconds=2.0)
     result = evaluate(ReferencePolicy(env), env, episodes=2, seed=5)
     assert len(result["episodes"]) == 2
-    assert result["rms_position_error"] == pytest.approx(
-        np.mean([e["rms_position_error"] for e in result["episodes"]])
+    assert result["rms_position_error_m"] == pytest.approx(
+        np.mean([e["rms_position_error_m"] for e in result["episodes"]])
     )
     again = evaluate(ReferencePolicy(env), env, episodes=2, seed=5)
-    assert again["rms_position_error"] == result["rms_position_error"]
+    assert again["rms_position_error_m"] == result["rms_position_error_m"]
     with pytest.raises(ValueError, match="episodes"):
         evaluate(ReferencePolicy(env), env, episodes=0)
 

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from baselines.case_report import README_END, README_START, update_readme, write_report
+from baselines.case_report import BLOCK_END, BLOCK_START, update_page, write_report
 from baselines.cases import CASE_KEYS, CASES, CaseResult, results_table, run_cases, select_cases
 from baselines.evaluation import tracking_metrics
 from usm_gym import trajectories
@@ -131,7 +131,7 @@ def test_the_report_figures_are_written(tmp_path):
 def test_results_table_reports_the_thesis_metric_in_display_units(short_results):
     result = next(r for r in short_results if r.case.key == "5")
     changed = CaseResult(
-        result.case, result.record, {**result.metrics, "rms_position_error": 0.1234}
+        result.case, result.record, {**result.metrics, "rms_position_error_m": 0.1234}
     )
     row = results_table([changed]).splitlines()[-1]
     assert "| 5 |" in row and "| 12.34 |" in row and "26.3 cm" in row
@@ -144,17 +144,23 @@ def test_case0_traditional_control_keeps_thrusts_small_and_metrics_match_the_rec
     assert case0.metrics == tracking_metrics(case0.record)
 
 
-def test_readme_block_is_rewritten_between_the_markers(short_results, tmp_path):
+def test_the_pages_block_is_rewritten_between_the_markers(short_results, tmp_path):
     out = tmp_path / "docs" / "cases"
     write_report(short_results, out, plots=False, hydrodynamics=True, added_mass=True)
     (out / "rms_cases_5_8.png").write_bytes(b"")  # a figure that exists is linked
-    readme = tmp_path / "README.md"
-    readme.write_text(f"intro\n{README_START}\nold table\n{README_END}\noutro\n")
-    update_readme(readme, out, short_results)
-    text = readme.read_text()
+    page = tmp_path / "docs" / "thesis-cases.md"
+    page.write_text(f"intro\n{BLOCK_START}\nold table\n{BLOCK_END}\noutro\n")
+    update_page(page, out, short_results)
+    text = page.read_text()
     assert text.startswith("intro\n") and text.endswith("\noutro\n")
     assert "old table" not in text and "| 8 |" in text
-    assert "![rms_cases_5_8.png](docs/cases/rms_cases_5_8.png)" in text
-    readme.write_text("no markers")
+    assert "| rms position error [cm] |" in text  # the metric's name, its unit apart
+    assert "![rms_cases_5_8.png](cases/rms_cases_5_8.png)" in text  # relative to the page
+    assert "case8_tracking.png" not in text  # a figure that was not written is not linked
+    readme = tmp_path / "README.md"
+    readme.write_text(f"{BLOCK_START}\n{BLOCK_END}\n")
+    update_page(readme, out, short_results)
+    assert "![rms_cases_5_8.png](docs/cases/rms_cases_5_8.png)" in readme.read_text()
+    page.write_text(f"{BLOCK_END}\n{BLOCK_START}\n")  # the markers out of order
     with pytest.raises(ValueError, match="block"):
-        update_readme(readme, out, short_results)
+        update_page(page, out, short_results)

@@ -40,7 +40,7 @@ def test_cases_runs_a_selection_and_writes_its_table(tmp_path, capsys):
         (["--cases", "5-3"], "descending range"),
         (["--cases", "4-medium"], "use keys"),
         (["--out", "/proc/nope"], "cannot write to --out"),
-        (["--readme", "missing/README.md"], "cannot read --readme"),
+        (["--page", "missing/README.md"], "cannot read page"),
     ],
 )
 def test_cases_rejects_user_errors_in_one_line_before_simulating(
@@ -58,10 +58,10 @@ def test_cases_rejects_user_errors_in_one_line_before_simulating(
     assert message in err and err.count("\n") == 1 and "Traceback" not in err
 
 
-def test_cases_rejects_a_readme_without_the_block(tmp_path, capsys):
+def test_cases_rejects_a_page_without_the_block(tmp_path, capsys):
     readme = tmp_path / "README.md"
     readme.write_text("# no block here\n")
-    arguments = ["cases", "--no-plots", "--out", str(tmp_path / "out"), "--readme", str(readme)]
+    arguments = ["cases", "--no-plots", "--out", str(tmp_path / "out"), "--page", str(readme)]
     assert main(arguments) == 2
     assert "has no" in capsys.readouterr().err
 

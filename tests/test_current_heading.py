@@ -47,7 +47,7 @@ def test_the_error_splits_into_its_axial_and_across_parts(records):
     for record in records.values():
         metrics = heading.heading_metrics(record)
         assert metrics["axial_rms_error"] ** 2 + metrics["across_rms_error"] ** 2 == (
-            pytest.approx(metrics["rms_position_error"] ** 2, rel=1e-9))
+            pytest.approx(metrics["rms_position_error_m"] ** 2, rel=1e-9))
         axis = heading.heading_axis(metrics["axis_heading"])
         np.testing.assert_allclose(axis, heading.start_axis(record), atol=1e-12)
 
@@ -62,8 +62,8 @@ def test_a_head_on_current_takes_the_reference_out_of_the_straight_arm_s_reach(r
     axis = heading.start_axis(records["against"])
     axial = heading.axial_current(np.array([-0.15, 0.0, 0.0]), axis)
     assert heading.current_class(axial) == "toward the base" and axial < -0.14
-    assert head_on["rms_position_error"] > 3.0 * with_arm["rms_position_error"]
-    assert head_on["axial_rms_error"] > 0.9 * head_on["rms_position_error"]
+    assert head_on["rms_position_error_m"] > 3.0 * with_arm["rms_position_error_m"]
+    assert head_on["axial_rms_error"] > 0.9 * head_on["rms_position_error_m"]
 
 
 def test_the_reach_push_brings_the_reference_back_within_reach_from_noisy_measurements():
@@ -80,8 +80,8 @@ def test_the_reach_push_brings_the_reference_back_within_reach_from_noisy_measur
         runs[name] = heading.heading_metrics(rollout(make_named_policy(name, env), env, seed=3))
         env.close()
     plain, pushed = runs.values()
-    assert plain["axial_rms_error"] > 0.9 * plain["rms_position_error"]
-    assert pushed["rms_position_error"] < 0.5 * plain["rms_position_error"]
+    assert plain["axial_rms_error"] > 0.9 * plain["rms_position_error_m"]
+    assert pushed["rms_position_error_m"] < 0.5 * plain["rms_position_error_m"]
 
 
 def test_the_figure_draws_every_row_even_beyond_its_markers(tmp_path, monkeypatch):
@@ -94,7 +94,7 @@ def test_the_figure_draws_every_row_even_beyond_its_markers(tmp_path, monkeypatc
     drawn = []
     monkeypatch.setattr(matplotlib.figure.Figure, "savefig",
                         lambda self, *a, **k: drawn.append(self.axes[0]))
-    rows = {f"policy {k}": {"axial_current": [0.01 * k], "rms_position_error": [0.005]}
+    rows = {f"policy {k}": {"axial_current": [0.01 * k], "rms_position_error_m": [0.005]}
             for k in range(len(heading.MARKERS) + 3)}
     heading.figure(rows, tmp_path / "heading.png")
     (axes,) = drawn

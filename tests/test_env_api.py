@@ -40,7 +40,7 @@ def test_evaluate_gives_the_same_result_on_a_fresh_and_a_used_env():
     used = TrackEnv(**kwargs)
     evaluate(ReferencePolicy(used), used, seed=5)
     again = evaluate(ReferencePolicy(used), used, seed=0)
-    assert again["rms_position_error"] == fresh["rms_position_error"]
+    assert again["rms_position_error_m"] == fresh["rms_position_error_m"]
 
 
 def test_envs_pickle_and_copy_and_the_copies_behave_like_the_original():

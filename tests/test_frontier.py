@@ -52,22 +52,23 @@ def test_the_same_controller_under_two_labels_is_evaluated_once():
 @pytest.mark.slow
 def test_the_frontier_command_runs_end_to_end(tmp_path):
     frontier = load_frontier()
-    readme = tmp_path / "README.md"
-    readme.write_text(f"# x\n{frontier.README_START}\nold\n{frontier.README_END}\ntail\n")
+    readme = tmp_path / "controllers.md"
+    readme.write_text(f"# x\n{frontier.BLOCK_START}\nold\n{frontier.BLOCK_END}\ntail\n")
     only = ["reference", "traditional", "stable-station kp 50 ko 100 kd 40 ki 5"]
     frontier.main(["--episodes", "1", "--episode-seconds", "0.5", "--out", str(tmp_path / "f"),
-                   "--readme", str(readme), "--only", *only])
+                   "--page", str(readme), "--only", *only])
     record = json.loads((tmp_path / "f" / "frontier.json").read_text())
     assert set(record["results"]) == {"a", "b", "c"}
     for rows in record["results"].values():
         assert list(rows) == only
         for row in rows.values():
             assert row["energy"] == pytest.approx(row["thruster_energy"] + row["joint_energy"])
-            assert 0.0 <= row["rms_position_error"] < 0.2
+            assert 0.0 <= row["rms_position_error_m"] < 0.2
     assert record["results"]["a"]["reference"]["thruster_energy"] == 0.0  # damping after 7 s
     assert record["results"]["a"]["traditional"]["thruster_energy"] > 0.0
     text = readme.read_text()
     assert "old" not in text and "| `traditional` |" in text and text.endswith("tail\n")
+    assert "![The classical frontier](f/frontier.png)" in text
     assert (tmp_path / "f" / "frontier.png").stat().st_size > 10_000
     results = record["results"]
     chosen = frontier.select_defaults(results)

@@ -512,7 +512,7 @@ def test_train_prints_its_validation_scores_and_evaluate_names_every_file(tmp_pa
     records = json.loads((out / "evaluations.json").read_text())
     best = max(records, key=lambda record: record["mean_return"])
     assert (f"best (best_model.zip) return {best['mean_return']:.1f}, RMS "
-            f"{100 * best['mean_rms_error']:.2f} cm at step {best['timesteps']}") in printed
+            f"{100 * best['mean_rms_error_m']:.2f} cm at step {best['timesteps']}") in printed
     report = tmp_path / "report"
     assert main(["evaluate", "--policy", "reference", "--env-kwargs", "episode_seconds=0.2",
                  "--episodes", "1", "--out", str(report)]) == 0

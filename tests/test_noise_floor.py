@@ -32,15 +32,15 @@ def test_the_fused_fix_changes_only_the_noise_and_the_realistic_row_is_the_front
     rows = saved["results"]["b"]
     assert list(rows[PAIR[0]]) == list(saved["settings"])
     plain, fused = (rows[name] for name in PAIR)
-    assert fused["ideal"]["rms_position_error"] == pytest.approx(
-        plain["ideal"]["rms_position_error"], rel=1e-3)
+    assert fused["ideal"]["rms_position_error_m"] == pytest.approx(
+        plain["ideal"]["rms_position_error_m"], rel=1e-3)
     assert fused["ideal"]["energy"] == pytest.approx(plain["ideal"]["energy"], rel=1e-3)
-    assert fused["realistic"]["rms_position_error"] != pytest.approx(
-        plain["realistic"]["rms_position_error"], rel=1e-3)  # the noise is where they differ
+    assert fused["realistic"]["rms_position_error_m"] != pytest.approx(
+        plain["realistic"]["rms_position_error_m"], rel=1e-3)  # the noise is where they differ
     env = gym.make("usm_gym/Track-v1", **BENCHMARK_CONDITIONS["b"][1], episode_seconds=3.0)
     direct = tracking_metrics(rollout(NAMED_POLICIES[PAIR[1]].make(env), env, saved["seed"]))
-    assert fused["realistic"]["rms_position_error"] == pytest.approx(
-        direct["rms_position_error"], rel=1e-9)
+    assert fused["realistic"]["rms_position_error_m"] == pytest.approx(
+        direct["rms_position_error_m"], rel=1e-9)
     text = (out / "noise.md").read_text()
     assert all(f"| `{name}` |" in text for name in PAIR)
     assert (out / "noise.png").stat().st_size > 10_000

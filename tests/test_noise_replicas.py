@@ -60,9 +60,9 @@ def test_replica_zero_is_the_frontiers_run_and_ideal_sensors_leave_nothing_to_re
     noisy = module.replica_means(LABEL, "b", 2, 10_000, 3, episode_seconds=2.0)
     row = frontier.evaluate_condition(
         frontier.controllers()[LABEL], BENCHMARK_CONDITIONS["b"][1], 2, 10_000, 2.0)
-    assert noisy[0]["rms_position_error"] == pytest.approx(row["rms_position_error"], rel=1e-9)
+    assert noisy[0]["rms_position_error_m"] == pytest.approx(row["rms_position_error_m"], rel=1e-9)
     assert noisy[0]["energy"] == pytest.approx(row["energy"], rel=1e-9)
-    assert len({r["rms_position_error"] for r in noisy}) == 3  # three draws of the noise
+    assert len({r["rms_position_error_m"] for r in noisy}) == 3  # three draws of the noise
     ideal = module.replica_means(LABEL, "c", 1, 10_000, 3, episode_seconds=2.0)  # ideal sensors
     assert ideal[1] == ideal[0] == ideal[2]
 
@@ -78,21 +78,23 @@ def test_an_agents_replica_zero_is_its_own_episode_and_later_ones_differ():
     agent = load_agent("track-residual", "best")
     env = agent.make_env(**condition_kwargs(BENCHMARK_CONDITIONS["a"][1]), episode_seconds=2.0)
     direct = tracking_metrics(rollout(agent, env, 20_000))
-    assert rows[0]["rms_position_error"] == pytest.approx(direct["rms_position_error"], rel=1e-9)
-    assert rows[1]["rms_position_error"] != pytest.approx(rows[0]["rms_position_error"], rel=1e-6)
+    first, second = rows[0]["rms_position_error_m"], rows[1]["rms_position_error_m"]
+    assert first == pytest.approx(direct["rms_position_error_m"], rel=1e-9)
+    assert second != pytest.approx(first, rel=1e-6)
 
 
 def test_the_paired_difference_is_the_mean_and_standard_error_of_the_replicas_differences():
     paired = load_replicas().paired_difference
     def rows(pairs):
-        return [{"rms_position_error": e, "energy": j} for e, j in pairs]
+        return [{"rms_position_error_m": e, "energy": j} for e, j in pairs]
 
     first = rows(((1.0, 10.0), (2.0, 30.0), (3.0, 20.0)))
     other = rows(((1.5, 12.0), (2.0, 34.0), (3.5, 20.0)))
     d = paired(first, other)
     # differences 0.5, 0, 0.5 and 2, 4, 0
-    assert d["rms_position_error"][0] == pytest.approx(1.0 / 3)
-    assert d["rms_position_error"][1] == pytest.approx(np.std([0.5, 0.0, 0.5], ddof=1) / np.sqrt(3))
+    assert d["rms_position_error_m"][0] == pytest.approx(1.0 / 3)
+    spread = np.std([0.5, 0.0, 0.5], ddof=1) / np.sqrt(3)
+    assert d["rms_position_error_m"][1] == pytest.approx(spread)
     assert d["energy"] == pytest.approx((2.0, 2.0 / np.sqrt(3)))
     with pytest.raises(ValueError, match=">= 2 replicas"):
         paired(first[:1], other[:1])

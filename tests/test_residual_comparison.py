@@ -14,11 +14,11 @@ def load_comparison():
 
 
 def row(error_cm: float, energy: float) -> dict:
-    return {"rms_position_error": error_cm / 100, "energy": energy}
+    return {"rms_position_error_m": error_cm / 100, "energy": energy}
 
 
 def result(label: str, errors_cm: list[float]) -> PolicyResult:
-    episodes = [{"rms_position_error": e / 100} for e in errors_cm]
+    episodes = [{"rms_position_error_m": e / 100} for e in errors_cm]
     return PolicyResult(label, episodes, first=None)
 
 
@@ -44,14 +44,31 @@ def test_the_goals_say_met_exactly_where_the_numbers_meet_them():
     assert comparison.dominating(rows["c"], agent, classical) == ["base", "cheap"]
 
 
+
+def test_the_front_page_shows_the_most_accurate_named_controller_of_each_condition_once():
+    comparison = load_comparison()
+    agent, base = comparison.RESIDUAL_AGENT, "stable-hydro-quasi-static-fused"
+    named = ["reference", base, "stable-hydro-damped-station", "traditional"]
+    errors = {"a": [3.0, 1.4, 0.9, 6.0], "b": [31.0, 28.0, 0.97, 10.0], "c": [6.9, 0.27, 0.34, 10]}
+    rows = {key: {agent: row(0.5, 200), "mass-center kp 1 kd 1 ki 0 kw 0": row(0.1, 1),
+                  **{label: row(e, 100) for label, e in zip(named, errors[key], strict=True)}}
+            for key in errors}
+    shown = comparison.glance_rows(rows, base)
+    # the unnamed sweep point is more accurate everywhere, but the front page names names
+    assert [label for label, _ in shown] == [agent, base, "reference",
+                                             "stable-hydro-damped-station"]
+    assert shown[3][1].startswith("the most accurate named controller, (a)")
 @pytest.mark.rl
 @pytest.mark.slow
 def test_the_comparison_command_runs_end_to_end(tmp_path):
     comparison = load_comparison()
+    page = tmp_path / "docs" / "residual-rl.md"
+    page.parent.mkdir()
+    page.write_text(f"# x\n{comparison.BLOCK_START}\nold\n{comparison.BLOCK_END}\ntail\n")
     readme = tmp_path / "README.md"
-    readme.write_text(f"# x\n{comparison.README_START}\nold\n{comparison.README_END}\ntail\n")
+    readme.write_text(f"# y\n{comparison.GLANCE_START}\nold\n{comparison.GLANCE_END}\nend\n")
     comparison.main(["--episodes", "1", "--episode-seconds", "0.5", "--out", str(tmp_path / "r"),
-                     "--readme", str(readme), "--only", "traditional"])
+                     "--page", str(page), "--readme", str(readme), "--only", "traditional"])
     record = json.loads((tmp_path / "r" / "comparison.json").read_text())
     base = record["base"]
     for key, rows in record["results"].items():
@@ -62,12 +79,18 @@ def test_the_comparison_command_runs_end_to_end(tmp_path):
             )
         # the base through the frontier's evaluation and through compare: the same episodes
         base_episode = record["agent_episodes"][key][base][0]
-        assert rows[base]["rms_position_error"] == pytest.approx(
-            base_episode["rms_position_error"]
+        assert rows[base]["rms_position_error_m"] == pytest.approx(
+            base_episode["rms_position_error_m"]
         )
-    text = readme.read_text()
+    text = page.read_text()
     assert "old" not in text and "| **track-residual** |" in text and text.endswith("tail\n")
     assert "3. (b) more accurate than every classical controller" in text
+    assert "(../r/frontier.png)" in text  # the figure linked relative to the page
+    glance = readme.read_text()
+    assert "old" not in glance and glance.endswith("end\n") and "(r/frontier.png)" in glance
+    assert "| **track-residual** (the shipped agent) |" in glance
+    assert f"| `{base}` (its base) |" in glance and "| `reference` (the thesis's" in glance
+    assert "goals met" in glance
     assert (tmp_path / "r" / "frontier.png").stat().st_size > 10_000
 
 
@@ -78,7 +101,7 @@ def test_the_classical_rows_can_come_from_the_frontiers_record(tmp_path):
     run gives); a record of other seeds is refused."""
     comparison = load_comparison()
     base = comparison.agent_base(comparison.RESIDUAL_AGENT)
-    marked = {"rms_position_error": 0.5, "thruster_energy": 1.0, "joint_energy": 2.0,
+    marked = {"rms_position_error_m": 0.5, "thruster_energy": 1.0, "joint_energy": 2.0,
               "energy": 12345.0, "episodes": 1}
     labels = ("reference", base, "traditional")
     results = {key: {label: marked for label in labels} for key in comparison.CONDITIONS}
@@ -120,7 +143,7 @@ def test_a_runs_goals_are_checked_against_a_frontier_of_its_seeds(tmp_path):
                 for key, e, c in (("a", 1.5, 1.4), ("b", 27.0, 30.0), ("c", 1.0, 2.0))}
 
     def episode(error_cm, energy):
-        return [{"rms_position_error": error_cm / 100, "thruster_energy": energy,
+        return [{"rms_position_error_m": error_cm / 100, "thruster_energy": energy,
                  "joint_energy": 0.0}]
 
     # (a) better than the base but dominated by "cheap"; (b), (c) better and not dominated;
@@ -165,9 +188,9 @@ def test_gate_episodes_records_the_gate_each_action_sets(capsys):
     assert np.ptp(own["gates"]) > 0.1  # the agent's gate moves: a schedule, not the constant
     env = agent.make_env(**condition_kwargs(BENCHMARK_CONDITIONS["c"][1]))
     plain = tracking_metrics(rollout(agent, env, 3))
-    assert own["rms"] == plain["rms_position_error"]
+    assert own["rms_m"] == plain["rms_position_error_m"]
     assert own["energy"] == plain["thruster_energy"] + plain["joint_energy"]
-    assert held["rms"] != own["rms"]
+    assert held["rms_m"] != own["rms_m"]
     (floored,) = script.gate_episodes(agent, "c", 3, 1, [0.75], floor=(0.0, 100.0))
     lifted = floored["runs"][1]["gates"]  # every row under the given floor, the held one too
     assert lifted.min() >= 0.75 and lifted.max() > 0.75

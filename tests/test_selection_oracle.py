@@ -18,11 +18,11 @@ def test_the_oracle_takes_each_episodes_least_error_and_that_episodes_energy():
     errors = [[1.0, 3.0, 2.0], [2.0, 1.0, 2.5]]
     energies = [[10.0, 20.0, 30.0], [40.0, 50.0, 60.0]]
     best = oracle(errors, energies)
-    assert best["rms_position_error"] == pytest.approx((1.0 + 1.0 + 2.0) / 3)
+    assert best["rms_position_error_m"] == pytest.approx((1.0 + 1.0 + 2.0) / 3)
     assert best["energy"] == pytest.approx((10.0 + 50.0 + 30.0) / 3)
     assert best["picks"] == [2, 1]
     alone = oracle(errors[:1], energies[:1])  # one alternative: its own means
-    assert alone["rms_position_error"] == pytest.approx(2.0)
+    assert alone["rms_position_error_m"] == pytest.approx(2.0)
     assert alone["energy"] == pytest.approx(20.0)
     with pytest.raises(ValueError, match="alternatives, episodes"):
         oracle([1.0, 2.0], [1.0, 2.0])
@@ -41,13 +41,14 @@ def test_the_command_runs_the_frontiers_episodes_and_bounds_every_controller(tmp
     for label in labels:  # the frontier's own numbers for the same episodes
         row = frontier.evaluate_condition(
             frontier.controllers()[label], BENCHMARK_CONDITIONS["b"][1], 2, 10_000, 2.0)
-        assert np.mean(runs[label]["rms_position_error"]) == pytest.approx(
-            row["rms_position_error"], rel=1e-9)
+        assert np.mean(runs[label]["rms_position_error_m"]) == pytest.approx(
+            row["rms_position_error_m"], rel=1e-9)
         assert np.mean(runs[label]["energy"]) == pytest.approx(row["energy"], rel=1e-9)
-        assert record["oracle"]["rms_position_error"] <= np.mean(runs[label]["rms_position_error"])
+        oracle = record["oracle"]["rms_position_error_m"]
+        assert oracle <= np.mean(runs[label]["rms_position_error_m"])
     best = record["most_accurate"]
     assert record["replicas"][0] == runs[best]
-    assert record["replicas"][1]["rms_position_error"] != runs[best]["rms_position_error"]
+    assert record["replicas"][1]["rms_position_error_m"] != runs[best]["rms_position_error_m"]
     assert sum(record["oracle"]["picks"]) == 2 == sum(record["replica_oracle"]["picks"])
     text = (tmp_path / "oracle.md").read_text()
     assert all(f"| `{label}` |" in text for label in labels)

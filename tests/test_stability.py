@@ -113,7 +113,7 @@ def test_stabilised_cases_halve_the_thesis_controller_error(key):
                 env,
                 seed=0,
             )
-        )["rms_position_error"]
+        )["rms_position_error_m"]
         for stable in (False, True)
     ]
     assert errors[1] < 0.5 * errors[0]

@@ -125,8 +125,8 @@ def test_track_residual_refuses_bad_kwargs(kwargs, match):
         gym.make("usm_gym/TrackResidual-v1", **kwargs)
 
 
-def test_the_readme_states_the_residual_defaults():
-    readme = (REPO / "README.md").read_text()
+def test_the_manual_states_the_residual_defaults():
+    readme = (REPO / "docs" / "residual-rl.md").read_text()
     for key, value in RESIDUAL_DEFAULTS.items():
         if key in ("drift_shaping", "shaping_gamma"):
             continue
@@ -247,7 +247,7 @@ def test_tensorboard_gets_the_update_scalars(tmp_path):
         accumulator = EventAccumulator(str(events))
         accumulator.Reload()
         tags |= set(accumulator.Tags()["scalars"])
-    assert {"train/value_loss", "train/approx_kl", "eval/mean_rms_error"} <= tags, tags
+    assert {"train/value_loss", "train/approx_kl", "eval/mean_rms_error_m"} <= tags, tags
 
 
 def test_resume_reads_the_saved_configuration_and_keeps_the_schedule(tiny_run, capsys, tmp_path):
@@ -413,7 +413,7 @@ def test_periodic_evaluation_and_evaluate_agree_to_the_digit(episodes, tiny_run,
     env = gym.make(agent.env_id, **agent.config["env_kwargs"])
     seeds = PERIODIC_EVAL_SEEDS[: episodes or 6]
     metrics = [tracking_metrics(rollout(agent, env, seed)) for seed in seeds]
-    assert np.mean([m["rms_position_error"] for m in metrics]) == best["mean_rms_error"]
+    assert np.mean([m["rms_position_error_m"] for m in metrics]) == best["mean_rms_error_m"]
     assert np.mean([m["return"] for m in metrics]) == best["mean_return"]
     # one more episode would change the mean: the evaluation ran exactly these seeds
     extra = tracking_metrics(rollout(agent, env, PERIODIC_EVAL_SEEDS[len(seeds)]))

@@ -2,6 +2,8 @@
 early-stopped trials in the summary, resuming, and bad input refused before Ray starts."""
 
 import json
+import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -34,13 +36,29 @@ def tune(tmp_path, space: str, *extra: str) -> int:
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory):
     """Two trials: n_steps 1 crashes in SB3 (n_steps x n_envs must exceed 1), n_steps 64
-    finishes."""
+    finishes; run as the command runs (its own process, its output kept in ``output.txt``)."""
     import ray
 
     path = tmp_path_factory.mktemp("tune")
-    assert tune(path, SPACE) == 0
+    (path / "space.yml").write_text(SPACE)
+    arguments = ["tune", "--space", str(path / "space.yml"), "--timesteps", "128"]
+    arguments += ["--eval-every", "64", "--out", str(path / "out")]
+    command = [sys.executable, "-c", "import sys; from usm_gym.cli import main; "
+               "sys.exit(main(sys.argv[1:]))", *arguments]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    (path / "output.txt").write_text(done.stdout + done.stderr)
+    assert done.returncode == 0, done.stderr[-2000:]
     yield path
     ray.shutdown()
+
+
+@pytest.mark.slow
+def test_a_sweep_prints_no_ray_warnings_and_points_tensorboard_at_the_trials(sweep):
+    output = (sweep / "output.txt").read_text()
+    assert "WARNING" not in output, [line for line in output.splitlines() if "WARNING" in line]
+    hint = f"tensorboard --logdir {sweep / 'out' / 'sweep'}"
+    assert hint in output and output.count("tensorboard --logdir") == 1
+    assert list((sweep / "out" / "sweep").glob("trial_*/run/tb/*/events.out.tfevents.*"))  # SB3
 
 
 @pytest.mark.slow
@@ -78,7 +96,8 @@ def test_a_resumed_sweep_does_not_repeat_finished_trials(sweep):
 
 def test_early_stopped_and_crashed_trials_are_marked():
     sweep = Sweep(algo="ppo", env_id="usm_gym/TrackResidual-v1", timesteps=256, space={})
-    history = [{"timesteps": 64, "mean_return": -3.0, "mean_rms_error": 0.02, "time_total_s": 4.0}]
+    history = [{"timesteps": 64, "mean_return": -3.0, "mean_rms_error_m": 0.02,
+                "time_total_s": 4.0}]
     config = {"seed": 1, "hyperparameters": {"learning_rate": 1e-4}}
     stopped = summarize_trial("trial_a", config, history, None, sweep)
     assert stopped.status == "early-stopped" and stopped.steps == 64
@@ -91,7 +110,8 @@ def test_early_stopped_and_crashed_trials_are_marked():
 
 def test_a_trials_legend_label_holds_the_values_that_tell_it_apart():
     sweep = Sweep(algo="ppo", env_id="usm_gym/TrackResidual-v1", timesteps=256, space={})
-    history = [{"timesteps": 64, "mean_return": -3.0, "mean_rms_error": 0.02, "time_total_s": 4.0}]
+    history = [{"timesteps": 64, "mean_return": -3.0, "mean_rms_error_m": 0.02,
+                "time_total_s": 4.0}]
     rows = [summarize_trial(f"trial_{name}_with_a_long_ray_name_0001", {
         "seed": seed, "hyperparameters": {"learning_rate": rate, "n_steps": 64},
         "env_kwargs": {"residual_scale": 0.25}}, history, None, sweep)

@@ -318,7 +318,7 @@ def _open_loop_final_error(gjm: str, **water) -> float:
         **water,
     )
     policy = ReferencePolicy(env, feedback="none", attitude_damping=False, gjm=gjm)
-    return tracking_metrics(rollout(policy, env, seed=0))["final_position_error"]
+    return tracking_metrics(rollout(policy, env, seed=0))["final_position_error_m"]
 
 
 def test_the_hydrodynamic_gjm_removes_the_added_mass_error_of_the_open_loop():

@@ -16,4 +16,4 @@ from usm_gym.robot import RobotModel, load_robot  # noqa: E402
 register_environments()
 
 __all__ = ["RobotModel", "load_robot"]
-__version__ = "0.2.0"
+__version__ = "0.3.0"

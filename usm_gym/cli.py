@@ -12,8 +12,8 @@ from collections.abc import Sequence
 import numpy as np
 
 COMMAND_MODULES = ("baselines.cli", "agents.cli")
-"""Modules with ``add_commands(subparsers)``: ``cases`` (baselines); ``train``, ``evaluate`` and
-``hyperparams`` (agents)."""
+"""Modules with ``add_commands(subparsers)``: ``cases`` and ``controllers`` (baselines);
+``train``, ``evaluate``, ``tune`` and ``hyperparams`` (agents)."""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
