@@ -18,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.pretrained import Agent, load_agent
-from agents.residual import RESIDUAL_DEFAULTS, RESIDUAL_ENV_ID, TRACK_RESIDUAL_DEFAULTS
+from agents.residual_config import RESIDUAL_DEFAULTS, RESIDUAL_ENV_ID, TRACK_RESIDUAL_DEFAULTS
 from agents.training import HELD_OUT_SEED, PERIODIC_EVAL_SEEDS
 from baselines.evaluation import Rollout, rollout, tracking_metrics
 from baselines.policies import NAMED_POLICIES, make_named_policy

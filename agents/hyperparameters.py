@@ -408,7 +408,7 @@ def check_callbacks(algo: str, env_id: str, spec: object,
                     allowed_imports: Sequence[str] = ()) -> None:
     """Refuse a ``callback`` entry that does not build (:func:`make_callbacks`), a schedule for
     another algorithm (its ``algorithms``) or a residual schedule on another env."""
-    from agents.residual import RESIDUAL_ENV_ID
+    from agents.residual_config import RESIDUAL_ENV_ID
 
     for callback in make_callbacks(spec, allowed_imports):
         name = type(callback).__name__

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from agents.hold import HeldPolicy, per_step
-from agents.residual import RESIDUAL_DEFAULTS
+from agents.residual_config import RESIDUAL_DEFAULTS
 from usm_gym.registration import check_env_id
 from usm_gym.validation import as_episode_starts
 

@@ -34,9 +34,6 @@ the restoring-force compensation of the stationkeeping rungs whole.
 
 from __future__ import annotations
 
-import collections
-import copy
-import inspect
 from collections.abc import Mapping
 from typing import Any
 
@@ -44,151 +41,38 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from agents.hold import MAX_DECISION_STEPS, ActionHold, decision_steps
-from baselines.controller import Controller, raw_env
-from baselines.controller_kernels import allocate
-from baselines.policies import NAMED_POLICIES, make_named_policy
-from usm_gym.design_kinematics import DesignKinematics
+from agents.hold import ActionHold, decision_steps
+from agents.residual_config import (
+    ACTION_SIZES,
+    DRIFT_NORM_FEATURES,
+    MASS_CENTER_FEATURES,
+    MAX_DRIFT_SHAPING,
+    OFFSET_FEATURES,
+    RESIDUAL_DEFAULTS,
+    RESIDUAL_SPACES,
+    TRACK_RESIDUAL_DEFAULTS,
+    checked_gate_floor,
+    checked_smoothing,
+    checked_wrench_limits,
+    default_gate_floor,
+)
+from agents.residual_controllers import (
+    WrenchAllocation,
+    gate_rungs,
+    make_base_policy,
+    make_gate_policies,
+)
+from agents.residual_features import Drift, History, MassCenter
+from baselines.controller import raw_env
+from baselines.policies import make_named_policy
 from usm_gym.envs.tasks import MAX_REWARD_WEIGHT
-from usm_gym.spatial import quat_to_matrix
 from usm_gym.validation import (
     as_bool,
     as_choice,
     as_finite_number,
-    as_integer,
     as_real_array,
     refuse_unknown_kwargs,
 )
-
-RESIDUAL_SPACES = {
-    "thrusters": slice(8, 15),
-    "joints": slice(0, 8),
-    "all": slice(0, 15),
-    "wrench": slice(8, 15),
-    "gate": slice(8, 15),
-}
-"""The residual spaces and the components of the action each changes."""
-WRENCH_SIZE = 6
-ACTION_SIZES = {"wrench": WRENCH_SIZE, "gate": 1}
-"""The residual's size where it is not the number of components it changes."""
-
-OFFSET_FEATURES = 9
-"""Observation features of ``observe_offsets``: the base's displacement from its first
-measured position (3) [m], its time integral (3) [m s], clamped to +-``OFFSET_INTEGRAL_LIMIT``
-per axis, and the end-effector's position error ref_pos - ee_pos (3) [m], all in F_I (the
-network has the base's orientation beside them to turn them into F_0, where the wrench acts)."""
-OFFSET_INTEGRAL_LIMIT = 5.0
-"""Clamp of the displacement integrals [m s] per axis (the base's and the mass centre's)."""
-MASS_CENTER_FEATURES = 6
-"""Observation features of ``observe_mass_center``: the robot's centre of mass (eq. 3.17-3.20,
-from the measured base pose and joints through the design model) displaced from its first
-measured position (3) [m] and its time integral (3) [m s], clamped to
-+-``OFFSET_INTEGRAL_LIMIT`` per axis, in F_I. Without thrust and current the total momentum
-stays about zero, so the centre of mass stays about where it was however the arm swings the
-base, and a current carries it away: a current detector that the base's own drift is not
-(measured: ``docs/experiments/residual-defaults.md``)."""
-DRIFT_NORM_FEATURES = 2
-"""Observation features of ``observe_drift_norms``: the horizontal length (x, y in F_I) of the
-centre of mass's displacement from its start [m] and of its time integral [m s] (the
-:data:`MASS_CENTER_FEATURES`' two halves). A current of random heading pushes the mass centre
-any way; a policy linear in the signed drift raises the gate for one heading and lowers it
-for the opposite one, where these lengths grow with the push whatever its heading."""
-MAX_FLOOR_SLOPE = 1e3
-"""Steepest gate floor accepted [1/m] (the top rung at 2 mm of drift past its start)."""
-NO_FLOOR = (0.0, 0.0)
-"""``gate_floor`` without a floor: a slope k of 0 (any l_0), accepted by every space."""
-MAX_DRIFT_SHAPING = 1e4
-"""Largest drift-shaping weight accepted [1/m] (100 m of drift would cost 1e6 per step)."""
-MAX_HISTORY = 10
-"""Most past observations ``observe_history`` appends."""
-MAX_RESIDUAL_SMOOTHING = 10.0
-"""Longest ``residual_smoothing`` time constant accepted [s] (the episode lasts 16 s)."""
-
-RESIDUAL_DEFAULTS = {
-    "base_policy": "stable-hydro-quasi-static-fused",
-    "base_policy_kwargs": None,
-    "gate_policy": [
-        "stable-hydro-quasi-static-soft-mass-center-reach-fused",
-        "stable-hydro-quasi-static-mass-center-reach-fused",
-    ],
-    "gate_policy_kwargs": [None, None],
-    "residual_space": "gate",
-    "residual_scale": None,
-    "gate_offset": 0.5,
-    "gate_floor": (0.05, 10.0),
-    "wrench_limits": (40.0, 20.0),
-    "residual_weight": 0.0,
-    "observe_env": True,
-    "observe_base_action": True,
-    "observe_offsets": True,
-    "observe_mass_center": True,
-    "observe_drift_norms": True,
-    "observe_history": 1,
-    "history_stride": 50,
-    "residual_smoothing": 0.0,
-    "drift_shaping": 0.0,
-    "shaping_gamma": 0.99,
-    "decision_steps": 1,
-}
-"""Residual kwargs of :func:`make_track_residual` (``TrackResidual-v1``) and their defaults (see
-:class:`ResidualWrapper`): a gate g = clip(0.5 + 1.5 r, 0, 2) up a ladder from the base
-``stable-hydro-quasi-static-fused`` (no thrust) through soft mass-centre keeping with the reach
-push to the default one with it, every rung on the fused end-effector fix
-(:data:`baselines.policies.FUSED_FIX_WEIGHT`); a floor that lifts the gate from 5 cm of the
-mass centre's horizontal drift (the first rung at 15 cm, the top one at 25 cm); the
-observation with the base action, the offsets, the mass centre's drift and its horizontal
-lengths, and the observation of 50 control steps (1 s) before; no penalty on the residual.
-The shipped agent's recipe on it: its model card. Read-only: the lists are shared."""
-
-RESIDUAL_ENV_ID = "usm_gym/TrackResidual-v1"
-"""The env of :func:`make_track_residual` (the residual schedules of :mod:`agents.schedules`
-need it)."""
-GATE_KWARGS = ("gate_policy", "gate_policy_kwargs", "gate_offset")
-"""Residual kwargs of the gate space alone (the other spaces refuse them)."""
-
-
-def recorded_env_kwargs(env_id: str, env_kwargs: Mapping[str, Any]) -> dict:
-    """A new run's ``env_kwargs`` with every residual kwarg (:data:`RESIDUAL_DEFAULTS`) that
-    it leaves out set to the value its env runs with (on ``RESIDUAL_ENV_ID``; the gate space's
-    own, :data:`GATE_KWARGS`, only in that space; ``gate_floor=None`` as the space's floor),
-    so that a run's ``config.json`` says what it ran with."""
-    kwargs = dict(env_kwargs)
-    if env_id != RESIDUAL_ENV_ID:
-        return kwargs
-    space = kwargs.get("residual_space", RESIDUAL_DEFAULTS["residual_space"])
-    if kwargs.get("gate_floor") is None:  # None: the space's default floor
-        kwargs["gate_floor"] = default_gate_floor(space)
-    if "gate_policy" in kwargs and "gate_policy_kwargs" not in kwargs:  # none for each rung
-        names = kwargs["gate_policy"]
-        rungs = len(names) if isinstance(names, list | tuple) else None
-        kwargs["gate_policy_kwargs"] = None if rungs is None else [None] * rungs
-    for key, value in RESIDUAL_DEFAULTS.items():
-        if space == "gate" or key not in GATE_KWARGS:
-            kwargs.setdefault(key, copy.deepcopy(value))
-    return kwargs
-
-
-def default_gate_floor(residual_space: str) -> tuple[float, float]:
-    """The floor that ``gate_floor=None`` means: ``RESIDUAL_DEFAULTS``'s for the gate space,
-    :data:`NO_FLOOR` for the others."""
-    return RESIDUAL_DEFAULTS["gate_floor"] if residual_space == "gate" else NO_FLOOR
-
-
-TRACK_RESIDUAL_DEFAULTS = {
-    "trajectory": "random",
-    "hydrostatics": True,
-    "sensor_noise": "realistic",
-    "current": "random",
-    "max_current_speed": 0.2,
-    "still_water_probability": 0.3,
-    "energy_weight": 0.05,
-}
-"""Track-v1 kwargs that ``usm_gym/TrackResidual-v1`` sets differently: the training conditions
-(random reachable trajectories, restoring forces, realistic sensor noise, and in 70 % of the
-episodes a horizontal current of 0-0.2 m/s, in 30 % still water), and an energy weight of
-0.05 per joule, 50 times Track-v1's: at 10 per metre of tracking error per step, 1 cm of RMS
-error over a 16 s episode (800 steps) is worth 1,600 J (how the default ladder scores at that
-price: ``docs/experiments/residual-defaults.md``)."""
 
 
 class ResidualWrapper(gym.Wrapper):
@@ -307,7 +191,7 @@ class ResidualWrapper(gym.Wrapper):
             raise ValueError(
                 f"gate_policy is for residual_space='gate', not {self.residual_space!r}"
             )
-        self.gate_policies = _rungs(gate_policy)
+        self.gate_policies = gate_rungs(gate_policy)
         gate = self.residual_space == "gate"
         if gate_offset is None:
             gate_offset = RESIDUAL_DEFAULTS["gate_offset"] if gate else 0.0
@@ -318,7 +202,7 @@ class ResidualWrapper(gym.Wrapper):
         self.gate_offset = as_finite_number(
             gate_offset, "gate_offset", minimum=0.0, maximum=float(len(self.gate_policies))
         )
-        floor = _gate_floor(default_gate_floor(self.residual_space) if gate_floor is None
+        floor = checked_gate_floor(default_gate_floor(self.residual_space) if gate_floor is None
                             else gate_floor)
         if floor[1] > 0.0 and not gate:
             raise ValueError(
@@ -328,7 +212,7 @@ class ResidualWrapper(gym.Wrapper):
         if residual_scale is None:
             residual_scale = len(self.gate_policies) - self.gate_offset if gate else 1.0
         self.set_residual_scale(residual_scale)
-        self.wrench_limits = _wrench_limits(wrench_limits)
+        self.wrench_limits = checked_wrench_limits(wrench_limits)
         self._wrench_scale = np.repeat(self.wrench_limits, 3)  # (f, f, f, m, m, m)
         self.residual_weight = as_finite_number(
             residual_weight, "residual_weight", minimum=0.0, maximum=MAX_REWARD_WEIGHT
@@ -349,9 +233,9 @@ class ResidualWrapper(gym.Wrapper):
         raw = env.unwrapped
         self._structure = dict(raw.observation_structure)
         self._dt = float(raw.dt)
-        self.residual_smoothing = _smoothing(residual_smoothing, self._dt)
+        self.residual_smoothing = checked_smoothing(residual_smoothing, self._dt)
         if self.residual_space == "wrench":
-            self._allocation = _WrenchAllocation(base_policy)
+            self._allocation = WrenchAllocation(base_policy)
         part = self._part
         size = ACTION_SIZES.get(self.residual_space, part.stop - part.start)
         self.action_space = spaces.Box(-1.0, 1.0, (size,), np.float32)
@@ -367,7 +251,7 @@ class ResidualWrapper(gym.Wrapper):
             low.append(np.full(OFFSET_FEATURES, -np.inf, np.float32))
             high.append(np.full(OFFSET_FEATURES, np.inf, np.float32))
         if self._track_center:
-            self._mass_center = _MassCenter(raw.robot, self._structure)
+            self._mass_center = MassCenter(raw.robot, self._structure)
         if self.observe_mass_center:
             low.append(np.full(MASS_CENTER_FEATURES, -np.inf, np.float32))
             high.append(np.full(MASS_CENTER_FEATURES, np.inf, np.float32))
@@ -379,7 +263,7 @@ class ResidualWrapper(gym.Wrapper):
                 "the agent must observe something: set at least one of observe_env, "
                 "observe_base_action, observe_offsets, observe_mass_center, observe_drift_norms"
             )
-        self._history = _History(observe_history, history_stride)
+        self._history = History(observe_history, history_stride)
         self.observe_history, self.history_stride = self._history.length, self._history.stride
         copies = self._history.length + 1
         self.observation_space = spaces.Box(np.tile(np.concatenate(low), copies),
@@ -389,8 +273,8 @@ class ResidualWrapper(gym.Wrapper):
         self._acting = np.zeros(self.action_space.shape, np.float32)
         self._gate_actions = np.zeros((len(self.gate_policies), *inner.shape), np.float32)
         self._observation = np.zeros(env.observation_space.shape)
-        self._base_drift = _Drift(self._dt)
-        self._center_drift = _Drift(self._dt)
+        self._base_drift = Drift(self._dt)
+        self._center_drift = Drift(self._dt)
 
     def set_residual_scale(self, residual_scale: float) -> None:
         """Set s (0-2; a gate's up to its rungs + 1): a growing residual lets a critic learn
@@ -402,7 +286,7 @@ class ResidualWrapper(gym.Wrapper):
 
     def set_max_current_speed(self, speed: float) -> None:
         """Set the wrapped env's largest random current speed [m/s] (a curriculum)."""
-        from usm_gym.envs.usm_env import MAX_CURRENT_SPEED
+        from usm_gym.envs.env_checks import MAX_CURRENT_SPEED
 
         self.env.unwrapped.max_current_speed = as_finite_number(
             speed, "max_current_speed", minimum=0.0, maximum=MAX_CURRENT_SPEED
@@ -539,220 +423,6 @@ class ResidualWrapper(gym.Wrapper):
             drift = self._center_drift
             parts.append([np.linalg.norm(drift.drift[:2]), np.linalg.norm(drift.integral[:2])])
         return np.concatenate(parts).astype(np.float32)
-
-
-def _rungs(gate_policy: Any) -> tuple:
-    """The gate's controllers as a tuple (none, one or a sequence of them)."""
-    if gate_policy is None:
-        return ()
-    if isinstance(gate_policy, list | tuple):
-        if not gate_policy:
-            raise ValueError("gate_policy: give at least one controller")
-        return tuple(gate_policy)
-    return (gate_policy,)
-
-
-class _History:
-    """The agent's past observations, ``length`` of them ``stride`` control steps apart,
-    appended to the present one."""
-
-    def __init__(self, length: object, stride: object) -> None:
-        self.length = as_integer(length, "observe_history", minimum=0)
-        self.stride = as_integer(stride, "history_stride", minimum=1)
-        if self.length > MAX_HISTORY or self.stride > MAX_DECISION_STEPS:
-            raise ValueError(
-                f"observe_history must be <= {MAX_HISTORY} and history_stride <= "
-                f"{MAX_DECISION_STEPS}, got {length!r} and {stride!r}"
-            )
-        self._past: collections.deque = collections.deque(maxlen=self.length * self.stride)
-
-    def restart(self, present: np.ndarray) -> None:
-        """A new episode: ``present`` stands in for every past observation."""
-        self._past.clear()
-        self._past.extend([present] * (self._past.maxlen or 0))
-
-    def observe(self, present: np.ndarray) -> np.ndarray:
-        """``present`` followed by the observations ``stride``, ..., ``length stride`` steps
-        before it; remembers ``present``."""
-        if not self.length:
-            return present
-        past = [self._past[-k * self.stride] for k in range(1, self.length + 1)]
-        self._past.append(present)
-        return np.concatenate([present, *past])
-
-
-class _Drift:
-    """A point's displacement from where the episode started [m] and its time integral [m s],
-    clamped to +-:data:`OFFSET_INTEGRAL_LIMIT` per axis."""
-
-    def __init__(self, dt: float) -> None:
-        self.dt = dt
-        self.restart(np.zeros(3))
-
-    def restart(self, position: np.ndarray) -> None:
-        """A new episode starts at ``position`` (3,)."""
-        self.start = np.asarray(position, dtype=np.float64).copy()
-        self.drift = np.zeros(3)
-        self.integral = np.zeros(3)
-
-    def update(self, position: np.ndarray) -> None:
-        """The point is at ``position`` one step later."""
-        self.drift = position - self.start
-        self.integral = np.clip(self.integral + self.drift * self.dt,
-                                -OFFSET_INTEGRAL_LIMIT, OFFSET_INTEGRAL_LIMIT)
-
-
-class _MassCenter:
-    """The robot's centre of mass in F_I [m] from an observation: base position plus ^IR_0
-    times the design model's COM in F_0 at the measured joints (eq. 3.17-3.20)."""
-
-    def __init__(self, robot: Any, structure: Mapping[str, slice]) -> None:
-        self.design = DesignKinematics(robot)
-        self.structure = structure
-
-    def __call__(self, observation: np.ndarray) -> np.ndarray:
-        s = self.structure
-        self.design.set_configuration(np.asarray(observation[s["joint_pos"]], dtype=np.float64))
-        center, _ = self.design.mass_and_buoyancy_centers()
-        rotation = quat_to_matrix(np.asarray(observation[s["base_quat"]], dtype=np.float64))
-        return observation[s["base_pos"]].astype(np.float64) + rotation @ center
-
-
-class _WrenchAllocation:
-    """Thruster actions for a base wrench through a controller's own allocation: B(q) of its
-    design model (a private MuJoCo copy) and its compiled filtered pseudoinverse."""
-
-    def __init__(self, controller: Any) -> None:
-        if not isinstance(controller, Controller):
-            raise ValueError(
-                "residual_space='wrench' allocates through the base controller's allocation: "
-                f"the base must be a baselines Controller, got {type(controller).__name__}"
-            )
-        self.design = DesignKinematics(controller.robot)
-        self.gains = controller.kernel_settings[2]
-        self.max_thrust = np.ascontiguousarray(controller.robot.max_thrust, dtype=np.float64)
-
-    def __call__(self, q: np.ndarray, wrench: np.ndarray) -> np.ndarray:
-        """Thruster actions (7,) (thrusts over their limits) realising ``wrench`` (6,) in F_0."""
-        self.design.set_configuration(np.asarray(q, dtype=np.float64))
-        out = np.zeros(self.max_thrust.shape)
-        B = np.ascontiguousarray(self.design.thrust_configuration_matrix())
-        allocate(B, np.ascontiguousarray(wrench), self.max_thrust, self.gains, out)
-        return out
-
-
-def _number_pair(value: object, kwarg: str, parts: tuple[str, str],
-                 maxima: tuple[float, float]) -> tuple[float, float]:
-    """Two non-negative finite numbers, ``parts`` naming them (with units) in errors."""
-    try:
-        first, second = value  # type: ignore[misc]
-    except (TypeError, ValueError):
-        raise ValueError(f"{kwarg} must be ({parts[0]}, {parts[1]}), got {value!r}") from None
-    return tuple(  # type: ignore[return-value]
-        as_finite_number(number, f"{kwarg} {part.split(' [')[0]}", minimum=0.0, maximum=limit)
-        for number, part, limit in zip((first, second), parts, maxima, strict=True)
-    )
-
-
-def _smoothing(value: object, dt: float) -> float:
-    """``residual_smoothing``: 0, or a time constant [s] from the env's step ``dt`` to
-    :data:`MAX_RESIDUAL_SMOOTHING`."""
-    smoothing = as_finite_number(value, "residual_smoothing", minimum=0.0,
-                                 maximum=MAX_RESIDUAL_SMOOTHING)
-    if 0.0 < smoothing < dt:
-        raise ValueError(f"residual_smoothing must be 0 or at least the env's step {dt} s, "
-                         f"got {smoothing}")
-    return smoothing
-
-
-def _gate_floor(value: object) -> tuple[float, float]:
-    return _number_pair(value, "gate_floor", ("l_0 [m]", "k [1/m]"), (100.0, MAX_FLOOR_SLOPE))
-
-
-def _wrench_limits(value: object) -> tuple[float, float]:
-    return _number_pair(value, "wrench_limits", ("force [N]", "moment [N m]"), (1000.0, 1000.0))
-
-
-def make_base_policy(
-    env: gym.Env, name: str, overrides: object = None, role: str = "base_policy"
-) -> Controller:
-    """The classical controller ``name`` (:data:`baselines.policies.NAMED_POLICIES`) on
-    ``env``, with ``overrides`` (a dict of its class's kwargs) on top of the named settings;
-    ``role`` (``"base_policy"`` or ``"gate_policy"``) names the kwarg in error messages.
-
-    Raises:
-        ValueError: for an unknown name or kwarg (the valid ones listed), or a non-dict.
-    """
-    as_choice(name, role, tuple(NAMED_POLICIES))
-    overrides = {} if overrides is None else overrides
-    if not isinstance(overrides, Mapping):
-        raise ValueError(f"{role}_kwargs must be a dict, got {overrides!r}")
-    named = NAMED_POLICIES[name]
-    valid = [key for key in inspect.signature(named.cls).parameters if key != "env"]
-    unknown = sorted(set(overrides) - set(valid))
-    if unknown:
-        raise ValueError(f"unknown {role}_kwargs {unknown} of {name!r}; valid: {valid}")
-    try:
-        return named.make(env, **overrides)
-    except ValueError as error:  # a named setting that does not fit this env (its control_dt)
-        raise ValueError(
-            f"{role} {name!r} does not fit this env: {error} (change it with {role}_kwargs, "
-            f"or name another {role})"
-        ) from None
-
-
-def base_policy_name(env_kwargs: Mapping[str, Any]) -> str:
-    """The named classical controller that a saved run's base is: ``base_policy`` (the
-    default when not given) with its ``base_policy_kwargs``, matched part by part
-    (:attr:`baselines.Controller.parts`) among :data:`baselines.policies.NAMED_POLICIES`, so
-    that a run trained on ``stable-hydro-quasi-static`` with ``{"fix_weight": 0.6}`` is
-    compared with ``stable-hydro-quasi-static-fused``, never with its namesake.
-
-    Raises:
-        ValueError: when no named controller is that base (the comparison would have no
-            classical row for it).
-    """
-    name = env_kwargs.get("base_policy", RESIDUAL_DEFAULTS["base_policy"])
-    overrides = env_kwargs.get("base_policy_kwargs")
-    if not overrides:
-        return as_choice(name, "base_policy", tuple(NAMED_POLICIES))
-    from usm_gym.envs import TrackEnv
-
-    env = TrackEnv()
-    try:
-        parts = make_base_policy(env, name, overrides).parts
-        match = next((other for other, named in NAMED_POLICIES.items()
-                      if named.make(env).parts == parts), None)
-    finally:
-        env.close()
-    if match is not None:
-        return match
-    raise ValueError(
-        f"base_policy {name!r} with base_policy_kwargs {dict(overrides)} is no named "
-        f"controller; valid: {list(NAMED_POLICIES)} with the kwargs that make one of them"
-    )
-
-
-def make_gate_policies(env: gym.Env, names: object, overrides: object = None) -> list[Controller]:
-    """The gate's controllers: one name (and a dict of its kwargs) or a list of names (and a
-    list of dicts or None, one per name), the ladder's rungs in order.
-
-    Raises:
-        ValueError: for an unknown name or kwarg, an empty list, or kwargs that do not pair
-            with the names.
-    """
-    if isinstance(names, str):
-        return [make_base_policy(env, names, overrides, "gate_policy")]
-    if not isinstance(names, list | tuple) or not names:
-        raise ValueError(f"gate_policy must be a name or a non-empty list of names, got {names!r}")
-    overrides = [None] * len(names) if overrides is None else overrides
-    if not isinstance(overrides, list | tuple) or len(overrides) != len(names):
-        raise ValueError(
-            f"gate_policy_kwargs for {len(names)} gate policies must be a list of {len(names)} "
-            f"dicts (or None), got {overrides!r}"
-        )
-    return [make_base_policy(env, name, kwargs, "gate_policy")
-            for name, kwargs in zip(names, overrides, strict=True)]
 
 
 def make_track_residual(**kwargs: Any) -> ResidualWrapper:

@@ -17,7 +17,7 @@ from agents.hyperparameters import (
     check_hyperparameters,
     load_hyperparameters,
 )
-from agents.residual import recorded_env_kwargs
+from agents.residual_config import recorded_env_kwargs
 from usm_gym.registration import check_env_id
 
 MAX_EVAL_EPISODES = 100

@@ -5,19 +5,11 @@ stationkeeping baseline of Case 0, and :func:`evaluate` measures either (or any 
 on a usm-gym environment.
 """
 
-from baselines.controller import (
-    AttitudeDamping,
-    BaseRateTask,
-    Controller,
-    EndEffectorTask,
-    JointPart,
-    JointSolver,
-    MassCenterKeeping,
-    NoThrusters,
-    Stationkeeping,
-)
+from baselines.controller import Controller
 from baselines.evaluation import Rollout, evaluate, rollout, tracking_metrics
+from baselines.joints import BaseRateTask, EndEffectorTask, JointPart, JointSolver
 from baselines.policies import ReferencePolicy, TraditionalPolicy
+from baselines.thrusters import AttitudeDamping, MassCenterKeeping, NoThrusters, Stationkeeping
 
 __all__ = [
     "AttitudeDamping",

@@ -3,8 +3,10 @@
 Per observation: the design model's kinematics through MuJoCo's C functions
 (:mod:`usm_gym.mujoco_c`: ``mj_kinematics``, ``mj_comPos``, ``mj_crb``, ``mj_fullM``,
 ``mj_jacSite`` on a private ``MjData``; plus the added mass for the hydrodynamic GJM), the design
-quantities (:func:`baselines.controller_kernels.design_quantities`) and the control step
-(:func:`~baselines.controller_kernels.control_step`), the same kernel the Python path calls.
+quantities (:func:`baselines.controller_kernels.design_quantities`) and the joint part's
+control step (:func:`~baselines.controller_kernels.control_step`), the same kernel the Python
+path calls, in one compiled call for the batch; then the thruster part's own compiled kernel
+(:mod:`baselines.thrusters`) over the batch, from what the first left it.
 """
 
 from __future__ import annotations
@@ -103,20 +105,22 @@ class CompiledStep:
     def __call__(self, controller: Controller, batch: np.ndarray, actions: np.ndarray) -> None:
         """Actions (n, action_size) for observations (n, obs_dim) into ``actions``."""
         state = controller.state
+        inputs = controller.thruster_inputs(len(batch))
         _batch_actions(
             np.ascontiguousarray(batch, dtype=np.float64), actions, *controller.kernel_settings,
-            state.switches, state.limit_magnitude, state.base_state, state.servo_setpoint,
-            self._design,
+            state.switches, state.limit_magnitude, state.servo_setpoint, self._design, inputs,
         )
+        controller.thrust(inputs, actions)
 
 
 @numba.njit(cache=True, error_model="numpy")
 def _batch_actions(
-    batch, actions, fields, composition, gains, joint_lower, joint_upper, max_thrust,
-    switches, limit_magnitude, base_state, servo_setpoint, design,
+    batch, actions, fields, composition, gains, joint_lower, joint_upper,
+    switches, limit_magnitude, servo_setpoint, design, inputs,
 ):  # pragma: no cover - compiled; the same control_step as the Python path
     """The design kinematics and :func:`control_step` for every row of ``batch``; ``design`` a
-    :class:`DesignModel`."""
+    :class:`DesignModel`; what the thruster part reads goes to the rows of ``inputs``
+    (:class:`baselines.thrusters.ThrusterInputs`)."""
     d = design
     n_joints = d.joint_qpos.shape[0]
     # the equilibrium-aware Jacobian's ingredients (zero and unread by the other Jacobians;
@@ -140,9 +144,7 @@ def _batch_actions(
             d.full, d.jacp, d.jacr, d.base_dof, d.joint_dofs, d.subtree_com, d.site_xmat,
             d.site_xpos, d.base_body, d.cob_sites, d.volume_weights, d.thruster_sites,
         )
-        if composition.jacobian == 2 or composition.thrusters == 3 or (
-            gains.quasi_static_weight > 0.0
-        ):
+        if composition.center_quantities:
             cob_jacobian[:] = 0.0
             mujoco_c.call_jac_subtree_com(d.jac_subtree_com, d.model_address, d.data_address,
                                           d.com_full.ctypes.data, d.base_body)
@@ -163,8 +165,13 @@ def _batch_actions(
         for r in range(3):
             ee[r] = d.site_xpos[d.ee_site, r]
         control_step(
-            observation, fields, composition, gains, gjm, base_angular, fixed, com, cob, B,
-            com_jacobian, cob_jacobian, ee, momentum, joint_lower, joint_upper, max_thrust,
-            switches[row], limit_magnitude[row], base_state[row], servo_setpoint[row],
-            actions[row],
+            observation, fields, composition, gains, gjm, base_angular, fixed, com, cob,
+            com_jacobian, cob_jacobian, ee, momentum, joint_lower, joint_upper,
+            switches[row], limit_magnitude[row], servo_setpoint[row], actions[row],
+            inputs.observations[row],
         )
+        inputs.com[row, :] = com
+        inputs.cob[row, :] = cob
+        inputs.thrust_matrix[row, :, :] = B
+        inputs.com_jacobian[row, :, :] = com_jacobian
+        inputs.momentum[row, :, :] = momentum

@@ -3,9 +3,8 @@
 Every solver maps a task velocity ``t_dot`` (m,) through a task Jacobian ``J`` (m, n) to joint
 rates ``q_dot`` (n,). Units follow the Jacobian (here m/s or rad/s per rad/s).
 
-The defaults below are the ones every controller in :mod:`baselines` uses. They were chosen on
-this robot: the twitch configuration has sigma_min(J*) = 0.023, so a threshold of 0.05 would
-already damp the thesis maneuver's x motion (6.4 cm open-loop miss in vacuum).
+The defaults below are the ones every controller in :mod:`baselines` uses, chosen on this robot
+(``docs/experiments/controller-gains.md``).
 """
 
 from __future__ import annotations

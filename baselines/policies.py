@@ -8,28 +8,19 @@ single and batched observations.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any, NamedTuple
 
 import gymnasium as gym
 
 from baselines import ik
-from baselines.controller import (
-    AttitudeDamping,
-    BaseRateTask,
-    Controller,
-    EndEffectorTask,
-    JointPart,
-    JointSolver,
-    MassCenterKeeping,
-    NoThrusters,
-    Stationkeeping,
-    gain,
-)
+from baselines.controller import Controller, ThrusterPart
 from baselines.controller_kernels import SOLVERS
 from baselines.joint_limits import DEFAULT_ALPHA
-from usm_gym.validation import as_bool, as_choice
+from baselines.joints import BaseRateTask, EndEffectorTask, JointPart, JointSolver, gain
+from baselines.thrusters import AttitudeDamping, MassCenterKeeping, NoThrusters, Stationkeeping
+from usm_gym.validation import as_bool, as_choice, refuse_unknown_kwargs
 
-THRUSTER_MODES = ("attitude", "stationkeeping", "mass_center", "none")
 STATION_CLIK_GAIN = 8.0
 """The CLIK gain K [1/s] of the named "stable-station" controller, chosen with
 :data:`STATION_DEFAULTS` (how: ``docs/experiments/controller-gains.md``)."""
@@ -42,19 +33,17 @@ MASS_CENTER_DEFAULTS = MassCenterKeeping(100.0, 100.0, 5.0, 0.5, 200.0)
 ``benchmarks/frontier.py``'s ``MASS_CENTER_SWEEP`` on validation seeds, the rule of
 :data:`STATION_DEFAULTS` (``docs/experiments/controller-gains.md``)."""
 
-SOFT_MASS_CENTER = {
-    "center_kp": 100.0, "center_kd": 100.0, "center_ki": 5.0, "center_rate_kd": 30.0,
-}
+SOFT_MASS_CENTER = MASS_CENTER_DEFAULTS._replace(rate_kd=30.0)
 """Soft mass-centre keeping (K_p 100, K_d 100, K_i 5, K_w 30), a point of the frontier's
 sweep and the first rung of the residual env's default ladder
 (``docs/experiments/controller-gains.md``)."""
 
 REACH_GAIN = 500.0
-"""K_r [N/m] of the reach push (``center_reach_kp``) of the named "...-reach" controllers,
-chosen by ``benchmarks/frontier.py``'s ``REACH_SWEEP`` on validation seeds
+"""K_r [N/m] of the reach push (``MassCenterKeeping.reach_kp``) of the named "...-reach"
+controllers, chosen by ``benchmarks/frontier.py``'s ``REACH_SWEEP`` on validation seeds
 (``docs/experiments/controller-gains.md``)."""
 
-SOFT_STATION = {"station_kp": 25.0, "station_ko": 50.0, "station_kd": 15.0, "station_ki": 0.0}
+SOFT_STATION = STATION_DEFAULTS._replace(kp=25.0, ko=50.0, kd=15.0, ki=0.0)
 """The softest stationkeeping gains of the frontier's sweep (``benchmarks/frontier.py``;
 ``docs/experiments/controller-gains.md``)."""
 
@@ -91,8 +80,8 @@ class ReferencePolicy(Controller):
     thesis maneuver) the thrusters drive the base toward its predicted hydrostatic equilibrium
     (eq. 3.24) with the quaternion PD of eq. 3.33, through B(q) allocation (eq. 3.60). As parts:
     ``JointPart(EndEffectorTask("generalized", ...), BaseRateTask(...) if stabilize,
-    JointSolver(ik, ...))`` and ``AttitudeDamping(attitude_kp, attitude_kd)`` or
-    ``NoThrusters()``.
+    JointSolver(ik, ...))`` and the thruster part ``thrusters``, e.g.
+    ``ReferencePolicy(env, thrusters=Stationkeeping(kp=100.0, ko=200.0, kd=100.0, ki=30.0))``.
 
     Args:
         env: a usm-gym environment (wrapped or not).
@@ -103,13 +92,12 @@ class ReferencePolicy(Controller):
         velocity_gain: D, the measured end-effector velocity's error added to CLIK, t_c =
             t_d_dot + K (t_d - t_m) + D (t_d_dot - t_m_dot) (dimensionless; 0 in the thesis).
         quasi_static_weight: b of the quasi-static secondary task (0-1; 0 in the thesis):
-            :class:`~baselines.controller.EndEffectorTask`.
+            :class:`~baselines.joints.EndEffectorTask`.
         fix_weight: w of the measured end-effector position in the fix the controller acts
             on, fused with the base's fix through forward kinematics (0-1; 1, the measured
             fix alone, in the thesis): :func:`baselines.estimation.fused_end_effector_fix`.
-        attitude_damping: switch the attitude controller on when the reference ends.
-        attitude_kp: K_p of eq. 3.33 [N m].
-        attitude_kd: K_d of eq. 3.33 [N m s].
+        attitude_damping: switch the attitude controller on when the reference ends
+            (``thrusters=None``; the thesis's Case 8, gains K_p 100 N m and K_d 20 N m s).
         task_dof: 3 (position) or 6 (pose); the env's task by default.
         epsilon: singular-value threshold of the adaptive damping (eq. 3.43).
         lambda_max: largest damping factor (eq. 3.43).
@@ -120,25 +108,17 @@ class ReferencePolicy(Controller):
         servo_compensation: invert the joints' first-order servo lag (not in the thesis).
         kinematics: "mujoco" or "numpy" (see :class:`~baselines.controller.Controller`).
         gjm: "rigid" (the thesis) or "hydrodynamic" (not in the thesis).
-        stabilize: add the base-rate task (:class:`~baselines.controller.BaseRateTask`).
+        stabilize: add the base-rate task (:class:`~baselines.joints.BaseRateTask`).
         stabilize_weight, stabilize_gain: its weight w and rate k [1/s].
-        thrusters: "attitude" (the thesis's attitude damping), "stationkeeping" (the thrusters
-            hold the base at its start pose: :class:`~baselines.controller.Stationkeeping`,
-            not in the thesis), "mass_center" (they hold the robot's momentum centre where it
-            started: :class:`~baselines.controller.MassCenterKeeping`, not in the thesis) or
-            "none"; when None, ``attitude_damping`` decides.
-        station_kp, station_ko, station_kd, station_ki, station_integral_limit: the
-            stationkeeping gains [N/m, N m, N s/m and N m s, N/(m s), m s]; the defaults
-            (:data:`STATION_DEFAULTS`) come from the sweep of ``benchmarks/frontier.py``.
-        station_restoring: the share of the restoring forces the stationkeeping compensates
-            (1: all of them, 0: none); with every gain it scales the whole thrust command, so
-            that gains and share times c are c times the thrust (before saturation).
-        center_kp, center_kd, center_ki, center_integral_limit, center_rate_kd: the
-            mass-centre keeping gains [N/m, N s/m, N/(m s), m s, N m s]; center_reach_kp,
-            center_reach_time_constant: its reach push [N/m] (0 by default: none) and the
-            time constant of the end-effector estimate it acts on [s]
-            (:class:`~baselines.controller.MassCenterKeeping`); the defaults
-            (:data:`MASS_CENTER_DEFAULTS`) come from the sweep of ``benchmarks/frontier.py``.
+        thrusters: the thruster part (:mod:`baselines.thrusters`), or a preset by name:
+            "attitude" (the thesis's attitude damping, :class:`~baselines.AttitudeDamping`),
+            "stationkeeping" (the thrusters hold the base at its start pose,
+            :class:`~baselines.Stationkeeping` with :data:`STATION_DEFAULTS`), "mass_center"
+            (they hold the robot's momentum centre where it started,
+            :class:`~baselines.MassCenterKeeping` with :data:`MASS_CENTER_DEFAULTS`) or
+            "none"; or a preset with some of its parameters changed, ``{"stationkeeping":
+            {"kp": 50.0}}`` (the form a JSON configuration can hold); when None,
+            ``attitude_damping`` decides.
         jacobian: "generalized" (the GJM, the thesis) or "equilibrium" (the GJM blended with the
             equilibrium-aware Jacobian, weight ``blend``: :class:`~baselines.EndEffectorTask`).
         compiled: True, False or "auto" (see :class:`~baselines.controller.Controller`).
@@ -152,8 +132,6 @@ class ReferencePolicy(Controller):
         position_gain: float = 3.0,
         orientation_gain: float = 1.0,
         attitude_damping: bool = True,
-        attitude_kp: float = 100.0,
-        attitude_kd: float = 20.0,
         task_dof: int | None = None,
         epsilon: float = ik.EPSILON,
         lambda_max: float = ik.LAMBDA_MAX,
@@ -166,20 +144,7 @@ class ReferencePolicy(Controller):
         stabilize: bool = False,
         stabilize_weight: float = 0.1,
         stabilize_gain: float = 1.0,
-        thrusters: str | None = None,
-        station_kp: float = STATION_DEFAULTS.kp,
-        station_ko: float = STATION_DEFAULTS.ko,
-        station_kd: float = STATION_DEFAULTS.kd,
-        station_ki: float = STATION_DEFAULTS.ki,
-        station_integral_limit: float = STATION_DEFAULTS.integral_limit,
-        station_restoring: float = STATION_DEFAULTS.restoring,
-        center_kp: float = MASS_CENTER_DEFAULTS.kp,
-        center_kd: float = MASS_CENTER_DEFAULTS.kd,
-        center_ki: float = MASS_CENTER_DEFAULTS.ki,
-        center_integral_limit: float = MASS_CENTER_DEFAULTS.integral_limit,
-        center_rate_kd: float = MASS_CENTER_DEFAULTS.rate_kd,
-        center_reach_kp: float = MASS_CENTER_DEFAULTS.reach_kp,
-        center_reach_time_constant: float = MASS_CENTER_DEFAULTS.reach_time_constant,
+        thrusters: str | ThrusterPart | Mapping[str, Mapping[str, float]] | None = None,
         jacobian: str = "generalized",
         blend: float = 1.0,
         velocity_gain: float = 0.0,
@@ -193,9 +158,6 @@ class ReferencePolicy(Controller):
         base_rate = BaseRateTask(
             gain(stabilize_weight, "stabilize_weight"), gain(stabilize_gain, "stabilize_gain")
         )
-        attitude = AttitudeDamping(
-            gain(attitude_kp, "attitude_kp"), gain(attitude_kd, "attitude_kd")
-        )
         joints = JointPart(
             EndEffectorTask(jacobian, feedback, position_gain, orientation_gain, task_dof, blend,
                             velocity_gain, quasi_static_weight, fix_weight),
@@ -203,30 +165,7 @@ class ReferencePolicy(Controller):
             JointSolver(ik, epsilon, lambda_max, lambda_w, lambda_min, limit_alpha),
             servo_compensation,
         )
-        damping = as_bool(attitude_damping, "attitude_damping")
-        if thrusters is None:
-            thrusters = "attitude" if damping else "none"
-        thrusters = as_choice(thrusters, "thrusters", THRUSTER_MODES)
-        if not damping and thrusters == "attitude":
-            raise ValueError("attitude_damping=False contradicts thrusters='attitude'")
-        part = {
-            "attitude": attitude,
-            "none": NoThrusters(),
-            "stationkeeping": Stationkeeping(
-                gain(station_kp, "station_kp"), gain(station_ko, "station_ko"),
-                gain(station_kd, "station_kd"), gain(station_ki, "station_ki"),
-                gain(station_integral_limit, "station_integral_limit"),
-                gain(station_restoring, "station_restoring"),
-            ),
-            "mass_center": MassCenterKeeping(
-                gain(center_kp, "center_kp"), gain(center_kd, "center_kd"),
-                gain(center_ki, "center_ki"),
-                gain(center_integral_limit, "center_integral_limit"),
-                gain(center_rate_kd, "center_rate_kd"),
-                gain(center_reach_kp, "center_reach_kp"),
-                gain(center_reach_time_constant, "center_reach_time_constant"),
-            ),
-        }[thrusters]
+        part = thruster_part(thrusters, as_bool(attitude_damping, "attitude_damping"))
         super().__init__(
             env, joints, part, kinematics=kinematics, gjm=gjm, compiled=as_compiled(compiled)
         )
@@ -274,6 +213,42 @@ class TraditionalPolicy(Controller):
         )
 
 
+THRUSTER_PRESETS: dict[str, ThrusterPart] = {
+    "attitude": AttitudeDamping(),
+    "stationkeeping": STATION_DEFAULTS,
+    "mass_center": MASS_CENTER_DEFAULTS,
+    "none": NoThrusters(),
+}
+"""ReferencePolicy's thruster parts by name (its ``thrusters``)."""
+
+
+def thruster_part(thrusters: object, attitude_damping: bool = True) -> ThrusterPart:
+    """ReferencePolicy's ``thrusters`` as a part: a part as it is, a name of
+    :data:`THRUSTER_PRESETS`, or ``{name: {parameter: value}}`` (that preset with those
+    parameters); None: attitude damping or none, as ``attitude_damping`` says."""
+    if thrusters is None:
+        thrusters = "attitude" if attitude_damping else "none"
+    if isinstance(thrusters, Mapping):
+        if len(thrusters) != 1:
+            raise ValueError(f"thrusters as a mapping is {{name: {{parameter: value}}}}, got "
+                             f"{thrusters!r}")
+        ((name, changes),) = thrusters.items()
+        preset = thruster_part(as_choice(name, "thrusters", tuple(THRUSTER_PRESETS)))
+        if not isinstance(changes, Mapping):
+            raise ValueError(f"thrusters {{{name!r}: ...}} takes a mapping of parameters, got "
+                             f"{changes!r}")
+        refuse_unknown_kwargs(changes, {"parameters": list(preset._fields)},
+                              f"{type(preset).__name__}")
+        part = preset._replace(**changes)
+    elif isinstance(thrusters, str):
+        part = THRUSTER_PRESETS[as_choice(thrusters, "thrusters", tuple(THRUSTER_PRESETS))]
+    else:
+        part = thrusters
+    if not attitude_damping and isinstance(part, AttitudeDamping):
+        raise ValueError("attitude_damping=False contradicts thrusters='attitude'")
+    return part
+
+
 def as_compiled(value: object) -> bool | str:
     """``compiled``: True, False or "auto" (no string or number stands for a bool)."""
     if value == "auto" and isinstance(value, str):
@@ -289,8 +264,17 @@ class NamedPolicy(NamedTuple):
     kwargs: dict[str, Any]
 
     def make(self, env: gym.Env, **overrides: Any) -> Controller:
-        """The controller on ``env``, with ``overrides`` on top of its settings."""
-        return self.cls(env, **{**self.kwargs, **overrides})
+        """The controller on ``env``, with ``overrides`` on top of its settings; ``thrusters``
+        as ``{name: {parameter: value}}`` changes those parameters of the named controller's
+        own part where it is that preset's kind (:func:`thruster_part`)."""
+        kwargs = {**self.kwargs, **overrides}
+        named, changes = self.kwargs.get("thrusters"), overrides.get("thrusters")
+        if isinstance(changes, Mapping) and len(changes) == 1 and isinstance(named, tuple):
+            ((name, parameters),) = changes.items()
+            preset = THRUSTER_PRESETS.get(name)
+            if type(preset) is type(named) and isinstance(parameters, Mapping):
+                kwargs["thrusters"] = {name: {**named._asdict(), **parameters}}
+        return self.cls(env, **kwargs)
 
 
 DAMPED_ARM = {
@@ -304,11 +288,8 @@ QUASI_STATIC_ARM = {**DAMPED_ARM, "quasi_static_weight": QUASI_STATIC_WEIGHT}
 FUSED_FIX_WEIGHT = 0.6
 """w of the measured end-effector fix in the fused fix (``fix_weight``,
 :func:`baselines.estimation.fused_end_effector_fix`) of the frontier's "fused" controllers: the
-least-variance weight sigma_K^2 / (sigma_E^2 + sigma_K^2) = 0.59 of the "realistic" sensors'
-two fixes (sigma_E = 2 cm, sigma_K = 2.4 cm at the straight arm, measured by the tests: fused
-1.5 cm). On validation seeds (10000-10011) w = 0.5, 0.6, 0.7 on the damped arm's mass-centre
-keeping with the reach push give 0.398 / 0.397 / 0.390 cm in still water and 0.420 / 0.425 /
-0.425 cm in a current, against 0.435 and 0.479 cm with the measured fix alone."""
+least-variance weight sigma_K^2 / (sigma_E^2 + sigma_K^2) of the "realistic" sensors' two fixes
+(how it was chosen: ``docs/experiments/controller-gains.md``)."""
 
 
 def _mass_center_keeping(arm_name: str, arm: dict[str, Any]) -> dict[str, NamedPolicy]:
@@ -316,10 +297,9 @@ def _mass_center_keeping(arm_name: str, arm: dict[str, Any]) -> dict[str, NamedP
     (:data:`SOFT_MASS_CENTER`) on the arm of the named controller ``arm_name``, each with
     the reach push (:data:`REACH_GAIN`), ``...-reach``, and all four on the fused end-effector
     fix (:data:`FUSED_FIX_WEIGHT`), ``...-fused``."""
-    soft = ", ".join(f"{symbol} {SOFT_MASS_CENTER[key]:g}" for symbol, key in (
-        ("K_p", "center_kp"), ("K_d", "center_kd"), ("K_i", "center_ki"),
-        ("K_w", "center_rate_kd")))
-    keeping = {**arm, "thrusters": "mass_center"}
+    soft = ", ".join(f"{symbol} {getattr(SOFT_MASS_CENTER, key):g}" for symbol, key in (
+        ("K_p", "kp"), ("K_d", "kd"), ("K_i", "ki"), ("K_w", "rate_kd")))
+    keeping = {**arm, "thrusters": MASS_CENTER_DEFAULTS}
     plain = {
         f"{arm_name}-mass-center": NamedPolicy(
             f"the arm of {arm_name}, the thrusters holding the robot's momentum centre",
@@ -327,13 +307,14 @@ def _mass_center_keeping(arm_name: str, arm: dict[str, Any]) -> dict[str, NamedP
         ),
         f"{arm_name}-soft-mass-center": NamedPolicy(
             f"the arm of {arm_name}, soft mass-centre keeping ({soft})",
-            ReferencePolicy, {**keeping, **SOFT_MASS_CENTER},
+            ReferencePolicy, {**keeping, "thrusters": SOFT_MASS_CENTER},
         ),
     }
     reach = {
         f"{name}-reach": NamedPolicy(
             f"{named.description}, and the reach push (K_r {REACH_GAIN:g})",
-            ReferencePolicy, {**named.kwargs, "center_reach_kp": REACH_GAIN},
+            ReferencePolicy,
+            {**named.kwargs, "thrusters": named.kwargs["thrusters"]._replace(reach_kp=REACH_GAIN)},
         )
         for name, named in plain.items()
     }
@@ -401,7 +382,7 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
         "the arm of stable-hydro-no-thrusters, soft stationkeeping (K_p 25, K_o 50, K_d 15)",
         ReferencePolicy,
         {"stabilize": True, "gjm": "hydrodynamic", "position_gain": HYDRO_CLIK_GAIN,
-         "thrusters": "stationkeeping", **SOFT_STATION},
+         "thrusters": SOFT_STATION},
     ),
     "traditional": NamedPolicy(
         "the thesis's Case 0: fixed-base IK + stationkeeping (K_p 200, K_o 400, K_d 50)",

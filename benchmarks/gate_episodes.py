@@ -24,6 +24,7 @@ from agents.comparison import condition_kwargs
 from agents.pretrained import PRETRAINED, Agent, load_agent
 from agents.training import HELD_OUT_SEED
 from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
+from usm_gym.validation import number_pair_argument
 
 
 class GateLog(gym.Wrapper):
@@ -85,15 +86,6 @@ def gate_episodes(agent: Agent, condition: str, seed: int, episodes: int,
     return rows
 
 
-def number_pair(text: str) -> tuple[float, float]:
-    """An argument "A,B" as two numbers (argparse's error for anything else)."""
-    try:
-        first, second = (float(part) for part in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"two numbers A,B, got {text!r}") from None
-    return first, second
-
-
 def table(rows: list[dict], gates: Sequence[float], low: float) -> str:
     """The episodes as a Markdown table."""
     header = ["seed", "agent", "its gate: mean, least, largest", f"share below {low}"]
@@ -118,7 +110,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--gates", type=float, nargs="*", default=[0.5, 0.75])
     parser.add_argument("--low", type=float, default=0.25, help="the gate counted as low")
-    parser.add_argument("--floor", type=number_pair, default=None, metavar="L0,K",
+    parser.add_argument("--floor", type=number_pair_argument, default=None, metavar="L0,K",
                         help="gate_floor for every row instead of the agent's (0,0: none)")
     args = parser.parse_args(argv)
     try:

@@ -19,9 +19,7 @@ validation seeds (10000 on); held-out seeds start at 20000.
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Sequence
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -30,9 +28,7 @@ import usm_gym  # noqa: F401  (registers the environments)
 from agents.comparison import condition_kwargs
 from agents.pretrained import Agent, load_agent
 from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from gate_episodes import number_pair  # noqa: E402
+from usm_gym.validation import number_pair_argument
 
 
 class HandGate:
@@ -80,11 +76,11 @@ def summary(rows: Sequence[dict]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("gates", nargs="*", type=number_pair,
+    parser.add_argument("gates", nargs="*", type=number_pair_argument,
                         help="A,B: g = A + B l (B = 0: constant)")
     parser.add_argument("--agent", action="append", default=[], metavar="RUN_OR_NAME",
                         help="a shipped agent or a run folder (its best checkpoint)")
-    parser.add_argument("--floor", type=number_pair, default=None, metavar="L0,K",
+    parser.add_argument("--floor", type=number_pair_argument, default=None, metavar="L0,K",
                         help="gate_floor=(L0 [m], K [1/m]) for every row, the agents too "
                         "(0,0: no floor; default: each row's own)")
     parser.add_argument("--seed", type=int, default=10_000)

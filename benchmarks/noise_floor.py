@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -33,11 +32,9 @@ from tqdm import tqdm
 
 import usm_gym  # noqa: F401  (registers the environments)
 from baselines.evaluation import BENCHMARK_CONDITIONS
+from baselines.frontier_report import evaluate_condition
 from baselines.policies import NAMED_POLICIES
 from usm_gym.sensors import PRESETS
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from frontier import evaluate_condition  # noqa: E402
 
 REALISTIC = PRESETS["realistic"]
 FIXES = ("ee_pos", "base_pos")

@@ -21,41 +21,16 @@ controllers the sensor noise moves such a mean by about as much as the controlle
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Sequence
-from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
 import usm_gym  # noqa: F401  (registers the environments)
 from baselines.evaluation import BENCHMARK_CONDITIONS, evaluate
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from frontier import condition_row, controllers, episode_metrics  # noqa: E402
-
-
-class NoiseReplica(gym.Wrapper):
-    """The episodes of ``env`` with the sensor noise after each reset drawn from another seed:
-    ``replica`` 0 leaves the episode as it is; replica k > 0 reseeds the env's generator with
-    (seed, k) once the reset has drawn the episode (trajectory, current, start, the first
-    observation), so every later observation's noise is a new draw of the same distribution.
-    Track-v1 draws nothing else after its reset."""
-
-    def __init__(self, env: gym.Env, replica: int) -> None:
-        super().__init__(env)
-        if replica < 0:
-            raise ValueError(f"replica must be >= 0, got {replica}")
-        self.replica = replica
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
-        result = self.env.reset(seed=seed, options=options)
-        if self.replica:
-            if seed is None:
-                raise ValueError("a noise replica needs the episode's seed")
-            self.env.unwrapped.np_random = np.random.default_rng([seed, self.replica])
-        return result
+from baselines.frontier_report import condition_row, episode_metrics
+from baselines.frontier_sweep import controllers
+from baselines.noise_replica import NoiseReplica
 
 
 def replica_means(

@@ -24,27 +24,29 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NamedTuple
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from frontier import condition_row, controllers, evaluate_condition, figure, table  # noqa: E402
-
-from agents.comparison import PolicyResult, compare, write_figures  # noqa: E402
-from agents.pretrained import PRETRAINED, load_pretrained  # noqa: E402
-from agents.residual import base_policy_name  # noqa: E402
-from agents.training import HELD_OUT_SEED  # noqa: E402
-from baselines.evaluation import BENCHMARK_CONDITIONS  # noqa: E402
-from baselines.pages import check_block, link, rewrite_block  # noqa: E402
-from baselines.policies import NAMED_POLICIES  # noqa: E402
+from agents.comparison import PolicyResult, compare, write_figures
+from agents.pretrained import PRETRAINED, load_pretrained
+from agents.residual_controllers import base_policy_name
+from agents.residual_goals import RESIDUAL_AGENT, GoalCheck, goal_checks, goals
+from agents.training import HELD_OUT_SEED
+from baselines.evaluation import BENCHMARK_CONDITIONS
+from baselines.frontier_report import (
+    condition_row,
+    evaluate_condition,
+    figure,
+    recorded_rows,
+    table,
+)
+from baselines.frontier_sweep import controllers
+from baselines.pages import check_block, link, rewrite_block
+from baselines.policies import NAMED_POLICIES
 
 CONDITIONS = BENCHMARK_CONDITIONS
-RESIDUAL_AGENT = "track-residual"
 BLOCK_START = "<!-- residual:start (written by benchmarks/residual_comparison.py --page) -->"
 BLOCK_END = "<!-- residual:end -->"
 GLANCE_START = "<!-- glance:start (written by benchmarks/residual_comparison.py --readme) -->"
@@ -58,98 +60,8 @@ NAMED = frozenset(NAMED_POLICIES)
 
 def agent_base(name: str) -> str:
     """The named classical controller a shipped residual agent sits on (its base and the
-    base's kwargs: :func:`agents.residual.base_policy_name`)."""
+    base's kwargs: :func:`agents.residual_controllers.base_policy_name`)."""
     return base_policy_name(load_pretrained(name).config["env_kwargs"])
-
-
-def dominating(rows: dict[str, dict], label: str, classical: Sequence[str]) -> list[str]:
-    """The classical controllers with both a lower mean RMS error and a lower mean energy."""
-    mine = rows[label]
-    return [
-        other for other in classical
-        if rows[other]["rms_position_error_m"] < mine["rms_position_error_m"]
-        and rows[other]["energy"] < mine["energy"]
-    ]
-
-
-def goals(
-    rows: dict[str, dict[str, dict]],
-    episodes: dict[str, dict[str, PolicyResult]],
-    classical: Sequence[str],
-    base: str,
-) -> list[str]:
-    """The residual-RL issue's goals for the shipped residual agent as table lines: each goal,
-    what was measured and whether it is met (:func:`goal_checks`)."""
-    checks = goal_checks(rows, episodes, classical, base)
-    lines = ["| goal | measured | met |", "| --- | --- | --- |"]
-    lines += [f"| {check.goal} | {check.measured} | {'yes' if check.met else 'no'} |"
-              for check in checks]
-    return lines
-
-
-class GoalCheck(NamedTuple):
-    """One goal of the residual-RL issue: its short name (``"1a"``, ``"1a-episodes"``,
-    ``"2b"``, ``"3b"``), its text, what was measured and whether it is met."""
-
-    name: str
-    goal: str
-    measured: str
-    met: bool
-
-
-def goal_checks(
-    rows: dict[str, dict[str, dict]],
-    episodes: dict[str, dict[str, PolicyResult]],
-    classical: Sequence[str],
-    base: str,
-) -> list[GoalCheck]:
-    """The goals checked for the agent labelled :data:`RESIDUAL_AGENT` in
-    ``rows`` (per condition, label -> :func:`frontier.condition_row`) against its base and the
-    classical controllers; ``episodes["a"]`` holds the agent's and the base's still-water
-    episodes (for the per-episode bound)."""
-    agent = RESIDUAL_AGENT
-    checks = []
-    for key, (name, _) in CONDITIONS.items():
-        mine, theirs = rows[key][agent], rows[key][base]
-        better = mine["rms_position_error_m"] < theirs["rms_position_error_m"]
-        checks.append(GoalCheck(
-            f"1{key}", f"1. ({key}) {name}: mean RMS below its base `{base}`",
-            f"{mine['rms_position_error_m'] * 100:.2f} vs "
-            f"{theirs['rms_position_error_m'] * 100:.2f} cm",
-            better,
-        ))
-    worst = max(
-        mine["rms_position_error_m"] - theirs["rms_position_error_m"]
-        for mine, theirs in zip(episodes["a"][agent].episodes, episodes["a"][base].episodes,
-                                strict=True)
-    )
-    checks.append(GoalCheck(
-        "1a-episodes", "1. (a) no episode worse than the base by more than 1 cm",
-        f"worst {worst * 100:+.2f} cm", worst <= 0.01,
-    ))
-    for key, (name, _) in CONDITIONS.items():
-        better_and_cheaper = dominating(rows[key], agent, classical)
-        shown = ", ".join(f"`{label}`" for label in better_and_cheaper[:3])
-        more = len(better_and_cheaper) - 3
-        shown += f" and {more} more" if more > 0 else ""
-        checks.append(GoalCheck(
-            f"2{key}", f"2. ({key}) {name}: no classical controller both more accurate and cheaper",
-            f"dominated by {shown}" if better_and_cheaper else "not dominated",
-            not better_and_cheaper,
-        ))
-    current = rows["b"]
-    most_accurate = min(classical, key=lambda label: current[label]["rms_position_error_m"])
-    best = current[most_accurate]
-    mine = current[agent]
-    checks.append(GoalCheck(
-        "3b", "3. (b) more accurate than every classical controller, at less energy than the most "
-        "accurate of them",
-        f"{mine['rms_position_error_m'] * 100:.2f} cm at {mine['energy']:.0f} J; `{most_accurate}` "
-        f"{best['rms_position_error_m'] * 100:.2f} cm at {best['energy']:.0f} J",
-        mine["rms_position_error_m"] < best["rms_position_error_m"]
-        and mine["energy"] < best["energy"],
-    ))
-    return checks
 
 
 def glance_rows(rows: dict[str, dict[str, dict]], base: str) -> list[tuple[str, str]]:
@@ -215,25 +127,6 @@ def card(rows: dict[str, dict[str, dict]], agent: str, base: str | None,
     return (f"Mean RMS position error and energy (thrusters + joints) per 16 s episode, "
             f"held-out {seeds}. Command: `python benchmarks/residual_comparison.py --cards`."
             "\n\n" + rows_table(rows, card_rows(rows, agent, base, classical), agent))
-
-
-def recorded_rows(
-    path: Path, classical: Sequence[str], seed: int, episodes: int,
-    episode_seconds: float | None = None,
-) -> dict[str, dict[str, dict]]:
-    """The classical rows of a ``benchmarks/frontier.py`` record, refused unless it ran the same
-    seeds, number of episodes and episode length and holds every controller asked for."""
-    record = json.loads(path.read_text())
-    ran = (record["seed"], record["episodes"], record.get("episode_seconds"))
-    asked = (seed, episodes, episode_seconds)
-    if ran != asked:
-        raise SystemExit(f"{path} ran (seed, episodes, episode seconds) = {ran}, not {asked}")
-    missing = sorted({label for label in classical for key in CONDITIONS
-                      if label not in record["results"].get(key, {})})
-    if missing:
-        raise SystemExit(f"{path} lacks {missing}: run benchmarks/frontier.py again")
-    return {key: {label: record["results"][key][label] for label in classical}
-            for key in CONDITIONS}
 
 
 def main(argv: Sequence[str] | None = None) -> None:

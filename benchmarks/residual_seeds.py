@@ -22,25 +22,21 @@ from __future__ import annotations
 import argparse
 import functools
 import json
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from frontier import condition_row  # noqa: E402
-from residual_comparison import RESIDUAL_AGENT, goal_checks, recorded_rows  # noqa: E402
-
-from agents.comparison import PolicyResult, condition_kwargs  # noqa: E402
-from agents.pretrained import Agent  # noqa: E402
-from agents.residual import base_policy_name  # noqa: E402
-from agents.run_config import read_evaluations  # noqa: E402
-from agents.training import HELD_OUT_SEED  # noqa: E402
-from baselines.evaluation import BENCHMARK_CONDITIONS, evaluate  # noqa: E402
-from baselines.policies import make_named_policy  # noqa: E402
+from agents.comparison import PolicyResult, condition_kwargs
+from agents.pretrained import Agent
+from agents.residual_controllers import base_policy_name
+from agents.residual_goals import RESIDUAL_AGENT, goal_checks
+from agents.run_config import read_evaluations
+from agents.training import HELD_OUT_SEED
+from baselines.evaluation import BENCHMARK_CONDITIONS, evaluate
+from baselines.frontier_report import condition_row, recorded_rows
+from baselines.policies import make_named_policy
 
 
 def validation_return(run: Path) -> float:
@@ -62,7 +58,7 @@ def agent_episodes(agent: Agent, kwargs: dict, episodes: int, seed: int) -> list
 
 
 def base_name(run: Path) -> str:
-    """The named controller a run's base is (:func:`agents.residual.base_policy_name`),
+    """The named controller a run's base is (:func:`agents.residual_controllers.base_policy_name`),
     refused when it is none (no row of the frontier)."""
     env_kwargs = json.loads((run / "config.json").read_text())["env_kwargs"]
     try:

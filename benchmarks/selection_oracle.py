@@ -37,10 +37,9 @@ from tqdm import tqdm
 
 import usm_gym  # noqa: F401  (registers the environments)
 from baselines.evaluation import BENCHMARK_CONDITIONS
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from frontier import controllers, episode_metrics  # noqa: E402
-from noise_replicas import NoiseReplica  # noqa: E402
+from baselines.frontier_report import episode_metrics
+from baselines.frontier_sweep import controllers
+from baselines.noise_replica import NoiseReplica
 
 CONTROLLERS = (
     "mass-center kp 100 kd 100 ki 5 kw 200 reach 2000 damped fused 0.6",

@@ -12,19 +12,15 @@ conditions (:data:`baselines.policies.DAMPED_VELOCITY_GAIN` records the pick).
 from __future__ import annotations
 
 import argparse
-import sys
-from pathlib import Path
 
 import numpy as np
+from stability import configurations, largest
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-
-from frontier import CONDITIONS, evaluate_condition  # noqa: E402
-from stability import configurations, largest  # noqa: E402
-
-from baselines import ReferencePolicy  # noqa: E402
-from baselines.policies import DAMPED_ARM  # noqa: E402
-from baselines.stability import hold_env  # noqa: E402
+from baselines import ReferencePolicy
+from baselines.frontier_report import evaluate_condition
+from baselines.frontier_sweep import CONDITIONS
+from baselines.policies import DAMPED_ARM
+from baselines.stability import hold_env
 
 VELOCITY_GAINS = (2.0, 3.0, 4.0, 6.0, 8.0, 10.0)
 BASE_RATE_GAINS = (0.15, 0.2, 0.3, 0.5)

@@ -2,7 +2,6 @@
 
 import importlib.util
 import os
-import sys
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -34,8 +33,7 @@ def pytest_collection_modifyitems(config, items):
 
 
 def load_benchmark(name: str):
-    """A benchmarks/ script as a module (its folder on the path for its own imports)."""
-    sys.path.insert(0, str(BENCHMARKS))
+    """A benchmarks/ script as a module (to test its functions and its ``main``)."""
     spec = importlib.util.spec_from_file_location(name, BENCHMARKS / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

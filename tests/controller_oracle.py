@@ -12,11 +12,12 @@ import numpy as np
 from baselines import ik
 from baselines.allocation import allocate_thrust
 from baselines.attitude import attitude_pd, mass_center_keeping, stationkeeping_pd
-from baselines.controller import AttitudeDamping, Controller, MassCenterKeeping, Stationkeeping
+from baselines.controller import Controller
 from baselines.estimation import complementary_position, fused_end_effector_fix
 from baselines.feedback import position_feedback, velocity_feedback
 from baselines.hydrostatics import equilibrium_from_centers
 from baselines.joint_limits import joint_limit_weights
+from baselines.thrusters import AttitudeDamping, MassCenterKeeping, Stationkeeping
 from usm_gym.spatial import quat_to_matrix, rotation_vector
 
 

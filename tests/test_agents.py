@@ -14,18 +14,23 @@ import usm_gym  # noqa: F401  (registers the environments)
 from agents import load_pretrained
 from agents.hold import per_step
 from agents.pretrained import Agent, load_agent
-from agents.residual import (
+from agents.residual import ResidualWrapper
+from agents.residual_config import (
     DRIFT_NORM_FEATURES,
     MASS_CENTER_FEATURES,
     NO_FLOOR,
     OFFSET_FEATURES,
     RESIDUAL_DEFAULTS,
     TRACK_RESIDUAL_DEFAULTS,
-    ResidualWrapper,
-    base_policy_name,
 )
+from agents.residual_controllers import base_policy_name
 from agents.training import TrainConfig, TrainingError, train, zero_output_layer
-from baselines.policies import MASS_CENTER_DEFAULTS, REACH_GAIN, make_named_policy
+from baselines.policies import (
+    MASS_CENTER_DEFAULTS,
+    REACH_GAIN,
+    STATION_DEFAULTS,
+    make_named_policy,
+)
 from usm_gym import frames
 from usm_gym.cli import main
 from usm_gym.envs import TrackEnv
@@ -386,12 +391,15 @@ def test_the_gate_blends_the_second_controllers_thrusts_into_the_base():
     kwargs = {**KWARGS, "episode_seconds": 2.0}
     env = gym.make(
         "usm_gym/TrackResidual-v1", **kwargs, residual_space="gate", residual_scale=0.8,
-        gate_offset=0.0, gate_policy="stable-station", gate_policy_kwargs={"station_kp": 150.0},
+        gate_offset=0.0, gate_policy="stable-station",
+        gate_policy_kwargs={"thrusters": {"stationkeeping": {"kp": 150.0}}},
         gate_floor=NO_FLOOR,
     )
     assert env.action_space == gym.spaces.Box(-1, 1, (1,), np.float32)
     plain = TrackEnv(**kwargs)
-    gate = make_named_policy("stable-station", plain, station_kp=150.0)
+    gate = make_named_policy("stable-station", plain,
+                             thrusters={"stationkeeping": {"kp": 150.0}})
+    assert gate.thrusters == STATION_DEFAULTS._replace(kp=150.0)
     base = make_named_policy(RESIDUAL_DEFAULTS["base_policy"], plain)
     observation, _ = env.reset(seed=3)
     start = True
@@ -418,7 +426,8 @@ def test_the_gate_blends_the_second_controllers_thrusts_into_the_base():
         gym.make("usm_gym/TrackResidual-v1", residual_space="thrusters",
                  gate_policy="traditional")
     # the gate is the default space: its kwargs apply to the default ladder without naming it
-    default = gym.make("usm_gym/TrackResidual-v1", gate_policy_kwargs=[{"center_kp": 150.0}, None])
+    changed = {"thrusters": {"mass_center": {"kp": 150.0}}}  # one gain of the named rung's part
+    default = gym.make("usm_gym/TrackResidual-v1", gate_policy_kwargs=[changed, None])
     rungs = default.get_wrapper_attr("gate_policies")
     assert rungs[0].thrusters.kp == 150.0 and rungs[0].thrusters.reach_kp == REACH_GAIN
     assert rungs[1].thrusters == MASS_CENTER_DEFAULTS._replace(reach_kp=REACH_GAIN)
@@ -428,7 +437,7 @@ def test_a_gate_ladder_walks_from_the_base_through_its_rungs():
     """Two rungs: g in [0, 1] blends base and rung 1, g in [1, 2] rung 1 and rung 2, so
     g = 1 is rung 1's thrusts and g = 2 rung 2's; each rung runs as a plain copy of it."""
     kwargs = {**KWARGS, "episode_seconds": 2.0}
-    soft = {"station_kp": 25.0, "station_ko": 50.0, "station_kd": 15.0, "station_ki": 0.0}
+    soft = {"thrusters": {"stationkeeping": {"kp": 25.0, "ko": 50.0, "kd": 15.0, "ki": 0.0}}}
     env = gym.make(
         "usm_gym/TrackResidual-v1", **kwargs, residual_scale=2.0, gate_offset=0.0,
         gate_policy=["stable-station", "stable-station"], gate_policy_kwargs=[soft, None],

@@ -4,7 +4,7 @@ control, thrust allocation, and the policies end to end (thesis chapter 3)."""
 import numpy as np
 import pytest
 
-from baselines import ReferencePolicy, TraditionalPolicy, evaluate, ik, rollout
+from baselines import AttitudeDamping, ReferencePolicy, TraditionalPolicy, evaluate, ik, rollout
 from baselines.allocation import allocate_thrust
 from baselines.attitude import attitude_pd, quaternion_error
 from baselines.evaluation import Rollout, tracking_metrics
@@ -360,7 +360,10 @@ def test_predict_handles_batches_and_episode_starts():
         ({"epsilon": -1}, "epsilon must be finite and > 0"),
         ({"lambda_max": -0.1}, "lambda_max must be finite and >= 0"),
         ({"limit_alpha": 0.0}, "limit_alpha must be finite and > 0"),
-        ({"attitude_kp": np.inf}, "attitude_kp must be finite"),
+        ({"thrusters": AttitudeDamping(kp=np.inf)}, "kp must be finite"),
+        ({"thrusters": {"mass_center": {"kq": 1.0}}}, "unknown kwargs \\['kq'\\].*'kp'"),
+        ({"thrusters": {"station": {}}}, "unknown thrusters 'station'"),
+        ({"thrusters": "attitude", "attitude_damping": False}, "contradicts"),
         ({"stabilize_gain": None}, "stabilize_gain must be a real number"),
         ({"task_dof": 3.0}, "task_dof must be an integer"),
         ({"feedback": ["position"]}, "unknown feedback \\['position'\\]; valid"),

@@ -21,8 +21,8 @@ from baselines import (
     ReferencePolicy,
     Stationkeeping,
     TraditionalPolicy,
+    compiled_ik,
 )
-from baselines import controller_kernels as kernels
 from baselines.attitude import mass_center_keeping
 from baselines.compiled_controller import CompiledStep
 from baselines.estimation import complementary_position, fused_end_effector_fix
@@ -180,30 +180,32 @@ def test_the_9_by_8_objective_gets_its_own_smallest_singular_value(rng):
     for shape in ((9, 8), (3, 8), (6, 8)):
         J = rng.normal(size=shape)
         expected = np.linalg.svd(J, compute_uv=False)[-1]
-        assert kernels.smallest_singular_value(J) == pytest.approx(expected, rel=1e-9)
+        assert compiled_ik.smallest_singular_value(J) == pytest.approx(expected, rel=1e-9)
     tall = rng.normal(size=(9, 8))
     t_dot = rng.normal(size=9)
-    assert kernels.adaptive_damping(kernels.smallest_singular_value(tall), 0.02, 0.05) < 0.05**2
+    smallest = compiled_ik.smallest_singular_value(tall)
+    assert compiled_ik.adaptive_damping(smallest, 0.02, 0.05) < 0.05**2
     from baselines import ik
 
     np.testing.assert_allclose(
-        kernels.damped_least_squares(tall, t_dot, 0.02, 0.05),
+        compiled_ik.damped_least_squares(tall, t_dot, 0.02, 0.05),
         ik.damped_least_squares(tall, t_dot, 0.02, 0.05),
         atol=1e-10,
     )
 
 
 def test_the_attitude_wrench_and_allocation_equal_the_numpy_modules(robot, rng):
-    """attitude_wrench and allocate against the equilibrium, restoring-moment, PD and
-    allocation modules, over random states; the straight robot (q = 0, whose roll the thrusters
-    cannot reach) exercises the allocation's filtered direction."""
+    """attitude_wrench and the compiled allocate_thrust against the equilibrium,
+    restoring-moment, PD and allocation modules, over random states; the straight robot (q = 0,
+    whose roll the thrusters cannot reach) exercises the allocation's filtered direction."""
     from baselines.allocation import allocate_thrust
     from baselines.attitude import attitude_pd
     from baselines.compiled_attitude import attitude_wrench
     from baselines.hydrostatics import equilibrium_from_centers
+    from baselines.thrusters import allocate_thrust as compiled_allocate_thrust
 
     controller = Controller(TrackEnv(), compiled=False)
-    gains = controller.kernel_settings[2]
+    plant, allocation = controller.plant, controller.allocation
     design = controller.design
     filtered = 0
     for trial in range(30):
@@ -215,10 +217,10 @@ def test_the_attitude_wrench_and_allocation_equal_the_numpy_modules(robot, rng):
         filtered += np.linalg.svd(B, compute_uv=False)[-1] < 0.05
         setpoint = equilibrium_from_centers(com, cob, R_I0)
         moment = attitude_pd(R_I0, setpoint, omega, 100.0, 20.0, design.restoring_forces(R_I0)[3:])
-        wrench = attitude_wrench(R_I0, omega, com, cob, 100.0, 20.0, gains.weight, gains.buoyancy)
+        wrench = attitude_wrench(R_I0, omega, com, cob, 100.0, 20.0, plant.weight, plant.buoyancy)
         np.testing.assert_allclose(wrench, np.concatenate([np.zeros(3), moment]), atol=1e-10)
         out = np.zeros(7)
-        kernels.allocate(np.ascontiguousarray(B), wrench, robot.max_thrust, gains, out)
+        compiled_allocate_thrust(np.ascontiguousarray(B), wrench, allocation, out)
         expected = allocate_thrust(B, wrench, robot.max_thrust) / robot.max_thrust
         np.testing.assert_allclose(out, expected, atol=1e-10)
     assert filtered >= 1
@@ -294,7 +296,7 @@ def test_compiled_true_refuses_what_it_cannot_compile_and_auto_falls_back(monkey
         (JointPart(GJM._replace(jacobian="cartesian")), NoThrusters(), "unknown jacobian"),
         (JointPart(solver=JointSolver("jacobian_transpose")), NoThrusters(), "unknown ik"),
         (JointPart(base_rate=(0.1, 1.0)), NoThrusters(), "must be a BaseRateTask"),
-        (JointPart(), "attitude", "thrusters must be NoThrusters"),
+        (JointPart(), "attitude", "thrusters must be one of .*NoThrusters"),
         (JointPart(), Stationkeeping(kp=np.nan), "kp must be finite"),
         ("gjm", NoThrusters(), "joints must be a JointPart"),
     ],

@@ -28,7 +28,7 @@ def default_kwargs(env_id: str) -> dict[str, str]:
     classes = {"Track": TrackEnv, "Reach": ReachEnv, "PoseTrack": PoseTrackEnv}
     name = env_id.removeprefix("usm_gym/").rsplit("-", 1)[0]
     if name == "TrackResidual":
-        from agents.residual import RESIDUAL_DEFAULTS, TRACK_RESIDUAL_DEFAULTS
+        from agents.residual_config import RESIDUAL_DEFAULTS, TRACK_RESIDUAL_DEFAULTS
 
         defaults = {**kwarg_defaults(TrackEnv), **TRACK_RESIDUAL_DEFAULTS, **RESIDUAL_DEFAULTS}
     else:

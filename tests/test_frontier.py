@@ -5,6 +5,8 @@ import json
 import pytest
 from conftest import load_benchmark
 
+from baselines import frontier_report, frontier_sweep
+
 
 def make_env():
     import gymnasium as gym
@@ -17,17 +19,15 @@ def load_frontier():
 
 
 def test_the_pareto_front_keeps_exactly_the_undominated_points():
-    frontier = load_frontier()
     points = [(3.0, 10.0), (1.0, 50.0), (2.0, 20.0), (2.5, 30.0), (1.0, 60.0), (3.0, 10.0)]
     # (2.5, 30) is dominated by (2, 20), (1, 60) by (1, 50); equal points do not dominate
-    assert frontier.pareto_front(points) == [0, 5, 2, 1]
+    assert frontier_report.pareto_front(points) == [0, 5, 2, 1]
 
 
 @pytest.mark.slow
 def test_the_same_controller_under_two_labels_is_evaluated_once():
-    frontier = load_frontier()
-    entries = frontier.controllers()
-    same = frontier.same_controllers(entries)
+    entries = frontier_sweep.controllers()
+    same = frontier_sweep.same_controllers(entries)
     assert same["stable-station kp 100 ko 200 kd 100 ki 30 K 8"] == "stable-station"
     assert same["stable-station kp 25 ko 50 kd 15 ki 0 K 6 hydro"] == "stable-hydro-soft-station"
     assert same["stable-station kp 100 ko 200 kd 100 ki 30 damped"] == (
@@ -42,10 +42,10 @@ def test_the_same_controller_under_two_labels_is_evaluated_once():
         "stable-hydro-damped-mass-center-reach"
     )
     assert same["stable-hydro-damped-mass-center-reach"] != "stable-hydro-damped-mass-center"
-    fused = f"mass-center kp 100 kd 100 ki 5 kw 200 reach 500 damped {frontier.FUSED}"
+    fused = f"mass-center kp 100 kd 100 ki 5 kw 200 reach 500 damped {frontier_sweep.FUSED}"
     assert same[fused] == "stable-hydro-damped-mass-center-reach-fused"  # its named twin
     assert same[fused] != same["stable-hydro-damped-mass-center-reach"]  # another controller
-    assert entries[fused](make_env()).joints.task.fix_weight == frontier.FUSED_FIX_WEIGHT < 1
+    assert entries[fused](make_env()).joints.task.fix_weight == frontier_sweep.FUSED_FIX_WEIGHT < 1
     assert len(set(same.values())) < len(entries)
 
 
@@ -71,7 +71,7 @@ def test_the_frontier_command_runs_end_to_end(tmp_path):
     assert "![The classical frontier](f/frontier.png)" in text
     assert (tmp_path / "f" / "frontier.png").stat().st_size > 10_000
     results = record["results"]
-    chosen = frontier.select_defaults(results)
+    chosen = frontier_report.select_defaults(results)
     budget = sum(rows["reference"]["energy"] for rows in results.values())
     swept = sum(rows[only[2]]["energy"] for rows in results.values())
     assert chosen == (only[2] if swept <= budget else None)
@@ -94,7 +94,7 @@ def test_add_runs_only_the_missing_controllers_and_gives_a_full_runs_numbers(
     record["results"]["a"]["reference"]["energy"] = -1.0  # kept, not rerun
     path.write_text(json.dumps(record))
     added = "stable-no-thrusters"
-    entries = frontier.controllers()
+    entries = frontier_sweep.controllers()
     kept = {label: entries[label] for label in ("reference", "traditional", added)}
     monkeypatch.setattr(frontier, "controllers", lambda: kept)
     frontier.main([*tiny, "--out", str(out), "--add"])
@@ -134,13 +134,13 @@ def test_a_ladder_held_at_one_gate_is_its_frontier_controller(gate):
     does (stationkeeping is linear in its gains and restoring share; no saturation here)."""
     import gymnasium as gym
 
-    frontier = load_frontier()
     kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
     ladder = gym.make("usm_gym/TrackResidual-v1", **kwargs, residual_scale=2.0, gate_offset=0.0,
                       base_policy="stable-hydro-no-thrusters",
                       gate_policy=["stable-hydro-soft-station", "stable-station"])
     plain = gym.make("usm_gym/Track-v1", **kwargs)
-    assert_held_gate_is(ladder, frontier.controllers()[frontier.ladder_label(gate)](plain), gate)
+    held = frontier_sweep.controllers()[frontier_sweep.ladder_label(gate)]
+    assert_held_gate_is(ladder, held(plain), gate)
 
 
 @pytest.mark.parametrize("gate", [0.5, 1.5])
@@ -152,15 +152,14 @@ def test_the_damped_arm_mass_center_ladder_held_at_one_gate_is_its_frontier_cont
 
     from baselines.policies import SOFT_MASS_CENTER
 
-    frontier = load_frontier()
     kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
     ladder = gym.make("usm_gym/TrackResidual-v1", **kwargs, base_policy="stable-hydro-damped",
                       gate_policy=["stable-hydro-damped-mass-center"] * 2,
-                      gate_policy_kwargs=[SOFT_MASS_CENTER, None], gate_offset=0.0,
+                      gate_policy_kwargs=[{"thrusters": SOFT_MASS_CENTER}, None], gate_offset=0.0,
                       residual_scale=2.0)
     plain = gym.make("usm_gym/Track-v1", **kwargs)
-    label = frontier.mass_center_label(*frontier.mass_center_ladder_gains(gate))
-    assert_held_gate_is(ladder, frontier.controllers()[label](plain), gate)
+    label = frontier_sweep.mass_center_label(*frontier_sweep.mass_center_ladder_gains(gate))
+    assert_held_gate_is(ladder, frontier_sweep.controllers()[label](plain), gate)
 
 
 QUASI_STATIC_LADDERS = {
@@ -190,7 +189,6 @@ def test_a_zero_residual_around_a_gate_offset_is_the_quasi_static_ladder_held_th
 
     from baselines.policies import REACH_GAIN
 
-    frontier = load_frontier()
     kwargs = {"trajectory": "random", "current": "random", "episode_seconds": 1.0}
     fused = rungs == "fused fix"
     ladder_kwargs = {
@@ -199,11 +197,11 @@ def test_a_zero_residual_around_a_gate_offset_is_the_quasi_static_ladder_held_th
         "gate_policy_kwargs": [None, None], "gate_offset": gate, "residual_scale": 1.5,
     }
     reach = 0.0 if rungs == "no reach push" else REACH_GAIN * min(gate, 1.0)
-    controllers = frontier.controllers()
+    controllers = frontier_sweep.controllers()
     plain = gym.make("usm_gym/Track-v1", **kwargs)
-    label = frontier.mass_center_label(*frontier.mass_center_ladder_gains(gate),
-                                       frontier.QUASI_STATIC, reach)
-    label += f" {frontier.FUSED}" if fused else ""
+    label = frontier_sweep.mass_center_label(*frontier_sweep.mass_center_ladder_gains(gate),
+                                       frontier_sweep.QUASI_STATIC, reach)
+    label += f" {frontier_sweep.FUSED}" if fused else ""
     assert_held_gate_is(gym.make("usm_gym/TrackResidual-v1", **kwargs, **ladder_kwargs),
                         controllers[label](plain), gate, residual=0.0)
     if fused:  # the defaults' ladder

@@ -471,9 +471,8 @@ def test_crafted_model_files_run_no_code_on_resume_or_on_load(tmp_path):
 
 @pytest.mark.slow
 def test_the_training_fuzzer_finds_no_problem_in_its_quick_parts(tmp_path):
-    from conftest import load_benchmark
+    import fuzz_training as fuzz
 
-    fuzz = load_benchmark("fuzz_training")
     tally = fuzz.Tally()
     fuzz.fuzz_code_values(tally, tmp_path)
     fuzz.fuzz_spaces(tally, np.random.default_rng(2), 40)
@@ -532,11 +531,10 @@ def test_tune_help_shows_every_default(capsys):
 
 @pytest.mark.slow
 def test_the_input_fuzzer_finds_nothing_silent_or_raising():
-    """``benchmarks/fuzz_inputs.py`` in full (about 1,500 tries, 35 s): every try refused or
+    """``tests/fuzz_inputs.py`` in full (about 1,500 tries, 35 s): every try refused or
     run, none accepted silently, none raising another exception."""
-    from conftest import load_benchmark
+    import fuzz_inputs as fuzz
 
-    fuzz = load_benchmark("fuzz_inputs")
     outcomes = [(label, fuzz.classify(try_, wrong, 2)) for label, try_, wrong in fuzz.tries()]
     assert len(outcomes) > 1000
     assert [(label, o) for label, o in outcomes if o not in ("refused", "ran")] == []

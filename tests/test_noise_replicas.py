@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from conftest import load_benchmark
 
+from baselines import frontier_report, frontier_sweep
 from baselines.evaluation import BENCHMARK_CONDITIONS
 
 LABEL = "mass-center kp 100 kd 100 ki 5 kw 200 reach 2000 damped fused 0.6"
@@ -56,10 +57,9 @@ def test_a_noise_replica_keeps_the_episode_and_redraws_only_the_noise():
 
 def test_replica_zero_is_the_frontiers_run_and_ideal_sensors_leave_nothing_to_redraw():
     module = load_replicas()
-    frontier = load_benchmark("frontier")
     noisy = module.replica_means(LABEL, "b", 2, 10_000, 3, episode_seconds=2.0)
-    row = frontier.evaluate_condition(
-        frontier.controllers()[LABEL], BENCHMARK_CONDITIONS["b"][1], 2, 10_000, 2.0)
+    row = frontier_report.evaluate_condition(
+        frontier_sweep.controllers()[LABEL], BENCHMARK_CONDITIONS["b"][1], 2, 10_000, 2.0)
     assert noisy[0]["rms_position_error_m"] == pytest.approx(row["rms_position_error_m"], rel=1e-9)
     assert noisy[0]["energy"] == pytest.approx(row["energy"], rel=1e-9)
     assert len({r["rms_position_error_m"] for r in noisy}) == 3  # three draws of the noise

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from conftest import load_benchmark
 
+from agents import residual_goals
 from agents.comparison import PolicyResult
 
 
@@ -35,13 +36,13 @@ def test_the_goals_say_met_exactly_where_the_numbers_meet_them():
               "accurate": row(0.12, 320)},
     }
     episodes = {"a": {agent: result(agent, [1.0, 2.6]), "base": result(base, [1.2, 1.5])}}
-    lines = comparison.goals(rows, episodes, classical, base)
+    lines = residual_goals.goals(rows, episodes, classical, base)
     met = {line.split(" | ")[0].lstrip("| "): line.rstrip(" |").split(" | ")[-1]
            for line in lines[2:]}
     assert list(met.values()) == ["yes", "yes", "no", "no", "yes", "yes", "no", "yes"]
     assert "worst +1.10 cm" in lines[5]
     assert "dominated by `base`, `cheap` |" in lines[8]  # both more accurate and cheaper
-    assert comparison.dominating(rows["c"], agent, classical) == ["base", "cheap"]
+    assert residual_goals.dominating(rows["c"], agent, classical) == ["base", "cheap"]
 
 
 
@@ -130,7 +131,7 @@ def test_a_runs_goals_are_checked_against_a_frontier_of_its_seeds(tmp_path):
     named controller it is, and is refused when it is none."""
     import argparse
 
-    from agents.residual import RESIDUAL_DEFAULTS
+    from agents.residual_config import RESIDUAL_DEFAULTS
     from baselines.policies import FUSED_FIX_WEIGHT
 
     seeds = load_benchmark("residual_seeds")

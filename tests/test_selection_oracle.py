@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from conftest import load_benchmark
 
+from baselines import frontier_report, frontier_sweep
 from baselines.evaluation import BENCHMARK_CONDITIONS
 
 
@@ -32,15 +33,14 @@ def test_the_oracle_takes_each_episodes_least_error_and_that_episodes_energy():
 
 def test_the_command_runs_the_frontiers_episodes_and_bounds_every_controller(tmp_path):
     module = load_oracle()
-    frontier = load_benchmark("frontier")
     labels = [module.CONTROLLERS[0], module.CONTROLLERS[5]]
     module.main([*labels, "--episodes", "2", "--episode-seconds", "2", "--replicas", "2",
                  "--seed", "10000", "--out", str(tmp_path)])
     record = json.loads((tmp_path / "oracle.json").read_text())
     runs = record["controllers"]
     for label in labels:  # the frontier's own numbers for the same episodes
-        row = frontier.evaluate_condition(
-            frontier.controllers()[label], BENCHMARK_CONDITIONS["b"][1], 2, 10_000, 2.0)
+        row = frontier_report.evaluate_condition(
+            frontier_sweep.controllers()[label], BENCHMARK_CONDITIONS["b"][1], 2, 10_000, 2.0)
         assert np.mean(runs[label]["rms_position_error_m"]) == pytest.approx(
             row["rms_position_error_m"], rel=1e-9)
         assert np.mean(runs[label]["energy"]) == pytest.approx(row["energy"], rel=1e-9)

@@ -17,7 +17,7 @@ import pytest
 import usm_gym  # noqa: F401  (registers the environments)
 from agents import load_pretrained
 from agents.pretrained import Agent
-from agents.residual import RESIDUAL_DEFAULTS, RESIDUAL_ENV_ID, recorded_env_kwargs
+from agents.residual_config import RESIDUAL_DEFAULTS, RESIDUAL_ENV_ID, recorded_env_kwargs
 from baselines.policies import FUSED_FIX_WEIGHT
 from usm_gym.cli import main
 

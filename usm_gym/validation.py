@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 ROTATION_TOLERANCE = 1e-6
@@ -156,3 +158,12 @@ def refuse_unknown_kwargs(given, groups: dict[str, list[str]], owner: str) -> No
         listed = "; ".join(f"{label}: {names}" for label, names in groups.items())
         raise ValueError(f"unknown kwargs {unknown} for {owner}{did_you_mean(unknown, valid)}; "
                          f"{listed}")
+
+
+def number_pair_argument(text: str) -> tuple[float, float]:
+    """A command-line argument "A,B" as two numbers (argparse's error for anything else)."""
+    try:
+        first, second = (float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"two numbers A,B, got {text!r}") from None
+    return first, second

@@ -13,6 +13,7 @@ The registered tasks: :class:`TrackingTask` (3-DOF end-effector position trackin
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import math
 from collections.abc import Callable, Mapping
 from typing import ClassVar
@@ -339,3 +340,20 @@ def _check_trajectory_setting(setting: TrajectorySetting) -> None:
 def _weight(value: object, name: str) -> float:
     """A reward weight: a finite real number in [0, :data:`MAX_REWARD_WEIGHT`]."""
     return as_finite_number(value, name, minimum=0.0, maximum=MAX_REWARD_WEIGHT)
+
+
+def task_kwargs(task_class: type[Task]) -> dict[str, inspect.Parameter]:
+    """The kwargs a task class takes: the named parameters of each ``__init__`` along its
+    MRO, down to the first that takes no ``**kwargs`` (a subclass forwarding to its base)."""
+    found: dict[str, inspect.Parameter] = {}
+    for cls in task_class.__mro__:
+        if "__init__" not in vars(cls):
+            continue
+        parameters = inspect.signature(vars(cls)["__init__"]).parameters
+        for name, parameter in parameters.items():
+            named = parameter.kind in (parameter.POSITIONAL_OR_KEYWORD, parameter.KEYWORD_ONLY)
+            if named and name != "self":
+                found.setdefault(name, parameter)
+        if not any(p.kind is p.VAR_KEYWORD for p in parameters.values()):
+            break
+    return found

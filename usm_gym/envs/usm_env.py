@@ -6,10 +6,7 @@ What an episode asks (reference, reward, the task's ``info``) lives in a
 
 from __future__ import annotations
 
-import dataclasses
 import inspect
-import os
-import sys
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
@@ -23,44 +20,51 @@ from gymnasium.utils import EzPickle
 from usm_gym import frames, mjcf
 from usm_gym.energy import EnergyModel
 from usm_gym.envs import step_kernels
+from usm_gym.envs.env_checks import (
+    MAX_CURRENT_SPEED,
+    check_camera,
+    check_horizon,
+    check_render_size,
+    checked_current,
+    checked_energy_model,
+    has_display,
+)
+from usm_gym.envs.env_checks import frame_skip as checked_frame_skip
+from usm_gym.envs.episode_copies import EpisodeCopies
+from usm_gym.envs.measurements import Measurements
+from usm_gym.envs.model_setup import (
+    add_reference_marker,
+    measurement_map,
+    water_model,
+)
 from usm_gym.envs.observations import MEASURED_GROUPS, layout
+from usm_gym.envs.reset_options import ResetOptions
 from usm_gym.envs.tasks import (
-    EpisodeStart,
     StepOutcome,
     Task,
     TrackingTask,
+    task_kwargs,
 )
 from usm_gym.physics import USMPhysics
 from usm_gym.robot import load_robot
 from usm_gym.sensors import resolve_sensor_noise
-from usm_gym.spatial import matrix_to_quat, quat_multiply, quat_to_matrix
+from usm_gym.spatial import matrix_to_quat
 from usm_gym.validation import (
     as_bool,
     as_choice,
-    as_finite_array,
     as_finite_number,
-    as_real_array,
     refuse_unknown_kwargs,
 )
 from usm_gym.water import (
     DEFAULT_ADDED_MASS_COEFFICIENT,
     DEFAULT_DRAG_COEFFICIENT,
     AddedMass,
-    WaterModel,
     apply_water_model,
 )
 
 DIVERGED_SPEED = 100.0
 """A generalized velocity above this [m/s or rad/s] counts as a diverged simulation."""
 
-MAX_CURRENT_SPEED = 3.0
-"""Largest water current accepted [m/s]: above the strongest tidal streams (about 2.5-3 m/s)."""
-
-MAX_CONTROL_DT = 1.0
-"""Longest control step accepted [s] (500 physics steps; rendering needs at least 1 frame/s)."""
-
-MAX_RENDER_SIZE = 8192
-"""Largest render width or height accepted [pixels] (within OpenGL's framebuffer limits)."""
 
 DIVERGENCE_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQACC,
@@ -69,36 +73,10 @@ DIVERGENCE_WARNINGS = (
 )
 """MuJoCo's warnings that it reset a diverged state (bad acceleration, position, velocity)."""
 
-RESET_OPTIONS = ("joint_pos", "base_quat", "servo_target")
-"""Keys ``reset(options=...)`` accepts."""
-
 PhysicsStepHook = Callable[[mujoco.MjModel, mujoco.MjData], None]
 
-EPISODE_PHYSICS_STATE = mujoco.mjtState.mjSTATE_INTEGRATION
-"""MuJoCo's state that a copy of an env carries (time, qpos, qvel, act, warm start, ctrl,
-applied forces, mocap, user data); everything else MuJoCo derives from it in ``mj_step1``."""
 
-EPISODE_ATTRIBUTES = (
-    "_servo_target",
-    "_previous_action",
-    "_step_index",
-    "_thrusts",
-    "_thruster_energy",
-    "_joint_energy",
-    "_saturations",
-    "_observation",
-    "_true",
-    "current",
-    "task",
-    "_np_random",
-    "_np_random_seed",
-)
-"""The env's own episode state beside MuJoCo's (servos, counters, the task with its reference,
-the RNG), which copies and pickles carry."""
-
-
-
-class USMEnv(MujocoEnv, EzPickle):
+class USMEnv(EpisodeCopies, ResetOptions, Measurements, MujocoEnv, EzPickle):
     """End-effector tracking with the free-floating USM under water.
 
     The robot floats in water with reaction forces (MuJoCo's rigid-body dynamics), hydrostatic
@@ -236,12 +214,12 @@ class USMEnv(MujocoEnv, EzPickle):
         EzPickle.__init__(self, **arguments, **task_kwargs)  # pickles and copies rebuild from these
         self.hydrostatics = as_bool(hydrostatics, "hydrostatics")
         self.hydrodynamics = as_bool(hydrodynamics, "hydrodynamics")
-        self.water = _water_model(
+        self.water = water_model(
             self.hydrodynamics, added_mass, added_mass_coefficient, drag_coefficient, drag_and_lift
         )
         self.robot = load_robot(restoring=self.hydrostatics)
         self.task = _make_task(type(self), task_kwargs)
-        self._current_setting = _check_current(current, self.hydrodynamics)
+        self._current_setting = checked_current(current, self.hydrodynamics)
         self.max_current_speed = as_finite_number(
             max_current_speed, "max_current_speed", minimum=0.0, maximum=MAX_CURRENT_SPEED
         )
@@ -249,15 +227,15 @@ class USMEnv(MujocoEnv, EzPickle):
             still_water_probability, "still_water_probability", minimum=0.0, maximum=1.0
         )
         self.sensor_noise = resolve_sensor_noise(sensor_noise)
-        self.energy_model = _check_energy_model(energy_model)
+        self.energy_model = checked_energy_model(energy_model)
         self._energy_parameters = self.energy_model.parameters
         timestep = mjcf.load_spec().option.timestep
-        frame_skip = _frame_skip(control_dt, timestep)
-        _check_horizon(self.task.episode_seconds, frame_skip * timestep)
-        _check_render_size(width, height)
+        frame_skip = checked_frame_skip(control_dt, timestep)
+        check_horizon(self.task.episode_seconds, frame_skip * timestep)
+        check_render_size(width, height)
         if render_mode is not None:
             as_choice(render_mode, "render_mode", self.metadata["render_modes"])
-        if render_mode == "human" and not _has_display():
+        if render_mode == "human" and not has_display():
             raise ValueError(
                 "render_mode='human' opens a window and needs a display (DISPLAY or "
                 "WAYLAND_DISPLAY); without one use 'rgb_array', rendered offscreen"
@@ -279,7 +257,7 @@ class USMEnv(MujocoEnv, EzPickle):
             height=height,
             camera_name=camera_name,
         )
-        _check_camera(self.model, camera_name)
+        check_camera(self.model, camera_name)
         self.physics = USMPhysics(self.model, self.data)
         self.control_dt = self.dt  # a plain float: MujocoEnv.dt is a property
         self._time_tolerance = 0.5 * self.model.opt.timestep
@@ -296,7 +274,7 @@ class USMEnv(MujocoEnv, EzPickle):
         self._thrusters = self.physics.thruster_actuators
         self._joint_damping = self.model.dof_damping[self.physics.joint_dofs].copy()
         self._marker = self.model.body("reference").mocapid[0]
-        self._sensor_index, self._sensor_sign = _measurement_map(self.model)
+        self._sensor_index, self._sensor_sign = measurement_map(self.model)
         self._measured = len(self._sensor_index)
         structure = self.observation_structure
         self._quat_starts = np.array([structure[name].start for name in ("base_quat", "ee_quat")])
@@ -324,61 +302,16 @@ class USMEnv(MujocoEnv, EzPickle):
             raise ValueError(f"a physics step hook must be callable, got {hook!r}")
         self._physics_step_hooks.append(hook)
 
-    def physics_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The full simulation state: MuJoCo's ``qpos`` and ``qvel`` and the servo setpoints
-        (8,) [rad] (copies); :meth:`set_physics_state` restores it."""
-        return self.data.qpos.copy(), self.data.qvel.copy(), self._servo_target.copy()
-
-    def set_physics_state(
-        self, qpos: np.ndarray, qvel: np.ndarray, servo_target: np.ndarray, exact: bool = False
-    ) -> np.ndarray:
-        """Put the simulation in a given state within the current episode (for analysis such
-        as linearising the closed loop) and return its observation; with ``exact`` the
-        noise-free one in float64 (the sensors' readings before noise and float32 rounding).
-        The reference, time and energy counters carry on."""
-        if not self._ready:
-            raise ResetNeeded("call reset() before set_physics_state()")
-        self.data.qpos[:] = as_finite_array(qpos, (self.model.nq,), "qpos")
-        self.data.qvel[:] = as_finite_array(qvel, (self.model.nv,), "qvel")
-        self._servo_target = as_finite_array(servo_target, (mjcf.N_JOINTS,), "servo_target")
-        self.physics.set_servo_targets(self._servo_target)
-        mujoco.mj_forward(self.model, self.data)
-        self._observation = self._observe(self._step_index)
-        return self._true.copy() if exact else self._observation.copy()
 
     # --- copies and pickles ----------------------------------------------------------------
-    def __getstate__(self) -> dict:
-        """EzPickle's constructor arguments and, within an episode, the episode itself
-        (MuJoCo's :data:`EPISODE_PHYSICS_STATE`, :data:`EPISODE_ATTRIBUTES`): a copy or an
-        unpickled env continues the episode bit for bit. Physics step hooks are not carried."""
-        state = EzPickle.__getstate__(self)
-        if self._ready:
-            physics = np.empty(mujoco.mj_stateSize(self.model, EPISODE_PHYSICS_STATE))
-            mujoco.mj_getState(self.model, self.data, physics, EPISODE_PHYSICS_STATE)
-            episode = {name: getattr(self, name) for name in EPISODE_ATTRIBUTES}
-            state["episode"] = {"physics": physics, **episode}
-        return state
 
-    def __setstate__(self, state: dict) -> None:
-        """Rebuild from the constructor arguments, then restore the episode if there was one."""
-        state = dict(state)
-        episode = state.pop("episode", None)
-        EzPickle.__setstate__(self, state)
-        if episode is None:
-            return
-        for name in EPISODE_ATTRIBUTES:
-            setattr(self, name, episode[name])
-        self.model.opt.wind[:] = frames.inertial_vector_to_world(self.current)
-        mujoco.mj_setState(self.model, self.data, episode["physics"], EPISODE_PHYSICS_STATE)
-        mujoco.mj_step1(self.model, self.data)  # what the last step left derived
-        self._ready = True
 
     # --- MujocoEnv hooks -------------------------------------------------------------------
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         spec = mjcf.load_spec(
             restoring=self.hydrostatics, buoyancy=True, hydrodynamics=self.hydrodynamics
         )
-        _add_reference_marker(spec)
+        add_reference_marker(spec)
         spec.visual.global_.offwidth = max(spec.visual.global_.offwidth, self.width)
         spec.visual.global_.offheight = max(spec.visual.global_.offheight, self.height)
         model = spec.compile()
@@ -479,67 +412,6 @@ class USMEnv(MujocoEnv, EzPickle):
             mujoco.mj_step1(model, data)
 
     # --- pieces of a reset -----------------------------------------------------------------
-    def _start_from_options(
-        self, options: Mapping | None
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(q, ^IR_0, servo setpoint) from the reset options, checked before anything moves."""
-        options = {} if options is None else options
-        if not isinstance(options, Mapping):
-            raise ValueError(f"reset options must be a dict, got {type(options).__name__}")
-        unknown = sorted(set(options) - set(RESET_OPTIONS))
-        if unknown:
-            raise ValueError(f"unknown reset options {unknown}; valid: {list(RESET_OPTIONS)}")
-        q = self._joint_option(options, "joint_pos", mjcf.keyframe_joint_positions("twitch"))
-        servo_target = self._joint_option(options, "servo_target", q)
-        rotation = np.eye(3)
-        if options.get("base_quat") is not None:
-            quat = as_finite_array(options["base_quat"], (4,), "options['base_quat']")
-            norm = float(np.linalg.norm(quat))
-            if abs(norm - 1.0) > 1e-3:
-                raise ValueError(f"options['base_quat'] must be a unit quaternion, |q| = {norm}")
-            rotation = quat_to_matrix(quat / norm)
-        return q, rotation, servo_target
-
-    def _joint_option(self, options: Mapping, name: str, default: np.ndarray) -> np.ndarray:
-        if options.get(name) is None:
-            return np.array(default, dtype=np.float64)
-        q = as_finite_array(options[name], (mjcf.N_JOINTS,), f"options[{name!r}]")
-        robot = self.robot
-        if np.any(q < robot.joint_lower) or np.any(q > robot.joint_upper):
-            raise ValueError(
-                f"options[{name!r}] must lie within the joint limits "
-                f"[{robot.joint_lower.min():.3f}, {robot.joint_upper.max():.3f}] rad, got {q}"
-            )
-        return q
-
-    def _reset_to(self, q: np.ndarray, R_I0: np.ndarray, servo_target: np.ndarray) -> np.ndarray:
-        self._set_current()  # before set_configuration's mj_forward
-        self.data.time = 0.0  # _diverged compares it with the steps taken
-        self.physics.set_configuration(q, R_I0)
-        self.physics.set_servo_targets(servo_target)
-        self._servo_target = servo_target.copy()
-        self._previous_action = np.zeros(self.action_space.shape, dtype=np.float64)
-        self._step_index = 0
-        self._thrusts = np.zeros(mjcf.N_THRUSTERS)
-        self._thruster_energy = 0.0
-        self._joint_energy = 0.0
-        self._saturations = 0
-        ee_rotation, ee_position = self.physics.ee_pose()
-        self.task.begin_episode(
-            EpisodeStart(
-                robot=self.robot,
-                rng=self.np_random,
-                joint_positions=q,
-                base_rotation=R_I0,
-                ee_rotation=ee_rotation,
-                ee_position=ee_position,
-                control_dt=self.control_dt,
-                steps=self._horizon_steps,
-            )
-        )
-        self._ready = True
-        self._observation = self._observe(0)
-        return self._observation.copy()
 
     def _set_current(self) -> None:
         current = self._current_setting
@@ -591,56 +463,6 @@ class USMEnv(MujocoEnv, EzPickle):
         :func:`~usm_gym.envs.step_kernels.measure` bounds the speeds."""
         return self.data.time < self._step_index * self.control_dt - self._time_tolerance
 
-    def _observe(self, step: int, true: np.ndarray | None = None) -> np.ndarray:
-        """The observation at env step ``step`` from ``true``, whose measured part holds the
-        noise-free sensor readings (read now when None); the task measures its errors on the
-        noise-free observation."""
-        if true is None:
-            true = np.empty(self.observation_space.shape)
-            step_kernels.read_sensors(
-                self.data.sensordata, self._sensor_index, self._sensor_sign, self._quat_starts,
-                true,
-            )
-        true[self._measured :] = self.task.reference(step)
-        self._true = true
-        self.task.measure(true)
-        observation = true
-        if self.sensor_noise:
-            observation = true.copy()
-            self._add_noise(observation)
-        return observation.astype(np.float32)
-
-    def _add_noise(self, observation: np.ndarray) -> None:
-        for name, std in self.sensor_noise.items():
-            if std == 0.0:
-                continue
-            part = self.observation_structure[name]
-            if name.endswith("_quat"):  # a small random rotation, kept a unit quaternion
-                half_angle = 0.5 * self.np_random.normal(0.0, std, 3)
-                perturbation = np.concatenate([[1.0], half_angle])
-                quat = quat_multiply(perturbation / np.linalg.norm(perturbation), observation[part])
-                observation[part] = quat if quat[0] >= 0.0 else -quat
-            else:
-                observation[part] += self.np_random.normal(0.0, std, part.stop - part.start)
-
-    def _info(self, terms: dict[str, float], diverged: bool) -> dict:
-        true, structure = self._true, self.observation_structure
-        return {
-            "time": self._step_index * self.control_dt,
-            **self.task.info(),
-            "end_effector_position": true[structure["ee_pos"]],
-            "end_effector_velocity": true[structure["ee_twist"]][:3],
-            "base_position": true[structure["base_pos"]],
-            "base_quat": true[structure["base_quat"]],
-            "thrusts": self._thrusts,
-            "thruster_energy": self._thruster_energy,
-            "joint_energy": self._joint_energy,
-            "joint_limit_saturations": self._saturations,
-            "diverged": diverged,
-            "reward_terms": terms,
-            **{f"reward_{name}": value for name, value in terms.items()},
-        }
-
 
 _COMPILED_ACTION_DTYPES = tuple(
     np.dtype(name) for name in ("float64", "float32", "int64", "int32")
@@ -649,57 +471,11 @@ _COMPILED_ACTION_DTYPES = tuple(
 converted to float64 first."""
 
 
-def _frame_skip(control_dt: float, timestep: float) -> int:
-    control_dt = as_finite_number(
-        control_dt, "control_dt", minimum=0.0, strict=True, maximum=MAX_CONTROL_DT
-    )
-    frame_skip = round(control_dt / timestep)
-    if frame_skip < 1 or abs(frame_skip * timestep - control_dt) > 1e-9:
-        raise ValueError(
-            f"control_dt must be a positive multiple of the physics timestep {timestep} s, "
-            f"got {control_dt}"
-        )
-    return frame_skip
-
-
-def _check_energy_model(energy_model: EnergyModel | None) -> EnergyModel:
-    """The model (default when None); the compiled step evaluates EnergyModel's own formulas,
-    so a subclass that overrides them is refused rather than ignored."""
-    if energy_model is None:
-        return EnergyModel()
-    formulas = ("thruster_power", "joint_power")
-    if not isinstance(energy_model, EnergyModel) or any(
-        getattr(type(energy_model), name) is not getattr(EnergyModel, name) for name in formulas
-    ):
-        raise ValueError(
-            "energy_model must be an EnergyModel with its own formulas (set its fields: "
-            f"{[f.name for f in dataclasses.fields(EnergyModel)]}), got {energy_model!r}"
-        )
-    return energy_model
-
-
 def env_kwargs() -> dict[str, inspect.Parameter]:
     """The env's own kwargs (physics, sensors, time, energy model, rendering): those of
     :class:`USMEnv`'s signature; every other kwarg goes to the task."""
     parameters = inspect.signature(USMEnv.__init__).parameters
     return {k: p for k, p in parameters.items() if p.kind is p.KEYWORD_ONLY}
-
-
-def task_kwargs(task_class: type[Task]) -> dict[str, inspect.Parameter]:
-    """The kwargs a task class takes: the named parameters of each ``__init__`` along its
-    MRO, down to the first that takes no ``**kwargs`` (a subclass forwarding to its base)."""
-    found: dict[str, inspect.Parameter] = {}
-    for cls in task_class.__mro__:
-        if "__init__" not in vars(cls):
-            continue
-        parameters = inspect.signature(vars(cls)["__init__"]).parameters
-        for name, parameter in parameters.items():
-            named = parameter.kind in (parameter.POSITIONAL_OR_KEYWORD, parameter.KEYWORD_ONLY)
-            if named and name != "self":
-                found.setdefault(name, parameter)
-        if not any(p.kind is p.VAR_KEYWORD for p in parameters.values()):
-            break
-    return found
 
 
 def kwarg_defaults(env_class: type[USMEnv]) -> dict[str, Any]:
@@ -718,127 +494,3 @@ def _make_task(env_class: type[USMEnv], kwargs: dict) -> Task:
     return env_class.task_class(**kwargs)
 
 
-def _has_display() -> bool:
-    """False on Linux without an X or Wayland display (other systems always have one)."""
-    if not sys.platform.startswith("linux"):
-        return True
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-
-
-def _check_horizon(episode_seconds: float, control_dt: float) -> None:
-    """Raise unless an episode holds at least one control step."""
-    if round(episode_seconds / control_dt) < 1:
-        raise ValueError(
-            f"episode_seconds ({episode_seconds:g} s) must hold at least one control step "
-            f"(control_dt = {control_dt:g} s)"
-        )
-
-
-def _check_render_size(width: int, height: int) -> None:
-    for name, value in (("width", width), ("height", height)):
-        if (
-            isinstance(value, bool)
-            or not isinstance(value, int | np.integer)
-            or not 1 <= value <= MAX_RENDER_SIZE
-        ):
-            raise ValueError(
-                f"{name} must be an integer number of pixels in [1, {MAX_RENDER_SIZE}], "
-                f"got {value!r}"
-            )
-
-
-def _check_camera(model: mujoco.MjModel, camera_name: str | None) -> None:
-    """Raise unless the model has the camera (None stands for MuJoCo's free camera)."""
-    names = [model.camera(i).name for i in range(model.ncam)]
-    if camera_name is not None and camera_name not in names:
-        raise ValueError(f"unknown camera_name {camera_name!r}; valid: {names}")
-
-
-def _sensor_addresses(model: mujoco.MjModel, names: Sequence[str]) -> np.ndarray:
-    """Indices in ``sensordata`` of the named scalar or vector sensors, concatenated."""
-    return np.concatenate(
-        [model.sensor(n).adr[0] + np.arange(model.sensor(n).dim[0]) for n in names]
-    )
-
-
-def _measurement_map(model: mujoco.MjModel) -> tuple[np.ndarray, np.ndarray]:
-    """(index, sign) with measured groups = sign * sensordata[index], in F_I where it applies.
-
-    World vectors and quaternions go through :mod:`usm_gym.frames`' signed permutations; joint
-    and base-frame (IMU, DVL) readings pass unchanged. The order is :data:`MEASURED_GROUPS`'.
-    """
-    one = np.ones(3)
-    groups = (
-        (mjcf.JOINT_POS_SENSORS, np.ones(mjcf.N_JOINTS), None),
-        (mjcf.JOINT_VEL_SENSORS, np.ones(mjcf.N_JOINTS), None),
-        (("base_pos",), frames.VECTOR_SIGNS, None),
-        (("base_quat",), frames.QUAT_SIGNS, frames.QUAT_INDEX),
-        (("base_lin_vel",), one, None),
-        (("base_ang_vel",), one, None),
-        (("ee_pos",), frames.VECTOR_SIGNS, None),
-        (("ee_quat",), frames.QUAT_SIGNS, frames.QUAT_INDEX),
-        (("ee_lin_vel",), frames.VECTOR_SIGNS, None),
-        (("ee_ang_vel",), frames.VECTOR_SIGNS, None),
-    )
-    indices, signs = [], []
-    for names, sign, permutation in groups:
-        address = _sensor_addresses(model, names)
-        indices.append(address if permutation is None else address[permutation])
-        signs.append(sign)
-    return np.concatenate(indices), np.concatenate(signs)
-
-
-def _add_reference_marker(spec: mujoco.MjSpec) -> None:
-    """A mocap body showing the reference: a green sphere with a short bar along its x axis."""
-    body = spec.worldbody.add_body(name="reference", mocap=True)
-    for geom_type, size, pos, rgba in (
-        (mujoco.mjtGeom.mjGEOM_SPHERE, [0.03, 0, 0], [0, 0, 0], [0.1, 0.9, 0.2, 0.8]),
-        (mujoco.mjtGeom.mjGEOM_BOX, [0.06, 0.006, 0.006], [0.06, 0, 0], [0.1, 0.9, 0.2, 0.8]),
-    ):
-        body.add_geom(
-            type=geom_type,
-            size=size,
-            pos=pos,
-            rgba=rgba,
-            contype=0,
-            conaffinity=0,
-            group=0,
-            density=0,
-        )
-
-
-def _water_model(
-    hydrodynamics: bool,
-    added_mass: bool | None,
-    added_mass_coefficient: float,
-    drag_coefficient: float,
-    drag_and_lift: bool,
-) -> WaterModel | None:
-    """The water model, or None without hydrodynamics (then asking for added mass is an error)."""
-    if not hydrodynamics:
-        if added_mass is not None and as_bool(added_mass, "added_mass"):
-            raise ValueError("added mass is part of the fluid model: it needs hydrodynamics=True")
-        return None
-    added_mass = True if added_mass is None else added_mass
-    return WaterModel(added_mass, added_mass_coefficient, drag_coefficient, drag_and_lift)
-
-
-def _check_current(current: Sequence[float] | str | None, hydrodynamics: bool):
-    if current is None:
-        return None
-    if isinstance(current, str):
-        if current != "random":
-            raise ValueError(f"current must be None, a 3-vector or 'random', got {current!r}")
-    else:
-        current = as_real_array(current, "current")
-        if current.shape != (3,) or not np.isfinite(current).all():
-            raise ValueError(f"current must be a finite 3-vector in F_I [m/s], got {current}")
-        if np.linalg.norm(current) > MAX_CURRENT_SPEED:
-            raise ValueError(
-                f"current must be at most {MAX_CURRENT_SPEED} m/s, got {np.linalg.norm(current):g}"
-            )
-    if not hydrodynamics:
-        raise ValueError(
-            "a water current acts through the fluid model: it needs hydrodynamics=True"
-        )
-    return current

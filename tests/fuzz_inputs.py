@@ -1,6 +1,6 @@
 """Adversarial inputs to every public constructor, the reset options and the actions.
 
-Run: ``python benchmarks/fuzz_inputs.py [--steps 5]`` (about a minute). Each keyword argument
+Run: ``python tests/fuzz_inputs.py [--steps 5]`` (about a minute). Each keyword argument
 of the envs (Track, Reach, PoseTrack, TrackResidual), of both classical policies, of
 ``EnergyModel`` and of the residual wrapper gets values of the wrong type (booleans for numbers,
 strings, None, lists, objects), non-finite and huge numbers and unknown names; reset options and
@@ -30,7 +30,8 @@ import gymnasium as gym
 import numpy as np
 
 import usm_gym  # noqa: F401  (registers the environments)
-from agents.residual import RESIDUAL_DEFAULTS, ResidualWrapper
+from agents.residual import ResidualWrapper
+from agents.residual_config import RESIDUAL_DEFAULTS
 from baselines import ReferencePolicy, TraditionalPolicy
 from usm_gym.energy import EnergyModel
 from usm_gym.envs import USMEnv

@@ -1,7 +1,7 @@
 """Adversarial input to the RL tooling: hyperparameters, ``policy_kwargs`` and ``callback``
 values, run files, sweep spaces, the commands' flags and the policies' inputs.
 
-Run: ``python benchmarks/fuzz_training.py [--seed 0] [--hyperparameter-cases 120]`` (about ten
+Run: ``python tests/fuzz_training.py [--seed 0] [--hyperparameter-cases 120]`` (about ten
 minutes on two cores; ``--quick`` for a minute). Every try ends in one of:
 
 - refused: a one-line error (exit status 2 from a command, ``TrainingError`` or ``ValueError``
