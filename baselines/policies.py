@@ -16,8 +16,14 @@ import gymnasium as gym
 from baselines import ik
 from baselines.controller import Controller, ThrusterPart
 from baselines.controller_kernels import SOLVERS
-from baselines.joint_limits import DEFAULT_ALPHA
-from baselines.joints import BaseRateTask, EndEffectorTask, JointPart, JointSolver, gain
+from baselines.joints import (
+    DEFAULT_JOINTS,
+    BaseRateTask,
+    EndEffectorTask,
+    JointPart,
+    JointSolver,
+    gain,
+)
 from baselines.thrusters import AttitudeDamping, MassCenterKeeping, NoThrusters, Stationkeeping
 from usm_gym.validation import as_bool, as_choice, refuse_unknown_kwargs
 
@@ -67,6 +73,10 @@ named "stable-hydro-quasi-static" controller, chosen by ``python benchmarks/stab
 
 IK_METHODS = SOLVERS
 """The ``ik`` methods (:mod:`baselines.ik`'s solvers)."""
+
+
+_TASK, _SOLVER, _BASE_RATE = EndEffectorTask(), JointSolver(), BaseRateTask()
+"""The parts' own defaults, which ReferencePolicy's flat kwargs take (declared once, there)."""
 
 
 class ReferencePolicy(Controller):
@@ -127,29 +137,29 @@ class ReferencePolicy(Controller):
     def __init__(
         self,
         env: gym.Env,
-        feedback: str = "position",
-        ik: str = "weighted_dls",
-        position_gain: float = 3.0,
-        orientation_gain: float = 1.0,
+        feedback: str = _TASK.feedback,
+        ik: str = _SOLVER.method,
+        position_gain: float = _TASK.position_gain,
+        orientation_gain: float = _TASK.orientation_gain,
         attitude_damping: bool = True,
-        task_dof: int | None = None,
-        epsilon: float = ik.EPSILON,
-        lambda_max: float = ik.LAMBDA_MAX,
-        lambda_w: float = ik.LAMBDA_W,
-        lambda_min: float = ik.LAMBDA_MIN,
-        limit_alpha: float = DEFAULT_ALPHA,
-        servo_compensation: bool = False,
+        task_dof: int | None = _TASK.task_dof,
+        epsilon: float = _SOLVER.epsilon,
+        lambda_max: float = _SOLVER.lambda_max,
+        lambda_w: float = _SOLVER.lambda_w,
+        lambda_min: float = _SOLVER.lambda_min,
+        limit_alpha: float = _SOLVER.limit_alpha,
+        servo_compensation: bool = DEFAULT_JOINTS.servo_compensation,
         kinematics: str = "mujoco",
         gjm: str = "rigid",
         stabilize: bool = False,
-        stabilize_weight: float = 0.1,
-        stabilize_gain: float = 1.0,
+        stabilize_weight: float = _BASE_RATE.weight,
+        stabilize_gain: float = _BASE_RATE.gain,
         thrusters: str | ThrusterPart | Mapping[str, Mapping[str, float]] | None = None,
-        jacobian: str = "generalized",
-        blend: float = 1.0,
-        velocity_gain: float = 0.0,
-        quasi_static_weight: float = 0.0,
-        fix_weight: float = 1.0,
+        jacobian: str = _TASK.jacobian,
+        blend: float = _TASK.blend,
+        velocity_gain: float = _TASK.velocity_gain,
+        quasi_static_weight: float = _TASK.quasi_static_weight,
+        fix_weight: float = _TASK.fix_weight,
         compiled: bool | str = True,
     ) -> None:
         if jacobian == "fixed_base":
