@@ -81,15 +81,16 @@ def card_rows(rows: dict[str, dict[str, dict]], agent: str, base: str | None,
 
 def _with_bars(rows: dict[str, dict[str, dict]], shown: list[tuple[str, str]],
                candidates: frozenset[str], what: str) -> list[tuple[str, str]]:
-    """``shown``, the thesis's controller, and per condition the most accurate of the
-    ``candidates`` (each label once)."""
+    """``shown``, the thesis's controller, and the most accurate of the ``candidates`` in each
+    condition, once each, saying in which conditions it is the most accurate."""
     shown = [*shown, ("reference", "the thesis's controller")]
-    for key, (name, _) in CONDITIONS.items():
+    best: dict[str, list[str]] = {}
+    for key in CONDITIONS:
         among = [label for label in rows[key] if label in candidates]
-        best = min(among, key=lambda label: rows[key][label]["rms_position_error_m"])
-        if best not in dict(shown):
-            shown.append((best, f"{what}, ({key}) {name}"))
-    return shown
+        best.setdefault(min(among, key=lambda label: rows[key][label]["rms_position_error_m"]),
+                        []).append(f"({key})")
+    return shown + [(label, f"{what} in {', '.join(keys)}") for label, keys in best.items()
+                    if label not in dict(shown)]
 
 
 def rows_table(rows: dict[str, dict[str, dict]], shown: Sequence[tuple[str, str]],

@@ -58,7 +58,7 @@ def test_the_front_page_shows_the_most_accurate_named_controller_of_each_conditi
     # the unnamed sweep point is more accurate everywhere, but the front page names names
     assert [label for label, _ in shown] == [agent, base, "reference",
                                              "stable-hydro-damped-station"]
-    assert shown[3][1].startswith("the most accurate named controller, (a)")
+    assert shown[3][1] == "the most accurate named controller in (a), (b)"
 @pytest.mark.rl
 @pytest.mark.slow
 def test_the_comparison_command_runs_end_to_end(tmp_path):
