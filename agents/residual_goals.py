@@ -28,15 +28,9 @@ def dominating(rows: dict[str, dict], label: str, classical: Sequence[str]) -> l
     ]
 
 
-def goals(
-    rows: dict[str, dict[str, dict]],
-    episodes: dict[str, dict[str, PolicyResult]],
-    classical: Sequence[str],
-    base: str,
-) -> list[str]:
-    """The residual-RL issue's goals for the shipped residual agent as table lines: each goal,
-    what was measured and whether it is met (:func:`goal_checks`)."""
-    checks = goal_checks(rows, episodes, classical, base)
+def goal_table(checks: Sequence[GoalCheck]) -> list[str]:
+    """The goals as Markdown table lines: each goal, what was measured and whether it is met
+    (:func:`goal_checks`)."""
     lines = ["| goal | measured | met |", "| --- | --- | --- |"]
     lines += [f"| {check.goal} | {check.measured} | {'yes' if check.met else 'no'} |"
               for check in checks]

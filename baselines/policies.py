@@ -232,10 +232,13 @@ THRUSTER_PRESETS: dict[str, ThrusterPart] = {
 """ReferencePolicy's thruster parts by name (its ``thrusters``)."""
 
 
-def thruster_part(thrusters: object, attitude_damping: bool = True) -> ThrusterPart:
+def thruster_part(
+    thrusters: object, attitude_damping: bool = True, start: ThrusterPart | None = None
+) -> ThrusterPart:
     """ReferencePolicy's ``thrusters`` as a part: a part as it is, a name of
     :data:`THRUSTER_PRESETS`, or ``{name: {parameter: value}}`` (that preset with those
-    parameters); None: attitude damping or none, as ``attitude_damping`` says."""
+    parameters, or ``start`` with them where ``start`` is that preset's kind); None: attitude
+    damping or none, as ``attitude_damping`` says."""
     if thrusters is None:
         thrusters = "attitude" if attitude_damping else "none"
     if isinstance(thrusters, Mapping):
@@ -244,6 +247,8 @@ def thruster_part(thrusters: object, attitude_damping: bool = True) -> ThrusterP
                              f"{thrusters!r}")
         ((name, changes),) = thrusters.items()
         preset = thruster_part(as_choice(name, "thrusters", tuple(THRUSTER_PRESETS)))
+        if type(start) is type(preset):
+            preset = start
         if not isinstance(changes, Mapping):
             raise ValueError(f"thrusters {{{name!r}: ...}} takes a mapping of parameters, got "
                              f"{changes!r}")
@@ -279,11 +284,8 @@ class NamedPolicy(NamedTuple):
         own part where it is that preset's kind (:func:`thruster_part`)."""
         kwargs = {**self.kwargs, **overrides}
         named, changes = self.kwargs.get("thrusters"), overrides.get("thrusters")
-        if isinstance(changes, Mapping) and len(changes) == 1 and isinstance(named, tuple):
-            ((name, parameters),) = changes.items()
-            preset = THRUSTER_PRESETS.get(name)
-            if type(preset) is type(named) and isinstance(parameters, Mapping):
-                kwargs["thrusters"] = {name: {**named._asdict(), **parameters}}
+        if isinstance(changes, Mapping) and isinstance(named, tuple):
+            kwargs["thrusters"] = thruster_part(changes, start=named)
         return self.cls(env, **kwargs)
 
 

@@ -32,7 +32,7 @@ import numpy as np
 from agents.comparison import PolicyResult, compare, write_figures
 from agents.pretrained import PRETRAINED, load_pretrained
 from agents.residual_controllers import base_policy_name
-from agents.residual_goals import RESIDUAL_AGENT, GoalCheck, goal_checks, goals
+from agents.residual_goals import RESIDUAL_AGENT, GoalCheck, goal_checks, goal_table
 from agents.training import HELD_OUT_SEED
 from baselines.evaluation import BENCHMARK_CONDITIONS
 from baselines.frontier_report import (
@@ -196,13 +196,13 @@ def main(argv: Sequence[str] | None = None) -> None:
                       title=f"({key}) {name}")
     figure(rows, out / "frontier.png", agents=PRETRAINED)
     text = table(rows, agents=PRETRAINED, front_only=True)
-    goal_table = "\n".join(goals(rows, episodes, classical, base))
     seeds = f"seeds {args.seed}-{args.seed + args.episodes - 1}"
     record = {"seed": args.seed, "episodes": args.episodes, "base": base, "results": rows,
               "agent_episodes": {key: {label: by_label[label].episodes for label in by_label}
                                  for key, by_label in episodes.items()}}
     (out / "comparison.json").write_text(json.dumps(record, indent=2) + "\n")
     checks = goal_checks(rows, episodes, classical, base)
+    goals = "\n".join(goal_table(checks))
     picture = out / "frontier.png"
 
     def body(page: Path) -> str:
@@ -213,7 +213,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             f"the frontier's table). `{RESIDUAL_AGENT}` sits on `{base}`. Command: "
             f"`python benchmarks/residual_comparison.py`.\n\n{text}\n\n"
             f"![The agents on the classical frontier]({link(page, picture)})\n\n"
-            f"The residual-RL goals, checked on these numbers:\n\n{goal_table}"
+            f"The residual-RL goals, checked on these numbers:\n\n{goals}"
         )
 
     print(body(out / "comparison.md"))

@@ -36,7 +36,7 @@ def test_the_goals_say_met_exactly_where_the_numbers_meet_them():
               "accurate": row(0.12, 320)},
     }
     episodes = {"a": {agent: result(agent, [1.0, 2.6]), "base": result(base, [1.2, 1.5])}}
-    lines = residual_goals.goals(rows, episodes, classical, base)
+    lines = residual_goals.goal_table(residual_goals.goal_checks(rows, episodes, classical, base))
     met = {line.split(" | ")[0].lstrip("| "): line.rstrip(" |").split(" | ")[-1]
            for line in lines[2:]}
     assert list(met.values()) == ["yes", "yes", "no", "no", "yes", "yes", "no", "yes"]
