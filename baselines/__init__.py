@@ -6,6 +6,7 @@ on a usm-gym environment.
 """
 
 from baselines.controller import Controller
+from baselines.estimators import EndEffectorFix
 from baselines.evaluation import Rollout, evaluate, rollout, tracking_metrics
 from baselines.joints import BaseRateTask, EndEffectorTask, JointPart, JointSolver
 from baselines.policies import ReferencePolicy, TraditionalPolicy
@@ -15,6 +16,7 @@ __all__ = [
     "AttitudeDamping",
     "BaseRateTask",
     "Controller",
+    "EndEffectorFix",
     "EndEffectorTask",
     "JointPart",
     "JointSolver",

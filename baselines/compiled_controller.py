@@ -115,8 +115,8 @@ class CompiledStep:
 
 @numba.njit(cache=True, error_model="numpy")
 def _batch_actions(
-    batch, actions, fields, composition, gains, joint_lower, joint_upper,
-    switches, limit_magnitude, servo_setpoint, design, inputs,
+    batch, actions, fields, composition, parts, switches, limit_magnitude, servo_setpoint,
+    design, inputs,
 ):  # pragma: no cover - compiled; the same control_step as the Python path
     """The design kinematics and :func:`control_step` for every row of ``batch``; ``design`` a
     :class:`DesignModel`; what the thruster part reads goes to the rows of ``inputs``
@@ -165,10 +165,9 @@ def _batch_actions(
         for r in range(3):
             ee[r] = d.site_xpos[d.ee_site, r]
         control_step(
-            observation, fields, composition, gains, gjm, base_angular, fixed, com, cob,
-            com_jacobian, cob_jacobian, ee, momentum, joint_lower, joint_upper,
-            switches[row], limit_magnitude[row], servo_setpoint[row], actions[row],
-            inputs.observations[row],
+            observation, fields, composition, parts, gjm, base_angular, fixed, com, cob,
+            com_jacobian, cob_jacobian, ee, momentum, switches[row], limit_magnitude[row],
+            servo_setpoint[row], actions[row], inputs.observations[row],
         )
         inputs.com[row, :] = com
         inputs.cob[row, :] = cob

@@ -28,7 +28,6 @@ import math
 import gymnasium as gym
 import numpy as np
 
-from baselines import ik
 from baselines.allocation import ALLOCATION_EPSILON, ALLOCATION_LAMBDA_N
 from baselines.compiled_controller import CompiledStep
 from baselines.controller_kernels import (
@@ -37,9 +36,11 @@ from baselines.controller_kernels import (
     SOLVERS,
     STATE_SWITCHES,
     Composition,
-    Gains,
+    JointConstants,
+    JointKernelParts,
     control_step,
 )
+from baselines.estimators import DEFAULT_ESTIMATOR, EndEffectorFix
 from baselines.joints import (
     DEFAULT_JOINTS,
     BaseRateTask,
@@ -120,6 +121,8 @@ class Controller:
         joints: the :class:`JointPart`.
         thrusters: :class:`NoThrusters`, :class:`AttitudeDamping`, :class:`Stationkeeping`,
             :class:`MassCenterKeeping` or another part of :mod:`baselines.thrusters`.
+        estimator: the :class:`~baselines.estimators.EndEffectorFix`, the end-effector
+            position both parts act on (measured, or fused with the base's fix).
         kinematics: "mujoco" (:class:`~usm_gym.design_kinematics.DesignKinematics`, a private
             MuJoCo copy of the design model) or "numpy" (the reference implementation).
         gjm: "rigid" (the thesis: zero momentum of the robot) or "hydrodynamic" (of the robot
@@ -135,6 +138,7 @@ class Controller:
         joints: JointPart = DEFAULT_JOINTS,
         thrusters: ThrusterPart = DEFAULT_THRUSTERS,
         *,
+        estimator: EndEffectorFix = DEFAULT_ESTIMATOR,
         kinematics: str = "mujoco",
         gjm: str = "rigid",
         compiled: bool | str = True,
@@ -142,6 +146,9 @@ class Controller:
         if not isinstance(joints, JointPart):
             raise ValueError(f"joints must be a JointPart, got {joints!r}")
         self.joints = joints.checked()
+        if not isinstance(estimator, EndEffectorFix):
+            raise ValueError(f"estimator must be an EndEffectorFix, got {estimator!r}")
+        self.estimator = estimator.checked()
         self.kinematics = as_choice(kinematics, "kinematics", tuple(KINEMATICS_BACKENDS))
         self.gjm = as_choice(gjm, "gjm", GJM_MODELS)
         if compiled not in COMPILED_MODES or not isinstance(compiled, bool | str):
@@ -256,9 +263,9 @@ class Controller:
 
     @property
     def parts(self) -> tuple:
-        """(joint part, thruster part, design kinematics, GJM model): what makes two
-        controllers the same controller (compiled or not, they act alike)."""
-        return self.joints, self.thrusters, self.kinematics, self.gjm
+        """(joint part, thruster part, estimator part, design kinematics, GJM model): what
+        makes two controllers the same controller (compiled or not, they act alike)."""
+        return self.joints, self.thrusters, self.estimator, self.kinematics, self.gjm
 
     @property
     def is_compiled(self) -> bool:
@@ -332,19 +339,19 @@ class Controller:
             com_jacobian, cob_jacobian = design.center_jacobians()
             momentum = design.momentum_matrix()
         if task.jacobian == "equilibrium" or task.quasi_static_weight > 0.0 or (
-            task.fix_weight < 1.0
+            self.estimator.fused
         ):
             ee = design.end_effector_position()
         state = self.state
         control_step(
-            observation, *self.kernel_settings[:3],
+            observation, *self.kernel_settings,
             np.ascontiguousarray(design.generalized_jacobian(identity)),
             np.ascontiguousarray(design.base_angular_jacobian(identity)),
             np.ascontiguousarray(design.base_jacobian()), np.array(com), np.array(cob),
             np.ascontiguousarray(com_jacobian), np.ascontiguousarray(cob_jacobian),
             np.array(ee, dtype=np.float64), np.ascontiguousarray(momentum),
-            *self.kernel_settings[3:], state.switches[row], state.limit_magnitude[row],
-            state.servo_setpoint[row], action, inputs.observations[row],
+            state.switches[row], state.limit_magnitude[row], state.servo_setpoint[row], action,
+            inputs.observations[row],
         )
         inputs.com[row], inputs.cob[row] = com, cob
         inputs.thrust_matrix[row] = design.thrust_configuration_matrix()
@@ -366,46 +373,32 @@ class Controller:
         raise ValueError(f"compiled=True is not possible: {reason}; pass compiled='auto'")
 
     def _kernel_settings(self) -> tuple:
-        """The joint part's kernel settings: (fields, composition, gains, joint lower and upper
-        limits)."""
+        """The joint kernels' settings: (fields, :class:`Composition`,
+        :class:`JointKernelParts`)."""
         joints, robot = self.joints, self.robot
         task, solver, base_rate = joints.task, joints.solver, joints.base_rate
         structure = self.structure
         fields = np.array([structure[n].start if n in structure else -1 for n in FIELDS])
         composition = Composition(
-            task_dof=int(self.task_dof),
-            feedback=FEEDBACK_MODES.index(task.feedback),
-            jacobian=JACOBIANS.index(task.jacobian),
             base_rate=base_rate is not None,
-            solver=SOLVERS.index(solver.method),
             servo_compensation=bool(joints.servo_compensation),
             center_quantities=bool(
                 task.jacobian == "equilibrium" or task.quasi_static_weight > 0.0
                 or thruster_kernel(self.thrusters).mass_center
             ),
         )
-        base_rate = base_rate or BaseRateTask()
-        gains = Gains(
-            position_gain=task.position_gain,
-            orientation_gain=task.orientation_gain,
-            epsilon=solver.epsilon,
-            lambda_max=solver.lambda_max,
-            lambda_min=solver.lambda_min,
-            lambda_w=solver.lambda_w,
-            limit_alpha=solver.limit_alpha,
-            base_rate_weight=base_rate.weight,
-            base_rate_gain=base_rate.gain,
-            max_joint_speed=float(robot.max_joint_speed),
-            control_dt=float(self.control_dt),
-            servo_time_constant=float(robot.servo_time_constant),
-            numerical_lambda_n=ik.LAMBDA_N,
-            numerical_lambda_d=ik.LAMBDA_MIN,
-            equilibrium_blend=task.blend,
-            velocity_gain=task.velocity_gain,
-            quasi_static_weight=task.quasi_static_weight,
-            fix_weight=task.fix_weight,
+        parts = JointKernelParts(
+            task._replace(jacobian=JACOBIANS.index(task.jacobian),
+                          feedback=FEEDBACK_MODES.index(task.feedback),
+                          task_dof=int(self.task_dof)),
+            base_rate or BaseRateTask(), solver._replace(method=SOLVERS.index(solver.method)),
+            self.estimator,
+            JointConstants(float(robot.max_joint_speed), float(self.control_dt),
+                           float(robot.servo_time_constant),
+                           np.ascontiguousarray(robot.joint_lower, dtype=np.float64),
+                           np.ascontiguousarray(robot.joint_upper, dtype=np.float64)),
         )
-        return fields, composition, gains, robot.joint_lower, robot.joint_upper
+        return fields, composition, parts
 
 
 _CHANGING_WRAPPERS = (

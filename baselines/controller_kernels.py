@@ -12,8 +12,9 @@ path (the design model's Python queries, then this kernel) call it. The numpy mo
 :mod:`baselines.attitude`, :mod:`baselines.allocation`, :mod:`usm_gym.kinematics`) are the
 documented equations the tests hold these kernels equal to.
 
-The joint part reads its gains from :class:`Gains` and its choices from :class:`Composition`,
-named tuples that numba types field by field.
+The joint kernels read the parts themselves (:class:`JointKernelParts`: the named tuples of
+:mod:`baselines.joints` and :mod:`baselines.estimators`, which numba types field by field) and
+what the composition adds (:class:`Composition`).
 """
 
 from __future__ import annotations
@@ -32,10 +33,10 @@ from baselines.compiled_ik import (
     weighted_damped_least_squares,
     weighted_pseudoinverse,
 )
-from baselines.ik import PROJECTION_DAMPING, QUASI_STATIC_DAMPING
+from baselines.estimators import fused_fix_observation
+from baselines.ik import LAMBDA_MIN, LAMBDA_N, PROJECTION_DAMPING, QUASI_STATIC_DAMPING
 from baselines.observation_fields import (
     BASE_ANG_VEL,
-    BASE_POS,
     BASE_QUAT,
     EE_POS,
     EE_QUAT,
@@ -75,51 +76,44 @@ setpoint stored, a servo setpoint tracked."""
 
 
 class Composition(NamedTuple):
-    """Which parts a controller has, as codes (indices into the tuples above)."""
+    """What a controller's parts make it read and do beyond their own fields: a base-rate
+    task, servo compensation, and whether the COM's and COB's Jacobians and the momentum are
+    read (the "equilibrium" Jacobian, the quasi-static task, mass-centre keeping)."""
 
-    task_dof: int
-    feedback: int
-    jacobian: int
     base_rate: bool
-    solver: int
     servo_compensation: bool
-    center_quantities: bool  # the COM's and COB's Jacobians and the momentum are read
+    center_quantities: bool
 
 
-class Gains(NamedTuple):
-    """Every number the joint part uses, SI units (the thruster parts hold their own,
-    :mod:`baselines.thrusters`).
+class JointConstants(NamedTuple):
+    """The robot's constants the joint kernels read: ``max_joint_speed`` [rad/s], the
+    control step ``control_dt`` [s], the servo's ``servo_time_constant`` [s] and the joint
+    limits ``lower``, ``upper`` (8,) [rad]."""
 
-    position_gain, orientation_gain: CLIK gains K [1/s] (eq. 3.29). epsilon, lambda_max,
-    lambda_min: adaptive damping (eq. 3.43) and its floor. lambda_w, limit_alpha: joint-limit
-    term (eq. 3.44, 3.52). base_rate_weight, base_rate_gain: the base-rate task's weight and
-    rate [1/s]. max_joint_speed [rad/s], control_dt [s], servo_time_constant [s].
-    numerical_lambda_n, numerical_lambda_d: the numerical-filtering solver's damping (eq.
-    3.46). equilibrium_blend: b in J = (1 - b) J* + b J_eq of the "equilibrium" Jacobian.
-    velocity_gain: D of the velocity error added to CLIK (dimensionless). quasi_static_weight: b
-    of the quasi-static secondary task (:func:`baselines.ik.quasi_static_correction`, 0: none).
-    fix_weight: w of the measured end-effector fix in the fused fix
-    (:func:`fused_fix_observation`, 1: the measured one).
-    """
-
-    position_gain: float
-    orientation_gain: float
-    epsilon: float
-    lambda_max: float
-    lambda_min: float
-    lambda_w: float
-    limit_alpha: float
-    base_rate_weight: float
-    base_rate_gain: float
     max_joint_speed: float
     control_dt: float
     servo_time_constant: float
-    numerical_lambda_n: float
-    numerical_lambda_d: float
-    equilibrium_blend: float
-    velocity_gain: float
-    quasi_static_weight: float
-    fix_weight: float
+    lower: np.ndarray
+    upper: np.ndarray
+
+
+class JointKernelParts(NamedTuple):
+    """What the joint kernels read of a controller's parts, each as checked, under its own
+    names, its choices as their codes (numba types numbers in a named tuple at a fraction of a
+    microsecond a call, and strings at about 20): the
+    :class:`~baselines.joints.EndEffectorTask` ``task`` (``jacobian`` an index into
+    :data:`JACOBIANS`, ``feedback`` into :data:`FEEDBACK_MODES`, ``task_dof`` resolved), the
+    :class:`~baselines.joints.BaseRateTask` ``base_rate`` (unread without one), the
+    :class:`~baselines.joints.JointSolver` ``solver`` (``method`` an index into
+    :data:`SOLVERS`), the estimator part
+    :class:`~baselines.estimators.EndEffectorFix` ``fix`` and the :class:`JointConstants`
+    ``robot``."""
+
+    task: tuple
+    base_rate: tuple
+    solver: tuple
+    fix: tuple
+    robot: JointConstants
 
 
 # --- the design model's quantities ----------------------------------------------------------
@@ -141,80 +135,67 @@ def design_quantities(
 # --- one control step -----------------------------------------------------------------------
 @numba.njit(cache=True, error_model="numpy")
 def control_step(
-    observation, fields, composition, gains, gjm_0, base_angular_0, fixed_0, com, cob,
-    com_jacobian_0, cob_jacobian_0, ee_0, momentum_0, joint_lower, joint_upper,
-    switches, limit_magnitude, servo_setpoint, action, acted,
+    observation, fields, composition, parts, gjm_0, base_angular_0, fixed_0, com, cob,
+    com_jacobian_0, cob_jacobian_0, ee_0, momentum_0, switches, limit_magnitude,
+    servo_setpoint, action, acted,
 ):  # pragma: no cover - compiled; the numpy modules are the reference it is tested against
     """The joint part's actions for one observation into ``action[:n_q]``, updating this
     environment's state (``switches`` (4,), ``limit_magnitude`` (8,), ``servo_setpoint``
-    (8,)), and the observation it acted on (the end-effector position fused where
-    ``fix_weight`` < 1) into ``acted`` (obs_dim,), for the thruster part that follows.
+    (8,)), and the observation it acted on (the end-effector position fused where the
+    :class:`~baselines.estimators.EndEffectorFix` fuses it) into ``acted`` (obs_dim,), for the
+    thruster part that follows; ``parts`` a :class:`JointKernelParts`.
     ``com_jacobian_0``, ``cob_jacobian_0`` (3, 8) and ``ee_0`` (3,), in F_0, are read by the
     "equilibrium" Jacobian and the quasi-static task only (``ee_0`` also by the fused fix),
     ``com_jacobian_0`` and ``momentum_0`` (6, 6 + 8: the base rows of the design model's mass
     matrix, plus added mass for the hydrodynamic GJM) by mass-centre keeping (and the
     "equilibrium" Jacobian) only."""
-    n_joints = joint_lower.shape[0]
+    n_joints = parts.robot.lower.shape[0]
+    task = parts.task
     R_I0 = rotation_from_quaternion(observation[fields[BASE_QUAT] : fields[BASE_QUAT] + 4])
-    if gains.fix_weight != 1.0:
-        observation = fused_fix_observation(observation, fields, gains.fix_weight, R_I0, ee_0)
+    if parts.fix.weight != 1.0:
+        observation = fused_fix_observation(observation, fields, parts.fix, R_I0, ee_0)
     q = observation[fields[JOINT_POS] : fields[JOINT_POS] + n_joints]
-    J, t_dot = end_effector_task(observation, fields, composition, gains, R_I0, gjm_0, fixed_0,
-                                 com_jacobian_0, cob_jacobian_0, ee_0, com, cob, momentum_0)
+    J, t_dot = end_effector_task(observation, fields, task, R_I0, gjm_0, fixed_0, com_jacobian_0,
+                                  cob_jacobian_0, ee_0, com, cob, momentum_0)
     if composition.base_rate:
-        J, t_dot = with_base_rate_task(observation, fields, gains, R_I0, base_angular_0, J, t_dot)
-    rates = solve_joint_rates(composition, gains, J, t_dot, q, joint_lower, joint_upper,
-                              switches, limit_magnitude)
-    if gains.quasi_static_weight > 0.0:
+        J, t_dot = with_base_rate_task(observation, fields, parts.base_rate, R_I0,
+                                       base_angular_0, J, t_dot)
+    rates = solve_joint_rates(parts.solver, J, t_dot, q, parts.robot, switches,
+                              limit_magnitude)
+    if task.quasi_static_weight > 0.0:
         J_eq = equilibrium_aware_jacobian(R_I0, np.ascontiguousarray(fixed_0[:3]),
                                           com_jacobian_0, cob_jacobian_0, ee_0, com, cob,
                                           momentum_0)
         rates = quasi_static_correction(np.ascontiguousarray(J[:3]), J_eq, t_dot[:3], rates,
-                                        gains.quasi_static_weight)
-    joint_actions(composition, gains, rates, q, joint_lower, joint_upper, switches,
-                  servo_setpoint, action)
+                                        task.quasi_static_weight)
+    joint_actions(composition, parts.robot, rates, q, switches, servo_setpoint, action)
     acted[:] = observation
 
 
 @numba.njit(cache=True, error_model="numpy")
-def fused_fix_observation(observation, fields, weight, R_I0, ee_0):  # pragma: no cover
-    """A copy of ``observation`` whose end-effector position is w p_E,meas + (1 - w) (p_0,meas
-    + ^IR_0 ^0p_E(q)), w = ``weight``, ``ee_0`` = ^0p_E (3,) of the design model
-    (:func:`baselines.estimation.fused_end_effector_fix`)."""
-    fused = observation.copy()
-    ee, base = fields[EE_POS], fields[BASE_POS]
-    for r in range(3):
-        kinematic = observation[base + r]
-        for k in range(3):
-            kinematic += R_I0[r, k] * ee_0[k]
-        fused[ee + r] = weight * observation[ee + r] + (1.0 - weight) * kinematic
-    return fused
-
-
-@numba.njit(cache=True, error_model="numpy")
 def end_effector_task(
-    observation, fields, composition, gains, R_I0, gjm_0, fixed_0, com_jacobian_0,
+    observation, fields, task, R_I0, gjm_0, fixed_0, com_jacobian_0,
     cob_jacobian_0, ee_0, com, cob, momentum_0,
 ):  # pragma: no cover - compiled
     """(J (task_dof, 8) in F_I, commanded task velocity (task_dof,)): the GJM or the fixed-base
     Jacobian rotated by ^IR_0, or the GJM blended with the equilibrium-aware Jacobian, and the
     reference with feedback (eq. 3.27, 3.29)."""
-    J0 = fixed_0 if composition.jacobian == 1 else gjm_0
-    task_dof = composition.task_dof
+    J0 = fixed_0 if task.jacobian == 1 else gjm_0
+    task_dof = task.task_dof
     J = np.zeros((task_dof, J0.shape[1]))
     for block in range(task_dof // 3):
         for r in range(3):
             for j in range(J0.shape[1]):
                 for k in range(3):
                     J[3 * block + r, j] += R_I0[r, k] * J0[3 * block + k, j]
-    if composition.jacobian == 2:
+    if task.jacobian == 2:
         J_eq = equilibrium_aware_jacobian(R_I0, np.ascontiguousarray(fixed_0[:3]),
                                           com_jacobian_0, cob_jacobian_0, ee_0, com, cob,
                                           momentum_0)
-        b = gains.equilibrium_blend
+        b = task.blend
         J[:3] = (1.0 - b) * J[:3] + b * J_eq
-    t_dot = task_velocity(observation, fields, composition.feedback, task_dof,
-                          gains.position_gain, gains.orientation_gain, gains.velocity_gain)
+    t_dot = task_velocity(observation, fields, task.feedback, task_dof,
+                          task.position_gain, task.orientation_gain, task.velocity_gain)
     return J, t_dot
 
 
@@ -258,13 +239,13 @@ def task_velocity(
 
 @numba.njit(cache=True, error_model="numpy")
 def with_base_rate_task(
-    observation, fields, gains, R_I0, base_angular_0, J, t_dot
+    observation, fields, base_rate, R_I0, base_angular_0, J, t_dot
 ):  # pragma: no cover - compiled
     """[J; w J_b] and [t; -w k omega_0]: the base-rate task stacked under the end-effector
     task, J_b = ^IR_0 (base angular Jacobian in F_0), omega_0 the base's angular velocity in
-    F_I (see :class:`baselines.joints.BaseRateTask`)."""
+    F_I (``base_rate`` a :class:`baselines.joints.BaseRateTask`)."""
     m, n = J.shape
-    w, k = gains.base_rate_weight, gains.base_rate_gain
+    w, k = base_rate.weight, base_rate.gain
     stacked = np.empty((m + 3, n))
     target = np.empty(m + 3)
     stacked[:m], target[:m] = J, t_dot
@@ -317,40 +298,43 @@ def quasi_static_correction(J, J_eq, t_dot, rates, weight):  # pragma: no cover 
 
 @numba.njit(cache=True, error_model="numpy")
 def solve_joint_rates(
-    composition, gains, J, t_dot, q, lower, upper, switches, limit_magnitude
+    solver, J, t_dot, q, robot, switches, limit_magnitude
 ):  # pragma: no cover - compiled
-    """Joint rates [rad/s] from the chosen solver (:data:`SOLVERS`), with the joint-limit
-    weights (eq. 3.50 or 3.54) for the weighted ones."""
-    solver = composition.solver
-    if solver == 1:
-        return damped_least_squares(J, t_dot, gains.epsilon, gains.lambda_max)
-    if solver == 2:
+    """Joint rates [rad/s] from the chosen solver (:data:`SOLVERS`; ``solver`` a
+    :class:`baselines.joints.JointSolver`), with the joint-limit weights (eq. 3.50 or 3.54)
+    for the weighted ones; the numerical-filtering solver's damping is :mod:`baselines.ik`'s
+    (``LAMBDA_N``, ``LAMBDA_MIN``)."""
+    method = solver.method
+    if method == 1:
+        return damped_least_squares(J, t_dot, solver.epsilon, solver.lambda_max)
+    if method == 2:
         return pseudoinverse(J, t_dot)
-    if solver == 4:
-        return numerical_filtering(J, t_dot, gains.epsilon, gains.numerical_lambda_n,
-                                   gains.numerical_lambda_d)
-    offset = solver == 0
-    weights = joint_limit_weights(q, lower, upper, gains.limit_alpha, limit_magnitude, switches[1],
-                            offset)
+    if method == 4:
+        return numerical_filtering(J, t_dot, solver.epsilon, LAMBDA_N, LAMBDA_MIN)
+    offset = method == 0
+    weights = joint_limit_weights(q, robot.lower, robot.upper, solver.limit_alpha,
+                                  limit_magnitude, switches[1], offset)
     switches[1] = True
     if offset:
-        return weighted_damped_least_squares(J, t_dot, weights, gains.lambda_w, gains.epsilon,
-                                             gains.lambda_max, gains.lambda_min)
+        return weighted_damped_least_squares(J, t_dot, weights, solver.lambda_w, solver.epsilon,
+                                             solver.lambda_max, solver.lambda_min)
     return weighted_pseudoinverse(J, t_dot, weights)
 
 
 @numba.njit(cache=True, error_model="numpy")
 def joint_actions(
-    composition, gains, rates, q, lower, upper, switches, servo_setpoint, action
+    composition, robot, rates, q, switches, servo_setpoint, action
 ):  # pragma: no cover - compiled
     """Joint rates as actions in [-1, 1] into ``action[:8]``, scaled down together if one
     saturates; with servo compensation the setpoint leads the first-order servo:
-    target q + qdot dt / (1 - exp(-dt / tau)), clipped to the limits."""
+    target q + qdot dt / (1 - exp(-dt / tau)), clipped to the limits (``robot`` the
+    :class:`JointConstants`)."""
+    lower, upper = robot.lower, robot.upper
     n = rates.shape[0]
     if not composition.servo_compensation:
         peak = 0.0
         for i in range(n):
-            action[i] = rates[i] / gains.max_joint_speed
+            action[i] = rates[i] / robot.max_joint_speed
             peak = max(peak, abs(action[i]))
         if peak > 1.0:
             for i in range(n):
@@ -359,8 +343,8 @@ def joint_actions(
     if not switches[3]:
         servo_setpoint[:] = q
         switches[3] = True
-    dt, speed = gains.control_dt, gains.max_joint_speed
-    lead = dt / -math.expm1(-dt / gains.servo_time_constant)
+    dt, speed = robot.control_dt, robot.max_joint_speed
+    lead = dt / -math.expm1(-dt / robot.servo_time_constant)
     peak = 0.0
     for i in range(n):
         target = min(max(q[i] + rates[i] * lead, lower[i]), upper[i])

@@ -1,7 +1,8 @@
 """The joint part of a controller: the end-effector task, the base-rate task and the solver,
 each a named tuple of its settings with their validation (``checked``); the joint kernels of
-:mod:`baselines.controller_kernels` read them through :class:`~baselines.controller_kernels.Gains`
-and :class:`~baselines.controller_kernels.Composition`."""
+:mod:`baselines.controller_kernels` read them as they are
+(:class:`~baselines.controller_kernels.JointKernelParts`, their choices as codes), and what
+their composition adds (:class:`~baselines.controller_kernels.Composition`)."""
 
 from __future__ import annotations
 
@@ -29,12 +30,9 @@ class EndEffectorTask(NamedTuple):
     eq. 3.27, position and orientation, not in the thesis); ``task_dof``: 3 or 6, the env's task
     when None; ``quasi_static_weight`` b > 0 adds a secondary task in the null space of the
     end-effector task that asks the equilibrium-aware Jacobian for the same velocity
-    (:func:`baselines.ik.quasi_static_correction`, position tasks, not in the thesis);
-    ``fix_weight`` w < 1 replaces the measured end-effector position, wherever the controller
-    reads it (CLIK here, the reach push of :class:`MassCenterKeeping`), by its fusion with the
-    base's fix through the design model's forward kinematics
-    (:func:`baselines.estimation.fused_end_effector_fix`; 1: the measured fix alone, the
-    thesis)."""
+    (:func:`baselines.ik.quasi_static_correction`, position tasks, not in the thesis). CLIK
+    acts on the end-effector position of the controller's estimator part
+    (:class:`~baselines.estimators.EndEffectorFix`)."""
 
     jacobian: str = "generalized"
     feedback: str = "position"
@@ -44,11 +42,10 @@ class EndEffectorTask(NamedTuple):
     blend: float = 1.0
     velocity_gain: float = 0.0
     quasi_static_weight: float = 0.0
-    fix_weight: float = 1.0
 
     def checked(self) -> EndEffectorTask:
         """The task with its choices among the valid ones and its gains finite and >= 0,
-        ``blend``, ``quasi_static_weight`` and ``fix_weight`` in [0, 1] (``ValueError`` naming
+        ``blend`` and ``quasi_static_weight`` in [0, 1] (``ValueError`` naming
         the field)."""
         task_dof = None if self.task_dof is None else as_integer(self.task_dof, "task_dof")
         if task_dof not in (None, 3, 6):
@@ -63,7 +60,6 @@ class EndEffectorTask(NamedTuple):
             gain(self.velocity_gain, "velocity_gain"),
             as_finite_number(self.quasi_static_weight, "quasi_static_weight", minimum=0.0,
                              maximum=1.0),
-            as_finite_number(self.fix_weight, "fix_weight", minimum=0.0, maximum=1.0),
         )
 
 

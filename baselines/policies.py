@@ -13,9 +13,9 @@ from typing import Any, NamedTuple
 
 import gymnasium as gym
 
-from baselines import ik
 from baselines.controller import Controller, ThrusterPart
 from baselines.controller_kernels import SOLVERS
+from baselines.estimators import DEFAULT_ESTIMATOR, EndEffectorFix
 from baselines.joints import (
     DEFAULT_JOINTS,
     BaseRateTask,
@@ -76,7 +76,8 @@ IK_METHODS = SOLVERS
 
 
 _TASK, _SOLVER, _BASE_RATE = EndEffectorTask(), JointSolver(), BaseRateTask()
-"""The parts' own defaults, which ReferencePolicy's flat kwargs take (declared once, there)."""
+_CASE_0 = Stationkeeping()
+"""The parts' own defaults, which the presets' flat kwargs take (declared once, there)."""
 
 
 class ReferencePolicy(Controller):
@@ -105,7 +106,7 @@ class ReferencePolicy(Controller):
             :class:`~baselines.joints.EndEffectorTask`.
         fix_weight: w of the measured end-effector position in the fix the controller acts
             on, fused with the base's fix through forward kinematics (0-1; 1, the measured
-            fix alone, in the thesis): :func:`baselines.estimation.fused_end_effector_fix`.
+            fix alone, in the thesis): :class:`~baselines.estimators.EndEffectorFix`.
         attitude_damping: switch the attitude controller on when the reference ends
             (``thrusters=None``; the thesis's Case 8, gains K_p 100 N m and K_d 20 N m s).
         task_dof: 3 (position) or 6 (pose); the env's task by default.
@@ -159,7 +160,7 @@ class ReferencePolicy(Controller):
         blend: float = _TASK.blend,
         velocity_gain: float = _TASK.velocity_gain,
         quasi_static_weight: float = _TASK.quasi_static_weight,
-        fix_weight: float = _TASK.fix_weight,
+        fix_weight: float = DEFAULT_ESTIMATOR.weight,
         compiled: bool | str = True,
     ) -> None:
         if jacobian == "fixed_base":
@@ -170,14 +171,15 @@ class ReferencePolicy(Controller):
         )
         joints = JointPart(
             EndEffectorTask(jacobian, feedback, position_gain, orientation_gain, task_dof, blend,
-                            velocity_gain, quasi_static_weight, fix_weight),
+                            velocity_gain, quasi_static_weight),
             base_rate if as_bool(stabilize, "stabilize") else None,
             JointSolver(ik, epsilon, lambda_max, lambda_w, lambda_min, limit_alpha),
             servo_compensation,
         )
         part = thruster_part(thrusters, as_bool(attitude_damping, "attitude_damping"))
         super().__init__(
-            env, joints, part, kinematics=kinematics, gjm=gjm, compiled=as_compiled(compiled)
+            env, joints, part, estimator=EndEffectorFix(fix_weight), kinematics=kinematics,
+            gjm=gjm, compiled=as_compiled(compiled),
         )
 
 
@@ -196,15 +198,15 @@ class TraditionalPolicy(Controller):
         self,
         env: gym.Env,
         feedback: str = "none",
-        position_gain: float = 3.0,
-        orientation_gain: float = 1.0,
-        kp: float = 200.0,
-        ko: float = 400.0,
-        kd: float = 50.0,
-        task_dof: int | None = None,
-        epsilon: float = ik.EPSILON,
-        lambda_max: float = ik.LAMBDA_MAX,
-        servo_compensation: bool = False,
+        position_gain: float = _TASK.position_gain,
+        orientation_gain: float = _TASK.orientation_gain,
+        kp: float = _CASE_0.kp,
+        ko: float = _CASE_0.ko,
+        kd: float = _CASE_0.kd,
+        task_dof: int | None = _TASK.task_dof,
+        epsilon: float = _SOLVER.epsilon,
+        lambda_max: float = _SOLVER.lambda_max,
+        servo_compensation: bool = DEFAULT_JOINTS.servo_compensation,
         kinematics: str = "mujoco",
         compiled: bool | str = True,
     ) -> None:

@@ -40,10 +40,10 @@ def oracle_action(controller: Controller, observation: np.ndarray, state: Oracle
     q = get["joint_pos"]
     R_I0 = quat_to_matrix(get["base_quat"])
     design.set_configuration(q)
-    task = joints.task
-    if task.fix_weight != 1.0:
+    task, fix = joints.task, controller.estimator
+    if fix.weight != 1.0:
         get["ee_pos"] = fused_end_effector_fix(get["ee_pos"], get["base_pos"], R_I0,
-                                               design.end_effector_position(), task.fix_weight)
+                                               design.end_effector_position(), fix.weight)
     if task.jacobian == "generalized":
         J = design.generalized_jacobian(R_I0)[: controller.task_dof]
     elif task.jacobian == "equilibrium":

@@ -13,6 +13,7 @@ from baselines import (
     AttitudeDamping,
     BaseRateTask,
     Controller,
+    EndEffectorFix,
     EndEffectorTask,
     JointPart,
     JointSolver,
@@ -103,11 +104,10 @@ COMPOSITIONS = [
      MassCenterKeeping(100.0, 60.0, ki=5.0, rate_kd=30.0, reach_kp=1000.0,
                        reach_time_constant=0.5)),
     ("fused end-effector fix", TrackEnv,
-     JointPart(GJM._replace(position_gain=6.0, velocity_gain=2.0, fix_weight=0.6),
-               base_rate=BaseRateTask()), NoThrusters()),
+     JointPart(GJM._replace(position_gain=6.0, velocity_gain=2.0), base_rate=BaseRateTask()),
+     NoThrusters()),
     ("fused fix with the reach push, 6-DOF", PoseTrackEnv,
-     JointPart(GJM._replace(fix_weight=0.3)),
-     MassCenterKeeping(100.0, 60.0, ki=5.0, rate_kd=30.0, reach_kp=1000.0,
+     JointPart(), MassCenterKeeping(100.0, 60.0, ki=5.0, rate_kd=30.0, reach_kp=1000.0,
                        reach_time_constant=0.5)),
 ]
 CONTROLLER_KWARGS = {
@@ -115,8 +115,11 @@ CONTROLLER_KWARGS = {
     "hydrodynamic GJM + stationkeeping share": {"gjm": "hydrodynamic"},
     "hydrodynamic GJM + mass-centre keeping": {"gjm": "hydrodynamic"},
     "quasi-static secondary task": {"gjm": "hydrodynamic"},
+    "fused end-effector fix": {"estimator": EndEffectorFix(0.6)},
+    "fused fix with the reach push, 6-DOF": {"estimator": EndEffectorFix(0.3)},
 }
-"""Controller settings beyond the parts (the design model's GJM)."""
+"""Controller settings beyond the joint and thruster parts (the estimator part, the design
+model's GJM)."""
 TOLERANCES = {"lambda_min 0": 1e-6}
 """Without the damping floor the normal matrix J^T J + D has a condition number up to about 1e8
 (the reason the floor exists, baselines.ik), so two correct solvers differ at 1e-8 there."""
@@ -537,6 +540,25 @@ def test_a_reach_filter_faster_than_the_control_step_is_refused():
     with pytest.raises(ValueError, match="reach_time_constant must exceed"):
         Controller(TrackEnv(), thrusters=MassCenterKeeping(reach_kp=100.0,
                                                            reach_time_constant=0.01))
+
+
+@pytest.mark.parametrize(("estimator", "match"), [
+    (EndEffectorFix(1.5), "fix_weight"), (EndEffectorFix(float("nan")), "fix_weight"),
+    (EndEffectorFix(-0.1), "fix_weight"), (0.6, "estimator must be an EndEffectorFix"),
+])
+def test_a_bad_estimator_part_is_refused(estimator, match):
+    with pytest.raises(ValueError, match=match):
+        Controller(TrackEnv(), estimator=estimator)
+
+
+def test_the_estimator_part_is_one_part_of_the_controller():
+    """``ReferencePolicy(fix_weight=w)`` is the estimator part ``EndEffectorFix(w)``, and that
+    part alone makes two controllers with the same joint and thruster parts different."""
+    env = TrackEnv()
+    fused, plain = ReferencePolicy(env, fix_weight=0.6), ReferencePolicy(env)
+    assert fused.estimator == EndEffectorFix(0.6) and plain.estimator == EndEffectorFix()
+    assert fused.joints == plain.joints and fused.thrusters == plain.thrusters
+    assert fused.parts != plain.parts
 
 
 def test_a_fused_named_controller_is_its_namesake_on_the_fused_fix():

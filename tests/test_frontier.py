@@ -45,7 +45,7 @@ def test_the_same_controller_under_two_labels_is_evaluated_once():
     fused = f"mass-center kp 100 kd 100 ki 5 kw 200 reach 500 damped {frontier_sweep.FUSED}"
     assert same[fused] == "stable-hydro-damped-mass-center-reach-fused"  # its named twin
     assert same[fused] != same["stable-hydro-damped-mass-center-reach"]  # another controller
-    assert entries[fused](make_env()).joints.task.fix_weight == frontier_sweep.FUSED_FIX_WEIGHT < 1
+    assert entries[fused](make_env()).estimator.weight == frontier_sweep.FUSED_FIX_WEIGHT < 1
     assert len(set(same.values())) < len(entries)
 
 

@@ -293,7 +293,7 @@ def test_a_run_records_every_residual_kwarg_and_a_run_on_a_retired_id_is_refused
     assert [rung.thrusters.reach_kp for rung in env.get_wrapper_attr("gate_policies")] == [
         500.0, 500.0]
     controllers = [env.get_wrapper_attr("base_policy"), *env.get_wrapper_attr("gate_policies")]
-    assert [c.joints.task.fix_weight for c in controllers] == [FUSED_FIX_WEIGHT] * 3
+    assert [c.estimator.weight for c in controllers] == [FUSED_FIX_WEIGHT] * 3
     run = tmp_path / "old"
     shutil.copytree(tiny_run, run)
     (run / "config.json").write_text(json.dumps({**config,

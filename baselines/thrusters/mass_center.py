@@ -8,6 +8,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from baselines.estimators import complementary_position
 from baselines.observation_fields import (
     BASE_ANG_VEL,
     BASE_LIN_VEL,
@@ -127,10 +128,9 @@ def mass_center_wrench(
             base_state[15 + i] = 0.0
         switches[2] = True
     elif part.reach_kp != 0.0:  # the estimate serves the reach push alone
-        share = plant.control_dt / part.reach_time_constant
-        for i in range(3):
-            predicted = base_state[i] + plant.control_dt * observation[fields[EE_TWIST] + i]
-            base_state[i] = predicted + share * (ee_position[i] - predicted)
+        complementary_position(base_state[:3], ee_position,
+                               observation[fields[EE_TWIST] : fields[EE_TWIST] + 3],
+                               plant.control_dt, part.reach_time_constant)
     limit = part.integral_limit
     error = np.empty(3)
     for i in range(3):
