@@ -128,7 +128,9 @@ def _add_evaluate(commands: argparse._SubParsersAction) -> None:
         "the task it was trained for.",
     )
     evaluate.add_argument(
-        "--agent", action="append", default=[], help="a run folder or a shipped agent's name"
+        "--agent", action="append", default=[],
+        help="a run folder or a shipped agent's name (NAME:zero-residual: its zero residual, "
+        "the classical controller the residual sits on)",
     )
     evaluate.add_argument(
         "--policy",

@@ -30,6 +30,9 @@ BASE_ENVS = ("usm_gym/Track-v1", "usm_gym/Reach-v1", "usm_gym/PoseTrack-v1")
 AGENT_CONDITION_ENVS = {"usm_gym/TrackResidual-v1": "usm_gym/Track-v1"}
 """The base env whose conditions an agent's env runs (an agent trained on a base env itself
 runs on that one)."""
+ZERO_RESIDUAL = ":zero-residual"
+"""An agent's name with this suffix: its env with a zero residual, the classical controller the
+residual sits on (for a gated agent, its ladder held at the gate a zero residual sets)."""
 METRICS = (
     ("rms_position_error_m", "RMS error [cm]", 100.0),
     ("final_position_error_m", "final error [cm]", 100.0),
@@ -52,6 +55,33 @@ class PolicyResult:
 
     def mean(self, key: str) -> float:
         return float(np.mean([episode[key] for episode in self.episodes]))
+
+
+class ZeroResidual:
+    """A policy whose action is zero on ``action_space``: a residual agent's zero residual."""
+
+    def __init__(self, action_space: gym.spaces.Box) -> None:
+        self._zero = np.zeros(action_space.shape, dtype=action_space.dtype)
+
+    def reset(self) -> None:
+        """Nothing to forget: the zero residual keeps no state."""
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self._zero.copy(), None
+
+
+def episode_differences(agent: PolicyResult, other: PolicyResult,
+                        key: str = "rms_position_error_m") -> dict[str, float | int]:
+    """Episode by episode, ``agent``'s ``key`` minus ``other``'s on the same seeds: how many
+    episodes the agent is better in (lower), the mean and the largest difference (the agent's
+    worst episode against the other)."""
+    if len(agent.episodes) != len(other.episodes):
+        raise ValueError(f"{agent.label} and {other.label} ran different numbers of episodes")
+    difference = np.array([a[key] - b[key] for a, b in zip(agent.episodes, other.episodes,
+                                                             strict=True)])
+    return {"episodes": len(difference), "better": int((difference < 0).sum()),
+            "mean_difference": float(difference.mean()),
+            "worst_difference": float(difference.max())}
 
 
 def condition_kwargs(kwargs: dict) -> dict:
@@ -104,8 +134,9 @@ def compare(
     metrics: Callable[[Rollout], dict[str, float]] = tracking_metrics,
 ) -> list[PolicyResult]:
     """Run each classical policy (:data:`CLASSICAL_POLICIES`) and each agent (a run folder or a
-    shipped name) on ``episodes`` seeded episodes (seeds ``seed``, ``seed + 1``, ...), each
-    episode's record summed up by ``metrics``."""
+    shipped name; with :data:`ZERO_RESIDUAL` appended, its zero residual) on ``episodes``
+    seeded episodes (seeds ``seed``, ``seed + 1``, ...), each episode's record summed up by
+    ``metrics``."""
     unknown = [name for name in policies if name not in CLASSICAL_POLICIES]
     if unknown:
         raise ValueError(f"unknown policy {unknown}; valid: {list(CLASSICAL_POLICIES)}")
@@ -113,7 +144,7 @@ def compare(
         raise ValueError(f"unknown env {env_id!r}; valid: {list(BASE_ENVS)}")
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    loaded = [(Path(name).name, load_agent(name)) for name in agents]
+    loaded = [(Path(name).name, load_agent(name.removesuffix(ZERO_RESIDUAL))) for name in agents]
     for label, agent in loaded:
         check_agent_condition(label, agent, env_id)
     check_seeds(seed, episodes, [agent for _, agent in loaded])
@@ -125,7 +156,8 @@ def compare(
     for label, agent in loaded:
         agent_kwargs = agent.condition_kwargs(**condition)
         env = gym.make(agent.env_id, **agent_kwargs)
-        entries.append((label, agent, env, agent.env_id, agent_kwargs))
+        policy = ZeroResidual(env.action_space) if label.endswith(ZERO_RESIDUAL) else agent
+        entries.append((label, policy, env, agent.env_id, agent_kwargs))
     results = []
     iterator = progress(entries) if progress is not None else entries
     for label, policy, env, ran_id, ran_kwargs in iterator:

@@ -85,12 +85,14 @@ def mass_center_keeping(
     rate_kd: float = 0.0,
     reach_kp: float = 0.0,
     reach_error: np.ndarray | None = None,
+    ko: float = 0.0,
+    R_hold: np.ndarray | None = None,
 ) -> np.ndarray:
     """A force on the robot's momentum centre back to where it started, as a base wrench in the
     base frame [N, N m] (not in the thesis; :class:`baselines.MassCenterKeeping`):
 
         f = -^IR_0^T (K_p e + K_i int e dt) - K_d P / m + K_r (x_0 . e_p) x_0,
-        m = ^0r_c x f - K_w omega,
+        m = ^0r_c x f - K_w omega - K_o sgn(eta~) eps~,
 
     ``offset`` e and ``integral`` [m, m s] in F_I; ``momentum_velocity`` P / m [m/s] in F_0,
     the robot's linear momentum (:func:`usm_gym.kinematics.momentum_matrix`'s linear rows) over its
@@ -99,7 +101,11 @@ def mass_center_keeping(
     push: ``reach_error`` e_p [m] in F_I, the reference minus the (estimated) end-effector
     position, whose component along the base's x axis x_0 pushes the robot along it with
     ``reach_kp`` K_r [N/m] (the nearly straight arm cannot reach further out along its axis:
-    ``benchmarks/current_heading.py``).
+    ``benchmarks/current_heading.py``); the attitude hold ``ko`` K_o [N m] toward ``R_hold``
+    (3, 3), eq. 3.33's quaternion error: :class:`baselines.MassCenterKeeping` holds the
+    hydrostatic equilibrium (eq. 3.24) of the present configuration nearest the attitude at
+    the episode's start (a current's moment turns the slender robot off its axis, and the arm
+    runs out of reach; ``benchmarks/endurance.py``).
     """
     force = -R_I0.T @ (kp * offset) - kd * momentum_velocity
     if integral is not None:
@@ -107,4 +113,6 @@ def mass_center_keeping(
     if reach_error is not None:
         force[0] += reach_kp * float(R_I0[:, 0] @ reach_error)
     moment = np.cross(mass_center, force) - rate_kd * angular_velocity
+    if R_hold is not None:
+        moment = moment + attitude_pd(R_I0, R_hold, np.zeros(3), ko, 0.0)
     return np.concatenate([force, moment])

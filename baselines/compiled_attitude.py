@@ -31,7 +31,7 @@ def attitude_wrench(
     Arguments: ^IR_0 (3, 3); the base's angular velocity (3,) [rad/s] in F_0; the total COM
     and COB (3,) [m] in F_0; K_p [N m] and K_d [N m s]; g m_tot and rho g V_tot [N].
     """
-    error = quaternion_from_matrix(matmul(_equilibrium(R_I0, com, cob).T, R_I0))
+    error = quaternion_from_matrix(matmul(equilibrium_from_centers(com, cob, R_I0).T, R_I0))
     restoring = restoring_moment(R_I0, com, cob, weight, buoyancy)
     wrench = np.zeros(6)
     for i in range(3):
@@ -40,8 +40,9 @@ def attitude_wrench(
 
 
 @numba.njit(cache=True)
-def _equilibrium(R_I0, com, cob):  # pragma: no cover - compiled
-    """^IR_0,eq of eq. 3.24: the rotation about the horizontal axis that puts the COB above."""
+def equilibrium_from_centers(com, cob, R_I0):  # pragma: no cover - compiled
+    """^IR_0,eq of eq. 3.24 (:func:`baselines.hydrostatics.equilibrium_from_centers`): ``R_I0``
+    turned about a horizontal axis until the COB is above the COM (both (3,) [m] in F_0)."""
     offset = np.zeros(3)
     for i in range(3):
         for j in range(3):

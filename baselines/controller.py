@@ -1,17 +1,20 @@
 """Controllers composed from parts, as mink composes tasks and limits (thesis chapter 3).
 
-A :class:`Controller` has a joint part and a thruster part:
+A :class:`Controller` has a joint part, a thruster part and an estimator part:
 
 - :class:`JointPart`: an :class:`EndEffectorTask` on the generalized Jacobian (eq. 3.5, the
   free-floating robot) or the fixed-base one (eq. 2.11), with the reference's feedback (eq.
   3.27, 3.29); an optional :class:`BaseRateTask` stacked under it; a :class:`JointSolver`
   (weighted damped least squares with adaptive damping and joint-limit weights, eq. 3.43-3.54,
-  or another solver of :mod:`baselines.ik`); optional servo compensation.
+  or another solver of :mod:`baselines.ik`); optional servo compensation; an optional
+  :class:`JointCentering` in the end-effector task's null space.
 - a thruster part (:mod:`baselines.thrusters`, one module a part, each with its parameters,
   their validation and its compiled kernel): :class:`NoThrusters`, :class:`AttitudeDamping`
   toward the predicted hydrostatic equilibrium (eq. 3.24, 3.33), :class:`Stationkeeping` of the
   base pose (Case 0) or :class:`MassCenterKeeping` of the robot's centre of mass, each allocated
   through B(q) (eq. 3.55-3.61), or any part registered there.
+- the estimator part :class:`~baselines.estimators.EndEffectorFix`: the end-effector position
+  the other two act on (measured, or fused with the base's fix).
 
 Every composition runs the joint kernels of :mod:`baselines.controller_kernels` and its thruster
 part's kernel: compiled (``compiled=True``: one call for the joints and one for the thrusters
@@ -44,6 +47,7 @@ from baselines.estimators import DEFAULT_ESTIMATOR, EndEffectorFix
 from baselines.joints import (
     DEFAULT_JOINTS,
     BaseRateTask,
+    JointCentering,
     JointPart,
 )
 from baselines.observation_fields import FIELDS
@@ -381,6 +385,7 @@ class Controller:
         fields = np.array([structure[n].start if n in structure else -1 for n in FIELDS])
         composition = Composition(
             base_rate=base_rate is not None,
+            centering=joints.centering is not None,
             servo_compensation=bool(joints.servo_compensation),
             center_quantities=bool(
                 task.jacobian == "equilibrium" or task.quasi_static_weight > 0.0
@@ -391,7 +396,8 @@ class Controller:
             task._replace(jacobian=JACOBIANS.index(task.jacobian),
                           feedback=FEEDBACK_MODES.index(task.feedback),
                           task_dof=int(self.task_dof)),
-            base_rate or BaseRateTask(), solver._replace(method=SOLVERS.index(solver.method)),
+            base_rate or BaseRateTask(), joints.centering or JointCentering(),
+            solver._replace(method=SOLVERS.index(solver.method)),
             self.estimator,
             JointConstants(float(robot.max_joint_speed), float(self.control_dt),
                            float(robot.servo_time_constant),

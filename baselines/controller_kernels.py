@@ -77,10 +77,12 @@ setpoint stored, a servo setpoint tracked."""
 
 class Composition(NamedTuple):
     """What a controller's parts make it read and do beyond their own fields: a base-rate
-    task, servo compensation, and whether the COM's and COB's Jacobians and the momentum are
-    read (the "equilibrium" Jacobian, the quasi-static task, mass-centre keeping)."""
+    task, a joint-centering task, servo compensation, and whether the COM's and COB's
+    Jacobians and the momentum are read (the "equilibrium" Jacobian, the quasi-static task,
+    mass-centre keeping)."""
 
     base_rate: bool
+    centering: bool
     servo_compensation: bool
     center_quantities: bool
 
@@ -103,7 +105,8 @@ class JointKernelParts(NamedTuple):
     microsecond a call, and strings at about 20): the
     :class:`~baselines.joints.EndEffectorTask` ``task`` (``jacobian`` an index into
     :data:`JACOBIANS`, ``feedback`` into :data:`FEEDBACK_MODES`, ``task_dof`` resolved), the
-    :class:`~baselines.joints.BaseRateTask` ``base_rate`` (unread without one), the
+    :class:`~baselines.joints.BaseRateTask` ``base_rate`` and the
+    :class:`~baselines.joints.JointCentering` ``centering`` (each unread without one), the
     :class:`~baselines.joints.JointSolver` ``solver`` (``method`` an index into
     :data:`SOLVERS`), the estimator part
     :class:`~baselines.estimators.EndEffectorFix` ``fix`` and the :class:`JointConstants`
@@ -111,6 +114,7 @@ class JointKernelParts(NamedTuple):
 
     task: tuple
     base_rate: tuple
+    centering: tuple
     solver: tuple
     fix: tuple
     robot: JointConstants
@@ -168,6 +172,9 @@ def control_step(
                                           momentum_0)
         rates = quasi_static_correction(np.ascontiguousarray(J[:3]), J_eq, t_dot[:3], rates,
                                         task.quasi_static_weight)
+    if composition.centering:
+        rates = joint_centering(np.ascontiguousarray(J[: task.task_dof]), rates, q,
+                                parts.robot.lower, parts.robot.upper, parts.centering.gain)
     joint_actions(composition, parts.robot, rates, q, switches, servo_setpoint, action)
     acted[:] = observation
 
@@ -264,8 +271,8 @@ def with_base_rate_task(
 
 
 @numba.njit(cache=True, error_model="numpy")
-def quasi_static_correction(J, J_eq, t_dot, rates, weight):  # pragma: no cover - compiled
-    """:func:`baselines.ik.quasi_static_correction` (its damping constants)."""
+def null_space_projector(J):  # pragma: no cover - compiled
+    """:func:`baselines.ik.null_space_projector`: I - J^T (J J^T + delta I)^-1 J (n, n)."""
     m, n = J.shape
     gram = matmul(J, J.T)
     for i in range(m):
@@ -277,6 +284,14 @@ def quasi_static_correction(J, J_eq, t_dot, rates, weight):  # pragma: no cover 
         for r in range(n):
             for k in range(m):
                 projector[r, j] -= J[k, r] * column[k]
+    return projector
+
+
+@numba.njit(cache=True, error_model="numpy")
+def quasi_static_correction(J, J_eq, t_dot, rates, weight):  # pragma: no cover - compiled
+    """:func:`baselines.ik.quasi_static_correction` (its damping constants)."""
+    m, n = J.shape
+    projector = null_space_projector(J)
     A = matmul(J_eq, projector)
     normal = matmul(A, A.T)
     residual = t_dot.copy()
@@ -293,6 +308,18 @@ def quasi_static_correction(J, J_eq, t_dot, rates, weight):  # pragma: no cover 
     for r in range(n):
         for j in range(n):
             corrected[r] += weight * projector[r, j] * pulled[j]
+    return corrected
+
+
+@numba.njit(cache=True, error_model="numpy")
+def joint_centering(J, rates, q, lower, upper, gain):  # pragma: no cover - compiled
+    """:func:`baselines.ik.joint_centering`: rates - k N (q - c), c the range's middle."""
+    n = rates.shape[0]
+    projector = null_space_projector(J)
+    corrected = rates.copy()
+    for r in range(n):
+        for j in range(n):
+            corrected[r] -= gain * projector[r, j] * (q[j] - 0.5 * (lower[j] + upper[j]))
     return corrected
 
 

@@ -127,7 +127,33 @@ def numerical_filtering(
 QUASI_STATIC_DAMPING = 1e-3
 """Damping lambda^2 of the quasi-static secondary task (:func:`quasi_static_correction`)."""
 PROJECTION_DAMPING = 1e-9
-"""Regulariser of J J^T in the null-space projector of :func:`quasi_static_correction`."""
+"""Regulariser of J J^T in :func:`null_space_projector`."""
+
+
+def null_space_projector(J: np.ndarray) -> np.ndarray:
+    """N = I - J^T (J J^T + delta I)^-1 J (n, n), the projector onto the null space of the task
+    J (m, n), delta = :data:`PROJECTION_DAMPING` (eq. 3.39's I - J# J with the exact
+    pseudoinverse): J N q_dot = 0 for every q_dot, to delta."""
+    gram = J @ J.T + PROJECTION_DAMPING * np.eye(J.shape[0])
+    return np.eye(J.shape[1]) - J.T @ np.linalg.solve(gram, J)
+
+
+def joint_centering(
+    J: np.ndarray, q_dot: np.ndarray, q: np.ndarray, lower: np.ndarray, upper: np.ndarray,
+    gain: float,
+) -> np.ndarray:
+    """Joint rates [rad/s] (n,) that also pull the joints toward the middle of their range in
+    the null space of the end-effector task J (m, n) (not in the thesis; the projected
+    gradient of Liegeois, 1977, on the potential k/2 |q - c|^2):
+
+        q_dot + N (-k (q - c)),   c = (lower + upper) / 2,
+
+    N = :func:`null_space_projector` (J), k = ``gain`` [1/s]. A secondary task of strict
+    priority: J q_dot is unchanged, and the motion it adds never moves q away from c (its
+    inner product with q - c is -k |N (q - c)|^2). Without it nothing holds the redundant
+    joints: the sensors' noise walks them into their limits during a long hold
+    (``benchmarks/endurance.py``)."""
+    return q_dot - gain * (null_space_projector(J) @ (q - 0.5 * (lower + upper)))
 
 
 def quasi_static_correction(
@@ -142,9 +168,7 @@ def quasi_static_correction(
     that the end-effector, once the base has settled at its equilibrium, moves as commanded
     too, which keeps the quasi-static loop gain J_eq J# positive where the GJM alone lets it
     turn negative (the slow drifts of ``baselines.stability.quasi_static_loop_gains``)."""
-    n = J.shape[1]
-    gram = J @ J.T + PROJECTION_DAMPING * np.eye(J.shape[0])
-    N = np.eye(n) - J.T @ np.linalg.solve(gram, J)
+    N = null_space_projector(J)
     A = J_eq @ N
     step = np.linalg.solve(A @ A.T + damping * np.eye(A.shape[0]), t_dot - J_eq @ q_dot)
     return q_dot + weight * (N @ (A.T @ step))

@@ -82,6 +82,19 @@ class BaseRateTask(NamedTuple):
         )
 
 
+class JointCentering(NamedTuple):
+    """A secondary task that pulls the joints toward the middle of their range in the null
+    space of the end-effector task, at rate ``gain`` k [1/s] (:func:`baselines.ik.joint_centering`,
+    not in the thesis): the end-effector's motion is unchanged, and the redundant joints no
+    longer wander into their limits over a long hold."""
+
+    gain: float = 0.5
+
+    def checked(self) -> JointCentering:
+        """The rate finite and >= 0."""
+        return JointCentering(gain(self.gain, "centering_gain"))
+
+
 class JointSolver(NamedTuple):
     """The velocity-level IK (:data:`~baselines.controller_kernels.SOLVERS`, defaults
     :mod:`baselines.ik`'s): adaptive damping ``epsilon`` and ``lambda_max`` (eq. 3.43) with
@@ -109,14 +122,15 @@ class JointSolver(NamedTuple):
 
 
 class JointPart(NamedTuple):
-    """What the joints do: the end-effector task, an optional base-rate task, the solver, and
+    """What the joints do: the end-effector task, an optional base-rate task, the solver,
     ``servo_compensation`` (lead the first-order servo: setpoint q + qdot dt / (1 -
-    exp(-dt / tau)), not in the thesis)."""
+    exp(-dt / tau)), not in the thesis) and an optional joint-centering task."""
 
     task: EndEffectorTask = EndEffectorTask()
     base_rate: BaseRateTask | None = None
     solver: JointSolver = JointSolver()
     servo_compensation: bool = False
+    centering: JointCentering | None = None
 
     def checked(self) -> JointPart:
         """Each part checked (``ValueError`` naming what is wrong)."""
@@ -125,9 +139,13 @@ class JointPart(NamedTuple):
             raise ValueError(f"joints needs an EndEffectorTask and a JointSolver, got {self!r}")
         if base_rate is not None and not isinstance(base_rate, BaseRateTask):
             raise ValueError(f"base_rate must be a BaseRateTask or None, got {base_rate!r}")
+        centering = self.centering
+        if centering is not None and not isinstance(centering, JointCentering):
+            raise ValueError(f"centering must be a JointCentering or None, got {centering!r}")
         return JointPart(
             task.checked(), None if base_rate is None else base_rate.checked(), solver.checked(),
             as_bool(self.servo_compensation, "servo_compensation"),
+            None if centering is None else centering.checked(),
         )
 
 

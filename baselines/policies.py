@@ -20,6 +20,7 @@ from baselines.joints import (
     DEFAULT_JOINTS,
     BaseRateTask,
     EndEffectorTask,
+    JointCentering,
     JointPart,
     JointSolver,
     gain,
@@ -43,6 +44,15 @@ SOFT_MASS_CENTER = MASS_CENTER_DEFAULTS._replace(rate_kd=30.0)
 """Soft mass-centre keeping (K_p 100, K_d 100, K_i 5, K_w 30), a point of the frontier's
 sweep and the first rung of the residual env's default ladder
 (``docs/experiments/controller-gains.md``)."""
+
+HOLD_ATTITUDE_GAIN = 100.0
+HOLD_INTEGRAL_LIMIT = 5.0
+HOLD_CENTERING_GAIN = 1.0
+"""The hold of the named "...-hold" controller: mass-centre keeping's attitude hold K_o [N m]
+(``MassCenterKeeping.ko``), its integral's clamp [m s] (``integral_limit``, 0.5 by default,
+which a 0.2 m/s current along the axis outgrows) and the joint-centering task's k [1/s]
+(``centering_gain``), chosen by ``benchmarks/endurance.py`` on validation seeds
+(``docs/experiments/endurance.md``)."""
 
 REACH_GAIN = 500.0
 """K_r [N/m] of the reach push (``MassCenterKeeping.reach_kp``) of the named "...-reach"
@@ -132,6 +142,8 @@ class ReferencePolicy(Controller):
             ``attitude_damping`` decides.
         jacobian: "generalized" (the GJM, the thesis) or "equilibrium" (the GJM blended with the
             equilibrium-aware Jacobian, weight ``blend``: :class:`~baselines.EndEffectorTask`).
+        centering_gain: k [1/s] of the joint-centering task in the end-effector task's null
+            space (:class:`~baselines.joints.JointCentering`; 0, none, in the thesis).
         compiled: True, False or "auto" (see :class:`~baselines.controller.Controller`).
     """
 
@@ -161,6 +173,7 @@ class ReferencePolicy(Controller):
         velocity_gain: float = _TASK.velocity_gain,
         quasi_static_weight: float = _TASK.quasi_static_weight,
         fix_weight: float = DEFAULT_ESTIMATOR.weight,
+        centering_gain: float = 0.0,
         compiled: bool | str = True,
     ) -> None:
         if jacobian == "fixed_base":
@@ -175,12 +188,19 @@ class ReferencePolicy(Controller):
             base_rate if as_bool(stabilize, "stabilize") else None,
             JointSolver(ik, epsilon, lambda_max, lambda_w, lambda_min, limit_alpha),
             servo_compensation,
+            _centering(centering_gain),
         )
         part = thruster_part(thrusters, as_bool(attitude_damping, "attitude_damping"))
         super().__init__(
             env, joints, part, estimator=EndEffectorFix(fix_weight), kinematics=kinematics,
             gjm=gjm, compiled=as_compiled(compiled),
         )
+
+
+def _centering(centering_gain: object) -> JointCentering | None:
+    """ReferencePolicy's ``centering_gain`` as the joint-centering task (None at 0)."""
+    k = gain(centering_gain, "centering_gain")
+    return JointCentering(k) if k > 0.0 else None
 
 
 class TraditionalPolicy(Controller):
@@ -383,6 +403,15 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
     ),
     **_mass_center_keeping("stable-hydro-damped", DAMPED_ARM),
     **_mass_center_keeping("stable-hydro-quasi-static", QUASI_STATIC_ARM),
+    "stable-hydro-damped-mass-center-reach-fused-hold": NamedPolicy(
+        "stable-hydro-damped-mass-center-reach-fused made to hold: the attitude hold (K_o "
+        f"{HOLD_ATTITUDE_GAIN:g}), the integral's clamp at {HOLD_INTEGRAL_LIMIT:g} m s and "
+        f"joint centering (k {HOLD_CENTERING_GAIN:g})",
+        ReferencePolicy,
+        {**DAMPED_ARM, "fix_weight": FUSED_FIX_WEIGHT, "centering_gain": HOLD_CENTERING_GAIN,
+         "thrusters": MASS_CENTER_DEFAULTS._replace(
+             reach_kp=REACH_GAIN, ko=HOLD_ATTITUDE_GAIN, integral_limit=HOLD_INTEGRAL_LIMIT)},
+    ),
     "reference-station": NamedPolicy(
         "GJM + CLIK, the thrusters holding the base (stationkeeping)",
         ReferencePolicy, {"thrusters": "stationkeeping"},

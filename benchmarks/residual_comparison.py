@@ -29,7 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.comparison import PolicyResult, compare, write_figures
+from agents.comparison import (
+    ZERO_RESIDUAL,
+    PolicyResult,
+    compare,
+    episode_differences,
+    write_figures,
+)
 from agents.pretrained import PRETRAINED, load_pretrained
 from agents.residual_controllers import base_policy_name
 from agents.residual_goals import RESIDUAL_AGENT, GoalCheck, goal_checks, goal_table
@@ -123,11 +129,28 @@ def glance(rows: dict[str, dict[str, dict]], base: str, checks: Sequence[GoalChe
 
 
 def card(rows: dict[str, dict[str, dict]], agent: str, base: str | None,
-         classical: Sequence[str], seeds: str) -> str:
-    """A shipped agent's held-out results for its model card (:func:`card_rows`)."""
-    return (f"Mean RMS position error and energy (thrusters + joints) per 16 s episode, "
+         classical: Sequence[str], seeds: str, zero: dict[str, dict] | None = None) -> str:
+    """A shipped agent's held-out results for its model card (:func:`card_rows`), and for the
+    residual agent its episodes against its zero residual (:func:`zero_residual_table`)."""
+    text = (f"Mean RMS position error and energy (thrusters + joints) per 16 s episode, "
             f"held-out {seeds}. Command: `python benchmarks/residual_comparison.py --cards`."
             "\n\n" + rows_table(rows, card_rows(rows, agent, base, classical), agent))
+    return text if zero is None else f"{text}\n\n{zero_residual_table(agent, zero)}"
+
+
+def zero_residual_table(agent: str, zero: dict[str, dict]) -> str:
+    """Markdown: per condition, the episodes in which ``agent`` is more accurate than its zero
+    residual, the mean difference of their RMS errors and the worst episode's."""
+    lines = [f"`{agent}` episode by episode against its zero residual (the same seeds; RMS "
+             "error, the agent's minus the zero residual's):", "",
+             "| condition | episodes better | mean difference | worst episode |",
+             "| --- | --- | --- | --- |"]
+    for key, (name, _) in CONDITIONS.items():
+        row = zero[key]
+        lines.append(f"| ({key}) {name} | {row['better']} of {row['episodes']} | "
+                     f"{row['mean_difference'] * 100:+.2f} cm | "
+                     f"{row['worst_difference'] * 100:+.2f} cm |")
+    return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -179,15 +202,19 @@ def main(argv: Sequence[str] | None = None) -> None:
         rows = recorded_rows(Path(args.classical_from), classical, args.seed, args.episodes,
                              args.episode_seconds)
     episodes: dict[str, dict[str, PolicyResult]] = {}
+    zero: dict[str, dict] = {}
     for key, (name, kwargs) in CONDITIONS.items():
         for label in tqdm([c for c in classical if c not in rows[key]],
                           desc=f"({key}) classical", unit="controller"):
             rows[key][label] = evaluate_condition(
                 entries[label], kwargs, args.episodes, args.seed, args.episode_seconds
             )
-        results = compare(sorted({"reference", base}), list(PRETRAINED), "usm_gym/Track-v1",
+        results = compare(sorted({"reference", base}),
+                          [*PRETRAINED, RESIDUAL_AGENT + ZERO_RESIDUAL], "usm_gym/Track-v1",
                           {**kwargs, **extra}, args.episodes, args.seed)
         episodes[key] = {result.label: result for result in results}
+        zero[key] = episode_differences(episodes[key][RESIDUAL_AGENT],
+                                        episodes[key].pop(RESIDUAL_AGENT + ZERO_RESIDUAL))
         for label in PRETRAINED:
             rows[key][label] = condition_row(episodes[key][label].episodes)
         shown = [episodes[key][label] for label in ("reference", base, *PRETRAINED)
@@ -199,7 +226,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     seeds = f"seeds {args.seed}-{args.seed + args.episodes - 1}"
     record = {"seed": args.seed, "episodes": args.episodes, "base": base, "results": rows,
               "agent_episodes": {key: {label: by_label[label].episodes for label in by_label}
-                                 for key, by_label in episodes.items()}}
+                                 for key, by_label in episodes.items()},
+              "zero_residual": zero}
     (out / "comparison.json").write_text(json.dumps(record, indent=2) + "\n")
     checks = goal_checks(rows, episodes, classical, base)
     goals = "\n".join(goal_table(checks))
@@ -213,6 +241,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             f"the frontier's table). `{RESIDUAL_AGENT}` sits on `{base}`. Command: "
             f"`python benchmarks/residual_comparison.py`.\n\n{text}\n\n"
             f"![The agents on the classical frontier]({link(page, picture)})\n\n"
+            f"{zero_residual_table(RESIDUAL_AGENT, zero)}\n\n"
             f"The residual-RL goals, checked on these numbers:\n\n{goals}"
         )
 
@@ -231,8 +260,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     if args.cards:
         for name in PRETRAINED:
             path = CARDS / name / "README.md"
+            residual = name == RESIDUAL_AGENT
             rewrite_block(path, CARD_START, CARD_END, card(
-                rows, name, base if name == RESIDUAL_AGENT else None, classical, seeds))
+                rows, name, base if residual else None, classical, seeds,
+                zero if residual else None))
             print(f"rewrote the held-out results of {path}")
 
 

@@ -31,6 +31,7 @@ class OracleState:
     center_start: np.ndarray | None = None
     water_share: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
     ee_estimate: np.ndarray | None = None
+    attitude_start: np.ndarray | None = None
 
 
 def oracle_action(controller: Controller, observation: np.ndarray, state: OracleState):
@@ -63,6 +64,9 @@ def oracle_action(controller: Controller, observation: np.ndarray, state: Oracle
     if task.quasi_static_weight > 0.0:
         rates = ik.quasi_static_correction(J[:3], design.equilibrium_aware_jacobian(R_I0),
                                            t_dot[:3], rates, task.quasi_static_weight)
+    if joints.centering is not None:
+        rates = ik.joint_centering(J[: controller.task_dof], rates, q, robot.joint_lower,
+                                   robot.joint_upper, joints.centering.gain)
     action[: robot.n_joints] = joint_action(controller, rates, q, state)
     thrusters = controller.thrusters
     if isinstance(thrusters, AttitudeDamping):
@@ -99,7 +103,7 @@ def center_wrench(controller: Controller, get: dict, R_I0, state: OracleState) -
     """Mass-centre keeping from the numpy modules: the momentum centre x = p_c + the water's
     share int ^IR_0 (P / m - v_c) dt, its PID (:func:`baselines.attitude.mass_center_keeping`)."""
     thrusters, robot, design = controller.thrusters, controller.robot, controller.design
-    com = design.mass_and_buoyancy_centers()[0]
+    com, cob = design.mass_and_buoyancy_centers()
     rates = np.concatenate([get["base_lin_vel"], get["base_ang_vel"], get["joint_vel"]])
     momentum_velocity = design.momentum_matrix()[:3] @ rates / robot.total_mass
     center = get["base_pos"] + R_I0 @ com
@@ -107,6 +111,7 @@ def center_wrench(controller: Controller, get: dict, R_I0, state: OracleState) -
                        + design.center_jacobians()[0] @ get["joint_vel"])
     if state.center_start is None:
         state.center_start, state.position_integral = center.copy(), np.zeros(3)
+        state.attitude_start = quat_to_matrix(get["base_quat"])
         state.water_share = np.zeros(3)
         state.ee_estimate = get["ee_pos"].copy()
     else:
@@ -120,7 +125,8 @@ def center_wrench(controller: Controller, get: dict, R_I0, state: OracleState) -
     return mass_center_keeping(
         R_I0, offset, momentum_velocity, com, get["base_ang_vel"], thrusters.kp, thrusters.kd,
         thrusters.ki, state.position_integral, thrusters.rate_kd, thrusters.reach_kp,
-        get["ref_pos"] - state.ee_estimate,
+        get["ref_pos"] - state.ee_estimate, thrusters.ko,
+        equilibrium_from_centers(com, cob, state.attitude_start),
     )
 
 

@@ -15,6 +15,7 @@ from baselines import (
     Controller,
     EndEffectorFix,
     EndEffectorTask,
+    JointCentering,
     JointPart,
     JointSolver,
     MassCenterKeeping,
@@ -103,6 +104,16 @@ COMPOSITIONS = [
     ("mass-centre keeping with the reach push", TrackEnv, JointPart(base_rate=BaseRateTask()),
      MassCenterKeeping(100.0, 60.0, ki=5.0, rate_kd=30.0, reach_kp=1000.0,
                        reach_time_constant=0.5)),
+    ("mass-centre keeping with the attitude hold", TrackEnv,
+     JointPart(base_rate=BaseRateTask()),
+     MassCenterKeeping(100.0, 60.0, ki=5.0, rate_kd=30.0, reach_kp=1000.0, ko=200.0)),
+    ("joint centering", TrackEnv,
+     JointPart(base_rate=BaseRateTask(), centering=JointCentering(0.5)), NoThrusters()),
+    ("joint centering with the quasi-static task", TrackEnv,
+     JointPart(GJM._replace(quasi_static_weight=0.3), centering=JointCentering(2.0)),
+     AttitudeDamping()),
+    ("joint centering, pose task", PoseTrackEnv, JointPart(centering=JointCentering(1.0)),
+     AttitudeDamping()),
     ("fused end-effector fix", TrackEnv,
      JointPart(GJM._replace(position_gain=6.0, velocity_gain=2.0), base_rate=BaseRateTask()),
      NoThrusters()),
@@ -299,6 +310,9 @@ def test_compiled_true_refuses_what_it_cannot_compile_and_auto_falls_back(monkey
         (JointPart(GJM._replace(jacobian="cartesian")), NoThrusters(), "unknown jacobian"),
         (JointPart(solver=JointSolver("jacobian_transpose")), NoThrusters(), "unknown ik"),
         (JointPart(base_rate=(0.1, 1.0)), NoThrusters(), "must be a BaseRateTask"),
+        (JointPart(centering=0.5), NoThrusters(), "must be a JointCentering"),
+        (JointPart(centering=JointCentering(-1.0)), NoThrusters(), "centering_gain"),
+        (JointPart(), MassCenterKeeping(ko=np.inf), "ko must be finite"),
         (JointPart(), "attitude", "thrusters must be one of .*NoThrusters"),
         (JointPart(), Stationkeeping(kp=np.nan), "kp must be finite"),
         ("gjm", NoThrusters(), "joints must be a JointPart"),
@@ -540,6 +554,27 @@ def test_a_reach_filter_faster_than_the_control_step_is_refused():
     with pytest.raises(ValueError, match="reach_time_constant must exceed"):
         Controller(TrackEnv(), thrusters=MassCenterKeeping(reach_kp=100.0,
                                                            reach_time_constant=0.01))
+
+
+def test_joint_centering_leaves_the_task_alone_and_never_pulls_away_from_the_middle(rng):
+    """Random tasks J (3 or 6, 8) and configurations: the centred rates differ from the task's
+    by a null-space motion (J dq = 0 to the projector's regulariser), whose inner product with
+    q - c is -k |N (q - c)|^2 <= 0, and which vanishes at the middle of the range."""
+    from baselines import ik
+
+    lower, upper = -np.full(8, 1.05), np.full(8, 0.95)
+    middle = 0.5 * (lower + upper)
+    for rows in (3, 6) * 5:
+        J, rates = rng.normal(size=(rows, 8)), rng.normal(size=8)
+        q = rng.uniform(lower, upper)
+        centred = ik.joint_centering(J, rates, q, lower, upper, 0.7)
+        step = centred - rates
+        np.testing.assert_allclose(J @ step, 0.0, atol=1e-7)
+        projected = ik.null_space_projector(J) @ (q - middle)
+        assert step @ (q - middle) == pytest.approx(-0.7 * projected @ projected)
+        assert step @ (q - middle) < 0.0
+        np.testing.assert_allclose(ik.joint_centering(J, rates, middle, lower, upper, 0.7),
+                                   rates, atol=1e-12)
 
 
 @pytest.mark.parametrize(("estimator", "match"), [

@@ -46,6 +46,43 @@ def test_the_goals_say_met_exactly_where_the_numbers_meet_them():
 
 
 
+def test_episode_differences_count_the_agents_better_episodes_and_its_worst():
+    from agents.comparison import episode_differences
+
+    agent, other = result("agent", [1.0, 2.6, 0.5]), result("zero", [1.2, 1.5, 0.5])
+    difference = episode_differences(agent, other)
+    assert difference["episodes"] == 3 and difference["better"] == 1  # a tie is not better
+    assert difference["mean_difference"] == pytest.approx((-0.2 + 1.1 + 0.0) / 300)
+    assert difference["worst_difference"] == pytest.approx(0.011)
+    with pytest.raises(ValueError, match="different numbers"):
+        episode_differences(agent, result("short", [1.0]))
+
+
+@pytest.mark.rl
+def test_the_zero_residual_is_the_classical_controller_it_names_bit_for_bit():
+    """The shipped agent's env with a zero action runs its ladder held at 0.5 (on the fused
+    fix, as its base), the frontier's controller of that gate: the same episode to the bit."""
+    import gymnasium as gym
+
+    from agents.comparison import ZERO_RESIDUAL, compare, condition_kwargs
+    from agents.residual_goals import RESIDUAL_AGENT
+    from baselines import frontier_sweep as sweep
+    from baselines.evaluation import rollout, tracking_metrics
+
+    kwargs = {"trajectory": "random", "sensor_noise": "realistic", "current": "random",
+              "episode_seconds": 1.0}
+    zero, = compare([], [RESIDUAL_AGENT + ZERO_RESIDUAL], "usm_gym/Track-v1", kwargs, 1)
+    assert zero.label == RESIDUAL_AGENT + ZERO_RESIDUAL
+    env = gym.make("usm_gym/Track-v1", **condition_kwargs(kwargs))
+    gains = sweep.mass_center_ladder_gains(0.5)
+    label = f"{sweep.mass_center_label(*gains, sweep.QUASI_STATIC, sweep.REACH_GAIN * 0.5)} "
+    for fused, same in ((sweep.FUSED, True), ("", False)):
+        classical = tracking_metrics(rollout(sweep.controllers()[(label + fused).strip()](env),
+                                             env, seed=20_000))
+        error = classical["rms_position_error_m"]
+        assert (zero.episodes[0]["rms_position_error_m"] == error) is same
+
+
 def test_the_front_page_shows_the_most_accurate_named_controller_of_each_condition_once():
     comparison = load_comparison()
     agent, base = comparison.RESIDUAL_AGENT, "stable-hydro-quasi-static-fused"
@@ -93,6 +130,9 @@ def test_the_comparison_command_runs_end_to_end(tmp_path):
     assert f"| `{base}` (its base) |" in glance and "| `reference` (the thesis's" in glance
     assert "goals met" in glance
     assert (tmp_path / "r" / "frontier.png").stat().st_size > 10_000
+    zero = record["zero_residual"]
+    assert set(zero) == set(record["results"]) and all(z["episodes"] == 1 for z in zero.values())
+    assert "episode by episode against its zero residual" in text
 
 
 @pytest.mark.rl

@@ -8,6 +8,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from baselines.compiled_attitude import equilibrium_from_centers
 from baselines.estimators import complementary_position
 from baselines.observation_fields import (
     BASE_ANG_VEL,
@@ -21,7 +22,7 @@ from baselines.observation_fields import (
 )
 from baselines.thrusters.allocation import allocate_thrust
 from baselines.thrusters.registry import register_thruster_part
-from usm_gym.compiled_linalg import rotation_from_quaternion
+from usm_gym.compiled_linalg import matmul, quaternion_from_matrix, rotation_from_quaternion
 from usm_gym.validation import as_finite_number
 
 
@@ -42,7 +43,15 @@ class MassCenterKeeping(NamedTuple):
     ``reach_time_constant`` [s] (:func:`baselines.estimation.complementary_position`; the
     2 cm position fix alone makes the push mostly noise). The nearly straight arm cannot reach
     further out along its axis, so a reference out there (a current carrying the robot back
-    from the end-effector towards the base) is the thrusters' to bring within reach."""
+    from the end-effector towards the base) is the thrusters' to bring within reach.
+
+    ``ko`` K_o [N m] adds an attitude hold (0: none): the moment -K_o sgn(eta~) eps~ of eq.
+    3.33's quaternion error toward the hydrostatic equilibrium (eq. 3.24) of the present
+    configuration nearest the base's attitude at the episode's first step (the start
+    attitude turned about a horizontal axis until the COB is above the COM: the heading is
+    held, and holding costs no thrust against the restoring moment). Without it only the
+    hydrostatic moment holds the attitude, and a steady current's moment on the slender robot
+    turns it off its axis until the arm cannot reach (``benchmarks/endurance.py``)."""
 
     kp: float = 100.0
     kd: float = 40.0
@@ -51,6 +60,7 @@ class MassCenterKeeping(NamedTuple):
     rate_kd: float = 0.0
     reach_kp: float = 0.0
     reach_time_constant: float = 1.0
+    ko: float = 0.0
 
     def checked(self, control_dt: float) -> MassCenterKeeping:
         """Gains finite and >= 0, the reach filter's time constant longer than the control
@@ -72,6 +82,7 @@ def mass_center_thrust(
         observation = inputs.observations[row]
         R_I0 = rotation_from_quaternion(observation[fields[BASE_QUAT] : fields[BASE_QUAT] + 4])
         wrench = mass_center_wrench(part, observation, fields, plant, R_I0, inputs.com[row],
+                                    inputs.cob[row],
                                     inputs.com_jacobian[row], inputs.momentum[row],
                                     switches[row], base_state[row])
         allocate_thrust(inputs.thrust_matrix[row], wrench, allocation, thrusts[row])
@@ -79,7 +90,7 @@ def mass_center_thrust(
 
 @numba.njit(cache=True, error_model="numpy")
 def mass_center_wrench(
-    part, observation, fields, plant, R_I0, com, com_jacobian_0, momentum_0, switches,
+    part, observation, fields, plant, R_I0, com, cob, com_jacobian_0, momentum_0, switches,
     base_state,
 ):  # pragma: no cover - compiled
     """PID of the robot's momentum centre toward where it was at the episode's first step
@@ -92,8 +103,11 @@ def mass_center_wrench(
     the linear momentum of the body (and the water the design model entrains) in F_0; the
     momentum centre x = p_c + int ^IR_0 (P / m - ^0v_c) dt, p_c = p_0 + ^IR_0 ^0r_c the centre
     of mass, ^0v_c = v_0 + omega x ^0r_c + J_c qdot its velocity; e = x - x(0) in F_I. The
-    integral is clamped to +-``integral_limit`` per axis (anti-windup). ``base_state``:
-    x(0) at 9:12, the integral at 12:15, the water's share of x at 15:18."""
+    integral is clamped to +-``integral_limit`` per axis (anti-windup). With ``ko`` the
+    moment adds -K_o sgn(eta~) eps~ toward the equilibrium nearest the first step's attitude
+    (``cob`` (3,) [m] in F_0, the design model's COB). ``base_state``: the
+    end-effector estimate at 0:3, the first attitude (w, x, y, z) at 3:7, x(0) at 9:12, the
+    integral at 12:15, the water's share of x at 15:18."""
     position = observation[fields[BASE_POS] : fields[BASE_POS] + 3]
     n = com_jacobian_0.shape[1]
     rates = np.empty(6 + n)
@@ -121,6 +135,8 @@ def mass_center_wrench(
             water[i] += R_I0[i, k] * (momentum_velocity[k] - center_velocity[k])
     ee_position = observation[fields[EE_POS] : fields[EE_POS] + 3]
     if not switches[2]:
+        for i in range(4):
+            base_state[3 + i] = observation[fields[BASE_QUAT] + i]
         for i in range(3):
             base_state[i] = ee_position[i]
             base_state[9 + i] = center[i]
@@ -156,6 +172,11 @@ def mass_center_wrench(
     wrench[3] = com[1] * force[2] - com[2] * force[1] - part.rate_kd * omega[0]
     wrench[4] = com[2] * force[0] - com[0] * force[2] - part.rate_kd * omega[1]
     wrench[5] = com[0] * force[1] - com[1] * force[0] - part.rate_kd * omega[2]
+    if part.ko != 0.0:
+        R_d = equilibrium_from_centers(com, cob, rotation_from_quaternion(base_state[3:7]))
+        attitude = quaternion_from_matrix(matmul(R_d.T, R_I0))
+        for i in range(3):
+            wrench[3 + i] -= part.ko * attitude[1 + i]
     return wrench
 
 
