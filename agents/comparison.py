@@ -70,6 +70,22 @@ class ZeroResidual:
         return self._zero.copy(), None
 
 
+def load_agent_or_zero(name: str) -> Agent:
+    """The agent ``name`` names (a shipped name or a run folder), with or without
+    :data:`ZERO_RESIDUAL`."""
+    return load_agent(name.removesuffix(ZERO_RESIDUAL))
+
+
+def agent_on_condition(name: str, agent: Agent, condition: dict) -> tuple[gym.Env, Any, dict]:
+    """(env, policy, env kwargs): ``agent``'s own env running the base-env ``condition``
+    (:func:`condition_kwargs`'s full kwargs), and the agent, or its :class:`ZeroResidual` where
+    ``name`` ends in :data:`ZERO_RESIDUAL`."""
+    kwargs = agent.condition_kwargs(**condition)
+    env = gym.make(agent.env_id, **kwargs)
+    policy = ZeroResidual(env.action_space) if name.endswith(ZERO_RESIDUAL) else agent
+    return env, policy, kwargs
+
+
 def episode_differences(agent: PolicyResult, other: PolicyResult,
                         key: str = "rms_position_error_m") -> dict[str, float | int]:
     """Episode by episode, ``agent``'s ``key`` minus ``other``'s on the same seeds: how many
@@ -144,7 +160,7 @@ def compare(
         raise ValueError(f"unknown env {env_id!r}; valid: {list(BASE_ENVS)}")
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    loaded = [(Path(name).name, load_agent(name.removesuffix(ZERO_RESIDUAL))) for name in agents]
+    loaded = [(Path(name).name, load_agent_or_zero(name)) for name in agents]
     for label, agent in loaded:
         check_agent_condition(label, agent, env_id)
     check_seeds(seed, episodes, [agent for _, agent in loaded])
@@ -154,9 +170,7 @@ def compare(
         env = gym.make(env_id, **condition)
         entries.append((name, make_named_policy(name, env), env, env_id, condition))
     for label, agent in loaded:
-        agent_kwargs = agent.condition_kwargs(**condition)
-        env = gym.make(agent.env_id, **agent_kwargs)
-        policy = ZeroResidual(env.action_space) if label.endswith(ZERO_RESIDUAL) else agent
+        env, policy, agent_kwargs = agent_on_condition(label, agent, condition)
         entries.append((label, policy, env, agent.env_id, agent_kwargs))
     results = []
     iterator = progress(entries) if progress is not None else entries

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import NamedTuple
 
-from agents.comparison import PolicyResult
+from agents.comparison import PolicyResult, episode_differences
 from baselines.evaluation import BENCHMARK_CONDITIONS
 
 CONDITIONS = BENCHMARK_CONDITIONS
@@ -68,11 +68,7 @@ def goal_checks(
             f"{theirs['rms_position_error_m'] * 100:.2f} cm",
             better,
         ))
-    worst = max(
-        mine["rms_position_error_m"] - theirs["rms_position_error_m"]
-        for mine, theirs in zip(episodes["a"][agent].episodes, episodes["a"][base].episodes,
-                                strict=True)
-    )
+    worst = episode_differences(episodes["a"][agent], episodes["a"][base])["worst_difference"]
     checks.append(GoalCheck(
         "1a-episodes", "1. (a) no episode worse than the base by more than 1 cm",
         f"worst {worst * 100:+.2f} cm", worst <= 0.01,

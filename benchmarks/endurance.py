@@ -36,8 +36,12 @@ import gymnasium as gym
 import numpy as np
 
 import usm_gym  # noqa: F401  (registers the environments)
-from agents.comparison import ZERO_RESIDUAL, ZeroResidual, condition_kwargs
-from agents.pretrained import load_agent
+from agents.comparison import (
+    ZERO_RESIDUAL,
+    agent_on_condition,
+    condition_kwargs,
+    load_agent_or_zero,
+)
 from agents.training import HELD_OUT_SEED
 from baselines.policies import NAMED_POLICIES, make_named_policy
 
@@ -93,9 +97,8 @@ def hold(name: str, condition: Condition, minutes: float, overrides: dict | None
         env = gym.make("usm_gym/Track-v1", **kwargs)
         policy = make_named_policy(name, env, **(overrides or {}))
     else:
-        agent = load_agent(name.removesuffix(ZERO_RESIDUAL))
-        env = gym.make(agent.env_id, **agent.condition_kwargs(**condition_kwargs(kwargs)))
-        policy = ZeroResidual(env.action_space) if name.endswith(ZERO_RESIDUAL) else agent
+        env, policy, _ = agent_on_condition(name, load_agent_or_zero(name),
+                                            condition_kwargs(kwargs))
     observation, info = env.reset(seed=condition.seed)
     policy.reset()
     dt = env.unwrapped.dt
@@ -233,7 +236,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         parser.error(f"--overrides must be a JSON object, got {args.overrides!r}")
     for name in args.agents:
         try:
-            load_agent(name.removesuffix(ZERO_RESIDUAL))
+            load_agent_or_zero(name)
         except (FileNotFoundError, ValueError) as error:
             parser.error(f"--agents {name}: {error}")
     names = [*args.policies, *args.agents]
