@@ -217,7 +217,7 @@ def figure(rows: dict, path: Path) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=48)
     parser.add_argument("--seed", type=int, default=HELD_OUT_SEED, help="first seed")
     parser.add_argument("--out", default="docs/current", help="folder for table and figure")

@@ -1,5 +1,6 @@
-"""Endurance: the thesis maneuver, then its final point held for minutes to an hour, in still
-water and in constant currents from eight headings, realistic sensors.
+"""Endurance: the thesis maneuver's last point held for minutes to an hour, in a current.
+
+Still water and constant currents from eight headings, realistic sensors.
 
 Run: ``python benchmarks/endurance.py [--minutes 10] [--speed 0.2] [--headings 8]
 [--policies NAME ...] [--seed 20000] [--workers 2] [--out docs/endurance]``. An hour
@@ -204,22 +205,30 @@ def _hold(task: tuple[str, Condition, float, dict]) -> tuple[str, str, dict]:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--minutes", type=float, default=10.0, help="length of each hold")
-    parser.add_argument("--speed", type=float, default=0.2, help="the current [m/s]")
-    parser.add_argument("--headings", type=int, default=8)
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--minutes", type=float, default=10.0,
+                        help="length of each hold, 1-60 (default: %(default)s)")
+    parser.add_argument("--speed", type=float, default=0.2,
+                        help="the current [m/s] (default: %(default)s)")
+    parser.add_argument("--headings", type=int, default=8,
+                        help="current headings, evenly spaced (default: %(default)s)")
     parser.add_argument("--policies", nargs="*", default=list(POLICIES),
-                        choices=sorted(NAMED_POLICIES), metavar="NAME")
+                        choices=sorted(NAMED_POLICIES), metavar="NAME",
+                        help="named classical controllers (usm-gym controllers lists them; "
+                        "default: the frontier's most accurate, the hold, stationkeeping, "
+                        "the thesis's)")
     parser.add_argument("--agents", nargs="*", default=[], metavar="NAME_OR_RUN",
                         help=f"shipped agents or run folders (NAME{ZERO_RESIDUAL}: its zero "
                         "residual)")
     parser.add_argument("--seed", type=int, default=HELD_OUT_SEED, help="first seed")
-    parser.add_argument("--workers", type=int, default=2, help="processes")
-    parser.add_argument("--out", default="docs/endurance")
+    parser.add_argument("--workers", type=int, default=2,
+                        help="processes (default: %(default)s)")
+    parser.add_argument("--out", default="docs/endurance",
+                        help="folder for endurance.md, .json and .png (default: %(default)s)")
     parser.add_argument("--overrides", type=json.loads, default={},
                         help="JSON kwargs on top of every named controller's settings, e.g. "
                         "'{\"thrusters\": {\"mass_center\": {\"ko\": 100}}}'")
-    parser.add_argument("--no-progress", action="store_true")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     raw = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(raw)
     if not (math.isfinite(args.minutes) and 1.0 <= args.minutes <= 60.0):

@@ -93,7 +93,7 @@ RESIDUAL_SPACES_TIMED = ("gate", "wrench", "thrusters")
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--chunks", type=int, default=60, help="turns per measurement")
     parser.add_argument("--chunk", type=int, default=25, help="env steps per turn")
     args = parser.parse_args()

@@ -59,7 +59,7 @@ def _saved_results(path: Path, args: argparse.Namespace) -> dict[str, dict[str, 
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--seed", type=int, default=20_000, help="first seed (held-out)")
     parser.add_argument("--out", default="docs/frontier", help="folder for table and figure")

@@ -102,7 +102,7 @@ def table(rows: list[dict], gates: Sequence[float], low: float) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("agent", nargs="?", default="track-residual",
                         help=f"a shipped agent ({', '.join(PRETRAINED)}) or a run folder")
     parser.add_argument("--condition", choices=list(BENCHMARK_CONDITIONS), default="b")

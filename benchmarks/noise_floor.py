@@ -128,7 +128,7 @@ def figure(results: dict, path: Path) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--seed", type=int, default=20_000, help="first seed")
     parser.add_argument("--out", default="docs/noise", help="folder for table and figure")

@@ -113,7 +113,7 @@ def report(runs: dict[str, list[dict[str, float]]]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("policies", nargs="+",
                         help="shipped agents, run folders or frontier labels; the first is the "
                              "one the others are compared with")

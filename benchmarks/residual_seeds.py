@@ -90,7 +90,7 @@ def goals_met(run: Path, results: dict[str, list[dict]], classical: dict, args) 
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", type=Path)
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--seed", type=int, default=HELD_OUT_SEED)

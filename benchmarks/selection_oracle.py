@@ -146,7 +146,7 @@ def table(result: dict, condition: str, episodes: int, seed: int, command: str) 
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("labels", nargs="*", default=list(CONTROLLERS),
                         help="frontier labels (benchmarks/frontier.py; default the seven most "
                              "accurate in a current)")

@@ -83,7 +83,7 @@ def largest(env, q, **policy_kwargs):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--random", type=int, default=20, help="random hold configurations")
     parser.add_argument("--out", default="docs/stability", help="folder for the figures")
     parser.add_argument("--episodes", type=int, default=12, help="random-trajectory episodes")

@@ -41,7 +41,7 @@ def largest_rate(env, holds: dict[str, np.ndarray], kwargs: dict) -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--episodes", type=int, default=12)
     parser.add_argument("--seed", type=int, default=10_000, help="first seed (validation)")
     args = parser.parse_args()

@@ -21,7 +21,7 @@ from usm_gym.envs import TrackEnv  # noqa: E402
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", default="docs/reference_policy.gif", help="GIF file to write")
     parser.add_argument("--fps", type=int, default=10, help="frames per second (divides 50)")
     parser.add_argument("--width", type=int, default=400)
