@@ -108,7 +108,8 @@ class CompiledStep:
         inputs = controller.thruster_inputs(len(batch))
         _batch_actions(
             np.ascontiguousarray(batch, dtype=np.float64), actions, *controller.kernel_settings,
-            state.switches, state.limit_magnitude, state.servo_setpoint, self._design, inputs,
+            state.switches, state.limit_magnitude, state.servo_setpoint, state.held, self._design,
+            inputs,
         )
         controller.thrust(inputs, actions)
 
@@ -116,7 +117,7 @@ class CompiledStep:
 @numba.njit(cache=True, error_model="numpy")
 def _batch_actions(
     batch, actions, fields, composition, parts, switches, limit_magnitude, servo_setpoint,
-    design, inputs,
+    held, design, inputs,
 ):  # pragma: no cover - compiled; the same control_step as the Python path
     """The design kinematics and :func:`control_step` for every row of ``batch``; ``design`` a
     :class:`DesignModel`; what the thruster part reads goes to the rows of ``inputs``
@@ -167,7 +168,7 @@ def _batch_actions(
         control_step(
             observation, fields, composition, parts, gjm, base_angular, fixed, com, cob,
             com_jacobian, cob_jacobian, ee, momentum, switches[row], limit_magnitude[row],
-            servo_setpoint[row], actions[row], inputs.observations[row],
+            servo_setpoint[row], held[row], actions[row], inputs.observations[row],
         )
         inputs.com[row, :] = com
         inputs.cob[row, :] = cob

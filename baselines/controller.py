@@ -86,7 +86,8 @@ DEFAULT_THRUSTERS = AttitudeDamping()
 @dataclasses.dataclass
 class ControllerState:
     """What a controller remembers per environment within an episode (see
-    :data:`~baselines.controller_kernels.STATE_SWITCHES`)."""
+    :data:`~baselines.controller_kernels.STATE_SWITCHES`; ``held``: how long the reference has
+    held its last point [s], for the joint centering's ramp)."""
 
     switches: np.ndarray = dataclasses.field(
         default_factory=lambda: np.zeros((0, len(STATE_SWITCHES)), dtype=np.bool_)
@@ -98,6 +99,7 @@ class ControllerState:
     servo_setpoint: np.ndarray = dataclasses.field(
         default_factory=lambda: np.zeros((0, mjcf.N_JOINTS))
     )
+    held: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 1)))
 
     def grow(self, n: int) -> None:
         """Room for ``n`` environments (new ones start a fresh episode)."""
@@ -113,8 +115,11 @@ class ControllerState:
         """Forget the episode of the environments ``indices`` (all when None)."""
         if indices is None:
             self.switches[:] = False
+            self.held[:] = 0.0
         else:
-            self.switches[indices[indices < len(self.switches)]] = False
+            known = indices[indices < len(self.switches)]
+            self.switches[known] = False
+            self.held[known] = 0.0
 
 
 class Controller:
@@ -354,7 +359,8 @@ class Controller:
             np.ascontiguousarray(design.base_jacobian()), np.array(com), np.array(cob),
             np.ascontiguousarray(com_jacobian), np.ascontiguousarray(cob_jacobian),
             np.array(ee, dtype=np.float64), np.ascontiguousarray(momentum),
-            state.switches[row], state.limit_magnitude[row], state.servo_setpoint[row], action,
+            state.switches[row], state.limit_magnitude[row], state.servo_setpoint[row],
+            state.held[row], action,
             inputs.observations[row],
         )
         inputs.com[row], inputs.cob[row] = com, cob

@@ -42,11 +42,13 @@ from baselines.observation_fields import (
     EE_QUAT,
     EE_TWIST,
     JOINT_POS,
+    PHASE,
     REF_ANG_VEL,
     REF_POS,
     REF_QUAT,
     REF_VEL,
 )
+from baselines.reference_hold import counted_hold_level
 from usm_gym.compiled_linalg import (
     cholesky_factor,
     cholesky_solve,
@@ -141,11 +143,12 @@ def design_quantities(
 def control_step(
     observation, fields, composition, parts, gjm_0, base_angular_0, fixed_0, com, cob,
     com_jacobian_0, cob_jacobian_0, ee_0, momentum_0, switches, limit_magnitude,
-    servo_setpoint, action, acted,
+    servo_setpoint, held, action, acted,
 ):  # pragma: no cover - compiled; the numpy modules are the reference it is tested against
     """The joint part's actions for one observation into ``action[:n_q]``, updating this
     environment's state (``switches`` (4,), ``limit_magnitude`` (8,), ``servo_setpoint``
-    (8,)), and the observation it acted on (the end-effector position fused where the
+    (8,), ``held`` (1,): how long the reference has held its last point [s]), and the
+    observation it acted on (the end-effector position fused where the
     :class:`~baselines.estimators.EndEffectorFix` fuses it) into ``acted`` (obs_dim,), for the
     thruster part that follows; ``parts`` a :class:`JointKernelParts`.
     ``com_jacobian_0``, ``cob_jacobian_0`` (3, 8) and ``ee_0`` (3,), in F_0, are read by the
@@ -173,8 +176,13 @@ def control_step(
         rates = quasi_static_correction(np.ascontiguousarray(J[:3]), J_eq, t_dot[:3], rates,
                                         task.quasi_static_weight)
     if composition.centering:
-        rates = joint_centering(np.ascontiguousarray(J[: task.task_dof]), rates, q,
-                                parts.robot.lower, parts.robot.upper, parts.centering.gain)
+        centering = parts.centering
+        k = centering.gain * counted_hold_level(centering.after_reference, centering.ramp,
+                                                observation[fields[PHASE]],
+                                                parts.robot.control_dt, held, 0)
+        if k > 0.0:
+            rates = joint_centering(np.ascontiguousarray(J[: task.task_dof]), rates, q,
+                                    parts.robot.lower, parts.robot.upper, k)
     joint_actions(composition, parts.robot, rates, q, switches, servo_setpoint, action)
     acted[:] = observation
 

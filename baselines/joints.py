@@ -11,6 +11,7 @@ from typing import NamedTuple
 from baselines import ik
 from baselines.controller_kernels import FEEDBACK_MODES, JACOBIANS, SOLVERS
 from baselines.joint_limits import DEFAULT_ALPHA
+from baselines.reference_hold import hold_level
 from usm_gym.validation import as_bool, as_choice, as_finite_number, as_integer
 
 MAX_DAMPING = 1e3
@@ -86,13 +87,29 @@ class JointCentering(NamedTuple):
     """A secondary task that pulls the joints toward the middle of their range in the null
     space of the end-effector task, at rate ``gain`` k [1/s] (:func:`baselines.ik.joint_centering`,
     not in the thesis): the end-effector's motion is unchanged, and the redundant joints no
-    longer wander into their limits over a long hold."""
+    longer wander into their limits over a long hold. With ``after_reference`` it acts only
+    once the reference has reached its end (the observation's phase is 1) and holds its last
+    point, its rate rising linearly from 0 to k over the first ``ramp`` [s] of the hold (0: at
+    once), and leaves the tracking of a moving reference alone."""
 
     gain: float = 0.5
+    after_reference: bool = False
+    ramp: float = 0.0
 
     def checked(self) -> JointCentering:
-        """The rate finite and >= 0."""
-        return JointCentering(gain(self.gain, "centering_gain"))
+        """The rate finite and >= 0, the ramp finite and >= 0 and only after the reference."""
+        checked = JointCentering(gain(self.gain, "centering_gain"),
+                                 as_bool(self.after_reference, "after_reference"),
+                                 as_finite_number(self.ramp, "centering_ramp", minimum=0.0))
+        if checked.ramp > 0.0 and not checked.after_reference:
+            raise ValueError("centering_ramp needs after_reference: the ramp starts where the "
+                             "reference ends")
+        return checked
+
+    def rate(self, phase: float, seconds_held: float) -> float:
+        """k [1/s] at the reference's ``phase`` after it has held its last point for
+        ``seconds_held`` [s] (:func:`baselines.reference_hold.hold_level`)."""
+        return self.gain * hold_level(self.after_reference, self.ramp, phase, seconds_held)
 
 
 class JointSolver(NamedTuple):

@@ -48,11 +48,12 @@ sweep and the first rung of the residual env's default ladder
 HOLD_ATTITUDE_GAIN = 100.0
 HOLD_INTEGRAL_LIMIT = 5.0
 HOLD_CENTERING_GAIN = 1.0
+HOLD_WATER_LEAK = 0.01
 """The hold of the named "...-hold" controller: mass-centre keeping's attitude hold K_o [N m]
 (``MassCenterKeeping.ko``), its integral's clamp [m s] (``integral_limit``, 0.5 by default,
-which a 0.2 m/s current along the axis outgrows) and the joint-centering task's k [1/s]
-(``centering_gain``), chosen by ``benchmarks/endurance.py`` on validation seeds
-(``docs/experiments/endurance.md``)."""
+which a 0.2 m/s current along the axis outgrows), the joint-centering task's k [1/s]
+(``centering_gain``) and the water share's leak [1/s] (``water_leak``), chosen by
+``benchmarks/endurance.py`` on validation seeds (``docs/experiments/endurance.md``)."""
 
 REACH_GAIN = 500.0
 """K_r [N/m] of the reach push (``MassCenterKeeping.reach_kp``) of the named "...-reach"
@@ -143,7 +144,9 @@ class ReferencePolicy(Controller):
         jacobian: "generalized" (the GJM, the thesis) or "equilibrium" (the GJM blended with the
             equilibrium-aware Jacobian, weight ``blend``: :class:`~baselines.EndEffectorTask`).
         centering_gain: k [1/s] of the joint-centering task in the end-effector task's null
-            space (:class:`~baselines.joints.JointCentering`; 0, none, in the thesis).
+            space (:class:`~baselines.joints.JointCentering`; 0, none, in the thesis);
+            ``centering_after_reference``: only once the reference holds its last point,
+            rising to k over ``centering_ramp`` [s].
         compiled: True, False or "auto" (see :class:`~baselines.controller.Controller`).
     """
 
@@ -174,6 +177,8 @@ class ReferencePolicy(Controller):
         quasi_static_weight: float = _TASK.quasi_static_weight,
         fix_weight: float = DEFAULT_ESTIMATOR.weight,
         centering_gain: float = 0.0,
+        centering_after_reference: bool = False,
+        centering_ramp: float = 0.0,
         compiled: bool | str = True,
     ) -> None:
         if jacobian == "fixed_base":
@@ -188,7 +193,7 @@ class ReferencePolicy(Controller):
             base_rate if as_bool(stabilize, "stabilize") else None,
             JointSolver(ik, epsilon, lambda_max, lambda_w, lambda_min, limit_alpha),
             servo_compensation,
-            _centering(centering_gain),
+            _centering(centering_gain, centering_after_reference, centering_ramp),
         )
         part = thruster_part(thrusters, as_bool(attitude_damping, "attitude_damping"))
         super().__init__(
@@ -197,10 +202,13 @@ class ReferencePolicy(Controller):
         )
 
 
-def _centering(centering_gain: object) -> JointCentering | None:
-    """ReferencePolicy's ``centering_gain`` as the joint-centering task (None at 0)."""
-    k = gain(centering_gain, "centering_gain")
-    return JointCentering(k) if k > 0.0 else None
+def _centering(centering_gain: object, after_reference: object,
+               ramp: object) -> JointCentering | None:
+    """ReferencePolicy's ``centering_gain``, ``centering_after_reference`` and
+    ``centering_ramp`` as the joint-centering task (None at k = 0)."""
+    after = as_bool(after_reference, "centering_after_reference")
+    centering = JointCentering(centering_gain, after, ramp).checked()
+    return centering if centering.gain > 0.0 else None
 
 
 class TraditionalPolicy(Controller):
@@ -405,12 +413,14 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
     **_mass_center_keeping("stable-hydro-quasi-static", QUASI_STATIC_ARM),
     "stable-hydro-damped-mass-center-reach-fused-hold": NamedPolicy(
         "stable-hydro-damped-mass-center-reach-fused made to hold: the attitude hold (K_o "
-        f"{HOLD_ATTITUDE_GAIN:g}), the integral's clamp at {HOLD_INTEGRAL_LIMIT:g} m s and "
-        f"joint centering (k {HOLD_CENTERING_GAIN:g})",
+        f"{HOLD_ATTITUDE_GAIN:g}), the integral's clamp at {HOLD_INTEGRAL_LIMIT:g} m s, "
+        f"joint centering (k {HOLD_CENTERING_GAIN:g}) and the water share leaking at "
+        f"{HOLD_WATER_LEAK:g}/s",
         ReferencePolicy,
         {**DAMPED_ARM, "fix_weight": FUSED_FIX_WEIGHT, "centering_gain": HOLD_CENTERING_GAIN,
          "thrusters": MASS_CENTER_DEFAULTS._replace(
-             reach_kp=REACH_GAIN, ko=HOLD_ATTITUDE_GAIN, integral_limit=HOLD_INTEGRAL_LIMIT)},
+             reach_kp=REACH_GAIN, ko=HOLD_ATTITUDE_GAIN, integral_limit=HOLD_INTEGRAL_LIMIT,
+             water_leak=HOLD_WATER_LEAK)},
     ),
     "reference-station": NamedPolicy(
         "GJM + CLIK, the thrusters holding the base (stationkeeping)",

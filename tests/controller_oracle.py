@@ -17,6 +17,7 @@ from baselines.estimation import complementary_position, fused_end_effector_fix
 from baselines.feedback import position_feedback, velocity_feedback
 from baselines.hydrostatics import equilibrium_from_centers
 from baselines.joint_limits import joint_limit_weights
+from baselines.reference_hold import hold_level
 from baselines.thrusters import AttitudeDamping, MassCenterKeeping, Stationkeeping
 from usm_gym.spatial import quat_to_matrix, rotation_vector
 
@@ -28,6 +29,8 @@ class OracleState:
     base_setpoint: tuple[np.ndarray, np.ndarray] | None = None
     position_integral: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
     servo_setpoint: np.ndarray | None = None
+    held: float = 0.0
+    attitude_held: float = 0.0
     center_start: np.ndarray | None = None
     water_share: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
     ee_estimate: np.ndarray | None = None
@@ -65,8 +68,10 @@ def oracle_action(controller: Controller, observation: np.ndarray, state: Oracle
         rates = ik.quasi_static_correction(J[:3], design.equilibrium_aware_jacobian(R_I0),
                                            t_dot[:3], rates, task.quasi_static_weight)
     if joints.centering is not None:
+        phase = get["phase"][0]
+        state.held = state.held + controller.control_dt if phase >= 1.0 else 0.0
         rates = ik.joint_centering(J[: controller.task_dof], rates, q, robot.joint_lower,
-                                   robot.joint_upper, joints.centering.gain)
+                                   robot.joint_upper, joints.centering.rate(phase, state.held))
     action[: robot.n_joints] = joint_action(controller, rates, q, state)
     thrusters = controller.thrusters
     if isinstance(thrusters, AttitudeDamping):
@@ -121,11 +126,17 @@ def center_wrench(controller: Controller, get: dict, R_I0, state: OracleState) -
     offset = center - state.center_start + state.water_share
     limit, dt = thrusters.integral_limit, controller.control_dt
     state.position_integral = np.clip(state.position_integral + offset * dt, -limit, limit)
-    state.water_share = state.water_share + R_I0 @ (momentum_velocity - center_velocity) * dt
+    phase = get["phase"][0]
+    state.attitude_held = state.attitude_held + controller.control_dt if phase >= 1.0 else 0.0
+    water_velocity = R_I0 @ (momentum_velocity - center_velocity)
+    state.water_share = state.water_share + (
+        water_velocity - thrusters.water_leak * state.water_share) * dt
     return mass_center_keeping(
         R_I0, offset, momentum_velocity, com, get["base_ang_vel"], thrusters.kp, thrusters.kd,
         thrusters.ki, state.position_integral, thrusters.rate_kd, thrusters.reach_kp,
-        get["ref_pos"] - state.ee_estimate, thrusters.ko,
+        get["ref_pos"] - state.ee_estimate,
+        thrusters.ko * hold_level(thrusters.attitude_after_reference, thrusters.attitude_ramp,
+                                  get["phase"][0], state.attitude_held),
         equilibrium_from_centers(com, cob, state.attitude_start),
     )
 

@@ -107,6 +107,10 @@ COMPOSITIONS = [
     ("mass-centre keeping with the attitude hold", TrackEnv,
      JointPart(base_rate=BaseRateTask()),
      MassCenterKeeping(100.0, 60.0, ki=5.0, rate_kd=30.0, reach_kp=1000.0, ko=200.0)),
+    ("the hold after the reference, the water share leaking", TrackEnv,
+     JointPart(base_rate=BaseRateTask(), centering=JointCentering(1.0, True, ramp=0.05)),
+     MassCenterKeeping(100.0, 60.0, ki=5.0, rate_kd=30.0, reach_kp=1000.0, ko=200.0,
+                       water_leak=2.0, attitude_after_reference=True, attitude_ramp=0.05)),
     ("joint centering", TrackEnv,
      JointPart(base_rate=BaseRateTask(), centering=JointCentering(0.5)), NoThrusters()),
     ("joint centering with the quasi-static task", TrackEnv,
@@ -313,6 +317,14 @@ def test_compiled_true_refuses_what_it_cannot_compile_and_auto_falls_back(monkey
         (JointPart(centering=0.5), NoThrusters(), "must be a JointCentering"),
         (JointPart(centering=JointCentering(-1.0)), NoThrusters(), "centering_gain"),
         (JointPart(), MassCenterKeeping(ko=np.inf), "ko must be finite"),
+        (JointPart(), MassCenterKeeping(water_leak=1e3), "water_leak must be below"),
+        (JointPart(), MassCenterKeeping(attitude_after_reference="yes"),
+         "attitude_after_reference"),
+        (JointPart(), MassCenterKeeping(attitude_ramp=5.0), "attitude_ramp needs"),
+        (JointPart(centering=JointCentering(1.0, after_reference=1)), NoThrusters(),
+         "after_reference"),
+        (JointPart(centering=JointCentering(1.0, ramp=10.0)), NoThrusters(),
+         "centering_ramp needs after_reference"),
         (JointPart(), "attitude", "thrusters must be one of .*NoThrusters"),
         (JointPart(), Stationkeeping(kp=np.nan), "kp must be finite"),
         ("gjm", NoThrusters(), "joints must be a JointPart"),
@@ -439,6 +451,29 @@ def test_mass_center_keeping_s_integral_removes_the_steady_offset_of_a_constant_
     )
     assert pd[0] == pytest.approx(20.0 / 100.0, rel=0.1)
     assert abs(pid[0]) < 0.005 and np.abs(pid).max() < 0.01
+
+
+def test_the_water_share_leaks_to_its_velocity_over_the_leak_rate(rng):
+    """With the water's share velocity w constant (one observation, again and again; the
+    hydrodynamic GJM, whose design model entrains water), the share grows as N w dt without a
+    leak and, with the leak lambda, as w (1 - (1 - lambda dt)^N) / lambda: bounded by
+    w / lambda however long the hold (the compiled kernel's state)."""
+    env = TrackEnv()
+    observation = observations(env, rng, 1)[0]
+    steps, leak, dt = 400, 0.5, env.control_dt
+
+    def share(water_leak: float) -> np.ndarray:
+        controller = Controller(env, thrusters=MassCenterKeeping(water_leak=water_leak),
+                                gjm="hydrodynamic")
+        for _ in range(steps):
+            controller.predict(observation)
+        return controller.state.base_state[0, 15:18]
+
+    velocity = share(0.0) / (steps * dt)
+    assert np.linalg.norm(velocity) > 1e-3  # the water moves with the body here
+    expected = velocity * (1.0 - (1.0 - leak * dt) ** steps) / leak
+    np.testing.assert_allclose(share(leak), expected, rtol=1e-9, atol=1e-12)
+    assert np.linalg.norm(expected) < 0.6 * np.linalg.norm(velocity) * steps * dt
 
 
 def test_mass_center_keeping_with_zero_gains_is_the_controller_without_thrusters(rng):

@@ -18,12 +18,14 @@ from baselines.observation_fields import (
     EE_POS,
     EE_TWIST,
     JOINT_VEL,
+    PHASE,
     REF_POS,
 )
+from baselines.reference_hold import counted_hold_level
 from baselines.thrusters.allocation import allocate_thrust
 from baselines.thrusters.registry import register_thruster_part
 from usm_gym.compiled_linalg import matmul, quaternion_from_matrix, rotation_from_quaternion
-from usm_gym.validation import as_finite_number
+from usm_gym.validation import as_bool, as_finite_number
 
 
 class MassCenterKeeping(NamedTuple):
@@ -51,7 +53,16 @@ class MassCenterKeeping(NamedTuple):
     attitude turned about a horizontal axis until the COB is above the COM: the heading is
     held, and holding costs no thrust against the restoring moment). Without it only the
     hydrostatic moment holds the attitude, and a steady current's moment on the slender robot
-    turns it off its axis until the arm cannot reach (``benchmarks/endurance.py``)."""
+    turns it off its axis until the arm cannot reach (``benchmarks/endurance.py``). With
+    ``attitude_after_reference`` the hold acts only once the reference has reached its end
+    (the observation's phase is 1), rising linearly to K_o over the first ``attitude_ramp``
+    [s] of the hold (0: at once; :func:`baselines.reference_hold.hold_level`).
+
+    ``water_leak`` lambda [1/s] forgets the water's share of the momentum centre at that rate
+    (0: never). The share is an integral of measured velocities, so the sensors' noise walks it
+    (about a centimetre a minute with the realistic sensors in a 0.2 m/s current) and the hold
+    follows it until the joints are at their limits; with a leak it stays within reach, and the
+    held point returns to the centre of mass within about 1 / lambda once the arm is still."""
 
     kp: float = 100.0
     kd: float = 40.0
@@ -61,15 +72,28 @@ class MassCenterKeeping(NamedTuple):
     reach_kp: float = 0.0
     reach_time_constant: float = 1.0
     ko: float = 0.0
+    water_leak: float = 0.0
+    attitude_after_reference: bool = False
+    attitude_ramp: float = 0.0
 
     def checked(self, control_dt: float) -> MassCenterKeeping:
         """Gains finite and >= 0, the reach filter's time constant longer than the control
-        step ``control_dt`` [s] (``ValueError`` naming the field)."""
+        step ``control_dt`` [s] and the water share's leak slower than it (``ValueError``
+        naming the field)."""
+        gains = self._asdict()
+        after = as_bool(gains.pop("attitude_after_reference"), "attitude_after_reference")
         checked = MassCenterKeeping(**{name: as_finite_number(value, name, minimum=0.0)
-                                       for name, value in self._asdict().items()})
+                                       for name, value in gains.items()},
+                                    attitude_after_reference=after)
         if not checked.reach_time_constant > control_dt:
             raise ValueError(f"reach_time_constant must exceed the control step {control_dt} s, "
                              f"got {checked.reach_time_constant}")
+        if checked.attitude_ramp > 0.0 and not after:
+            raise ValueError("attitude_ramp needs attitude_after_reference: the ramp starts "
+                             "where the reference ends")
+        if not checked.water_leak * control_dt < 1.0:
+            raise ValueError(f"water_leak must be below 1 / control step = {1.0 / control_dt:g} "
+                             f"1/s, got {checked.water_leak}")
         return checked
 
 
@@ -103,10 +127,12 @@ def mass_center_wrench(
     the linear momentum of the body (and the water the design model entrains) in F_0; the
     momentum centre x = p_c + int ^IR_0 (P / m - ^0v_c) dt, p_c = p_0 + ^IR_0 ^0r_c the centre
     of mass, ^0v_c = v_0 + omega x ^0r_c + J_c qdot its velocity; e = x - x(0) in F_I. The
-    integral is clamped to +-``integral_limit`` per axis (anti-windup). With ``ko`` the
+    integral is clamped to +-``integral_limit`` per axis (anti-windup), the water's share
+    int ^IR_0 (P / m - ^0v_c) - lambda share dt leaks at lambda = ``water_leak``. With ``ko`` the
     moment adds -K_o sgn(eta~) eps~ toward the equilibrium nearest the first step's attitude
     (``cob`` (3,) [m] in F_0, the design model's COB). ``base_state``: the
-    end-effector estimate at 0:3, the first attitude (w, x, y, z) at 3:7, x(0) at 9:12, the
+    end-effector estimate at 0:3, the first attitude (w, x, y, z) at 3:7, the time the
+    reference has held its last point at 7 (for the attitude's ramp), x(0) at 9:12, the
     integral at 12:15, the water's share of x at 15:18."""
     position = observation[fields[BASE_POS] : fields[BASE_POS] + 3]
     n = com_jacobian_0.shape[1]
@@ -142,6 +168,7 @@ def mass_center_wrench(
             base_state[9 + i] = center[i]
             base_state[12 + i] = 0.0
             base_state[15 + i] = 0.0
+        base_state[7] = 0.0
         switches[2] = True
     elif part.reach_kp != 0.0:  # the estimate serves the reach push alone
         complementary_position(base_state[:3], ee_position,
@@ -153,7 +180,7 @@ def mass_center_wrench(
         error[i] = center[i] - base_state[9 + i] + base_state[15 + i]
         accumulated = base_state[12 + i] + error[i] * plant.control_dt
         base_state[12 + i] = min(max(accumulated, -limit), limit)
-        base_state[15 + i] += water[i] * plant.control_dt
+        base_state[15 + i] += (water[i] - part.water_leak * base_state[15 + i]) * plant.control_dt
     force = np.empty(3)
     for i in range(3):
         offset, integral = 0.0, 0.0
@@ -172,11 +199,15 @@ def mass_center_wrench(
     wrench[3] = com[1] * force[2] - com[2] * force[1] - part.rate_kd * omega[0]
     wrench[4] = com[2] * force[0] - com[0] * force[2] - part.rate_kd * omega[1]
     wrench[5] = com[0] * force[1] - com[1] * force[0] - part.rate_kd * omega[2]
+    level = 0.0
     if part.ko != 0.0:
+        level = counted_hold_level(part.attitude_after_reference, part.attitude_ramp,
+                                   observation[fields[PHASE]], plant.control_dt, base_state, 7)
+    if level > 0.0:
         R_d = equilibrium_from_centers(com, cob, rotation_from_quaternion(base_state[3:7]))
         attitude = quaternion_from_matrix(matmul(R_d.T, R_I0))
         for i in range(3):
-            wrench[3 + i] -= part.ko * attitude[1 + i]
+            wrench[3 + i] -= level * part.ko * attitude[1 + i]
     return wrench
 
 
