@@ -19,6 +19,7 @@ CONDITIONS = [
     ("usm_gym/PoseTrack-v1", {"sensor_noise": "realistic", "current": [0.1, -0.05, 0.0]}),
     ("usm_gym/TrackResidual-v1", {}),
     ("usm_gym/Track-v1", {"added_mass": False, "trajectory": "random"}),
+    ("usm_gym/Track-v1", {"plant_mismatch": "random", "sensor_noise": "realistic"}),
 ]
 
 

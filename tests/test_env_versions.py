@@ -1,7 +1,8 @@
 """Every registered id pinned: its default kwargs and a digest of one seeded episode. A change
 that can move results (physics, defaults, observations, rewards) fails here until the id's
 version is bumped (``usm_gym/registration.py``, the CHANGELOG) and the pins are written again:
-``python tests/test_env_versions.py --write``."""
+``python tests/test_env_versions.py --write``. A new kwarg whose default keeps the seeded
+episode is an addition, not a new version: the pins are written again to hold its default."""
 
 import hashlib
 import json
@@ -66,10 +67,11 @@ def test_each_id_keeps_its_defaults_and_its_episode(env_id):
                for key, value in pinned[env_id]["kwargs"].items()
                if default_kwargs(env_id).get(key) != value}
     added = set(default_kwargs(env_id)) - set(pinned[env_id]["kwargs"])
-    assert not changed and not added, (
-        f"{env_id}'s defaults changed ({changed}, new {sorted(added)}): bump its version")
+    assert not changed, f"{env_id}'s defaults changed ({changed}): bump its version"
     assert episode_digest(env_id) == pinned[env_id]["digest"], (
         f"{env_id}'s seeded episode changed: bump its version")
+    assert not added, (  # a new kwarg whose default keeps the episode is an addition
+        f"{env_id} has new kwargs {sorted(added)} that keep its episode: write the pins")
 
 
 def test_a_retired_id_names_what_replaced_it():

@@ -50,7 +50,8 @@ _BLUNT = 0  # index of the blunt drag coefficient in fluidcoef / geom_fluid[1:6]
 DRAG_AND_LIFT_COEFFICIENTS = slice(1, 6)
 """geom_fluid's drag and lift coefficients (blunt, slender and angular drag, Kutta and Magnus
 lift): forces quadratic in the velocity through the water, so with zero slope at rest."""
-_FLUID_VIRTUAL = slice(6, 12)  # geom_fluid's virtual mass (3) and inertia (3) per unit density
+FLUID_VIRTUAL_INERTIA = slice(6, 12)
+"""geom_fluid's virtual mass (3) and inertia (3) per unit density."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -128,7 +129,7 @@ def apply_water_model(
         mass, inertia = link_added_inertia(model, water.added_mass_coefficient, 1.0, geom_names)
         virtual[:, [0, 1]] = mass[:, None]
         virtual[:, [3, 4]] = inertia[:, None]
-    model.geom_fluid[geoms, _FLUID_VIRTUAL] = virtual
+    model.geom_fluid[geoms, FLUID_VIRTUAL_INERTIA] = virtual
 
 
 class AddedMass:
@@ -171,6 +172,18 @@ class AddedMass:
         self._stored = _stored_entries(model)
         self._entry_of = _entry_indices(model, self._stored)
         self._rows = np.zeros((len(bodies), 4, 6))
+        self._nominal = (mass, inertia, self._weights.copy())
+
+    def scale(self, factor: float) -> None:
+        """M_A times ``factor`` from the C_a it was built with (a plant whose water differs
+        from the design model's, :mod:`usm_gym.plant_mismatch`), in place: the compiled steps
+        read these arrays."""
+        mass, inertia, weights = self._nominal
+        self.masses, self.inertias = mass * factor, inertia * factor
+        self._weights[:] = weights * factor
+        self._bias_weights[:] = np.sqrt(self._weights)
+        self._row_weights[:] = (self._bias_weights[:, :, None]
+                                * self._moves[:, None, :]).reshape(-1, self.model.nv)
 
     def weighted_rows(self, data: mujoco.MjData) -> np.ndarray:
         """sqrt(M_A,i) J_i stacked over links, shape (36, nv); needs ``cdof`` and geom poses

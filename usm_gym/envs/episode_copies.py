@@ -28,6 +28,7 @@ EPISODE_ATTRIBUTES = (
     "_observation",
     "_true",
     "current",
+    "plant",
     "task",
     "_np_random",
     "_np_random_seed",
@@ -84,6 +85,8 @@ class EpisodeCopies:
         for name in EPISODE_ATTRIBUTES:
             setattr(self, name, episode[name])
         self.model.opt.wind[:] = frames.inertial_vector_to_world(self.current)
+        if self._plant_parameters is not None:
+            self._set_plant(self.plant)
         mujoco.mj_setState(self.model, self.data, episode["physics"], EPISODE_PHYSICS_STATE)
         mujoco.mj_step1(self.model, self.data)  # what the last step left derived
         self._ready = True

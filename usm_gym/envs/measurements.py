@@ -26,9 +26,12 @@ class Measurements:
         self._true = true
         self.task.measure(true)
         observation = true
-        if self.sensor_noise:
+        if self.sensor_noise or self._biased:
             observation = true.copy()
-            self._add_noise(observation)
+            if self.sensor_noise:
+                self._add_noise(observation)
+            if self._biased:
+                self._add_sensor_biases(observation)
         return observation.astype(np.float32)
 
     def _add_noise(self, observation: np.ndarray) -> None:

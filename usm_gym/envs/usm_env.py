@@ -38,6 +38,7 @@ from usm_gym.envs.model_setup import (
     water_model,
 )
 from usm_gym.envs.observations import MEASURED_GROUPS, layout
+from usm_gym.envs.plant import PlantMismatch
 from usm_gym.envs.reset_options import ResetOptions
 from usm_gym.envs.tasks import (
     StepOutcome,
@@ -76,7 +77,7 @@ DIVERGENCE_WARNINGS = (
 PhysicsStepHook = Callable[[mujoco.MjModel, mujoco.MjData], None]
 
 
-class USMEnv(EpisodeCopies, ResetOptions, Measurements, MujocoEnv, EzPickle):
+class USMEnv(EpisodeCopies, ResetOptions, PlantMismatch, Measurements, MujocoEnv, EzPickle):
     """End-effector tracking with the free-floating USM under water.
 
     The robot floats in water with reaction forces (MuJoCo's rigid-body dynamics), hydrostatic
@@ -145,6 +146,7 @@ class USMEnv(EpisodeCopies, ResetOptions, Measurements, MujocoEnv, EzPickle):
     | max_current_speed | 0.2 | [m/s], for ``current="random"``; 0-3 |
     | still_water_probability | 0.0 | for ``current="random"``: the chance that an episode has no current (training mixes) |
     | sensor_noise | "ideal" | ``"ideal"``, ``"realistic"`` or ``{group: std}`` (see :mod:`usm_gym.sensors`) |
+    | plant_mismatch | None | the plant differs from the design model: ``"random"`` or ``{parameter: (low, high)}``, drawn per episode, the draw in ``info["plant"]`` (see :mod:`usm_gym.plant_mismatch`) |
     | control_dt | 0.02 | [s], a multiple of the 2 ms physics step, at most 1 s |
     | episode_seconds | task's | episode length [s], at least one control step and at most 3600 s; the env truncates after it |
     | tracking_weight | 10.0 | per metre of position error (each weight 0-1e6) |
@@ -174,6 +176,7 @@ class USMEnv(EpisodeCopies, ResetOptions, Measurements, MujocoEnv, EzPickle):
     | thruster_energy, joint_energy | J | cumulative since reset |
     | joint_limit_saturations | count | cumulative servo setpoints clipped at a joint limit |
     | diverged | bool | the simulation diverged on this step |
+    | plant (reset only) | dict | this episode's plant: each parameter of :mod:`usm_gym.plant_mismatch` (nominal without a mismatch) |
     | reward_terms | dict | the reward's terms (empty at reset) |
     | reward_<term> | float | each term also as a flat key (Gymnasium v5's convention; ``Monitor(info_keywords=...)`` logs them), after a step |
 
@@ -200,6 +203,7 @@ class USMEnv(EpisodeCopies, ResetOptions, Measurements, MujocoEnv, EzPickle):
         max_current_speed: float = 0.2,
         still_water_probability: float = 0.0,
         sensor_noise: str | Mapping[str, float] = "ideal",
+        plant_mismatch: str | Mapping[str, Any] | None = None,
         control_dt: float = 0.02,
         energy_model: EnergyModel | None = None,
         render_mode: str | None = None,
@@ -263,12 +267,13 @@ class USMEnv(EpisodeCopies, ResetOptions, Measurements, MujocoEnv, EzPickle):
         self._time_tolerance = 0.5 * self.model.opt.timestep
         self.task.bind(self.observation_structure)
         self._physics_step_hooks: list[PhysicsStepHook] = []
-        self._added_mass_steps = None
+        self._added_mass_steps, added_mass = None, None
         if self.water is not None and self.water.added_mass:
             added_mass = AddedMass(
                 self.model, self.water.added_mass_coefficient, self.model.opt.density
             )
             self._added_mass_steps = added_mass.compiled_steps(self.data)
+        self._setup_plant(plant_mismatch, added_mass)
         self._max_joint_step = self.robot.max_joint_speed * self.control_dt
         self._servos = self.physics.servo_actuators
         self._thrusters = self.physics.thruster_actuators
@@ -303,9 +308,6 @@ class USMEnv(EpisodeCopies, ResetOptions, Measurements, MujocoEnv, EzPickle):
         self._physics_step_hooks.append(hook)
 
 
-    # --- copies and pickles ----------------------------------------------------------------
-
-
     # --- MujocoEnv hooks -------------------------------------------------------------------
     def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         spec = mjcf.load_spec(
@@ -329,6 +331,7 @@ class USMEnv(EpisodeCopies, ResetOptions, Measurements, MujocoEnv, EzPickle):
         start = self._start_from_options(options)
         super(MujocoEnv, self).reset(seed=seed)
         mujoco.mj_resetData(self.model, self.data)
+        self._draw_plant()
         observation = self._reset_to(*start)
         info = self._get_reset_info()
         if self.render_mode == "human":
@@ -370,7 +373,7 @@ class USMEnv(EpisodeCopies, ResetOptions, Measurements, MujocoEnv, EzPickle):
         return self._observation.copy(), sum(terms.values()), diverged, truncated, info
 
     def _get_reset_info(self) -> dict:
-        return self._info({}, False)
+        return {**self._info({}, False), "plant": self.plant.as_info()}
 
     def render(self):
         """Render with the reference marker at the current reference pose."""
