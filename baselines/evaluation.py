@@ -16,10 +16,20 @@ BENCHMARK_CONDITIONS: dict[str, tuple[str, dict]] = {
         {"trajectory": "random", "sensor_noise": "realistic", "current": "random"},
     ),
     "c": ("thesis maneuver", {"trajectory": "thesis"}),
+    "d": (
+        "mismatched plant",
+        {"trajectory": "random", "sensor_noise": "realistic", "current": "random",
+         "plant_mismatch": "random"},
+    ),
 }
-"""The comparison's three conditions, Track-v1 kwargs with restoring forces: (a) random
+"""The comparison's four conditions, Track-v1 kwargs with restoring forces: (a) random
 reachable trajectories, realistic sensor noise, still water; (b) the same in a horizontal
-current of up to 0.2 m/s drawn per episode; (c) the thesis maneuver with ideal sensors."""
+current of up to 0.2 m/s drawn per episode; (c) the thesis maneuver with ideal sensors; (d)
+(b) on a plant drawn per episode away from the controllers' design model
+(``plant_mismatch="random"``, :mod:`usm_gym.plant_mismatch`)."""
+DESIGN_PLANT_CONDITIONS = ("a", "b", "c")
+"""The conditions whose plant is the controllers' design model: the named controllers' gains
+were chosen on these (validation seeds), before (d) existed."""
 
 
 class Policy(Protocol):

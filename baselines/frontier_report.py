@@ -13,7 +13,7 @@ import numpy as np
 
 import usm_gym  # noqa: F401  (registers the environments)
 from baselines import Controller
-from baselines.evaluation import evaluate
+from baselines.evaluation import DESIGN_PLANT_CONDITIONS, evaluate
 from baselines.frontier_sweep import CONDITIONS, HYDRO
 from baselines.policies import (
     NAMED_POLICIES,
@@ -85,9 +85,11 @@ def select_defaults(
     results: dict[str, dict[str, dict]], candidates: Sequence[str] | None = None
 ) -> str | None:
     """Of ``candidates`` (labels; by default the swept stationkeeping gains), the one with the
-    lowest mean of the conditions' RMS errors among those whose mean energy is at most the
-    thesis controller's (``reference``): the rule that chose ``ReferencePolicy``'s defaults on
-    validation seeds. None without the reference."""
+    lowest mean of the design plant's conditions' RMS errors
+    (:data:`~baselines.evaluation.DESIGN_PLANT_CONDITIONS`) among those whose mean energy is at
+    most the thesis controller's (``reference``): the rule that chose ``ReferencePolicy``'s
+    defaults on validation seeds. None without the reference."""
+    results = {key: rows for key, rows in results.items() if key in DESIGN_PLANT_CONDITIONS}
     rows = next(iter(results.values()))
     if candidates is None:
         candidates = [label for label in rows

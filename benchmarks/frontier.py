@@ -3,7 +3,7 @@ stationkeeping gains (rigid and hydrodynamic GJM, the damped arm, constant thrus
 constant gates of the soft-to-stiff ladder), one of the mass-centre keeping gains (the
 damped arm), the constant gates of the mass-centre ladder (the damped and the quasi-static
 arm, and the quasi-static arm's with the reach push), the reach push's gains, and mass-centre
-keeping on the fused end-effector fix (:data:`FUSED`), three conditions, held-out seeds.
+keeping on the fused end-effector fix (:data:`FUSED`), four conditions, held-out seeds.
 
 Run: ``python benchmarks/frontier.py [--episodes 12] [--seed 20000] [--out docs/frontier]
 [--page docs/controllers.md]`` (about 20 minutes on one core); ``--add`` runs only the
@@ -12,14 +12,16 @@ that ``--out``'s ``frontier.json`` (same seeds, episodes and length) does not ha
 writes everything again with them (the simulation is deterministic: the same numbers as a
 full run). Conditions, all Track-v1 with restoring
 forces: (a) still water, random reachable trajectories, realistic sensor noise; (b) the same
-with a random current of up to 0.2 m/s; (c) the thesis maneuver (ideal sensors, no current), as
-``benchmarks/residual_comparison.py``. Each controller's mean RMS position error is drawn
+with a random current of up to 0.2 m/s; (c) the thesis maneuver (ideal sensors, no current);
+(d) (b) on a plant drawn per episode away from the design model (``plant_mismatch="random"``),
+as ``benchmarks/residual_comparison.py``. Each controller's mean RMS position error is drawn
 against its mean energy (thrusters plus joints) per 16 s episode, one panel per condition, with
 the Pareto front (no other controller both more accurate and cheaper). Writes
 ``frontier.md``, ``frontier.json`` and ``frontier.png`` to ``--out`` and, with ``--page``,
 the page's block between the frontier markers. The default stationkeeping gains of
 ``ReferencePolicy`` were chosen by running this sweep on validation seeds (``--seed 10000``),
-by the lowest mean of the three conditions' RMS errors, and so were its mass-centre keeping
+by the lowest mean of the RMS errors of conditions (a)-(c), before (d) existed
+(:func:`baselines.frontier_report.select_defaults`), and so were its mass-centre keeping
 gains among :data:`MASS_CENTER_SWEEP`; the manual's table is on held-out seeds.
 """
 
@@ -46,8 +48,8 @@ BLOCK_END = "<!-- frontier:end -->"
 
 
 def _saved_results(path: Path, args: argparse.Namespace) -> dict[str, dict[str, dict]]:
-    """The results of the record ``path`` (for ``--add``), refused unless it exists and ran on
-    the seeds, episodes and episode length asked for."""
+    """The results of the record ``path`` (for ``--add``; a condition it lacks, none yet),
+    refused unless it exists and ran on the seeds, episodes and episode length asked for."""
     if not path.is_file():
         raise SystemExit(f"--add: {path} does not exist; run without --add first")
     record = json.loads(path.read_text())
@@ -55,7 +57,7 @@ def _saved_results(path: Path, args: argparse.Namespace) -> dict[str, dict[str, 
     saved = {key: record.get(key) for key in asked}
     if saved != asked:
         raise SystemExit(f"--add: {path} ran with {saved}, not {asked}")
-    return record["results"]
+    return {key: record["results"].get(key, {}) for key in CONDITIONS}
 
 
 def main(argv: Sequence[str] | None = None) -> None:

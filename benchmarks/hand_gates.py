@@ -7,7 +7,7 @@ constant gate, scores without learning, beside trained agents on the same episod
 Run: ``python benchmarks/hand_gates.py A,B [A,B ...] [--agent RUN_OR_NAME ...] [--floor L0,K]
 [--seed 10000] [--episodes 24]`` for the training mix of ``usm_gym/TrackResidual-v1`` (mean
 return at its energy price, and RMS error [cm] and energy [J] over its current and its
-still-water episodes), or with ``--conditions`` for the benchmark's three conditions (12
+still-water episodes), or with ``--conditions`` for the benchmark's four conditions (12
 episodes each by default). ``--agent`` adds a row per agent (a shipped name, or a run folder's
 best checkpoint) on its own env; ``--floor`` runs every row with ``gate_floor=(L0, K)`` (a
 hand gate with a floor: g = max(a + b l, K (l - L0))), the agents too (``0,0``: no floor);

@@ -1,5 +1,5 @@
 """The residual-RL comparison of the README: every shipped agent against every classical
-controller of the frontier, three conditions, held-out seeds.
+controller of the frontier, four conditions, held-out seeds.
 
 Run: ``python benchmarks/residual_comparison.py [--episodes 12] [--out docs/residual]
 [--page docs/residual-rl.md] [--readme README.md] [--cards] [--classical-from
@@ -8,7 +8,8 @@ one core; a few with the frontier's record of the same seeds). Conditions, all T
 restoring forces (:data:`baselines.evaluation.BENCHMARK_CONDITIONS`, as
 ``benchmarks/frontier.py``): (a) still water, random reachable trajectories, realistic sensor
 noise; (b) the same with a random current of up to 0.2 m/s; (c) the thesis maneuver (ideal
-sensors, no current).
+sensors, no current); (d) (b) on a plant drawn per episode away from the controllers' design
+model (``plant_mismatch="random"``).
 
 Rows: every controller of the frontier (:func:`benchmarks.frontier.controllers`: the named
 classical controllers and the stationkeeping gain sweep) and every shipped agent
@@ -115,13 +116,14 @@ def rows_table(rows: dict[str, dict[str, dict]], shown: Sequence[tuple[str, str]
 
 def glance(rows: dict[str, dict[str, dict]], base: str, checks: Sequence[GoalCheck],
            figure_link: str, seeds: str) -> str:
-    """The README's results at a glance: :func:`glance_rows` in the three conditions, the
+    """The README's results at a glance: :func:`glance_rows` in the four conditions, the
     figure, and the goals met and missed."""
     missed = [check.name for check in checks if not check.met]
     verdict = (f"{len(checks) - len(missed)} of {len(checks)} goals met"
                + (f"; missed: {', '.join(missed)}" if missed else ""))
     return (f"Mean RMS position error and energy (thrusters + joints) per 16 s episode, "
-            f"held-out {seeds}, realistic sensors in (a) and (b). Command: "
+            f"held-out {seeds}, realistic sensors in (a), (b) and (d), the plant drawn away "
+            f"from the design model in (d). Command: "
             f"`python benchmarks/residual_comparison.py`.\n\n"
             + rows_table(rows, glance_rows(rows, base), RESIDUAL_AGENT)
             + f"\n\n{figure_link}\n\nThe residual agent's goals: {verdict} (the goals and what "

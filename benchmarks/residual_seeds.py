@@ -3,7 +3,7 @@
 Run: ``python benchmarks/residual_seeds.py RUN [RUN ...] [--episodes 12] [--out FILE]`` with
 the run folders of one recipe trained with different ``--seed``. Each run contributes the agent
 of its best periodic evaluation (``best_model.zip``: the validation seeds 10000-10005 chose
-it), evaluated on held-out seeds in the three conditions of the comparison
+it), evaluated on held-out seeds in the four conditions of the comparison
 (:data:`baselines.evaluation.BENCHMARK_CONDITIONS`). Prints, per run and as mean and standard
 deviation over the runs, the mean RMS position error and energy (thrusters + joints) per
 condition, and names the run with the best validation return: the one to ship (never chosen

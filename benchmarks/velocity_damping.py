@@ -4,7 +4,8 @@ task's gain k on the arm of ``stable-hydro-no-thrusters``, thrusters off.
 Run: ``python benchmarks/velocity_damping.py [--episodes 12] [--seed 10000]`` (about 10 min on
 one core; ``> docs/stability/velocity_damping.md`` keeps the output). For each (D, k): the
 largest closed-loop growth rate over ``benchmarks/stability.py``'s 23 hold configurations and
-the mean RMS error and energy in the frontier's three conditions on validation seeds. Picks,
+the mean RMS error and energy in the frontier's conditions (a)-(c), on the design plant, on
+validation seeds. Picks,
 among the settings with no rate above :data:`MARGIN`, the lowest mean RMS error over the three
 conditions (:data:`baselines.policies.DAMPED_VELOCITY_GAIN` records the pick).
 """
@@ -17,8 +18,8 @@ import numpy as np
 from stability import configurations, largest
 
 from baselines import ReferencePolicy
+from baselines.evaluation import BENCHMARK_CONDITIONS, DESIGN_PLANT_CONDITIONS
 from baselines.frontier_report import evaluate_condition
-from baselines.frontier_sweep import CONDITIONS
 from baselines.policies import DAMPED_ARM
 from baselines.stability import hold_env
 
@@ -27,6 +28,8 @@ BASE_RATE_GAINS = (0.15, 0.2, 0.3, 0.5)
 MARGIN = 0.01
 """Largest growth rate [1/s] a pick may have: half the +0.02/s asked of the no-thruster
 controller, a margin for holds outside the 23."""
+CONDITIONS = {key: BENCHMARK_CONDITIONS[key] for key in DESIGN_PLANT_CONDITIONS}
+"""The frontier's conditions on the design plant, (a)-(c): the ones the pick was made on."""
 
 
 def settings(velocity_gain: float, base_rate_gain: float) -> dict:

@@ -6,6 +6,7 @@ import pytest
 from conftest import load_benchmark
 
 from baselines import frontier_report, frontier_sweep
+from baselines.evaluation import DESIGN_PLANT_CONDITIONS
 
 
 def make_env():
@@ -49,6 +50,20 @@ def test_the_same_controller_under_two_labels_is_evaluated_once():
     assert len(set(same.values())) < len(entries)
 
 
+def test_the_defaults_rule_reads_the_design_plant_s_conditions_only():
+    """The rule that chose ReferencePolicy's gains (on (a)-(c)) picks as it did when (d) came:
+    a gain set far better on the mismatched plant does not move it."""
+    def rows(x: float, y: float) -> dict:
+        return {"reference": {"rms_position_error_m": 0.03, "energy": 2000.0},
+                "stable-station x": {"rms_position_error_m": x, "energy": 1000.0},
+                "stable-station y": {"rms_position_error_m": y, "energy": 1000.0}}
+
+    results = {key: rows(0.010, 0.012) for key in DESIGN_PLANT_CONDITIONS}
+    assert frontier_report.select_defaults(results) == "stable-station x"
+    results["d"] = rows(0.300, 0.020)  # y's mean over the four would be the lower
+    assert frontier_report.select_defaults(results) == "stable-station x"
+
+
 @pytest.mark.slow
 def test_the_frontier_command_runs_end_to_end(tmp_path):
     frontier = load_frontier()
@@ -58,7 +73,7 @@ def test_the_frontier_command_runs_end_to_end(tmp_path):
     frontier.main(["--episodes", "1", "--episode-seconds", "0.5", "--out", str(tmp_path / "f"),
                    "--page", str(readme), "--only", *only])
     record = json.loads((tmp_path / "f" / "frontier.json").read_text())
-    assert set(record["results"]) == {"a", "b", "c"}
+    assert set(record["results"]) == {"a", "b", "c", "d"}
     for rows in record["results"].values():
         assert list(rows) == only
         for row in rows.values():
@@ -72,8 +87,9 @@ def test_the_frontier_command_runs_end_to_end(tmp_path):
     assert (tmp_path / "f" / "frontier.png").stat().st_size > 10_000
     results = record["results"]
     chosen = frontier_report.select_defaults(results)
-    budget = sum(rows["reference"]["energy"] for rows in results.values())
-    swept = sum(rows[only[2]]["energy"] for rows in results.values())
+    design = [results[key] for key in DESIGN_PLANT_CONDITIONS]
+    budget = sum(rows["reference"]["energy"] for rows in design)
+    swept = sum(rows[only[2]]["energy"] for rows in design)
     assert chosen == (only[2] if swept <= budget else None)
     with pytest.raises(SystemExit, match="unknown controllers"):
         frontier.main(["--only", "oracle", "--out", str(tmp_path / "g")])

@@ -34,14 +34,17 @@ def test_the_goals_say_met_exactly_where_the_numbers_meet_them():
               "accurate": row(1.33, 4400)},
         "c": {agent: row(2.50, 300), "base": row(2.36, 67), "cheap": row(2.40, 60),
               "accurate": row(0.12, 320)},
+        "d": {agent: row(2.00, 500), "base": row(60.0, 150), "cheap": row(61.0, 140),
+              "accurate": row(2.10, 5000)},
     }
     episodes = {"a": {agent: result(agent, [1.0, 2.6]), "base": result(base, [1.2, 1.5])}}
     lines = residual_goals.goal_table(residual_goals.goal_checks(rows, episodes, classical, base))
     met = {line.split(" | ")[0].lstrip("| "): line.rstrip(" |").split(" | ")[-1]
            for line in lines[2:]}
-    assert list(met.values()) == ["yes", "yes", "no", "no", "yes", "yes", "no", "yes"]
-    assert "worst +1.10 cm" in lines[5]
-    assert "dominated by `base`, `cheap` |" in lines[8]  # both more accurate and cheaper
+    assert list(met.values()) == ["yes", "yes", "no", "yes", "no", "yes", "yes", "no", "yes",
+                                  "yes"]
+    assert "worst +1.10 cm" in lines[6]
+    assert "dominated by `base`, `cheap` |" in lines[9]  # both more accurate and cheaper
     assert residual_goals.dominating(rows["c"], agent, classical) == ["base", "cheap"]
 
 
@@ -87,7 +90,8 @@ def test_the_front_page_shows_the_most_accurate_named_controller_of_each_conditi
     comparison = load_comparison()
     agent, base = comparison.RESIDUAL_AGENT, "stable-hydro-quasi-static-fused"
     named = ["reference", base, "stable-hydro-damped-station", "traditional"]
-    errors = {"a": [3.0, 1.4, 0.9, 6.0], "b": [31.0, 28.0, 0.97, 10.0], "c": [6.9, 0.27, 0.34, 10]}
+    errors = {"a": [3.0, 1.4, 0.9, 6.0], "b": [31.0, 28.0, 0.97, 10.0], "c": [6.9, 0.27, 0.34, 10],
+              "d": [60.0, 70.0, 3.0, 23.0]}
     rows = {key: {agent: row(0.5, 200), "mass-center kp 1 kd 1 ki 0 kw 0": row(0.1, 1),
                   **{label: row(e, 100) for label, e in zip(named, errors[key], strict=True)}}
             for key in errors}
@@ -95,7 +99,7 @@ def test_the_front_page_shows_the_most_accurate_named_controller_of_each_conditi
     # the unnamed sweep point is more accurate everywhere, but the front page names names
     assert [label for label, _ in shown] == [agent, base, "reference",
                                              "stable-hydro-damped-station"]
-    assert shown[3][1] == "the most accurate named controller in (a), (b)"
+    assert shown[3][1] == "the most accurate named controller in (a), (b), (d)"
 @pytest.mark.rl
 @pytest.mark.slow
 def test_the_comparison_command_runs_end_to_end(tmp_path):
@@ -181,18 +185,21 @@ def test_a_runs_goals_are_checked_against_a_frontier_of_its_seeds(tmp_path):
     (run / "config.json").write_text(json.dumps({"env_kwargs": {"base_policy": base}}))
     args = argparse.Namespace(episodes=1, seed=10000)
     env_rows = {key: {base: row(e, 50.0), "cheap": row(c, 20.0)}
-                for key, e, c in (("a", 1.5, 1.4), ("b", 27.0, 30.0), ("c", 1.0, 2.0))}
+                for key, e, c in (("a", 1.5, 1.4), ("b", 27.0, 30.0), ("c", 1.0, 2.0),
+                                  ("d", 70.0, 60.0))}
 
     def episode(error_cm, energy):
         return [{"rms_position_error_m": error_cm / 100, "thruster_energy": energy,
                  "joint_energy": 0.0}]
 
-    # (a) better than the base but dominated by "cheap"; (b), (c) better and not dominated;
-    # (b) the most accurate, but dearer than the most accurate classical (the base at 50 J)
-    results = {"a": episode(1.45, 30.0), "b": episode(2.0, 1000.0), "c": episode(0.5, 300.0)}
+    # (a) better than the base but dominated by "cheap"; (b), (c), (d) better and not
+    # dominated; (b) the most accurate, but dearer than the most accurate classical (the base
+    # at 50 J)
+    results = {"a": episode(1.45, 30.0), "b": episode(2.0, 1000.0), "c": episode(0.5, 300.0),
+               "d": episode(3.0, 500.0)}
     cell = seeds.goals_met(run, results, env_rows, args)
     met, missed = cell.split(" | ")
-    assert met == "6 of 8: 1a, 1b, 1c, 1a-episodes, 2b, 2c"
+    assert met == "8 of 10: 1a, 1b, 1c, 1d, 1a-episodes, 2b, 2c, 2d"
     assert missed == "2a, 3b"  # 1.45 cm at 30 J against "cheap" 1.40 cm at 20 J
     # the still-water bound compares with the base's own episode on seed 10000
     results["a"] = episode(50.0, 30.0)
