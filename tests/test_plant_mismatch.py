@@ -11,13 +11,17 @@ from gymnasium.utils.env_checker import check_env
 import usm_gym  # noqa: F401  (registers the environments)
 from usm_gym import mjcf
 from usm_gym.envs import TrackEnv
-from usm_gym.plant_mismatch import BOUNDS, DEFAULT_RANGES, PlantDraw, resolve_mismatch
+from usm_gym.plant_mismatch import (
+    BOUNDS,
+    DEFAULT_RANGES,
+    PARAMETERS,
+    PlantDraw,
+    resolve_mismatch,
+)
 
 NOMINAL_RANGES = {
-    name: (value, value) if name != "failed_thruster" else 0.0
-    for name, value in (
-        (name, 1.0 if name.endswith(("_scale", "_gain")) else 0.0) for name in DEFAULT_RANGES
-    )
+    **{name: (parameter.nominal, parameter.nominal) for name, parameter in PARAMETERS.items()},
+    "failed_thruster": 0.0,
 }
 
 

@@ -4,8 +4,8 @@ The controllers' design model is compiled from the MJCF as it is; with a mismatc
 plant is changed after each reset, drawn from ranges, the way a real USM differs from its model:
 a payload or a trim a few percent off neutral, fouling, thrusters that wear or fail, servos that
 respond faster or slower, sensors with a bias. This is not in the thesis (which simulates its
-design model). Each kind of parameter, its range in "random" (:data:`DEFAULT_RANGES`) and the
-bounds a range may take (:data:`BOUNDS`):
+design model). Each kind of parameter, its range in "random" and the bounds a range may take
+are in :data:`PARAMETERS`:
 
 | name | per | default range | unit | what it scales or moves |
 | --- | --- | --- | --- | --- |
@@ -37,52 +37,44 @@ from usm_gym import mjcf
 from usm_gym.validation import as_finite_number
 from usm_gym.water import DRAG_AND_LIFT_COEFFICIENTS, FLUID_VIRTUAL_INERTIA, AddedMass
 
-SIZES = {
-    "mass_scale": mjcf.N_JOINTS + 1,
-    "buoyancy_scale": mjcf.N_JOINTS + 1,
-    "com_offset": mjcf.N_JOINTS + 1,
-    "cob_offset": mjcf.N_JOINTS + 1,
-    "added_mass_scale": 1,
-    "drag_scale": 1,
-    "thrust_gain": mjcf.N_THRUSTERS,
-    "servo_time_constant_scale": mjcf.N_JOINTS,
-    "joint_pos_bias": mjcf.N_JOINTS,
-    "base_lin_vel_bias": 3,
-    "base_ang_vel_bias": 3,
+
+class Parameter(NamedTuple):
+    """One drawn parameter: how many values it has (``size``), its value on the design model's
+    plant (``nominal``), its range in "random" (``default``) and the bounds a range may take
+    (``bounds``; beyond them the plant is no longer a USM)."""
+
+    size: int
+    nominal: float
+    default: tuple[float, float]
+    bounds: tuple[float, float]
+
+
+LINKS = mjcf.N_JOINTS + 1
+PARAMETERS = {
+    "mass_scale": Parameter(LINKS, 1.0, (0.97, 1.03), (0.5, 2.0)),
+    "buoyancy_scale": Parameter(LINKS, 1.0, (0.97, 1.03), (0.5, 2.0)),
+    "com_offset": Parameter(LINKS, 0.0, (-0.02, 0.02), (-0.1, 0.1)),
+    "cob_offset": Parameter(LINKS, 0.0, (-0.02, 0.02), (-0.1, 0.1)),
+    "added_mass_scale": Parameter(1, 1.0, (0.5, 1.5), (0.0, 2.0)),
+    "drag_scale": Parameter(1, 1.0, (0.5, 1.5), (0.0, 3.0)),
+    "thrust_gain": Parameter(mjcf.N_THRUSTERS, 1.0, (0.7, 1.1), (0.0, 2.0)),
+    "servo_time_constant_scale": Parameter(mjcf.N_JOINTS, 1.0, (0.5, 2.0), (0.1, 10.0)),
+    "joint_pos_bias": Parameter(mjcf.N_JOINTS, 0.0, (-0.005, 0.005), (-0.1, 0.1)),
+    "base_lin_vel_bias": Parameter(3, 0.0, (-0.005, 0.005), (-0.1, 0.1)),
+    "base_ang_vel_bias": Parameter(3, 0.0, (-0.001, 0.001), (-0.05, 0.05)),
 }
-"""How many values each drawn parameter has (the table in the module docstring)."""
+"""The drawn parameters (the table in the module docstring)."""
+FAILED_THRUSTER_CHANCE = 0.1
+"""The chance of ``failed_thruster`` in "random" (any chance in [0, 1] may be asked for)."""
 
 DEFAULT_RANGES: dict[str, tuple[float, float] | float] = {
-    "mass_scale": (0.97, 1.03),
-    "buoyancy_scale": (0.97, 1.03),
-    "com_offset": (-0.02, 0.02),
-    "cob_offset": (-0.02, 0.02),
-    "added_mass_scale": (0.5, 1.5),
-    "drag_scale": (0.5, 1.5),
-    "thrust_gain": (0.7, 1.1),
-    "failed_thruster": 0.1,
-    "servo_time_constant_scale": (0.5, 2.0),
-    "joint_pos_bias": (-0.005, 0.005),
-    "base_lin_vel_bias": (-0.005, 0.005),
-    "base_ang_vel_bias": (-0.001, 0.001),
+    **{name: parameter.default for name, parameter in PARAMETERS.items()},
+    "failed_thruster": FAILED_THRUSTER_CHANCE,
 }
-"""The ranges of ``plant_mismatch="random"`` (the module docstring's table)."""
-
-BOUNDS = {
-    "mass_scale": (0.5, 2.0),
-    "buoyancy_scale": (0.5, 2.0),
-    "com_offset": (-0.1, 0.1),
-    "cob_offset": (-0.1, 0.1),
-    "added_mass_scale": (0.0, 2.0),
-    "drag_scale": (0.0, 3.0),
-    "thrust_gain": (0.0, 2.0),
-    "failed_thruster": (0.0, 1.0),
-    "servo_time_constant_scale": (0.1, 10.0),
-    "joint_pos_bias": (-0.1, 0.1),
-    "base_lin_vel_bias": (-0.1, 0.1),
-    "base_ang_vel_bias": (-0.05, 0.05),
-}
-"""What a range may span, per parameter: beyond these the plant is no longer a USM."""
+"""The ranges of ``plant_mismatch="random"``."""
+BOUNDS = {**{name: parameter.bounds for name, parameter in PARAMETERS.items()},
+          "failed_thruster": (0.0, 1.0)}
+"""What a range (``failed_thruster``: a chance) may span, per parameter."""
 
 SENSOR_BIASES = {
     "joint_pos_bias": "joint_pos",
@@ -93,7 +85,7 @@ SENSOR_BIASES = {
 
 
 class PlantDraw(NamedTuple):
-    """One episode's plant: every parameter of :data:`SIZES` as an array of its size (the
+    """One episode's plant: every parameter of :data:`PARAMETERS` as an array of its size (the
     nominal plant: scales 1, offsets and biases 0), and ``failed_thruster``, the index of the
     thruster that gives nothing (-1: none)."""
 
@@ -103,17 +95,15 @@ class PlantDraw(NamedTuple):
     @classmethod
     def nominal(cls) -> PlantDraw:
         """The design model's plant."""
-        values = {name: np.full(size, 1.0 if name.endswith(("_scale", "_gain")) else 0.0)
-                  for name, size in SIZES.items()}
-        return cls(values, -1)
+        return cls({name: np.full(parameter.size, parameter.nominal)
+                    for name, parameter in PARAMETERS.items()}, -1)
 
     @property
     def is_nominal(self) -> bool:
         """Whether this is the design model's plant."""
         return self.failed_thruster < 0 and all(
-            np.array_equal(value, nominal)
-            for value, nominal in zip(self.values.values(), PlantDraw.nominal().values.values(),
-                                      strict=True))
+            (self.values[name] == parameter.nominal).all()
+            for name, parameter in PARAMETERS.items())
 
     def as_info(self) -> dict[str, np.ndarray | int]:
         """The drawn plant for ``info["plant"]``: read-only copies, scalars as floats."""
@@ -121,7 +111,7 @@ class PlantDraw(NamedTuple):
         for name, value in self.values.items():
             array = value.copy()
             array.setflags(write=False)
-            info[name] = float(array[0]) if SIZES[name] == 1 else array
+            info[name] = float(array[0]) if PARAMETERS[name].size == 1 else array
         info["failed_thruster"] = self.failed_thruster
         return info
 
@@ -167,13 +157,14 @@ def resolve_mismatch(setting: object) -> dict[str, tuple[float, float] | float] 
 def draw_plant(ranges: Mapping[str, tuple[float, float] | float],
                rng: np.random.Generator) -> PlantDraw:
     """One plant from ``ranges`` (as :func:`resolve_mismatch` returns them), drawn with
-    ``rng``: every parameter of :data:`SIZES` in order, each uniform in its range (nominal where
-    ``ranges`` does not name it, and then no number is drawn for it), then the failed thruster."""
+    ``rng``: every parameter of :data:`PARAMETERS` in order, each uniform in its range
+    (nominal where ``ranges`` does not name it, and then no number is drawn for it), then the
+    failed thruster."""
     draw = PlantDraw.nominal()
-    for name, size in SIZES.items():
+    for name, parameter in PARAMETERS.items():
         if name in ranges:
             low, high = ranges[name]
-            draw.values[name][:] = rng.uniform(low, high, size)
+            draw.values[name][:] = rng.uniform(low, high, parameter.size)
     failed = -1
     chance = ranges.get("failed_thruster", 0.0)
     if chance and rng.uniform() < chance:

@@ -24,7 +24,6 @@ class PlantMismatch:
         its ``added_mass`` are built)."""
         self.plant_mismatch = resolve_mismatch(setting)
         self.plant = PlantDraw.nominal()
-        self._plant_info = self.plant.as_info()
         self._biased = False
         self._plant_parameters = None
         if self.plant_mismatch is not None:
@@ -42,7 +41,6 @@ class PlantMismatch:
     def _set_plant(self, plant: PlantDraw) -> None:
         """Write ``plant`` into the model (a reset's draw, or a copy's restored episode)."""
         self.plant = plant
-        self._plant_info = plant.as_info()
         self._biased = any(plant.values[name].any() for name in SENSOR_BIASES)
         self._plant_parameters.apply(self.model, self.data, plant)
 
