@@ -18,7 +18,7 @@ from agents.residual_config import RESIDUAL_DEFAULTS
 from usm_gym.registration import check_env_id
 from usm_gym.validation import as_episode_starts
 
-PRETRAINED = ("track-residual", "track-scratch")
+PRETRAINED = ("track-residual", "track-mismatch", "track-scratch")
 """Names of the shipped agents (folders in ``agents/pretrained``)."""
 
 TRAINED_KWARGS = tuple(RESIDUAL_DEFAULTS)

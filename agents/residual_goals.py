@@ -1,8 +1,15 @@
-"""The residual agent's goals, checked on a comparison's numbers: better than its base in every
-condition (and no still-water episode worse by more than 1 cm), not dominated by a classical
-controller in any condition, and in a current more accurate than every classical controller at
-less energy than the most accurate of them (``benchmarks/residual_comparison.py``,
-``benchmarks/residual_seeds.py``)."""
+"""The residual agents' goals, checked on a comparison's numbers
+(``benchmarks/residual_comparison.py``, ``benchmarks/residual_seeds.py``).
+
+* :data:`RESIDUAL_AGENT` (:func:`goal_checks`): better than its base in every condition (and no
+  still-water episode worse by more than 1 cm), not dominated by a classical controller in any
+  condition, and in a current more accurate than every classical controller at less energy
+  than the most accurate of them.
+* :data:`MISMATCH_AGENT` (:func:`mismatch_goal_checks`): on the mismatched plant more accurate
+  than every classical controller at less energy than the most accurate of them, and in every
+  condition better than its zero residual (on average, and no episode worse by more than
+  1 cm) and not dominated by a classical controller.
+"""
 
 from __future__ import annotations
 
@@ -16,6 +23,16 @@ CONDITIONS = BENCHMARK_CONDITIONS
 
 
 RESIDUAL_AGENT = "track-residual"
+"""The shipped residual agent trained on the design model's plant."""
+MISMATCH_AGENT = "track-mismatch"
+"""The shipped residual agent trained on plants drawn away from the design model."""
+RESIDUAL_AGENTS = (RESIDUAL_AGENT, MISMATCH_AGENT)
+"""The shipped agents that sit on a classical controller (each compared with its zero
+residual)."""
+MISMATCH_CONDITION = "d"
+"""The condition on the mismatched plant (:data:`BENCHMARK_CONDITIONS`)."""
+EPISODE_BOUND_M = 0.01
+"""No episode may be worse than the reference it is held to by more than this [m]."""
 
 
 def dominating(rows: dict[str, dict], label: str, classical: Sequence[str]) -> list[str]:
@@ -71,28 +88,66 @@ def goal_checks(
     worst = episode_differences(episodes["a"][agent], episodes["a"][base])["worst_difference"]
     checks.append(GoalCheck(
         "1a-episodes", "1. (a) no episode worse than the base by more than 1 cm",
-        f"worst {worst * 100:+.2f} cm", worst <= 0.01,
+        f"worst {worst * 100:+.2f} cm", worst <= EPISODE_BOUND_M,
     ))
+    checks += [_not_dominated(rows, agent, classical, key, "2") for key in CONDITIONS]
+    checks.append(_most_accurate_and_cheaper(rows, agent, classical, "b", "3b", "3"))
+    return checks
+
+
+def mismatch_goal_checks(
+    rows: dict[str, dict[str, dict]],
+    zero: dict[str, dict],
+    classical: Sequence[str],
+    agent: str = MISMATCH_AGENT,
+) -> list[GoalCheck]:
+    """The goals of the agent trained on mismatched plants, checked on ``rows`` (per
+    condition, label -> :func:`frontier.condition_row`) and ``zero`` (per condition, its
+    episodes against its zero residual, :func:`~agents.comparison.episode_differences`):
+    M1 on the mismatched plant more accurate than every classical controller at less energy
+    than the most accurate of them; per condition M2 better than its zero residual on average
+    with no episode worse by more than :data:`EPISODE_BOUND_M`, and M3 not dominated."""
+    checks = [_most_accurate_and_cheaper(rows, agent, classical, MISMATCH_CONDITION,
+                                         "M1", "M1")]
     for key, (name, _) in CONDITIONS.items():
-        better_and_cheaper = dominating(rows[key], agent, classical)
-        shown = ", ".join(f"`{label}`" for label in better_and_cheaper[:3])
-        more = len(better_and_cheaper) - 3
-        shown += f" and {more} more" if more > 0 else ""
+        row = zero[key]
         checks.append(GoalCheck(
-            f"2{key}", f"2. ({key}) {name}: no classical controller both more accurate and cheaper",
-            f"dominated by {shown}" if better_and_cheaper else "not dominated",
-            not better_and_cheaper,
+            f"M2{key}", f"M2. ({key}) {name}: better than its zero residual, no episode worse by "
+            f"more than {EPISODE_BOUND_M * 100:g} cm",
+            f"{row['mean_difference'] * 100:+.2f} cm on average, worst "
+            f"{row['worst_difference'] * 100:+.2f} cm",
+            row["mean_difference"] < 0.0 and row["worst_difference"] <= EPISODE_BOUND_M,
         ))
-    current = rows["b"]
-    most_accurate = min(classical, key=lambda label: current[label]["rms_position_error_m"])
-    best = current[most_accurate]
-    mine = current[agent]
-    checks.append(GoalCheck(
-        "3b", "3. (b) more accurate than every classical controller, at less energy than the most "
-        "accurate of them",
+    checks += [_not_dominated(rows, agent, classical, key, "M3") for key in CONDITIONS]
+    return checks
+
+
+def _not_dominated(rows: dict[str, dict[str, dict]], agent: str, classical: Sequence[str],
+                   key: str, number: str) -> GoalCheck:
+    better_and_cheaper = dominating(rows[key], agent, classical)
+    shown = ", ".join(f"`{label}`" for label in better_and_cheaper[:3])
+    more = len(better_and_cheaper) - 3
+    shown += f" and {more} more" if more > 0 else ""
+    return GoalCheck(
+        f"{number}{key}", f"{number}. ({key}) {CONDITIONS[key][0]}: no classical controller both "
+        "more accurate and cheaper",
+        f"dominated by {shown}" if better_and_cheaper else "not dominated",
+        not better_and_cheaper,
+    )
+
+
+def _most_accurate_and_cheaper(rows: dict[str, dict[str, dict]], agent: str,
+                               classical: Sequence[str], key: str, name: str,
+                               number: str) -> GoalCheck:
+    condition = rows[key]
+    most_accurate = min(classical, key=lambda label: condition[label]["rms_position_error_m"])
+    best, mine = condition[most_accurate], condition[agent]
+    return GoalCheck(
+        name,
+        f"{number}. ({key}) more accurate than every classical controller, at less energy than "
+        "the most accurate of them",
         f"{mine['rms_position_error_m'] * 100:.2f} cm at {mine['energy']:.0f} J; `{most_accurate}` "
         f"{best['rms_position_error_m'] * 100:.2f} cm at {best['energy']:.0f} J",
         mine["rms_position_error_m"] < best["rms_position_error_m"]
         and mine["energy"] < best["energy"],
-    ))
-    return checks
+    )

@@ -34,8 +34,9 @@ class TrainConfig:
         env_id: a registered usm-gym environment id.
         timesteps: total environment steps.
         seed: seed of worker 0 (worker k: seed + k) and of the networks.
-        n_envs: parallel environments (subprocesses when > 1); the hyperparameter file's when
-            None.
+        n_envs: parallel environments (subprocesses when > 1; for ARS, worker processes that
+            evaluate its candidates, sb3-contrib's ``AsyncEval``); the hyperparameter file's
+            when None.
         env_kwargs: keyword arguments of ``gym.make``.
         hyperparameters: the algorithm's section of ``agents/hyperparams/<algo>.yml``.
         eval_every: environment steps between periodic evaluations (0: none).

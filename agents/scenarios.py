@@ -19,7 +19,12 @@ iteration keeps the search from fitting one set.
 * :class:`CommonScenarios` (a callback, ARS only): before each iteration sets the wrapper's
   seed to one drawn from the run's seed and the iteration's index, so that the iteration's
   candidates (each of which ARS starts with a ``reset()`` call, through ``evaluate_policy``)
-  meet the same ``n_eval_episodes`` episodes, and a resumed run goes on with new ones.
+  meet the same ``n_eval_episodes`` episodes, and a resumed run goes on with new ones. With
+  candidate workers (ARS's ``async_eval``, :mod:`agents.training` with ``n_envs`` > 1) it
+  sends the same seed to every worker's wrapper through ``set_options``
+  (:data:`SCENARIO_OPTION`): sb3-contrib's own ``AsyncEval.seed`` would give worker k the
+  seed + k, and only for one reset, so that the candidates of different workers, and the
+  later candidates of one, would meet different episodes.
 """
 
 from __future__ import annotations
@@ -27,6 +32,10 @@ from __future__ import annotations
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.vec_env import VecEnvWrapper
+
+SCENARIO_OPTION = "usm_gym.scenario_seed"
+"""The ``set_options`` key that sets a :class:`VecCommonScenarios`'s ``scenario_seed`` (the
+wrapper keeps it: the envs below never see it)."""
 
 FIRST_SCENARIO_SEED = 1_000_000
 """Scenario seeds are drawn from [10^6, 2^31): apart from the periodic evaluation's seeds
@@ -45,6 +54,14 @@ class VecCommonScenarios(VecEnvWrapper):
         if self.scenario_seed is not None:
             self.venv.seed(self.scenario_seed)
         return self.venv.reset()
+
+    def set_options(self, options=None):
+        """``{SCENARIO_OPTION: seed}`` sets ``scenario_seed`` (an int, or None); any other
+        options go to the envs."""
+        if isinstance(options, dict) and SCENARIO_OPTION in options:
+            self.scenario_seed = options[SCENARIO_OPTION]
+            return None
+        return self.venv.set_options(options)
 
     def step_wait(self):
         return self.venv.step_wait()
@@ -76,15 +93,19 @@ def common_scenarios_wrapper(model) -> VecCommonScenarios:
 
 class CommonScenarios(BaseCallback):
     """Before each ARS iteration (``on_rollout_start``), seed the training env's resets with
-    :func:`scenario_seed` of the run's seed and the number of updates so far."""
+    :func:`scenario_seed` of the run's seed and the number of updates so far (and, with
+    candidate workers, every worker's wrapper)."""
 
     algorithms = ("ars",)
 
     def _on_training_start(self) -> None:
         self.wrapper = common_scenarios_wrapper(self.model)
+        self.workers = self.locals.get("async_eval")  # ARS.learn's: None in one process
 
     def _on_rollout_start(self) -> None:
         self.wrapper.scenario_seed = scenario_seed(self.model.seed or 0, self.model._n_updates)
+        if self.workers is not None:
+            self.workers.set_options({SCENARIO_OPTION: self.wrapper.scenario_seed})
         self.logger.record("schedule/scenario_seed", self.wrapper.scenario_seed)
 
     def _on_training_end(self) -> None:

@@ -13,10 +13,12 @@ A run lives in one folder:
 | ``tb/`` | TensorBoard logs |
 
 Seeds: training worker k's first episode is seeded with ``seed + k`` (SB3's ``make_vec_env``),
-and it then draws every episode from its own RNG; a resumed run's workers start from seeds
-drawn from (seed, steps done) (:func:`worker_seed`), so that they do not replay the run's
-first episodes; periodic evaluation uses :data:`PERIODIC_EVAL_SEEDS`; held-out evaluation
-(``usm-gym evaluate``) starts at :data:`HELD_OUT_SEED` and refuses the other two ranges.
+and it then draws every episode from its own RNG (ARS with ``n_envs`` > 1 runs one env in the
+main process and evaluates its candidates on ``n_envs`` workers, :func:`candidate_workers`); a
+resumed run's workers start from seeds drawn from (seed, steps done) (:func:`worker_seed`), so
+that they do not replay the run's first episodes; periodic evaluation uses
+:data:`PERIODIC_EVAL_SEEDS`; held-out evaluation (``usm-gym evaluate``) starts at
+:data:`HELD_OUT_SEED` and refuses the other two ranges.
 
 A periodic evaluation due at step t runs, at step t, the policy that is collecting the rollout
 under way (checkpoints are written at a rollout's start, :mod:`agents.checkpoints`): for PPO
@@ -135,12 +137,17 @@ def train(
         print(f"note: the run in {out} stopped before its first checkpoint; starting it again",
               file=sys.stderr)
     check_env_kwargs(config.env_id, config.env_kwargs)
-    venv = _make_vec_env(config, config.seed)
+    on_workers = config.algo == "ars" and config.n_envs > 1  # ARS's candidates on workers
+    venv = _make_vec_env(config, config.seed, n_envs=1 if on_workers else config.n_envs)
+    first_seed = worker_seed(config.seed, done) if resume else config.seed
+    learn_kwargs: dict = {}
     try:
         model = _new_model(config, out, venv)  # SB3 seeds the workers with the model's seed
         if resume:
             load_checkpoint(model, venv, out)
-            venv.seed(worker_seed(config.seed, done))  # the first reset of learn draws these
+            venv.seed(first_seed)  # the first reset of learn draws these
+        if on_workers:
+            learn_kwargs["async_eval"] = candidate_workers(config, model, venv, first_seed)
     except BaseException:
         venv.close()
         raise
@@ -154,17 +161,18 @@ def train(
             reset_num_timesteps=not resume,
             tb_log_name=config.algo,
             callback=callbacks,
+            **learn_kwargs,
         )
     except KeyboardInterrupt:
         _close_progress(callbacks)
         if boundary.snapshot is not None:
             boundary.snapshot.restore(model, venv)
         save_checkpoint(model, venv, out)
-        close_interrupted(venv)
+        close_interrupted(venv, learn_kwargs.get("async_eval"))
         raise
     except BaseException:  # a crash in an env or a callback: the workers go too
         _close_progress(callbacks)
-        close_interrupted(venv)
+        close_interrupted(venv, learn_kwargs.get("async_eval"))
         raise
     venv.close()
     save_checkpoint(model, venv, out)
@@ -188,26 +196,35 @@ def worker_seed(seed: int, steps: int) -> int:
     return low + draw % (high - low - 256)
 
 
-def close_interrupted(venv, timeout: float = 5.0) -> None:
-    """Close the envs after an interrupt or a crash mid-step. SB3's ``SubprocVecEnv.close``
-    first waits for the step results still pending, but an interrupt inside ``step_wait`` may
-    have taken some of them already, and then it waits forever (seen here: SIGINT to the main
-    process alone hung). So the workers are told to close without that wait, and terminated if
-    they have not within ``timeout`` seconds."""
+def close_interrupted(venv, candidates=None, timeout: float = 5.0) -> None:
+    """Close the envs (and ARS's candidate workers, ``candidates``: an ``AsyncEval``) after
+    an interrupt or a crash mid-step. SB3's ``SubprocVecEnv.close`` first waits for the step
+    results still pending, but an interrupt inside ``step_wait`` may have taken some of them
+    already, and then it waits forever (seen here: SIGINT to the main process alone hung);
+    ``AsyncEval.close`` waits the same way for a batch of candidates. So the workers are
+    told to close without that wait, and terminated if they have not within ``timeout``
+    seconds."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
+    if candidates is not None and not candidates.closed:
+        _stop_processes(candidates.remotes, candidates.processes, timeout)
+        candidates.waiting, candidates.closed = False, True
     inner = venv.unwrapped
     if not isinstance(inner, SubprocVecEnv) or inner.closed:
         venv.close()
         return
-    for remote in inner.remotes:
+    _stop_processes(inner.remotes, inner.processes, timeout)
+    inner.waiting, inner.closed = False, True
+
+
+def _stop_processes(remotes, processes, timeout: float) -> None:
+    for remote in remotes:
         with contextlib.suppress(OSError):  # a worker that is gone already
             remote.send(("close", None))
-    for process in inner.processes:
+    for process in processes:
         process.join(timeout)
         if process.is_alive():
             process.terminate()
-    inner.waiting, inner.closed = False, True
 
 
 def check_env_kwargs(env_id: str, env_kwargs: dict) -> None:
@@ -234,22 +251,52 @@ def ignore_interrupts_in_workers(env):
     return env
 
 
-def _make_vec_env(config: TrainConfig, seed: int):
-    """SB3's ``make_vec_env``: worker k's first episode is seeded with ``seed`` + k, each env in
-    a Monitor; subprocesses for more than one env (the ``module:id`` form makes a fresh worker
-    import usm_gym and so register its envs); VecNormalize as the hyperparameters say (its
-    statistics fresh: a resume loads them, :func:`~agents.checkpoints.load_checkpoint`)."""
+def candidate_workers(config: TrainConfig, model, venv, first_seed: int):
+    """ARS's candidates evaluated on ``config.n_envs`` worker processes (sb3-contrib's
+    ``AsyncEval``, as rl-zoo3 does for ARS with ``n_envs`` > 1, but with the model's
+    ``n_eval_episodes`` a candidate, where rl-zoo3 leaves AsyncEval's one): worker k gets the
+    even share of each iteration's candidates, its one env seeded with ``first_seed`` + k,
+    under its own :class:`~agents.scenarios.VecCommonScenarios` and VecNormalize. The main process's
+    statistics (a resume's, from the checkpoint) go to the workers before the first iteration,
+    as ARS does after each, so that a resumed run continues the uninterrupted one."""
+    from functools import partial
+
+    from sb3_contrib.common.vec_env import AsyncEval
+
+    makers = [partial(_make_vec_env, config, first_seed + k, 1, True)
+              for k in range(config.n_envs)]
+    # AsyncEval's own default is one episode a candidate, whatever the model's n_eval_episodes
+    workers = AsyncEval(makers, model.policy, n_eval_episodes=model.n_eval_episodes)
+    if getattr(venv, "obs_rms", None) is not None:
+        workers.sync_obs_rms(venv.obs_rms.copy())
+        model.old_count = venv.obs_rms.count
+    return workers
+
+
+def _make_vec_env(config: TrainConfig, seed: int, n_envs: int | None = None,
+                  scenarios: bool = False):
+    """SB3's ``make_vec_env`` of ``n_envs`` envs (None: ``config.n_envs``): worker k's first
+    episode is seeded with ``seed`` + k, each env in a Monitor; subprocesses for more than one
+    env (the ``module:id`` form makes a fresh worker import usm_gym and so register its envs);
+    ``scenarios``: a
+    :class:`~agents.scenarios.VecCommonScenarios` right above the envs (an ARS candidate
+    worker's); VecNormalize as the hyperparameters say (its statistics fresh: a resume loads
+    them, :func:`~agents.checkpoints.load_checkpoint`)."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
+    from agents.scenarios import VecCommonScenarios
+
+    n_envs = config.n_envs if n_envs is None else n_envs
     venv = make_vec_env(
         f"usm_gym:{config.env_id}",
-        n_envs=config.n_envs,
+        n_envs=n_envs,
         seed=seed,
-        vec_env_cls=SubprocVecEnv if config.n_envs > 1 else DummyVecEnv,
+        vec_env_cls=SubprocVecEnv if n_envs > 1 else DummyVecEnv,
         env_kwargs={"render_mode": None, **config.env_kwargs},
         wrapper_class=ignore_interrupts_in_workers,
     )
+    venv = VecCommonScenarios(venv) if scenarios else venv
     options = normalize_options(config.hyperparameters.get("normalize"))
     if options is None:
         return venv

@@ -1,19 +1,24 @@
-"""Hand-set gates on the default ladder: g = a + b l, l the horizontal length of the centre of
-mass's drift from its start [m] (``observe_drift_norms``); b = 0 holds the ladder at a.
+"""Hand-set gates on a ladder (the default one, or ``--env-kwargs``'): g = a + b l, l the
+horizontal length of the centre of mass's drift from its start [m] (``observe_drift_norms``);
+b = 0 holds the ladder at a.
 
 The reference points for the gate agents' model card: what a schedule of the drift alone, or a
 constant gate, scores without learning, beside trained agents on the same episodes.
 
 Run: ``python benchmarks/hand_gates.py A,B [A,B ...] [--agent RUN_OR_NAME ...] [--floor L0,K]
-[--seed 10000] [--episodes 24]`` for the training mix of ``usm_gym/TrackResidual-v1`` (mean
-return at its energy price, and RMS error [cm] and energy [J] over its current and its
-still-water episodes), or with ``--conditions`` for the benchmark's four conditions (12
-episodes each by default). ``--agent`` adds a row per agent (a shipped name, or a run folder's
-best checkpoint) on its own env; ``--floor`` runs every row with ``gate_floor=(L0, K)`` (a
-hand gate with a floor: g = max(a + b l, K (l - L0))), the agents too (``0,0``: no floor);
-without it each row runs as it does by default, an agent with the floor it was trained (or
-shipped) with, a hand gate over ``TrackResidual-v1``'s default floor. The seeds default to the
-validation seeds (10000 on); held-out seeds start at 20000.
+[--seed 10000] [--episodes 24] [--env-kwargs KEY=VALUE ...]`` for the training mix of
+``usm_gym/TrackResidual-v1`` (mean return at its energy price, and RMS error [cm] and energy [J]
+over its current and its still-water episodes), or with ``--conditions`` for the benchmark's
+four conditions (12 episodes each by default). ``--agent`` adds a row per agent (a shipped name,
+or a run folder's best checkpoint) on its own env; ``--floor`` runs every row with
+``gate_floor=(L0, K)`` (a hand gate with a floor: g = max(a + b l, K (l - L0))), the agents too
+(``0,0``: no floor); without it each row runs as it does by default, an agent with the floor it
+was trained (or shipped) with, a hand gate over ``TrackResidual-v1``'s default floor.
+``--env-kwargs`` gives the hand gates' env other kwargs, as ``usm-gym train --env-kwargs`` takes
+them (another ladder, base or energy price, the training mix on a mismatched plant); with
+``--conditions`` only the residual's own (:data:`agents.residual_config.RESIDUAL_DEFAULTS`'
+keys) are kept, the condition setting the rest. The seeds default to the validation seeds (10000
+on); held-out seeds start at 20000.
 """
 
 from __future__ import annotations
@@ -27,6 +32,8 @@ import numpy as np
 import usm_gym  # noqa: F401  (registers the environments)
 from agents.comparison import condition_kwargs
 from agents.pretrained import Agent, load_agent
+from agents.residual_config import RESIDUAL_DEFAULTS
+from agents.run_config import parse_env_kwargs
 from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
 from usm_gym.validation import number_pair_argument
 
@@ -86,9 +93,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=10_000)
     parser.add_argument("--episodes", type=int, default=None,
                         help="24 for the training mix, 12 per condition")
-    parser.add_argument("--conditions", action="store_true", help="the benchmark's three")
+    parser.add_argument("--conditions", action="store_true", help="the benchmark's four")
+    parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE",
+                        help="the hand gates' env kwargs (a ladder, an energy price)")
     args = parser.parse_args(argv)
     floor = {} if args.floor is None else {"gate_floor": args.floor}
+    extra = parse_env_kwargs(args.env_kwargs)
+    if args.conditions:
+        extra = {key: value for key, value in extra.items() if key in RESIDUAL_DEFAULTS}
     rows = [(f"{a} + {b} l", (a, b)) for a, b in args.gates]
     try:
         rows += [(f"`{name}`", load_agent(name, "best")) for name in args.agent]
@@ -102,15 +114,17 @@ def main(argv: Sequence[str] | None = None) -> None:
         print("| gate | " + " | ".join(name for name, _ in BENCHMARK_CONDITIONS.values()) + " |")
         print("|" + " --- |" * (len(BENCHMARK_CONDITIONS) + 1))
         for label, gate in rows:
-            cells = [summary(episodes(gate, {**condition_kwargs(kwargs), **floor}, args.seed,
-                                      count))
+            own = {} if isinstance(gate, Agent) else extra
+            cells = [summary(episodes(gate, {**own, **condition_kwargs(kwargs), **floor},
+                                      args.seed, count))
                      for _, kwargs in BENCHMARK_CONDITIONS.values()]
             print(f"| {label}{suffix} | " + " | ".join(cells) + " |")
         return
     count = args.episodes or 24
     print("| gate | mean return | currents | still water |\n| --- | --- | --- | --- |")
     for label, gate in rows:
-        metrics = episodes(gate, floor, args.seed, count)
+        own = {} if isinstance(gate, Agent) else extra
+        metrics = episodes(gate, {**own, **floor}, args.seed, count)
         ret = np.mean([row["return"] for row in metrics])
         flowing = [row for row in metrics if row["current"]]
         still = [row for row in metrics if not row["current"]]

@@ -39,7 +39,15 @@ from agents.comparison import (
 )
 from agents.pretrained import PRETRAINED, load_pretrained
 from agents.residual_controllers import base_policy_name
-from agents.residual_goals import RESIDUAL_AGENT, GoalCheck, goal_checks, goal_table
+from agents.residual_goals import (
+    MISMATCH_AGENT,
+    RESIDUAL_AGENT,
+    RESIDUAL_AGENTS,
+    GoalCheck,
+    goal_checks,
+    goal_table,
+    mismatch_goal_checks,
+)
 from agents.training import HELD_OUT_SEED
 from baselines.evaluation import BENCHMARK_CONDITIONS
 from baselines.frontier_report import (
@@ -71,10 +79,15 @@ def agent_base(name: str) -> str:
     return base_policy_name(load_pretrained(name).config["env_kwargs"])
 
 
-def glance_rows(rows: dict[str, dict[str, dict]], base: str) -> list[tuple[str, str]]:
+def glance_rows(rows: dict[str, dict[str, dict]], base: str,
+                mismatch_base: str | None = None) -> list[tuple[str, str]]:
     """The front page's rows as (label, what it is): the shipped residual agent, its base, the
+    agent trained on mismatched plants and its base (where ``mismatch_base`` is given), the
     thesis's controller and, per condition, the most accurate named classical controller."""
     shown = [(RESIDUAL_AGENT, "the shipped agent"), (base, "its base")]
+    if mismatch_base is not None:
+        shown += [(MISMATCH_AGENT, "trained on mismatched plants")]
+        shown += [(mismatch_base, "its base")] if mismatch_base != base else []
     return _with_bars(rows, shown, NAMED, "the most accurate named controller")
 
 
@@ -114,20 +127,27 @@ def rows_table(rows: dict[str, dict[str, dict]], shown: Sequence[tuple[str, str]
     return "\n".join(lines)
 
 
-def glance(rows: dict[str, dict[str, dict]], base: str, checks: Sequence[GoalCheck],
-           figure_link: str, seeds: str) -> str:
-    """The README's results at a glance: :func:`glance_rows` in the four conditions, the
-    figure, and the goals met and missed."""
+def verdict(checks: Sequence[GoalCheck]) -> str:
+    """The "k of n goals met; missed: ..." of ``checks``."""
     missed = [check.name for check in checks if not check.met]
-    verdict = (f"{len(checks) - len(missed)} of {len(checks)} goals met"
-               + (f"; missed: {', '.join(missed)}" if missed else ""))
+    return (f"{len(checks) - len(missed)} of {len(checks)} goals met"
+            + (f"; missed: {', '.join(missed)}" if missed else ""))
+
+
+def glance(rows: dict[str, dict[str, dict]], bases: dict[str, str],
+           checks: dict[str, Sequence[GoalCheck]], figure_link: str, seeds: str) -> str:
+    """The README's results at a glance: :func:`glance_rows` in the four conditions, the
+    figure, and each residual agent's goals met and missed (``bases`` and ``checks`` by
+    agent)."""
+    verdicts = "; ".join(f"`{agent}` {verdict(checks[agent])}" for agent in checks)
     return (f"Mean RMS position error and energy (thrusters + joints) per 16 s episode, "
             f"held-out {seeds}, realistic sensors in (a), (b) and (d), the plant drawn away "
             f"from the design model in (d). Command: "
             f"`python benchmarks/residual_comparison.py`.\n\n"
-            + rows_table(rows, glance_rows(rows, base), RESIDUAL_AGENT)
-            + f"\n\n{figure_link}\n\nThe residual agent's goals: {verdict} (the goals and what "
-            "limits them: [docs/residual-rl.md](docs/residual-rl.md#results)).")
+            + rows_table(rows, glance_rows(rows, bases[RESIDUAL_AGENT],
+                                           bases.get(MISMATCH_AGENT)), RESIDUAL_AGENT)
+            + f"\n\n{figure_link}\n\nThe residual agents' goals: {verdicts} (the goals and "
+            "what limits them: [docs/residual-rl.md](docs/residual-rl.md#results)).")
 
 
 def card(rows: dict[str, dict[str, dict]], agent: str, base: str | None,
@@ -190,12 +210,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     entries = controllers()
-    base = agent_base(RESIDUAL_AGENT)
+    bases = {name: agent_base(name) for name in RESIDUAL_AGENTS}
+    base = bases[RESIDUAL_AGENT]
     if args.only is not None:
         unknown = sorted(set(args.only) - set(entries))
         if unknown:
             raise SystemExit(f"unknown controllers {unknown}; valid: {list(entries)}")
-        kept = {"reference", base, *args.only}
+        kept = {"reference", *bases.values(), *args.only}
         entries = {label: factory for label, factory in entries.items() if label in kept}
     classical = list(entries)
     extra = {} if args.episode_seconds is None else {"episode_seconds": args.episode_seconds}
@@ -204,35 +225,41 @@ def main(argv: Sequence[str] | None = None) -> None:
         rows = recorded_rows(Path(args.classical_from), classical, args.seed, args.episodes,
                              args.episode_seconds)
     episodes: dict[str, dict[str, PolicyResult]] = {}
-    zero: dict[str, dict] = {}
+    zero: dict[str, dict[str, dict]] = {agent: {} for agent in RESIDUAL_AGENTS}
     for key, (name, kwargs) in CONDITIONS.items():
         for label in tqdm([c for c in classical if c not in rows[key]],
                           desc=f"({key}) classical", unit="controller"):
             rows[key][label] = evaluate_condition(
                 entries[label], kwargs, args.episodes, args.seed, args.episode_seconds
             )
-        results = compare(sorted({"reference", base}),
-                          [*PRETRAINED, RESIDUAL_AGENT + ZERO_RESIDUAL], "usm_gym/Track-v1",
-                          {**kwargs, **extra}, args.episodes, args.seed)
+        results = compare(sorted({"reference", *bases.values()}),
+                          [*PRETRAINED, *(agent + ZERO_RESIDUAL for agent in RESIDUAL_AGENTS)],
+                          "usm_gym/Track-v1", {**kwargs, **extra}, args.episodes, args.seed)
         episodes[key] = {result.label: result for result in results}
-        zero[key] = episode_differences(episodes[key][RESIDUAL_AGENT],
-                                        episodes[key].pop(RESIDUAL_AGENT + ZERO_RESIDUAL))
+        for agent in RESIDUAL_AGENTS:
+            zero[agent][key] = episode_differences(episodes[key][agent],
+                                                   episodes[key].pop(agent + ZERO_RESIDUAL))
         for label in PRETRAINED:
             rows[key][label] = condition_row(episodes[key][label].episodes)
-        shown = [episodes[key][label] for label in ("reference", base, *PRETRAINED)
+        shown = [episodes[key][label] for label in ("reference", *bases.values(), *PRETRAINED)
                  if label in episodes[key]]
         write_figures(list({r.label: r for r in shown}.values()), out / key,
                       title=f"({key}) {name}")
     figure(rows, out / "frontier.png", agents=PRETRAINED)
     text = table(rows, agents=PRETRAINED, front_only=True)
     seeds = f"seeds {args.seed}-{args.seed + args.episodes - 1}"
-    record = {"seed": args.seed, "episodes": args.episodes, "base": base, "results": rows,
+    record = {"seed": args.seed, "episodes": args.episodes, "base": base, "bases": bases,
+              "results": rows,
               "agent_episodes": {key: {label: by_label[label].episodes for label in by_label}
                                  for key, by_label in episodes.items()},
               "zero_residual": zero}
     (out / "comparison.json").write_text(json.dumps(record, indent=2) + "\n")
-    checks = goal_checks(rows, episodes, classical, base)
-    goals = "\n".join(goal_table(checks))
+    checks = {RESIDUAL_AGENT: goal_checks(rows, episodes, classical, base),
+              MISMATCH_AGENT: mismatch_goal_checks(rows, zero[MISMATCH_AGENT], classical)}
+    goals = "\n\n".join(f"`{agent}`:\n\n" + "\n".join(goal_table(checks[agent]))
+                        for agent in checks)
+    zero_tables = "\n\n".join(zero_residual_table(agent, zero[agent]) for agent in zero)
+    sits = ", ".join(f"`{agent}` on `{bases[agent]}`" for agent in RESIDUAL_AGENTS)
     picture = out / "frontier.png"
 
     def body(page: Path) -> str:
@@ -240,10 +267,10 @@ def main(argv: Sequence[str] | None = None) -> None:
             f"Held-out episodes ({args.episodes} per condition, {seeds}): mean RMS position error "
             f"and energy (thrusters + joints) per episode, the shipped agents and the classical "
             f"controllers on a condition's Pareto front (* : on it; the full list is "
-            f"the frontier's table). `{RESIDUAL_AGENT}` sits on `{base}`. Command: "
-            f"`python benchmarks/residual_comparison.py`.\n\n{text}\n\n"
+            f"the frontier's table). The residual agents sit on their bases: {sits}. "
+            f"Command: `python benchmarks/residual_comparison.py`.\n\n{text}\n\n"
             f"![The agents on the classical frontier]({link(page, picture)})\n\n"
-            f"{zero_residual_table(RESIDUAL_AGENT, zero)}\n\n"
+            f"{zero_tables}\n\n"
             f"The residual-RL goals, checked on these numbers:\n\n{goals}"
         )
 
@@ -257,15 +284,13 @@ def main(argv: Sequence[str] | None = None) -> None:
         readme = Path(args.readme)
         figure_link = f"![The shipped agent on the classical frontier]({link(readme, picture)})"
         rewrite_block(readme, GLANCE_START, GLANCE_END,
-                      glance(rows, base, checks, figure_link, seeds))
+                      glance(rows, bases, checks, figure_link, seeds))
         print(f"rewrote the results at a glance of {readme}")
     if args.cards:
         for name in PRETRAINED:
             path = CARDS / name / "README.md"
-            residual = name == RESIDUAL_AGENT
             rewrite_block(path, CARD_START, CARD_END, card(
-                rows, name, base if residual else None, classical, seeds,
-                zero if residual else None))
+                rows, name, bases.get(name), classical, seeds, zero.get(name)))
             print(f"rewrote the held-out results of {path}")
 
 

@@ -792,7 +792,8 @@ def test_the_shipped_agent_acts_on_track_residual():
         action, _ = agent.predict(observation)
         assert action.shape == env.action_space.shape and np.isfinite(action).all()
         observation, *_ = env.step(action)
-    with pytest.raises(ValueError, match="valid: \\['track-residual', 'track-scratch'\\]"):
+    valid = "valid: \\['track-residual', 'track-mismatch', 'track-scratch'\\]"
+    with pytest.raises(ValueError, match=valid):
         load_pretrained("track-champion")
 
 

@@ -46,3 +46,29 @@ def test_a_floor_lifts_a_hand_gate_and_runs_an_agent_on_its_own_env(capsys):
     assert module.episodes(agent, kwargs, 3, 1)[0]["thruster_energy"] > 0.0
     module.main(["0,0", "--floor", "0,20", "--episodes", "1"])
     assert "| 0.0 + 0.0 l, floor 0,20 |" in capsys.readouterr().out
+
+
+def test_env_kwargs_give_the_hand_gates_another_ladder_and_conditions_keep_the_residuals_own(
+        monkeypatch):
+    """--env-kwargs reaches the hand gates' env (here a one-rung ladder: gate 1 is that rung,
+    the default ladder's gate 1 another controller); with --conditions only the residual's
+    kwargs pass, the condition setting the plant."""
+    module = _module()
+    seen = []
+    real = module.episodes
+
+    def recording(gate, kwargs, seed, count):
+        seen.append(kwargs)
+        return real(gate, {**kwargs, "episode_seconds": 0.5}, seed, count)
+
+    monkeypatch.setattr(module, "episodes", recording)
+    rung = "stable-hydro-damped-soft-mass-center"
+    module.main(["1,0", "--episodes", "1", "--env-kwargs", f"gate_policy=['{rung}']",
+                 "gate_policy_kwargs=[None]", "energy_weight=0.01"])
+    assert seen[-1] == {"gate_policy": [rung], "gate_policy_kwargs": [None],
+                        "energy_weight": 0.01}
+    seen.clear()
+    module.main(["1,0", "--episodes", "1", "--conditions", "--env-kwargs",
+                 f"gate_policy=['{rung}']", "gate_policy_kwargs=[None]", "plant_mismatch=random"])
+    assert len(seen) == 4 and all(kwargs["gate_policy"] == [rung] for kwargs in seen)
+    assert [kwargs.get("plant_mismatch") for kwargs in seen] == [None, None, None, "random"]

@@ -540,7 +540,7 @@ def test_the_input_fuzzer_finds_nothing_silent_or_raising():
     assert [(label, o) for label, o in outcomes if o not in ("refused", "ran")] == []
 
 
-@pytest.mark.parametrize("name", ["track-residual", "track-scratch"])
+@pytest.mark.parametrize("name", ["track-residual", "track-mismatch", "track-scratch"])
 def test_a_shipped_agent_loaded_without_pickles_acts_as_sb3s_own_load(name):
     """The model rebuilt from config.json with the file's tensors alone predicts what SB3's
     ``load`` (which unpickles the file's data; safe here, the files are ours) predicts."""

@@ -48,6 +48,30 @@ def test_the_goals_say_met_exactly_where_the_numbers_meet_them():
     assert residual_goals.dominating(rows["c"], agent, classical) == ["base", "cheap"]
 
 
+def test_the_mismatch_goals_say_met_exactly_where_the_numbers_meet_them():
+    agent = residual_goals.MISMATCH_AGENT
+    classical = ["cheap", "accurate"]
+    rows = {key: {agent: row(1.0, 500), "cheap": row(2.0, 100), "accurate": row(1.1, 900)}
+            for key in "abcd"}
+    rows["c"]["cheap"] = row(0.9, 100)  # c: dominated
+    rows["d"]["accurate"] = row(0.99, 900)  # d: not the most accurate
+    def zero(mean: float, worst: float) -> dict:
+        return {"episodes": 4, "better": 2, "mean_difference": mean / 100,
+                "worst_difference": worst / 100}
+
+    zeros = {"a": zero(-0.1, 0.5), "b": zero(0.01, 0.2), "c": zero(-0.2, 1.01),
+             "d": zero(-3.0, 1.0)}
+    checks = residual_goals.mismatch_goal_checks(rows, zeros, classical)
+    assert [(c.name, c.met) for c in checks] == [
+        ("M1", False), ("M2a", True), ("M2b", False), ("M2c", False), ("M2d", True),
+        ("M3a", True), ("M3b", True), ("M3c", False), ("M3d", True)]
+    assert "`accurate` 0.99 cm at 900 J" in checks[0].measured
+    rows["d"]["accurate"] = row(1.01, 400)  # more accurate than it, but dearer: still missed
+    assert not residual_goals.mismatch_goal_checks(rows, zeros, classical)[0].met
+    rows["d"]["accurate"] = row(1.01, 600)
+    assert residual_goals.mismatch_goal_checks(rows, zeros, classical)[0].met
+
+
 
 def test_episode_differences_count_the_agents_better_episodes_and_its_worst():
     from agents.comparison import episode_differences
@@ -59,6 +83,31 @@ def test_episode_differences_count_the_agents_better_episodes_and_its_worst():
     assert difference["worst_difference"] == pytest.approx(0.011)
     with pytest.raises(ValueError, match="different numbers"):
         episode_differences(agent, result("short", [1.0]))
+
+
+@pytest.mark.rl
+def test_the_mismatch_agents_zero_residual_is_the_most_accurate_classical_on_a_mismatch():
+    """track-mismatch's zero residual holds its ladder at the top rung: the frontier's
+    mass-centre keeping with the reach push at K_r 2,000 on the damped arm, the same episode of
+    a mismatched plant to float32 rounding (the gate blends a_1 + 1 (a_2 - a_1), the top
+    rung's thrusts to their last bit); the agent itself acts otherwise."""
+    import gymnasium as gym
+
+    from agents.comparison import ZERO_RESIDUAL, compare, condition_kwargs
+    from agents.residual_goals import MISMATCH_AGENT
+    from baselines import frontier_sweep as sweep
+    from baselines.evaluation import BENCHMARK_CONDITIONS, rollout, tracking_metrics
+
+    kwargs = {**BENCHMARK_CONDITIONS["d"][1], "episode_seconds": 1.0}
+    agent, zero = compare([], [MISMATCH_AGENT, MISMATCH_AGENT + ZERO_RESIDUAL],
+                          "usm_gym/Track-v1", kwargs, 1)
+    env = gym.make("usm_gym/Track-v1", **condition_kwargs(kwargs))
+    label = sweep.mass_center_label(100, 100, 5, 200, sweep.DAMPED, 2000)
+    classical = tracking_metrics(rollout(sweep.controllers()[label](env), env, seed=20_000))
+    for key, value in zero.episodes[0].items():
+        assert value == pytest.approx(classical[key], rel=1e-6), key
+    assert agent.episodes[0]["thruster_energy"] != pytest.approx(classical["thruster_energy"],
+                                                                 rel=1e-6)
 
 
 @pytest.mark.rl
@@ -112,9 +161,11 @@ def test_the_comparison_command_runs_end_to_end(tmp_path):
     comparison.main(["--episodes", "1", "--episode-seconds", "0.5", "--out", str(tmp_path / "r"),
                      "--page", str(page), "--readme", str(readme), "--only", "traditional"])
     record = json.loads((tmp_path / "r" / "comparison.json").read_text())
-    base = record["base"]
+    base, bases = record["base"], record["bases"]
+    assert bases == {"track-residual": base, "track-mismatch": "stable-hydro-damped"}
     for key, rows in record["results"].items():
-        assert set(rows) == {"reference", base, "traditional", "track-residual", "track-scratch"}
+        assert set(rows) == {"reference", base, "stable-hydro-damped", "traditional",
+                             "track-residual", "track-mismatch", "track-scratch"}
         for values in rows.values():
             assert values["energy"] == pytest.approx(
                 values["thruster_energy"] + values["joint_energy"]
@@ -135,8 +186,14 @@ def test_the_comparison_command_runs_end_to_end(tmp_path):
     assert "goals met" in glance
     assert (tmp_path / "r" / "frontier.png").stat().st_size > 10_000
     zero = record["zero_residual"]
-    assert set(zero) == set(record["results"]) and all(z["episodes"] == 1 for z in zero.values())
-    assert "episode by episode against its zero residual" in text
+    assert set(zero) == {"track-residual", "track-mismatch"}
+    for by_condition in zero.values():
+        assert set(by_condition) == set(record["results"])
+        assert all(z["episodes"] == 1 for z in by_condition.values())
+    assert "`track-mismatch` episode by episode against its zero residual" in text
+    assert "M1. (d) more accurate than every classical controller" in text
+    assert "| **track-mismatch** |" in text
+    assert "| `track-mismatch` (trained on mismatched" in glance
 
 
 @pytest.mark.rl
@@ -145,10 +202,10 @@ def test_the_classical_rows_can_come_from_the_frontiers_record(tmp_path):
     """With --classical-from, the classical rows are the record's (here marked by an energy no
     run gives); a record of other seeds is refused."""
     comparison = load_comparison()
-    base = comparison.agent_base(comparison.RESIDUAL_AGENT)
+    bases = [comparison.agent_base(agent) for agent in comparison.RESIDUAL_AGENTS]
     marked = {"rms_position_error_m": 0.5, "thruster_energy": 1.0, "joint_energy": 2.0,
               "energy": 12345.0, "episodes": 1}
-    labels = ("reference", base, "traditional")
+    labels = ("reference", *bases, "traditional")
     results = {key: {label: marked for label in labels} for key in comparison.CONDITIONS}
     record = {"seed": 20000, "episodes": 1, "episode_seconds": 0.5, "results": results}
     path = tmp_path / "frontier.json"

@@ -139,3 +139,88 @@ def test_a_resumed_run_meets_the_scenarios_the_uninterrupted_run_met(tmp_path):
     assert saved_counters(model)["num_timesteps"] == 36  # the budget, from the iteration's start
     met = interrupting.SCENARIOS  # the second iteration again from its start, then the third
     assert met == [whole[0], whole[1], whole[1], whole[2]]
+
+
+def _worker_config(**hyperparameters) -> TrainConfig:
+    base = {"policy": "LinearPolicy", "n_envs": 2, "n_delta": 2, "n_top": 1,
+            "n_eval_episodes": 2, "delta_std": 0.5,
+            "normalize": "{'norm_obs': True, 'norm_reward': False}",
+            "callback": "agents.scenarios.CommonScenarios"}
+    return TrainConfig("ars", "usm_gym/TrackResidual-v1", 72, 0, 2, dict(KWARGS),
+                       {**base, **hyperparameters}, 0, 1000)
+
+
+@pytest.mark.slow
+def test_candidate_workers_meet_the_episodes_one_process_would_whatever_their_index():
+    """Two ARS candidate workers (agents.training.candidate_workers) given a scenario seed
+    play the same episodes for every candidate, on either worker, as the one-process search
+    does with that seed; sb3-contrib's own seeding (seed + worker index, one reset) does not."""
+    import torch
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    from agents.scenarios import SCENARIO_OPTION
+    from agents.training import _make_vec_env, candidate_workers
+
+    config = _worker_config()
+    venv = _make_vec_env(config, 0, 1, scenarios=True)
+    model = ARS("LinearPolicy", venv, n_delta=2, n_eval_episodes=2, device="cpu",
+                policy_kwargs={"with_bias": True})
+    with torch.no_grad():  # a constant gate: the returns depend on the episodes alone
+        model.policy.action_net[-1].weight.zero_()
+        model.policy.action_net[-1].bias.fill_(0.3)
+    weights = torch.nn.utils.parameters_to_vector(model.policy.parameters()).detach()
+    candidates = weights.repeat(4, 1)
+    workers = candidate_workers(config, model, venv, first_seed=0)
+    try:
+        workers.set_options({SCENARIO_OPTION: 4321})
+        workers.send_jobs(candidates, 4)
+        seeded = [sum(rewards) for _, (rewards, _) in sorted(workers.get_results())]
+        workers.set_options({SCENARIO_OPTION: None})
+        workers.seed(4321)  # sb3-contrib's: worker k gets 4321 + k for its next reset
+        workers.send_jobs(candidates, 4)
+        plain = [sum(rewards) for _, (rewards, _) in sorted(workers.get_results())]
+    finally:
+        workers.close()
+    venv.venv.scenario_seed = 4321  # the one-process search
+    rewards, _ = evaluate_policy(model.policy, venv, n_eval_episodes=2,
+                                 return_episode_rewards=True, warn=False)
+    assert seeded == [sum(rewards)] * 4
+    assert plain[0] != plain[1] and plain[0] != plain[2]  # worker 0's two candidates differ too
+
+
+@pytest.mark.slow
+def test_an_ars_run_on_two_workers_gives_the_same_weights_each_time(tmp_path):
+    import torch
+
+    from agents.training import train
+
+    first, again = (ARS.load(train(_worker_config(), tmp_path / name, progress=False),
+                             device="cpu").weights for name in ("first", "again"))
+    torch.testing.assert_close(first, again, rtol=0, atol=0)
+    assert torch.abs(first).max() > 0.01  # it learned something
+
+
+@pytest.mark.slow
+def test_an_interrupted_run_on_two_workers_stops_them_checkpoints_and_resumes(tmp_path):
+    import multiprocessing
+    import sys
+    from pathlib import Path
+
+    from agents.checkpoints import saved_counters
+    from agents.training import train
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    import interrupting  # noqa: F401  (the interrupt, by name)
+
+    out = tmp_path / "run"
+    interrupted = _worker_config(callback=["agents.scenarios.CommonScenarios",
+                                           {"interrupting.InterruptAt": {"steps": 30}}])
+    with pytest.raises(KeyboardInterrupt):
+        train(interrupted, out, progress=False, allowed_imports=("interrupting",))
+    assert not [p for p in multiprocessing.active_children() if p.is_alive()]
+    assert saved_counters(out / "checkpoint.zip")["num_timesteps"] == 24  # the iteration's start
+    saved = json.loads((out / "config.json").read_text())
+    saved["hyperparameters"]["callback"] = "agents.scenarios.CommonScenarios"
+    (out / "config.json").write_text(json.dumps(saved))
+    model = train(_worker_config(), out, resume=True, progress=False)
+    assert saved_counters(model)["num_timesteps"] == 72
