@@ -3,8 +3,10 @@ controller of the frontier, four conditions, held-out seeds.
 
 Run: ``python benchmarks/residual_comparison.py [--episodes 12] [--out docs/residual]
 [--page docs/residual-rl.md] [--readme README.md] [--cards] [--classical-from
-docs/frontier/frontier.json]`` (about 15 minutes on
-one core; a few with the frontier's record of the same seeds). Conditions, all Track-v1 with
+docs/frontier/frontier.json] [--endurance-from ENDURANCE_JSON ...]`` (about 15 minutes on
+one core; a few with the frontier's record of the same seeds). ``--endurance-from`` adds the
+records of ``benchmarks/endurance.py`` (the same holds, currents and seeds) as a table beside
+the 16 s conditions (:func:`endurance_table`). Conditions, all Track-v1 with
 restoring forces (:data:`baselines.evaluation.BENCHMARK_CONDITIONS`, as
 ``benchmarks/frontier.py``): (a) still water, random reachable trajectories, realistic sensor
 noise; (b) the same with a random current of up to 0.2 m/s; (c) the thesis maneuver (ideal
@@ -71,6 +73,60 @@ CARD_END = "<!-- heldout:end -->"
 CARDS = Path(__file__).resolve().parents[1] / "agents" / "pretrained"
 """The shipped agents' folders, each with its model card ``README.md``."""
 NAMED = frozenset(NAMED_POLICIES)
+HELD_RMS_M, HELD_WORST_M = 0.01, 0.03
+"""A water is held when the RMS error over the hold's last minute is at most ``HELD_RMS_M``
+and no instant after the maneuver is beyond ``HELD_WORST_M`` [m] (issue 44's bar)."""
+ENDURANCE_KEYS = ("minutes", "speed", "headings", "seed", "overrides")
+"""What endurance records must share to be reported in one table."""
+
+
+def endurance_record(paths: Sequence[Path]) -> dict | None:
+    """The rows of ``benchmarks/endurance.py`` records (``endurance.json``) merged into one
+    record, each water's summary without its series of largest errors per window; None for
+    no paths.
+
+    Raises:
+        SystemExit: if the records differ in :data:`ENDURANCE_KEYS` or share a row.
+    """
+    if not paths:
+        return None
+    records = [json.loads(Path(path).read_text()) for path in paths]
+    first = {key: records[0].get(key) for key in ENDURANCE_KEYS}
+    rows: dict[str, dict] = {}
+    for path, record in zip(paths, records, strict=True):
+        mine = {key: record.get(key) for key in ENDURANCE_KEYS}
+        if mine != first:
+            raise SystemExit(f"{path} holds {mine}, not {first} as {paths[0]}")
+        shared = sorted(set(rows) & set(record["rows"]))
+        if shared:
+            raise SystemExit(f"{path} repeats the rows {shared}")
+        rows.update({label: {water: {key: value for key, value in summary.items()
+                                     if key != "window_max_m"}
+                             for water, summary in waters.items()}
+                     for label, waters in record["rows"].items()})
+    return {**first, "rows": rows}
+
+
+def endurance_table(record: dict) -> str:
+    """Markdown: per policy of an :func:`endurance_record`, the waters it holds (bar:
+    :data:`HELD_RMS_M`, :data:`HELD_WORST_M`), the median and the largest RMS error over the
+    last minute and the mean energy per minute over the last half."""
+    lines = [f"Endurance (`python benchmarks/endurance.py`): {record['minutes']:g}-minute holds of "
+             f"the thesis maneuver's last point, in still water and a {record['speed']:g} m/s "
+             f"current from {record['headings']} headings, realistic sensors, seeds from "
+             f"{record['seed']}; a water is held with an RMS error over the last minute of at "
+             f"most {HELD_RMS_M * 100:g} cm and no instant beyond {HELD_WORST_M * 100:g} cm "
+             "after the maneuver:", "",
+             "| policy | waters held | median RMS, last minute | largest | energy per minute |",
+             "| --- | --- | --- | --- | --- |"]
+    for label, waters in record["rows"].items():
+        rms = [w["rms_last_minute_m"] for w in waters.values()]
+        held = sum(w["rms_last_minute_m"] <= HELD_RMS_M and not w["diverged"]
+                   and w["worst_after_maneuver_m"] <= HELD_WORST_M for w in waters.values())
+        energy = np.mean([w["energy_per_minute_j"] for w in waters.values()])
+        lines.append(f"| `{label}` | {held} of {len(waters)} | {np.median(rms) * 100:.2f} cm | "
+                     f"{max(rms) * 100:.2f} cm | {energy:,.0f} J |")
+    return "\n".join(lines)
 
 
 def agent_base(name: str) -> str:
@@ -192,6 +248,10 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help="take the classical rows from this frontier.json (written by "
                         "benchmarks/frontier.py with the same seeds, episodes and episode "
                         "length) instead of running them again")
+    parser.add_argument("--endurance-from", nargs="*", default=[], type=Path,
+                        metavar="ENDURANCE_JSON",
+                        help="benchmarks/endurance.py records to report beside the 16 s "
+                        "conditions (the same holds, current and seeds)")
     parser.add_argument("--only", nargs="*", default=None,
                         help="classical controllers to run (quick checks; the agent's base and "
                         "the reference always run)")
@@ -205,6 +265,7 @@ def main(argv: Sequence[str] | None = None) -> None:
                 check_block(Path(page), start, end)
         except ValueError as error:
             raise SystemExit(str(error)) from None
+    endurance = endurance_record(args.endurance_from)
     from tqdm import tqdm
 
     out = Path(args.out)
@@ -249,7 +310,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     text = table(rows, agents=PRETRAINED, front_only=True)
     seeds = f"seeds {args.seed}-{args.seed + args.episodes - 1}"
     record = {"seed": args.seed, "episodes": args.episodes, "base": base, "bases": bases,
-              "results": rows,
+              "results": rows, "endurance": endurance,
               "agent_episodes": {key: {label: by_label[label].episodes for label in by_label}
                                  for key, by_label in episodes.items()},
               "zero_residual": zero}
@@ -271,7 +332,8 @@ def main(argv: Sequence[str] | None = None) -> None:
             f"Command: `python benchmarks/residual_comparison.py`.\n\n{text}\n\n"
             f"![The agents on the classical frontier]({link(page, picture)})\n\n"
             f"{zero_tables}\n\n"
-            f"The residual-RL goals, checked on these numbers:\n\n{goals}"
+            + ("" if endurance is None else f"{endurance_table(endurance)}\n\n")
+            + f"The residual-RL goals, checked on these numbers:\n\n{goals}"
         )
 
     print(body(out / "comparison.md"))

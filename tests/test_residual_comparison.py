@@ -155,11 +155,17 @@ def test_the_comparison_command_runs_end_to_end(tmp_path):
     comparison = load_comparison()
     page = tmp_path / "docs" / "residual-rl.md"
     page.parent.mkdir()
-    page.write_text(f"# x\n{comparison.BLOCK_START}\nold\n{comparison.BLOCK_END}\ntail\n")
+    page.write_text(f"# x\n{comparison.BLOCK_START}\nSTALE\n{comparison.BLOCK_END}\ntail\n")
     readme = tmp_path / "README.md"
-    readme.write_text(f"# y\n{comparison.GLANCE_START}\nold\n{comparison.GLANCE_END}\nend\n")
+    readme.write_text(f"# y\n{comparison.GLANCE_START}\nSTALE\n{comparison.GLANCE_END}\nend\n")
+    endurance = tmp_path / "endurance.json"
+    water = {"rms_last_minute_m": 0.004, "worst_after_maneuver_m": 0.01, "diverged": False,
+             "energy_per_minute_j": 900.0}
+    endurance.write_text(json.dumps({"minutes": 10.0, "speed": 0.2, "headings": 8,
+                                     "seed": 20000, "rows": {"track-mismatch": {"still": water}}}))
     comparison.main(["--episodes", "1", "--episode-seconds", "0.5", "--out", str(tmp_path / "r"),
-                     "--page", str(page), "--readme", str(readme), "--only", "traditional"])
+                     "--page", str(page), "--readme", str(readme), "--only", "traditional",
+                     "--endurance-from", str(endurance)])
     record = json.loads((tmp_path / "r" / "comparison.json").read_text())
     base, bases = record["base"], record["bases"]
     assert bases == {"track-residual": base, "track-mismatch": "stable-hydro-damped"}
@@ -176,11 +182,11 @@ def test_the_comparison_command_runs_end_to_end(tmp_path):
             base_episode["rms_position_error_m"]
         )
     text = page.read_text()
-    assert "old" not in text and "| **track-residual** |" in text and text.endswith("tail\n")
+    assert "STALE" not in text and "| **track-residual** |" in text and text.endswith("tail\n")
     assert "3. (b) more accurate than every classical controller" in text
     assert "(../r/frontier.png)" in text  # the figure linked relative to the page
     glance = readme.read_text()
-    assert "old" not in glance and glance.endswith("end\n") and "(r/frontier.png)" in glance
+    assert "STALE" not in glance and glance.endswith("end\n") and "(r/frontier.png)" in glance
     assert "| **track-residual** (the shipped agent) |" in glance
     assert f"| `{base}` (its base) |" in glance and "| `reference` (the thesis's" in glance
     assert "goals met" in glance
@@ -191,6 +197,8 @@ def test_the_comparison_command_runs_end_to_end(tmp_path):
         assert set(by_condition) == set(record["results"])
         assert all(z["episodes"] == 1 for z in by_condition.values())
     assert "`track-mismatch` episode by episode against its zero residual" in text
+    assert "| `track-mismatch` | 1 of 1 | 0.40 cm | 0.40 cm | 900 J |" in text
+    assert record["endurance"]["rows"]["track-mismatch"]["still"] == water
     assert "M1. (d) more accurate than every classical controller" in text
     assert "| **track-mismatch** |" in text
     assert "| `track-mismatch` (trained on mismatched" in glance
@@ -303,3 +311,32 @@ def test_gate_episodes_records_the_gate_each_action_sets(capsys):
         script.gate_episodes(load_pretrained("track-scratch"), "c", 3, 1, [0.5])
     script.main(["--condition", "c", "--seed", "3", "--episodes", "1", "--gates", "0.5"])
     assert "| 3 | " in capsys.readouterr().out
+
+
+def test_the_endurance_table_counts_the_waters_held_and_refuses_other_holds(tmp_path):
+    comparison = load_comparison()
+
+    def water(rms_cm: float, worst_cm: float, diverged: bool = False) -> dict:
+        return {"rms_last_minute_m": rms_cm / 100, "worst_after_maneuver_m": worst_cm / 100,
+                "diverged": diverged, "energy_per_minute_j": 1000.0}
+
+    head = {"minutes": 10.0, "speed": 0.2, "headings": 8, "seed": 20000, "overrides": {}}
+    agent = {"rows": {"agent": {"still": water(0.4, 1.0), "east": water(1.0, 3.0),
+                                "west": water(0.9, 3.1), "north": water(0.5, 2.0, True)}}}
+    classical = {"rows": {"held": {"still": water(0.3, 0.5), "east": water(12.0, 40.0)}}}
+    paths = []
+    for name, record in (("a", agent), ("b", classical)):
+        paths.append(tmp_path / f"{name}.json")
+        paths[-1].write_text(json.dumps({**head, **record}))
+    record = comparison.endurance_record(paths)
+    table = comparison.endurance_table(record)
+    assert "| `agent` | 2 of 4 | 0.70 cm | 1.00 cm | 1,000 J |" in table  # west's worst, north
+    assert "| `held` | 1 of 2 | 6.15 cm | 12.00 cm |" in table
+    assert "10-minute holds" in table and "0.2 m/s current from 8 headings" in table
+    assert comparison.endurance_record([]) is None
+    paths[1].write_text(json.dumps({**head, **classical, "minutes": 60.0}))
+    with pytest.raises(SystemExit, match="'minutes': 60.0"):
+        comparison.endurance_record(paths)
+    paths[1].write_text(json.dumps({**head, **agent}))
+    with pytest.raises(SystemExit, match="repeats the rows \\['agent'\\]"):
+        comparison.endurance_record(paths)
