@@ -101,9 +101,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     extra = parse_env_kwargs(args.env_kwargs)
     if args.conditions:
         extra = {key: value for key, value in extra.items() if key in RESIDUAL_DEFAULTS}
-    rows = [(f"{a} + {b} l", (a, b)) for a, b in args.gates]
+    rows = [(f"{a} + {b} l", (a, b), extra) for a, b in args.gates]  # an agent: its own env
     try:
-        rows += [(f"`{name}`", load_agent(name, "best")) for name in args.agent]
+        rows += [(f"`{name}`", load_agent(name, "best"), {}) for name in args.agent]
     except ValueError as error:
         parser.error(str(error))
     if not rows:
@@ -113,8 +113,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         count = args.episodes or 12
         print("| gate | " + " | ".join(name for name, _ in BENCHMARK_CONDITIONS.values()) + " |")
         print("|" + " --- |" * (len(BENCHMARK_CONDITIONS) + 1))
-        for label, gate in rows:
-            own = {} if isinstance(gate, Agent) else extra
+        for label, gate, own in rows:
             cells = [summary(episodes(gate, {**own, **condition_kwargs(kwargs), **floor},
                                       args.seed, count))
                      for _, kwargs in BENCHMARK_CONDITIONS.values()]
@@ -122,8 +121,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         return
     count = args.episodes or 24
     print("| gate | mean return | currents | still water |\n| --- | --- | --- | --- |")
-    for label, gate in rows:
-        own = {} if isinstance(gate, Agent) else extra
+    for label, gate, own in rows:
         metrics = episodes(gate, {**own, **floor}, args.seed, count)
         ret = np.mean([row["return"] for row in metrics])
         flowing = [row for row in metrics if row["current"]]
