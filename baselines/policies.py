@@ -59,6 +59,11 @@ REACH_GAIN = 500.0
 """K_r [N/m] of the reach push (``MassCenterKeeping.reach_kp``) of the named "...-reach"
 controllers, chosen by ``benchmarks/frontier.py``'s ``REACH_SWEEP`` on validation seeds
 (``docs/experiments/controller-gains.md``)."""
+STIFF_REACH_GAIN = 2000.0
+"""K_r [N/m] of the named "stable-hydro-damped-mass-center-stiff-reach": the largest push of
+``REACH_SWEEP``, with which mass-centre keeping on the damped arm is the frontier's most
+accurate classical controller on a mismatched plant (``docs/frontier/``), the base of the
+residual agent ``track-mismatch``."""
 
 SOFT_STATION = STATION_DEFAULTS._replace(kp=25.0, ko=50.0, kd=15.0, ki=0.0)
 """The softest stationkeeping gains of the frontier's sweep (``benchmarks/frontier.py``;
@@ -421,6 +426,12 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
          "thrusters": MASS_CENTER_DEFAULTS._replace(
              reach_kp=REACH_GAIN, ko=HOLD_ATTITUDE_GAIN, integral_limit=HOLD_INTEGRAL_LIMIT,
              water_leak=HOLD_WATER_LEAK)},
+    ),
+    "stable-hydro-damped-mass-center-stiff-reach": NamedPolicy(
+        "the arm of stable-hydro-damped, the thrusters holding the robot's momentum centre, "
+        f"and the stiff reach push (K_r {STIFF_REACH_GAIN:g})",
+        ReferencePolicy,
+        {**DAMPED_ARM, "thrusters": MASS_CENTER_DEFAULTS._replace(reach_kp=STIFF_REACH_GAIN)},
     ),
     "reference-station": NamedPolicy(
         "GJM + CLIK, the thrusters holding the base (stationkeeping)",

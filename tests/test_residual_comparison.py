@@ -8,6 +8,9 @@ from conftest import load_benchmark
 
 from agents import residual_goals
 from agents.comparison import PolicyResult
+from baselines.policies import make_named_policy
+
+STIFF_REACH = "stable-hydro-damped-mass-center-stiff-reach"
 
 
 def load_comparison():
@@ -87,10 +90,11 @@ def test_episode_differences_count_the_agents_better_episodes_and_its_worst():
 
 @pytest.mark.rl
 def test_the_mismatch_agents_zero_residual_is_the_most_accurate_classical_on_a_mismatch():
-    """track-mismatch's zero residual holds its ladder at the top rung: the frontier's
-    mass-centre keeping with the reach push at K_r 2,000 on the damped arm, the same episode of
-    a mismatched plant to float32 rounding (the gate blends a_1 + 1 (a_2 - a_1), the top
-    rung's thrusts to their last bit); the agent itself acts otherwise."""
+    """track-mismatch's base, the named stiff-reach mass-centre keeping, is the frontier's
+    swept controller with K_r 2,000 on the damped arm (the most accurate on a mismatched
+    plant), and the agent's zero residual is that controller on the same episode of a
+    mismatched plant bit for bit (a zero wrench adds nothing to the base's thrusts); the agent
+    itself acts otherwise."""
     import gymnasium as gym
 
     from agents.comparison import ZERO_RESIDUAL, compare, condition_kwargs
@@ -103,9 +107,10 @@ def test_the_mismatch_agents_zero_residual_is_the_most_accurate_classical_on_a_m
                           "usm_gym/Track-v1", kwargs, 1)
     env = gym.make("usm_gym/Track-v1", **condition_kwargs(kwargs))
     label = sweep.mass_center_label(100, 100, 5, 200, sweep.DAMPED, 2000)
-    classical = tracking_metrics(rollout(sweep.controllers()[label](env), env, seed=20_000))
-    for key, value in zero.episodes[0].items():
-        assert value == pytest.approx(classical[key], rel=1e-6), key
+    swept = sweep.controllers()[label](env)
+    assert swept.parts == make_named_policy(STIFF_REACH, env).parts
+    classical = tracking_metrics(rollout(swept, env, seed=20_000))
+    assert zero.episodes[0] == classical
     assert agent.episodes[0]["thruster_energy"] != pytest.approx(classical["thruster_energy"],
                                                                  rel=1e-6)
 
@@ -168,9 +173,9 @@ def test_the_comparison_command_runs_end_to_end(tmp_path):
                      "--endurance-from", str(endurance)])
     record = json.loads((tmp_path / "r" / "comparison.json").read_text())
     base, bases = record["base"], record["bases"]
-    assert bases == {"track-residual": base, "track-mismatch": "stable-hydro-damped"}
+    assert bases == {"track-residual": base, "track-mismatch": STIFF_REACH}
     for key, rows in record["results"].items():
-        assert set(rows) == {"reference", base, "stable-hydro-damped", "traditional",
+        assert set(rows) == {"reference", base, STIFF_REACH, "traditional",
                              "track-residual", "track-mismatch", "track-scratch"}
         for values in rows.values():
             assert values["energy"] == pytest.approx(
