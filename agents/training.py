@@ -278,10 +278,9 @@ def _make_vec_env(config: TrainConfig, seed: int, n_envs: int | None = None,
     """SB3's ``make_vec_env`` of ``n_envs`` envs (None: ``config.n_envs``): worker k's first
     episode is seeded with ``seed`` + k, each env in a Monitor; subprocesses for more than one
     env (the ``module:id`` form makes a fresh worker import usm_gym and so register its envs);
-    ``scenarios``: a
-    :class:`~agents.scenarios.VecCommonScenarios` right above the envs (an ARS candidate
-    worker's); VecNormalize as the hyperparameters say (its statistics fresh: a resume loads
-    them, :func:`~agents.checkpoints.load_checkpoint`)."""
+    with ``scenarios`` a :class:`~agents.scenarios.VecCommonScenarios` right above the envs
+    (an ARS candidate worker's); VecNormalize as the hyperparameters say (its statistics
+    fresh: a resume loads them, :func:`~agents.checkpoints.load_checkpoint`)."""
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
