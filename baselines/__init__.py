@@ -8,7 +8,14 @@ on a usm-gym environment.
 from baselines.controller import Controller
 from baselines.estimators import EndEffectorFix
 from baselines.evaluation import Rollout, evaluate, rollout, tracking_metrics
-from baselines.joints import BaseRateTask, EndEffectorTask, JointCentering, JointPart, JointSolver
+from baselines.joints import (
+    BaseRateTask,
+    EndEffectorTask,
+    JointCentering,
+    JointLimitKeeping,
+    JointPart,
+    JointSolver,
+)
 from baselines.policies import ReferencePolicy, TraditionalPolicy
 from baselines.thrusters import AttitudeDamping, MassCenterKeeping, NoThrusters, Stationkeeping
 
@@ -19,6 +26,7 @@ __all__ = [
     "EndEffectorFix",
     "EndEffectorTask",
     "JointCentering",
+    "JointLimitKeeping",
     "JointPart",
     "JointSolver",
     "MassCenterKeeping",

@@ -48,6 +48,7 @@ from baselines.joints import (
     DEFAULT_JOINTS,
     BaseRateTask,
     JointCentering,
+    JointLimitKeeping,
     JointPart,
 )
 from baselines.observation_fields import FIELDS
@@ -392,6 +393,7 @@ class Controller:
         composition = Composition(
             base_rate=base_rate is not None,
             centering=joints.centering is not None,
+            limit_keeping=joints.limits is not None,
             servo_compensation=bool(joints.servo_compensation),
             center_quantities=bool(
                 task.jacobian == "equilibrium" or task.quasi_static_weight > 0.0
@@ -403,6 +405,7 @@ class Controller:
                           feedback=FEEDBACK_MODES.index(task.feedback),
                           task_dof=int(self.task_dof)),
             base_rate or BaseRateTask(), joints.centering or JointCentering(),
+            joints.limits or JointLimitKeeping(),
             solver._replace(method=SOLVERS.index(solver.method)),
             self.estimator,
             JointConstants(float(robot.max_joint_speed), float(self.control_dt),

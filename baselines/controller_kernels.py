@@ -42,6 +42,7 @@ from baselines.observation_fields import (
     EE_QUAT,
     EE_TWIST,
     JOINT_POS,
+    JOINT_VEL,
     PHASE,
     REF_ANG_VEL,
     REF_POS,
@@ -79,12 +80,13 @@ setpoint stored, a servo setpoint tracked."""
 
 class Composition(NamedTuple):
     """What a controller's parts make it read and do beyond their own fields: a base-rate
-    task, a joint-centering task, servo compensation, and whether the COM's and COB's
-    Jacobians and the momentum are read (the "equilibrium" Jacobian, the quasi-static task,
-    mass-centre keeping)."""
+    task, a joint-centering task, joint limits the solver keeps, servo compensation, and
+    whether the COM's and COB's Jacobians and the momentum are read (the "equilibrium"
+    Jacobian, the quasi-static task, mass-centre keeping)."""
 
     base_rate: bool
     centering: bool
+    limit_keeping: bool
     servo_compensation: bool
     center_quantities: bool
 
@@ -108,7 +110,8 @@ class JointKernelParts(NamedTuple):
     :class:`~baselines.joints.EndEffectorTask` ``task`` (``jacobian`` an index into
     :data:`JACOBIANS`, ``feedback`` into :data:`FEEDBACK_MODES`, ``task_dof`` resolved), the
     :class:`~baselines.joints.BaseRateTask` ``base_rate`` and the
-    :class:`~baselines.joints.JointCentering` ``centering`` (each unread without one), the
+    :class:`~baselines.joints.JointCentering` ``centering``, the
+    :class:`~baselines.joints.JointLimitKeeping` ``limits`` (each unread without one), the
     :class:`~baselines.joints.JointSolver` ``solver`` (``method`` an index into
     :data:`SOLVERS`), the estimator part
     :class:`~baselines.estimators.EndEffectorFix` ``fix`` and the :class:`JointConstants`
@@ -117,6 +120,7 @@ class JointKernelParts(NamedTuple):
     task: tuple
     base_rate: tuple
     centering: tuple
+    limits: tuple
     solver: tuple
     fix: tuple
     robot: JointConstants
@@ -183,6 +187,14 @@ def control_step(
         if k > 0.0:
             rates = joint_centering(np.ascontiguousarray(J[: task.task_dof]), rates, q,
                                     parts.robot.lower, parts.robot.upper, k)
+    if composition.limit_keeping:
+        setpoint = q.copy()
+        if fields[JOINT_VEL] >= 0:
+            setpoint += parts.robot.servo_time_constant * observation[
+                fields[JOINT_VEL] : fields[JOINT_VEL] + n_joints]
+        rates = keep_joint_limits(np.ascontiguousarray(J[: task.task_dof]), rates, setpoint,
+                                  parts.robot.lower, parts.robot.upper, parts.robot.control_dt,
+                                  parts.limits.margin)
     joint_actions(composition, parts.robot, rates, q, switches, servo_setpoint, action)
     acted[:] = observation
 
@@ -329,6 +341,43 @@ def joint_centering(J, rates, q, lower, upper, gain):  # pragma: no cover - comp
         for j in range(n):
             corrected[r] -= gain * projector[r, j] * (q[j] - 0.5 * (lower[j] + upper[j]))
     return corrected
+
+
+@numba.njit(cache=True, error_model="numpy")
+def keep_joint_limits(J, rates, setpoint, lower, upper, dt, margin):  # pragma: no cover
+    """:func:`baselines.ik.keep_joint_limits` (damping ``LAMBDA_MIN`` squared): rates
+    bounded so that no setpoint leaves its limits less the margin, the task velocity that
+    loses asked of the free joints."""
+    n, m = rates.shape[0], J.shape[0]
+    kept = rates.copy()
+    free = np.ones(n, dtype=np.bool_)
+    for _ in range(n):
+        lost = np.zeros(m)
+        changed = False
+        for i in range(n):
+            band = margin * (upper[i] - lower[i])
+            bound = min(max(kept[i], (lower[i] + band - setpoint[i]) / dt),
+                        (upper[i] - band - setpoint[i]) / dt)
+            if free[i] and bound != kept[i]:
+                for r in range(m):
+                    lost[r] += J[r, i] * (kept[i] - bound)
+                kept[i] = bound
+                free[i] = False
+                changed = True
+        if not changed:
+            break
+        gram = LAMBDA_MIN**2 * np.eye(m)
+        for i in range(n):
+            if free[i]:
+                for r in range(m):
+                    for c in range(m):
+                        gram[r, c] += J[r, i] * J[c, i]
+        step = cholesky_solve(gram, lost)
+        for i in range(n):
+            if free[i]:
+                for r in range(m):
+                    kept[i] += J[r, i] * step[r]
+    return kept
 
 
 @numba.njit(cache=True, error_model="numpy")

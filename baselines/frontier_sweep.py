@@ -208,18 +208,23 @@ def mass_center_ladder_gains(gate: float) -> tuple[float, float, float, float]:
     return _ladder(gate, soft, [d.kp, d.kd, d.ki, d.rate_kd])
 
 
-def same_controllers(entries: dict[str, Callable[[gym.Env], Controller]]) -> dict[str, str]:
-    """Each label mapped to the first label whose controller is the same (equal parts, design
-    model and GJM): the named controllers and the sweeps overlap (``stable-station`` is the
-    sweep's K = 8 default, ``stable-hydro-soft-station`` its softest hydrodynamic point), and one
-    evaluation serves them all."""
+def controller_settings(entries: dict[str, Callable[[gym.Env], Controller]]) -> dict[str, str]:
+    """Each label's controller as text, the repr of its parts (equal parts, design model and
+    GJM: the same controller): what a saved result was run with, so that a result whose
+    controller has changed since is not taken for the current one's."""
     env = gym.make("usm_gym/Track-v1")
-    first: dict[tuple, str] = {}
-    same = {}
-    for label, make in entries.items():
-        same[label] = first.setdefault(make(env).parts, label)
+    settings = {label: repr(make(env).parts) for label, make in entries.items()}
     env.close()
-    return same
+    return settings
+
+
+def same_controllers(settings: dict[str, str]) -> dict[str, str]:
+    """Each label of :func:`controller_settings` mapped to the first label whose controller is
+    the same: the named controllers and the sweeps overlap (``stable-station`` is the sweep's
+    K = 8 default, ``stable-hydro-soft-station`` its softest hydrodynamic point), and one
+    evaluation serves them all."""
+    first: dict[str, str] = {}
+    return {label: first.setdefault(text, label) for label, text in settings.items()}
 
 
 def ladder_label(gate: float) -> str:

@@ -156,6 +156,38 @@ def joint_centering(
     return q_dot - gain * (null_space_projector(J) @ (q - 0.5 * (lower + upper)))
 
 
+def keep_joint_limits(
+    J: np.ndarray, q_dot: np.ndarray, setpoint: np.ndarray, lower: np.ndarray,
+    upper: np.ndarray, dt: float, margin: float, damping: float = LAMBDA_MIN**2,
+) -> np.ndarray:
+    """Joint rates [rad/s] (n,) under which no servo setpoint leaves its limits less ``margin``
+    (a fraction of each range) in the next step ``dt`` [s], the task velocity J q_dot kept where
+    the other joints can give it (not in the thesis; the saturation in the null space of
+    Flacco, De Luca and Khatib, 2012, on the rates' position bounds):
+
+        (lower + m q_R - s) / dt <= q_dot_i <= (upper - m q_R - s) / dt,
+
+    s (n,) [rad] the setpoints (estimated by the caller). Each rate beyond its bound is set to
+    the bound, and the task velocity that loses, J_i (q_dot_i - bound), is asked of the joints
+    not yet bounded by damped least squares (J_f^T (J_f J_f^T + ``damping`` I)^-1), until no rate
+    is beyond its bound or no joint is free. J (m, n) is the end-effector task's Jacobian."""
+    band = margin * (upper - lower)
+    high, low = (upper - band - setpoint) / dt, (lower + band - setpoint) / dt
+    rates, free = q_dot.copy(), np.ones(q_dot.shape, dtype=bool)
+    for _ in range(q_dot.shape[0]):
+        bounded = np.clip(rates, low, high)
+        beyond = free & (bounded != rates)
+        if not beyond.any():
+            break
+        lost = J[:, beyond] @ (rates[beyond] - bounded[beyond])
+        rates[beyond] = bounded[beyond]
+        free &= ~beyond
+        J_free = J[:, free]
+        gram = J_free @ J_free.T + damping * np.eye(J.shape[0])
+        rates[free] += J_free.T @ solve_spd(gram, lost)
+    return rates
+
+
 def quasi_static_correction(
     J: np.ndarray, J_eq: np.ndarray, t_dot: np.ndarray, q_dot: np.ndarray, weight: float,
     damping: float = QUASI_STATIC_DAMPING,

@@ -112,6 +112,27 @@ class JointCentering(NamedTuple):
         return self.gain * hold_level(self.after_reference, self.ramp, phase, seconds_held)
 
 
+MAX_LIMIT_MARGIN = 0.25
+"""Largest margin of :class:`JointLimitKeeping`, a fraction of each joint's range: half the
+range would leave the setpoint no room."""
+
+
+class JointLimitKeeping(NamedTuple):
+    """A bound the solver keeps (not in the thesis): no servo setpoint goes closer to a joint
+    limit than ``margin`` times the joint's range, the end-effector task's velocity that a
+    bounded joint cannot give asked of the others (:func:`baselines.ik.keep_joint_limits`; the
+    setpoint estimated as q + tau q_dot from the measured joint positions and rates, tau the
+    servo's time constant). Without it the env clips the setpoints the rates would push past a
+    limit, and that part of the task is lost."""
+
+    margin: float = 0.02
+
+    def checked(self) -> JointLimitKeeping:
+        """The margin in [0, :data:`MAX_LIMIT_MARGIN`]."""
+        return JointLimitKeeping(as_finite_number(self.margin, "limit_margin", minimum=0.0,
+                                                  maximum=MAX_LIMIT_MARGIN))
+
+
 class JointSolver(NamedTuple):
     """The velocity-level IK (:data:`~baselines.controller_kernels.SOLVERS`, defaults
     :mod:`baselines.ik`'s): adaptive damping ``epsilon`` and ``lambda_max`` (eq. 3.43) with
@@ -141,13 +162,15 @@ class JointSolver(NamedTuple):
 class JointPart(NamedTuple):
     """What the joints do: the end-effector task, an optional base-rate task, the solver,
     ``servo_compensation`` (lead the first-order servo: setpoint q + qdot dt / (1 -
-    exp(-dt / tau)), not in the thesis) and an optional joint-centering task."""
+    exp(-dt / tau)), not in the thesis), an optional joint-centering task and optional joint
+    limits the solver keeps."""
 
     task: EndEffectorTask = EndEffectorTask()
     base_rate: BaseRateTask | None = None
     solver: JointSolver = JointSolver()
     servo_compensation: bool = False
     centering: JointCentering | None = None
+    limits: JointLimitKeeping | None = None
 
     def checked(self) -> JointPart:
         """Each part checked (``ValueError`` naming what is wrong)."""
@@ -159,10 +182,14 @@ class JointPart(NamedTuple):
         centering = self.centering
         if centering is not None and not isinstance(centering, JointCentering):
             raise ValueError(f"centering must be a JointCentering or None, got {centering!r}")
+        limits = self.limits
+        if limits is not None and not isinstance(limits, JointLimitKeeping):
+            raise ValueError(f"limits must be a JointLimitKeeping or None, got {limits!r}")
         return JointPart(
             task.checked(), None if base_rate is None else base_rate.checked(), solver.checked(),
             as_bool(self.servo_compensation, "servo_compensation"),
             None if centering is None else centering.checked(),
+            None if limits is None else limits.checked(),
         )
 
 

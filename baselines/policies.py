@@ -21,6 +21,7 @@ from baselines.joints import (
     BaseRateTask,
     EndEffectorTask,
     JointCentering,
+    JointLimitKeeping,
     JointPart,
     JointSolver,
     gain,
@@ -49,10 +50,12 @@ HOLD_ATTITUDE_GAIN = 100.0
 HOLD_INTEGRAL_LIMIT = 5.0
 HOLD_CENTERING_GAIN = 1.0
 HOLD_WATER_LEAK = 0.01
+HOLD_LIMIT_MARGIN = 0.02
 """The hold of the named "...-hold" controller: mass-centre keeping's attitude hold K_o [N m]
 (``MassCenterKeeping.ko``), its integral's clamp [m s] (``integral_limit``, 0.5 by default,
 which a 0.2 m/s current along the axis outgrows), the joint-centering task's k [1/s]
-(``centering_gain``) and the water share's leak [1/s] (``water_leak``), chosen by
+(``centering_gain``), the water share's leak [1/s] (``water_leak``) and the margin of the
+joint limits the solver keeps (``limit_margin``, a fraction of each range), chosen by
 ``benchmarks/endurance.py`` on validation seeds (``docs/experiments/endurance.md``)."""
 
 REACH_GAIN = 500.0
@@ -152,6 +155,9 @@ class ReferencePolicy(Controller):
             space (:class:`~baselines.joints.JointCentering`; 0, none, in the thesis);
             ``centering_after_reference``: only once the reference holds its last point,
             rising to k over ``centering_ramp`` [s].
+        limit_margin: the joint limits the solver keeps, less this fraction of each range
+            (:class:`~baselines.joints.JointLimitKeeping`; None, in the thesis: the env clips
+            the setpoints).
         compiled: True, False or "auto" (see :class:`~baselines.controller.Controller`).
     """
 
@@ -184,6 +190,7 @@ class ReferencePolicy(Controller):
         centering_gain: float = 0.0,
         centering_after_reference: bool = False,
         centering_ramp: float = 0.0,
+        limit_margin: float | None = None,
         compiled: bool | str = True,
     ) -> None:
         if jacobian == "fixed_base":
@@ -199,6 +206,7 @@ class ReferencePolicy(Controller):
             JointSolver(ik, epsilon, lambda_max, lambda_w, lambda_min, limit_alpha),
             servo_compensation,
             _centering(centering_gain, centering_after_reference, centering_ramp),
+            None if limit_margin is None else JointLimitKeeping(limit_margin),
         )
         part = thruster_part(thrusters, as_bool(attitude_damping, "attitude_damping"))
         super().__init__(
@@ -419,10 +427,12 @@ NAMED_POLICIES: dict[str, NamedPolicy] = {
     "stable-hydro-damped-mass-center-reach-fused-hold": NamedPolicy(
         "stable-hydro-damped-mass-center-reach-fused made to hold: the attitude hold (K_o "
         f"{HOLD_ATTITUDE_GAIN:g}), the integral's clamp at {HOLD_INTEGRAL_LIMIT:g} m s, "
-        f"joint centering (k {HOLD_CENTERING_GAIN:g}) and the water share leaking at "
-        f"{HOLD_WATER_LEAK:g}/s",
+        f"joint centering (k {HOLD_CENTERING_GAIN:g}), the water share leaking at "
+        f"{HOLD_WATER_LEAK:g}/s and the joint limits kept {HOLD_LIMIT_MARGIN:g} of their "
+        "range away",
         ReferencePolicy,
         {**DAMPED_ARM, "fix_weight": FUSED_FIX_WEIGHT, "centering_gain": HOLD_CENTERING_GAIN,
+         "limit_margin": HOLD_LIMIT_MARGIN,
          "thrusters": MASS_CENTER_DEFAULTS._replace(
              reach_kp=REACH_GAIN, ko=HOLD_ATTITUDE_GAIN, integral_limit=HOLD_INTEGRAL_LIMIT,
              water_leak=HOLD_WATER_LEAK)},

@@ -7,8 +7,8 @@ keeping on the fused end-effector fix (:data:`FUSED`), four conditions, held-out
 
 Run: ``python benchmarks/frontier.py [--episodes 12] [--seed 20000] [--out docs/frontier]
 [--page docs/controllers.md]`` (about 20 minutes on one core); ``--add`` runs only the
-controllers
-that ``--out``'s ``frontier.json`` (same seeds, episodes and length) does not have yet and
+controllers that ``--out``'s ``frontier.json`` (same seeds, episodes and length) does not
+have yet, or has with other settings (the record keeps each controller's parts as text), and
 writes everything again with them (the simulation is deterministic: the same numbers as a
 full run). Conditions, all Track-v1 with restoring
 forces: (a) still water, random reachable trajectories, realistic sensor noise; (b) the same
@@ -37,6 +37,7 @@ from baselines.frontier_report import evaluate_condition, figure, select_default
 from baselines.frontier_sweep import (
     CONDITIONS,
     MASS_CENTER_SWEEP,
+    controller_settings,
     controllers,
     mass_center_label,
     same_controllers,
@@ -47,9 +48,12 @@ BLOCK_START = "<!-- frontier:start (written by benchmarks/frontier.py --page) --
 BLOCK_END = "<!-- frontier:end -->"
 
 
-def _saved_results(path: Path, args: argparse.Namespace) -> dict[str, dict[str, dict]]:
+def _saved_results(path: Path, args: argparse.Namespace,
+                   settings: dict[str, str]) -> dict[str, dict[str, dict]]:
     """The results of the record ``path`` (for ``--add``; a condition it lacks, none yet),
-    refused unless it exists and ran on the seeds, episodes and episode length asked for."""
+    refused unless it exists and ran on the seeds, episodes and episode length asked for,
+    without the rows whose controller's settings differ from ``settings``' (or were not
+    recorded): those run again."""
     if not path.is_file():
         raise SystemExit(f"--add: {path} does not exist; run without --add first")
     record = json.loads(path.read_text())
@@ -57,7 +61,15 @@ def _saved_results(path: Path, args: argparse.Namespace) -> dict[str, dict[str, 
     saved = {key: record.get(key) for key in asked}
     if saved != asked:
         raise SystemExit(f"--add: {path} ran with {saved}, not {asked}")
-    return {key: record["results"].get(key, {}) for key in CONDITIONS}
+    recorded = record.get("controllers", {})
+    results = {key: record["results"].get(key, {}) for key in CONDITIONS}
+    changed = sorted({label for rows in results.values() for label in rows
+                      if recorded.get(label) != settings.get(label)})
+    if changed:
+        print(f"--add: {len(changed)} saved rows ran with other settings (or unrecorded ones), "
+              f"running them again: {changed}")
+    return {key: {label: row for label, row in rows.items() if label not in changed}
+            for key, rows in results.items()}
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -90,10 +102,11 @@ def main(argv: Sequence[str] | None = None) -> None:
         if unknown:
             raise SystemExit(f"unknown controllers {unknown}; valid: {list(entries)}")
         entries = {label: entries[label] for label in args.only}
+    settings = controller_settings(entries)
     results: dict[str, dict[str, dict]] = {key: {} for key in CONDITIONS}
     if args.add:
-        results = _saved_results(Path(args.out) / "frontier.json", args)
-    same = same_controllers(entries)
+        results = _saved_results(Path(args.out) / "frontier.json", args, settings)
+    same = same_controllers(settings)
     jobs = [(key, label) for label in entries if same[label] == label for key in CONDITIONS
             if label not in results[key]]
     for key, label in tqdm(jobs, desc="frontier", unit="run"):
@@ -113,7 +126,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     )
     (out / "frontier.md").write_text(f"{summary}\n\n{text}\n")
     record = {"seed": args.seed, "episodes": args.episodes,
-              "episode_seconds": args.episode_seconds, "results": results}
+              "episode_seconds": args.episode_seconds, "results": results,
+              "controllers": settings}
     (out / "frontier.json").write_text(json.dumps(record, indent=2) + "\n")
     figure(results, out / "frontier.png")
     print(f"{summary}\n\n{text}")

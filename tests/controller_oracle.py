@@ -72,6 +72,11 @@ def oracle_action(controller: Controller, observation: np.ndarray, state: Oracle
         state.held = state.held + controller.control_dt if phase >= 1.0 else 0.0
         rates = ik.joint_centering(J[: controller.task_dof], rates, q, robot.joint_lower,
                                    robot.joint_upper, joints.centering.rate(phase, state.held))
+    if joints.limits is not None:
+        setpoint = q + robot.servo_time_constant * get["joint_vel"]
+        rates = ik.keep_joint_limits(J[: controller.task_dof], rates, setpoint, robot.joint_lower,
+                                     robot.joint_upper, controller.control_dt,
+                                     joints.limits.margin)
     action[: robot.n_joints] = joint_action(controller, rates, q, state)
     thrusters = controller.thrusters
     if isinstance(thrusters, AttitudeDamping):

@@ -16,6 +16,7 @@ from baselines import (
     EndEffectorFix,
     EndEffectorTask,
     JointCentering,
+    JointLimitKeeping,
     JointPart,
     JointSolver,
     MassCenterKeeping,
@@ -118,6 +119,11 @@ COMPOSITIONS = [
      AttitudeDamping()),
     ("joint centering, pose task", PoseTrackEnv, JointPart(centering=JointCentering(1.0)),
      AttitudeDamping()),
+    ("joint limits the solver keeps", TrackEnv,
+     JointPart(base_rate=BaseRateTask(), centering=JointCentering(1.0),
+               limits=JointLimitKeeping(0.25)), NoThrusters()),
+    ("joint limits the solver keeps, pose task", PoseTrackEnv,
+     JointPart(limits=JointLimitKeeping(0.1)), AttitudeDamping()),
     ("fused end-effector fix", TrackEnv,
      JointPart(GJM._replace(position_gain=6.0, velocity_gain=2.0), base_rate=BaseRateTask()),
      NoThrusters()),
@@ -316,6 +322,8 @@ def test_compiled_true_refuses_what_it_cannot_compile_and_auto_falls_back(monkey
         (JointPart(base_rate=(0.1, 1.0)), NoThrusters(), "must be a BaseRateTask"),
         (JointPart(centering=0.5), NoThrusters(), "must be a JointCentering"),
         (JointPart(centering=JointCentering(-1.0)), NoThrusters(), "centering_gain"),
+        (JointPart(limits=0.02), NoThrusters(), "must be a JointLimitKeeping"),
+        (JointPart(limits=JointLimitKeeping(0.3)), NoThrusters(), "limit_margin must be"),
         (JointPart(), MassCenterKeeping(ko=np.inf), "ko must be finite"),
         (JointPart(), MassCenterKeeping(water_leak=1e3), "water_leak must be below"),
         (JointPart(), MassCenterKeeping(attitude_after_reference="yes"),
@@ -610,6 +618,32 @@ def test_joint_centering_leaves_the_task_alone_and_never_pulls_away_from_the_mid
         assert step @ (q - middle) < 0.0
         np.testing.assert_allclose(ik.joint_centering(J, rates, middle, lower, upper, 0.7),
                                    rates, atol=1e-12)
+
+
+def test_kept_joint_limits_bound_every_setpoint_and_keep_the_task_where_joints_are_free(rng):
+    """Random tasks J (3 or 6, 8), rates and setpoints, two joints within the margin of a limit
+    and moving toward it: no setpoint s + q_dot dt leaves [lower + m q_R, upper - m q_R];
+    while enough joints stay off their bounds the task velocity J q_dot is the same (to the
+    damping); rates that keep inside are returned as they are."""
+    from baselines import ik
+
+    lower, upper, dt, margin = -np.full(8, 1.0), np.full(8, 1.0), 0.02, 0.05
+    low_edge, high_edge = lower + 0.1, upper - 0.1
+    for rows in (3, 6) * 10:
+        J, rates = rng.normal(size=(rows, 8)), rng.normal(0.0, 2.0, size=8)
+        setpoint = rng.uniform(lower + 0.05, upper - 0.05)
+        setpoint[:2] = [upper[0] - 0.06, lower[1] + 0.07]  # two joints near a limit ...
+        rates[:2] = [abs(rates[0]), -abs(rates[1])]  # ... moving toward it
+        kept = ik.keep_joint_limits(J, rates, setpoint, lower, upper, dt, margin)
+        after = setpoint + kept * dt
+        assert np.all(after <= high_edge + 1e-12) and np.all(after >= low_edge - 1e-12)
+        assert after[0] == pytest.approx(high_edge[0]) and after[1] == pytest.approx(low_edge[1])
+        at_edge = np.isclose(after, high_edge, atol=1e-12) | np.isclose(after, low_edge, atol=1e-12)
+        if at_edge.sum() <= 8 - rows - 1:
+            np.testing.assert_allclose(J @ kept, J @ rates, atol=1e-3 * np.abs(J @ rates).max())
+        inside = np.clip(rates, (low_edge - setpoint) / dt, (high_edge - setpoint) / dt)
+        np.testing.assert_array_equal(
+            ik.keep_joint_limits(J, inside, setpoint, lower, upper, dt, margin), inside)
 
 
 @pytest.mark.parametrize(("estimator", "match"), [

@@ -28,7 +28,7 @@ def test_the_pareto_front_keeps_exactly_the_undominated_points():
 @pytest.mark.slow
 def test_the_same_controller_under_two_labels_is_evaluated_once():
     entries = frontier_sweep.controllers()
-    same = frontier_sweep.same_controllers(entries)
+    same = frontier_sweep.same_controllers(frontier_sweep.controller_settings(entries))
     assert same["stable-station kp 100 ko 200 kd 100 ki 30 K 8"] == "stable-station"
     assert same["stable-station kp 25 ko 50 kd 15 ki 0 K 6 hydro"] == "stable-hydro-soft-station"
     assert same["stable-station kp 100 ko 200 kd 100 ki 30 damped"] == (
@@ -100,7 +100,8 @@ def test_add_runs_only_the_missing_controllers_and_gives_a_full_runs_numbers(
     tmp_path, monkeypatch
 ):
     """``--add`` keeps the saved rows as they are (a doctored number stays), runs the missing
-    controller, and that row equals a run of it alone; it refuses a record of other seeds."""
+    controller, and that row equals a run of it alone; a row whose recorded settings are not
+    the controller's runs again; it refuses a record of other seeds."""
     frontier = load_frontier()
     tiny = ["--episodes", "1", "--episode-seconds", "0.3"]
     out = tmp_path / "f"
@@ -108,6 +109,9 @@ def test_add_runs_only_the_missing_controllers_and_gives_a_full_runs_numbers(
     path = out / "frontier.json"
     record = json.loads(path.read_text())
     record["results"]["a"]["reference"]["energy"] = -1.0  # kept, not rerun
+    record["results"]["a"]["traditional"]["energy"] = -1.0  # rerun: it ran with other settings
+    record["controllers"]["traditional"] = record["controllers"]["traditional"].replace(
+        "kp=", "kp=1")
     path.write_text(json.dumps(record))
     added = "stable-no-thrusters"
     entries = frontier_sweep.controllers()
@@ -118,10 +122,11 @@ def test_add_runs_only_the_missing_controllers_and_gives_a_full_runs_numbers(
     results = json.loads(path.read_text())["results"]
     assert list(results["b"]) == ["reference", "traditional", added]
     assert results["a"]["reference"]["energy"] == -1.0
-    frontier.main([*tiny, "--out", str(tmp_path / "alone"), "--only", added])
+    frontier.main([*tiny, "--out", str(tmp_path / "alone"), "--only", added, "traditional"])
     alone = json.loads((tmp_path / "alone" / "frontier.json").read_text())["results"]
     for key in results:
         assert results[key][added] == alone[key][added]
+        assert results[key]["traditional"] == alone[key]["traditional"]
     with pytest.raises(SystemExit, match="ran with"):
         frontier.main(["--episodes", "1", "--seed", "10000", "--out", str(out), "--add"])
 
