@@ -27,9 +27,22 @@ reachable trajectories, realistic sensor noise, still water; (b) the same in a h
 current of up to 0.2 m/s drawn per episode; (c) the thesis maneuver with ideal sensors; (d)
 (b) on a plant drawn per episode away from the controllers' design model
 (``plant_mismatch="random"``, :mod:`usm_gym.plant_mismatch`)."""
+BENCHMARK_EPISODES: dict[str, int] = {"a": 12, "b": 12, "c": 12, "d": 48}
+"""Held-out episodes per condition: 12, and 48 on the mismatched plant, where a controller
+loses a few of the drawn plants and the mean over 12 turns on how many of them it drew."""
 DESIGN_PLANT_CONDITIONS = ("a", "b", "c")
 """The conditions whose plant is the controllers' design model: the named controllers' gains
 were chosen on these (validation seeds), before (d) existed."""
+
+
+def benchmark_episodes(episodes: int | None = None) -> dict[str, int]:
+    """Episodes per condition: :data:`BENCHMARK_EPISODES`, or ``episodes`` (>= 1) in every
+    condition (quick checks)."""
+    if episodes is None:
+        return dict(BENCHMARK_EPISODES)
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"episodes must be an integer >= 1, got {episodes!r}")
+    return dict.fromkeys(BENCHMARK_CONDITIONS, episodes)
 
 
 class Policy(Protocol):

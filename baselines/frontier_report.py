@@ -185,14 +185,35 @@ def figure(
     plt.close(figure_)
 
 
+def recorded_episodes(record: dict) -> dict[str, int]:
+    """The episodes per condition a record ran (a record of one count for all, as the
+    frontier wrote before (d) had its own, read as that count in every condition)."""
+    episodes = record["episodes"]
+    return dict.fromkeys(CONDITIONS, episodes) if isinstance(episodes, int) else episodes
+
+
+def seeds_text(seed: int, episodes: dict[str, int]) -> str:
+    """``episodes`` per condition and their seeds in words: "12 episodes per condition (seeds
+    20000-20011), 48 episodes in (d) (seeds 20000-20047)"."""
+    counts = sorted(set(episodes.values()), key=list(episodes.values()).count, reverse=True)
+    parts = []
+    for count in counts:
+        keys = [key for key, value in episodes.items() if value == count]
+        where = "per condition" if count == counts[0] else "in " + ", ".join(
+            f"({key})" for key in keys)
+        noun = "episode" if count == 1 else "episodes"
+        parts.append(f"{count} {noun} {where} (seeds {seed}-{seed + count - 1})")
+    return ", ".join(parts)
+
+
 def recorded_rows(
-    path: Path, classical: Sequence[str], seed: int, episodes: int,
+    path: Path, classical: Sequence[str], seed: int, episodes: dict[str, int],
     episode_seconds: float | None = None,
 ) -> dict[str, dict[str, dict]]:
     """The classical rows of a ``benchmarks/frontier.py`` record, refused unless it ran the same
-    seeds, number of episodes and episode length and holds every controller asked for."""
+    seeds, episodes per condition and episode length and holds every controller asked for."""
     record = json.loads(path.read_text())
-    ran = (record["seed"], record["episodes"], record.get("episode_seconds"))
+    ran = (record["seed"], recorded_episodes(record), record.get("episode_seconds"))
     asked = (seed, episodes, episode_seconds)
     if ran != asked:
         raise SystemExit(f"{path} ran (seed, episodes, episode seconds) = {ran}, not {asked}")

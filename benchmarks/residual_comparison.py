@@ -1,10 +1,12 @@
 """The residual-RL comparison of the README: every shipped agent against every classical
 controller of the frontier, four conditions, held-out seeds.
 
-Run: ``python benchmarks/residual_comparison.py [--episodes 12] [--out docs/residual]
+Run: ``python benchmarks/residual_comparison.py [--episodes N] [--out docs/residual]
 [--page docs/residual-rl.md] [--readme README.md] [--cards] [--classical-from
 docs/frontier/frontier.json] [--endurance-from ENDURANCE_JSON ...]`` (about 15 minutes on
-one core; a few with the frontier's record of the same seeds). ``--endurance-from`` adds the
+one core; a few with the frontier's record of the same seeds); ``--episodes`` N runs N
+episodes in every condition instead of :data:`~baselines.evaluation.BENCHMARK_EPISODES` (12,
+and 48 in (d)). ``--endurance-from`` adds the
 records of ``benchmarks/endurance.py`` (the same holds, currents and seeds) as a table beside
 the 16 s conditions (:func:`endurance_table`). Conditions, all Track-v1 with
 restoring forces (:data:`baselines.evaluation.BENCHMARK_CONDITIONS`, as
@@ -51,12 +53,13 @@ from agents.residual_goals import (
     mismatch_goal_checks,
 )
 from agents.training import HELD_OUT_SEED
-from baselines.evaluation import BENCHMARK_CONDITIONS
+from baselines.evaluation import BENCHMARK_CONDITIONS, benchmark_episodes
 from baselines.frontier_report import (
     condition_row,
     evaluate_condition,
     figure,
     recorded_rows,
+    seeds_text,
     table,
 )
 from baselines.frontier_sweep import controllers
@@ -233,7 +236,8 @@ def zero_residual_table(agent: str, zero: dict[str, dict]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--episodes", type=int, default=12)
+    parser.add_argument("--episodes", type=int, default=None,
+                        help="episodes in every condition (default: 12, and 48 in (d))")
     parser.add_argument("--seed", type=int, default=HELD_OUT_SEED)
     parser.add_argument("--out", default="docs/residual", help="folder for tables and figures")
     parser.add_argument("--page", default=None,
@@ -256,6 +260,10 @@ def main(argv: Sequence[str] | None = None) -> None:
                         help="classical controllers to run (quick checks; the agent's base and "
                         "the reference always run)")
     args = parser.parse_args(argv)
+    try:
+        counts = benchmark_episodes(args.episodes)
+    except ValueError as error:
+        parser.error(str(error))
     blocks = [(args.page, BLOCK_START, BLOCK_END), (args.readme, GLANCE_START, GLANCE_END)]
     blocks += [(CARDS / name / "README.md" if args.cards else None, CARD_START, CARD_END)
                for name in PRETRAINED]
@@ -283,7 +291,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     extra = {} if args.episode_seconds is None else {"episode_seconds": args.episode_seconds}
     rows: dict[str, dict[str, dict]] = {key: {} for key in CONDITIONS}
     if args.classical_from:
-        rows = recorded_rows(Path(args.classical_from), classical, args.seed, args.episodes,
+        rows = recorded_rows(Path(args.classical_from), classical, args.seed, counts,
                              args.episode_seconds)
     episodes: dict[str, dict[str, PolicyResult]] = {}
     zero: dict[str, dict[str, dict]] = {agent: {} for agent in RESIDUAL_AGENTS}
@@ -291,11 +299,11 @@ def main(argv: Sequence[str] | None = None) -> None:
         for label in tqdm([c for c in classical if c not in rows[key]],
                           desc=f"({key}) classical", unit="controller"):
             rows[key][label] = evaluate_condition(
-                entries[label], kwargs, args.episodes, args.seed, args.episode_seconds
+                entries[label], kwargs, counts[key], args.seed, args.episode_seconds
             )
         results = compare(sorted({"reference", *bases.values()}),
                           [*PRETRAINED, *(agent + ZERO_RESIDUAL for agent in RESIDUAL_AGENTS)],
-                          "usm_gym/Track-v1", {**kwargs, **extra}, args.episodes, args.seed)
+                          "usm_gym/Track-v1", {**kwargs, **extra}, counts[key], args.seed)
         episodes[key] = {result.label: result for result in results}
         for agent in RESIDUAL_AGENTS:
             zero[agent][key] = episode_differences(episodes[key][agent],
@@ -308,8 +316,8 @@ def main(argv: Sequence[str] | None = None) -> None:
                       title=f"({key}) {name}")
     figure(rows, out / "frontier.png", agents=PRETRAINED)
     text = table(rows, agents=PRETRAINED, front_only=True)
-    seeds = f"seeds {args.seed}-{args.seed + args.episodes - 1}"
-    record = {"seed": args.seed, "episodes": args.episodes, "base": base, "bases": bases,
+    seeds = seeds_text(args.seed, counts)
+    record = {"seed": args.seed, "episodes": counts, "base": base, "bases": bases,
               "results": rows, "endurance": endurance,
               "agent_episodes": {key: {label: by_label[label].episodes for label in by_label}
                                  for key, by_label in episodes.items()},
@@ -325,7 +333,7 @@ def main(argv: Sequence[str] | None = None) -> None:
 
     def body(page: Path) -> str:
         return (
-            f"Held-out episodes ({args.episodes} per condition, {seeds}): mean RMS position error "
+            f"Held-out episodes ({seeds}): mean RMS position error "
             f"and energy (thrusters + joints) per episode, the shipped agents and the classical "
             f"controllers on a condition's Pareto front (* : on it; the full list is "
             f"the frontier's table). The residual agents sit on their bases: {sits}. "

@@ -1,13 +1,14 @@
 """Robustness of a residual-RL recipe over training seeds: each run's agent on held-out seeds.
 
-Run: ``python benchmarks/residual_seeds.py RUN [RUN ...] [--episodes 12] [--out FILE]`` with
+Run: ``python benchmarks/residual_seeds.py RUN [RUN ...] [--episodes N] [--out FILE]`` with
 the run folders of one recipe trained with different ``--seed``. Each run contributes the agent
 of its best periodic evaluation (``best_model.zip``: the validation seeds 10000-10005 chose
 it), evaluated on held-out seeds in the four conditions of the comparison
-(:data:`baselines.evaluation.BENCHMARK_CONDITIONS`). Prints, per run and as mean and standard
-deviation over the runs, the mean RMS position error and energy (thrusters + joints) per
-condition, and names the run with the best validation return: the one to ship (never chosen
-by the held-out numbers printed here).
+(:data:`baselines.evaluation.BENCHMARK_CONDITIONS`; their episodes
+:data:`~baselines.evaluation.BENCHMARK_EPISODES`, or ``--episodes`` N in each). Prints, per
+run and as mean and standard deviation over the runs, the mean RMS position error and energy
+(thrusters + joints) per condition, and names the run with the best validation return: the
+one to ship (never chosen by the held-out numbers printed here).
 
 With ``--seed 10000 --frontier FRONTIER_JSON`` (``benchmarks/frontier.py --seed 10000``, the
 same seeds and episodes) the runs are checked against the residual-RL goals on validation
@@ -34,8 +35,8 @@ from agents.residual_controllers import base_policy_name
 from agents.residual_goals import RESIDUAL_AGENT, goal_checks
 from agents.run_config import read_evaluations
 from agents.training import HELD_OUT_SEED
-from baselines.evaluation import BENCHMARK_CONDITIONS, evaluate
-from baselines.frontier_report import condition_row, recorded_rows
+from baselines.evaluation import BENCHMARK_CONDITIONS, benchmark_episodes, evaluate
+from baselines.frontier_report import condition_row, recorded_rows, seeds_text
 from baselines.policies import make_named_policy
 
 
@@ -78,7 +79,7 @@ def goals_met(run: Path, results: dict[str, list[dict]], classical: dict, args) 
     """The residual-RL goals of ``run``'s agent against ``classical`` (the frontier's rows of
     the same seeds): the goals met and the ones missed, as one table cell each."""
     base = base_name(run)
-    base_episodes = still_water_episodes(base, args.episodes, args.seed)
+    base_episodes = still_water_episodes(base, benchmark_episodes(args.episodes)["a"], args.seed)
     rows = {key: {**classical[key], RESIDUAL_AGENT: condition_row(results[key])}
             for key in BENCHMARK_CONDITIONS}
     still = {RESIDUAL_AGENT: PolicyResult(RESIDUAL_AGENT, results["a"], None),
@@ -92,21 +93,26 @@ def goals_met(run: Path, results: dict[str, list[dict]], classical: dict, args) 
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", type=Path)
-    parser.add_argument("--episodes", type=int, default=12)
+    parser.add_argument("--episodes", type=int, default=None,
+                        help="episodes in every condition (default: 12, and 48 in (d))")
     parser.add_argument("--seed", type=int, default=HELD_OUT_SEED)
     parser.add_argument("--out", type=Path, default=None, help="write the table here too")
     parser.add_argument("--frontier", type=Path, default=None, metavar="FRONTIER_JSON",
                         help="check the goals against this benchmarks/frontier.py record (same "
                         "seeds and episodes)")
     args = parser.parse_args(argv)
+    try:
+        counts = benchmark_episodes(args.episodes)
+    except ValueError as error:
+        parser.error(str(error))
     classical = None
     if args.frontier is not None:
         labels = json.loads(args.frontier.read_text())["results"]["a"]
-        classical = recorded_rows(args.frontier, list(labels), args.seed, args.episodes)
+        classical = recorded_rows(args.frontier, list(labels), args.seed, counts)
     episodes, results = {}, {}
     for run in args.runs:
         agent = Agent(run, which="best")
-        episodes[run] = {key: agent_episodes(agent, kwargs, args.episodes, args.seed)
+        episodes[run] = {key: agent_episodes(agent, kwargs, counts[key], args.seed)
                          for key, (_, kwargs) in BENCHMARK_CONDITIONS.items()}
         results[run] = {key: condition_row(metrics) for key, metrics in episodes[run].items()}
     header = ["run", "seed", "validation return"]
@@ -131,9 +137,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     lines.append("| " + " | ".join(cells) + " |")
     best = max(args.runs, key=validation_return)
     kind = "held-out" if args.seed >= HELD_OUT_SEED else "validation"
-    seeds = f"{kind} seeds {args.seed}-{args.seed + args.episodes - 1}"
-    text = (f"Each run's best-validation agent, {args.episodes} episodes per condition "
-            f"({seeds}), means; std over the runs.\n\n" + "\n".join(lines)
+    text = (f"Each run's best-validation agent, {kind}: {seeds_text(args.seed, counts)}, "
+            "means; std over the runs.\n\n" + "\n".join(lines)
             + f"\n\nBest validation return: `{best.name}` (the one to ship).\n")
     print(text)
     if args.out is not None:

@@ -2,6 +2,7 @@
 
 import importlib.util
 import os
+import sys
 from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -33,9 +34,11 @@ def pytest_collection_modifyitems(config, items):
 
 
 def load_benchmark(name: str):
-    """A benchmarks/ script as a module (to test its functions and its ``main``)."""
+    """A benchmarks/ script as a module (to test its functions and its ``main``), importable
+    by ``name`` (so that its functions pickle, for its worker processes)."""
     spec = importlib.util.spec_from_file_location(name, BENCHMARKS / f"{name}.py")
     module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
     spec.loader.exec_module(module)
     return module
 

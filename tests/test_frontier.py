@@ -50,6 +50,23 @@ def test_the_same_controller_under_two_labels_is_evaluated_once():
     assert len(set(same.values())) < len(entries)
 
 
+def test_the_benchmark_runs_48_episodes_on_the_mismatched_plant_and_says_which_seeds():
+    from baselines.evaluation import BENCHMARK_CONDITIONS, benchmark_episodes
+
+    assert benchmark_episodes() == {"a": 12, "b": 12, "c": 12, "d": 48}
+    assert benchmark_episodes(3) == dict.fromkeys(BENCHMARK_CONDITIONS, 3)
+    for bad in (0, -2, 2.5, True, "12"):
+        with pytest.raises(ValueError, match="episodes must be an integer >= 1"):
+            benchmark_episodes(bad)
+    assert frontier_report.seeds_text(20000, benchmark_episodes()) == (
+        "12 episodes per condition (seeds 20000-20011), 48 episodes in (d) "
+        "(seeds 20000-20047)")
+    assert frontier_report.seeds_text(10000, benchmark_episodes(1)) == (
+        "1 episode per condition (seeds 10000-10000)")
+    # a record written before (d) had its own count ran that count everywhere
+    assert frontier_report.recorded_episodes({"episodes": 12}) == benchmark_episodes(12)
+
+
 def test_the_defaults_rule_reads_the_design_plant_s_conditions_only():
     """The rule that chose ReferencePolicy's gains (on (a)-(c)) picks as it did when (d) came:
     a gain set far better on the mismatched plant does not move it."""
@@ -100,8 +117,10 @@ def test_add_runs_only_the_missing_controllers_and_gives_a_full_runs_numbers(
     tmp_path, monkeypatch
 ):
     """``--add`` keeps the saved rows as they are (a doctored number stays), runs the missing
-    controller, and that row equals a run of it alone; a row whose recorded settings are not
-    the controller's runs again; it refuses a record of other seeds."""
+    controller, and that row equals a run of it alone (in one process, the others on two
+    workers); a row whose recorded settings are not the controller's runs again, and so does
+    every row of a condition the record ran with other episodes; it refuses a record of other
+    seeds."""
     frontier = load_frontier()
     tiny = ["--episodes", "1", "--episode-seconds", "0.3"]
     out = tmp_path / "f"
@@ -112,6 +131,8 @@ def test_add_runs_only_the_missing_controllers_and_gives_a_full_runs_numbers(
     record["results"]["a"]["traditional"]["energy"] = -1.0  # rerun: it ran with other settings
     record["controllers"]["traditional"] = record["controllers"]["traditional"].replace(
         "kp=", "kp=1")
+    record["results"]["d"]["reference"]["energy"] = -1.0  # rerun: (d) ran with 2 episodes
+    record["episodes"]["d"] = 2
     path.write_text(json.dumps(record))
     added = "stable-no-thrusters"
     entries = frontier_sweep.controllers()
@@ -122,11 +143,14 @@ def test_add_runs_only_the_missing_controllers_and_gives_a_full_runs_numbers(
     results = json.loads(path.read_text())["results"]
     assert list(results["b"]) == ["reference", "traditional", added]
     assert results["a"]["reference"]["energy"] == -1.0
-    frontier.main([*tiny, "--out", str(tmp_path / "alone"), "--only", added, "traditional"])
+    assert json.loads(path.read_text())["episodes"] == dict.fromkeys("abcd", 1)
+    frontier.main([*tiny, "--out", str(tmp_path / "alone"), "--only", added, "traditional",
+                   "reference", "--workers", "1"])  # in this process: the same numbers
     alone = json.loads((tmp_path / "alone" / "frontier.json").read_text())["results"]
     for key in results:
         assert results[key][added] == alone[key][added]
         assert results[key]["traditional"] == alone[key]["traditional"]
+        assert (results[key]["reference"] == alone[key]["reference"]) is (key != "a")
     with pytest.raises(SystemExit, match="ran with"):
         frontier.main(["--episodes", "1", "--seed", "10000", "--out", str(out), "--add"])
 

@@ -231,7 +231,8 @@ def test_the_classical_rows_can_come_from_the_frontiers_record(tmp_path):
         assert all(rows[key][label]["energy"] == 12345.0 for label in labels)
         assert rows[key]["track-residual"]["energy"] != 12345.0
     path.write_text(json.dumps({**record, "seed": 10000}))
-    with pytest.raises(SystemExit, match="not \\(20000, 1, 0.5\\)"):
+    with pytest.raises(SystemExit, match="ran \\(seed, episodes, episode seconds\\) = "
+                       "\\(10000, \\{'a': 1, 'b': 1, 'c': 1, 'd': 1\\}, 0.5\\)"):
         comparison.main([*args, "--out", str(tmp_path / "s")])
     del results["a"]["traditional"]
     path.write_text(json.dumps(record))
