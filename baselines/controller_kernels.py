@@ -349,15 +349,15 @@ def keep_joint_limits(J, rates, setpoint, lower, upper, dt, margin):  # pragma: 
     bounded so that no setpoint leaves its limits less the margin, the task velocity that
     loses asked of the free joints."""
     n, m = rates.shape[0], J.shape[0]
+    band = margin * (upper - lower)
+    high, low = (upper - band - setpoint) / dt, (lower + band - setpoint) / dt
     kept = rates.copy()
     free = np.ones(n, dtype=np.bool_)
     for _ in range(n):
         lost = np.zeros(m)
         changed = False
         for i in range(n):
-            band = margin * (upper[i] - lower[i])
-            bound = min(max(kept[i], (lower[i] + band - setpoint[i]) / dt),
-                        (upper[i] - band - setpoint[i]) / dt)
+            bound = min(max(kept[i], low[i]), high[i])
             if free[i] and bound != kept[i]:
                 for r in range(m):
                     lost[r] += J[r, i] * (kept[i] - bound)
