@@ -133,6 +133,11 @@ def _add_evaluate(commands: argparse._SubParsersAction) -> None:
         "the classical controller the residual sits on)",
     )
     evaluate.add_argument(
+        "--checkpoint", default="best",
+        help="a run folder's model: best (best_model.zip, the best periodic evaluation, as "
+        "benchmarks/residual_seeds.py judges it; default) or final (model.zip)",
+    )
+    evaluate.add_argument(
         "--policy",
         nargs="*",
         default=["reference"],
@@ -375,6 +380,7 @@ def evaluate_command(args: argparse.Namespace) -> int:
             args.episodes,
             seed,
             progress=lambda items: tqdm(items, desc="policies", unit="policy"),
+            checkpoint=args.checkpoint,
         )
     except (ValueError, TypeError, TrainingError) as error:
         print(f"usm-gym evaluate: {error}", file=sys.stderr)
@@ -392,7 +398,8 @@ def evaluate_command(args: argparse.Namespace) -> int:
             }
             for result in results
         }
-        record = {"env": args.env, "env_kwargs": kwargs, "seed": seed, "policies": rows}
+        record = {"env": args.env, "env_kwargs": kwargs, "seed": seed,
+                  "checkpoint": args.checkpoint, "policies": rows}
         (out / "evaluation.json").write_text(json.dumps(record, indent=2, default=repr) + "\n")
         written = write_figures(results, out)
         files = [out / "evaluation.md", out / "evaluation.json", *written]

@@ -70,10 +70,11 @@ class ZeroResidual:
         return self._zero.copy(), None
 
 
-def load_agent_or_zero(name: str) -> Agent:
-    """The agent ``name`` names (a shipped name or a run folder), with or without
-    :data:`ZERO_RESIDUAL`."""
-    return load_agent(name.removesuffix(ZERO_RESIDUAL))
+def load_agent_or_zero(name: str, checkpoint: str = "best") -> Agent:
+    """The agent ``name`` names (a shipped name or a run folder, its ``checkpoint`` of
+    :data:`~agents.pretrained.CHECKPOINTS`; by default the one the validation chose), with or
+    without :data:`ZERO_RESIDUAL`."""
+    return load_agent(name.removesuffix(ZERO_RESIDUAL), checkpoint)
 
 
 def agent_on_condition(name: str, agent: Agent, condition: dict) -> tuple[gym.Env, Any, dict]:
@@ -148,11 +149,12 @@ def compare(
     seed: int = HELD_OUT_SEED,
     progress: Callable | None = None,
     metrics: Callable[[Rollout], dict[str, float]] = tracking_metrics,
+    checkpoint: str = "best",
 ) -> list[PolicyResult]:
-    """Run each classical policy (:data:`CLASSICAL_POLICIES`) and each agent (a run folder or a
-    shipped name; with :data:`ZERO_RESIDUAL` appended, its zero residual) on ``episodes``
-    seeded episodes (seeds ``seed``, ``seed + 1``, ...), each episode's record summed up by
-    ``metrics``."""
+    """Run each classical policy (:data:`CLASSICAL_POLICIES`) and each agent (a run folder, its
+    ``checkpoint``, or a shipped name; with :data:`ZERO_RESIDUAL` appended, its zero residual)
+    on ``episodes`` seeded episodes (seeds ``seed``, ``seed + 1``, ...), each episode's record
+    summed up by ``metrics``."""
     unknown = [name for name in policies if name not in CLASSICAL_POLICIES]
     if unknown:
         raise ValueError(f"unknown policy {unknown}; valid: {list(CLASSICAL_POLICIES)}")
@@ -160,7 +162,7 @@ def compare(
         raise ValueError(f"unknown env {env_id!r}; valid: {list(BASE_ENVS)}")
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
-    loaded = [(Path(name).name, load_agent_or_zero(name)) for name in agents]
+    loaded = [(Path(name).name, load_agent_or_zero(name, checkpoint)) for name in agents]
     for label, agent in loaded:
         check_agent_condition(label, agent, env_id)
     check_seeds(seed, episodes, [agent for _, agent in loaded])

@@ -18,7 +18,7 @@ from agents.residual_config import RESIDUAL_DEFAULTS
 from usm_gym.registration import check_env_id
 from usm_gym.validation import as_episode_starts
 
-PRETRAINED = ("track-residual", "track-mismatch", "track-scratch")
+PRETRAINED = ("track-residual", "track-mismatch", "hold-mismatch", "track-scratch")
 """Names of the shipped agents (folders in ``agents/pretrained``)."""
 
 TRAINED_KWARGS = tuple(RESIDUAL_DEFAULTS)
@@ -41,6 +41,18 @@ def require_rl_extra(what: str = "loading an agent") -> None:
         )
 
 
+CHECKPOINTS = ("best", "final")
+"""A run folder's models: ``best`` (``best_model.zip``, the best periodic evaluation on the
+validation seeds: the one ``benchmarks/residual_seeds.py`` judges and a shipped agent is copied
+from) and ``final`` (``model.zip``). A shipped agent has one."""
+
+
+def check_checkpoint(which: str) -> None:
+    """Refuse a ``which`` that is not one of :data:`CHECKPOINTS`, naming them."""
+    if which not in CHECKPOINTS:
+        raise ValueError(f"unknown checkpoint {which!r}; valid: {list(CHECKPOINTS)}")
+
+
 class Agent:
     """A trained SB3 agent with its observation normalisation and training configuration.
 
@@ -53,16 +65,19 @@ class Agent:
 
     def __init__(self, folder: Path, which: str = "final") -> None:
         require_rl_extra()
-        if which not in ("final", "best"):
-            raise ValueError(f"which must be 'final' or 'best', got {which!r}")
+        check_checkpoint(which)
         folder = Path(folder)
         prefix = "best_" if which == "best" else ""
         model_name = f"{prefix}model.zip"
-        for name in ("config.json", model_name):
-            if not (folder / name).is_file():
-                raise ValueError(f"{folder} is not a trained agent: it has no {name}")
+        if not (folder / "config.json").is_file():
+            raise ValueError(f"{folder} is not a trained agent: it has no config.json")
         self.folder = folder
         self.config: dict[str, Any] = read_agent_config(folder / "config.json")
+        if not (folder / model_name).is_file():
+            final = which == "best" and (folder / "model.zip").is_file()
+            raise ValueError(f"{folder} has no {model_name}" + (
+                " (a run without periodic evaluations keeps only its final model.zip: ask for "
+                "the final checkpoint)" if final else ""))
         self.model = load_model(self.config, folder / model_name)
         self._normalization = None
         statistics = folder / f"{prefix}normalization.npz"
@@ -260,6 +275,7 @@ def load_agent(path_or_name: str | Path, which: str = "final") -> Agent:
     """A shipped agent by name (:data:`PRETRAINED`) or a run folder of ``usm-gym train``
     (``which``: its ``"final"`` or ``"best"`` checkpoint, as :class:`Agent`; a shipped agent
     has one)."""
+    check_checkpoint(which)
     if str(path_or_name) in PRETRAINED:
         return load_pretrained(str(path_or_name))
     folder = Path(path_or_name)

@@ -5,10 +5,13 @@
   still-water episode worse by more than 1 cm), not dominated by a classical controller in any
   condition, and in a current more accurate than every classical controller at less energy
   than the most accurate of them.
-* :data:`MISMATCH_AGENT` (:func:`mismatch_goal_checks`): on the mismatched plant more accurate
-  than every classical controller at less energy than the most accurate of them, and in every
-  condition better than its zero residual (on average, and no episode worse by more than
-  1 cm) and not dominated by a classical controller.
+* :data:`MISMATCH_AGENT` and :data:`HOLD_AGENT` (:func:`mismatch_goal_checks`): on the
+  mismatched plant more accurate than every classical controller at less energy than the most
+  accurate of them, and in every condition better than its zero residual (on average, and no
+  episode worse by more than 1 cm) and not dominated by a classical controller.
+* every residual agent with holds in an endurance record (:func:`endurance_goal_checks`):
+  it holds every water, and over the waters it is better than its zero residual on average
+  with no water worse by more than 1 cm.
 """
 
 from __future__ import annotations
@@ -26,13 +29,27 @@ RESIDUAL_AGENT = "track-residual"
 """The shipped residual agent trained on the design model's plant."""
 MISMATCH_AGENT = "track-mismatch"
 """The shipped residual agent trained on plants drawn away from the design model."""
-RESIDUAL_AGENTS = (RESIDUAL_AGENT, MISMATCH_AGENT)
+HOLD_AGENT = "hold-mismatch"
+"""The shipped residual agent trained on mismatched plants on the classical controller that
+holds (``stable-hydro-damped-mass-center-reach-fused-hold``)."""
+RESIDUAL_AGENTS = (RESIDUAL_AGENT, MISMATCH_AGENT, HOLD_AGENT)
 """The shipped agents that sit on a classical controller (each compared with its zero
 residual)."""
 MISMATCH_CONDITION = "d"
 """The condition on the mismatched plant (:data:`BENCHMARK_CONDITIONS`)."""
 EPISODE_BOUND_M = 0.01
 """No episode may be worse than the reference it is held to by more than this [m]."""
+HELD_RMS_M, HELD_WORST_M = 0.01, 0.03
+"""A water is held when the RMS error over the hold's last minute is at most ``HELD_RMS_M``
+and no instant after the maneuver is beyond ``HELD_WORST_M`` [m] (issue 44's bar)."""
+
+
+def water_held(summary: dict) -> bool:
+    """Whether one hold of ``benchmarks/endurance.py`` (its summary) keeps the point: it did not
+    diverge, its last minute's RMS error is within :data:`HELD_RMS_M` and no instant after the
+    maneuver beyond :data:`HELD_WORST_M`."""
+    return (not summary["diverged"] and summary["rms_last_minute_m"] <= HELD_RMS_M
+            and summary["worst_after_maneuver_m"] <= HELD_WORST_M)
 
 
 def dominating(rows: dict[str, dict], label: str, classical: Sequence[str]) -> list[str]:
@@ -151,3 +168,32 @@ def _most_accurate_and_cheaper(rows: dict[str, dict[str, dict]], agent: str,
         mine["rms_position_error_m"] < best["rms_position_error_m"]
         and mine["energy"] < best["energy"],
     )
+
+
+def endurance_goal_checks(record: dict | None, agent: str, zero_label: str) -> list[GoalCheck]:
+    """Issue 44's goal 2 on an endurance record (``benchmarks/endurance.py``'s rows, label ->
+    water -> summary): E1 ``agent`` holds every water (:func:`water_held`); E2, where the record
+    has its zero residual's holds (``zero_label``) on the same waters, its RMS error over the
+    last minute is below theirs on average with no water worse by more than
+    :data:`EPISODE_BOUND_M`. None of them without the agent's holds."""
+    waters = (record or {}).get("rows", {}).get(agent)
+    if not waters:
+        return []
+    held = sum(water_held(summary) for summary in waters.values())
+    checks = [GoalCheck(
+        "E1", f"E1. endurance: holds every water ({record['minutes']:g} min, RMS over the last "
+        f"minute at most {HELD_RMS_M * 100:g} cm, no instant beyond {HELD_WORST_M * 100:g} cm)",
+        f"{held} of {len(waters)} held", held == len(waters),
+    )]
+    zero = record["rows"].get(zero_label)
+    if zero is not None and set(zero) == set(waters):
+        difference = [waters[w]["rms_last_minute_m"] - zero[w]["rms_last_minute_m"]
+                      for w in waters]
+        mean, worst = sum(difference) / len(difference), max(difference)
+        checks.append(GoalCheck(
+            "E2", "E2. endurance: better than its zero residual over the waters, none worse by "
+            f"more than {EPISODE_BOUND_M * 100:g} cm",
+            f"{mean * 100:+.2f} cm on average, worst {worst * 100:+.2f} cm",
+            mean < 0.0 and worst <= EPISODE_BOUND_M,
+        ))
+    return checks

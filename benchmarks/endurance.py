@@ -43,6 +43,7 @@ from agents.comparison import (
     condition_kwargs,
     load_agent_or_zero,
 )
+from agents.pretrained import CHECKPOINTS, PRETRAINED
 from agents.training import HELD_OUT_SEED
 from baselines.policies import NAMED_POLICIES, make_named_policy
 
@@ -87,18 +88,20 @@ def conditions(speed: float, headings: int, seed: int) -> list[Condition]:
     return rows
 
 
-def hold(name: str, condition: Condition, minutes: float, overrides: dict | None = None) -> dict:
+def hold(name: str, condition: Condition, minutes: float, overrides: dict | None = None,
+         checkpoint: str = "best") -> dict:
     """One episode of the named controller ``name`` (with ``overrides``, its class's kwargs, on
-    top of the named settings) or of the agent ``name`` (a shipped name or a run folder; with
-    :data:`~agents.comparison.ZERO_RESIDUAL` appended, its zero residual) on its own env: its
-    summary (see the module) and the error's largest value per :data:`WINDOW` [m]."""
+    top of the named settings) or of the agent ``name`` (a shipped name or a run folder, its
+    ``checkpoint``: "best" or "final"; with :data:`~agents.comparison.ZERO_RESIDUAL` appended,
+    its zero residual) on its own env: its summary (see the module) and the error's largest
+    value per :data:`WINDOW` [m]."""
     kwargs = {"trajectory": "thesis", "sensor_noise": "realistic", "current": condition.current,
               "episode_seconds": 60.0 * minutes}
     if name in NAMED_POLICIES:
         env = gym.make("usm_gym/Track-v1", **kwargs)
         policy = make_named_policy(name, env, **(overrides or {}))
     else:
-        env, policy, _ = agent_on_condition(name, load_agent_or_zero(name),
+        env, policy, _ = agent_on_condition(name, load_agent_or_zero(name, checkpoint),
                                             condition_kwargs(kwargs))
     observation, info = env.reset(seed=condition.seed)
     policy.reset()
@@ -199,9 +202,9 @@ def figure(record: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def _hold(task: tuple[str, Condition, float, dict]) -> tuple[str, str, dict]:
-    name, condition, minutes, overrides = task
-    return name, condition.label, hold(name, condition, minutes, overrides)
+def _hold(task: tuple[str, Condition, float, dict, str]) -> tuple[str, str, dict]:
+    name, condition, minutes, overrides, checkpoint = task
+    return name, condition.label, hold(name, condition, minutes, overrides, checkpoint)
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -220,6 +223,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--agents", nargs="*", default=[], metavar="NAME_OR_RUN",
                         help=f"shipped agents or run folders (NAME{ZERO_RESIDUAL}: its zero "
                         "residual)")
+    parser.add_argument("--checkpoint", choices=CHECKPOINTS, default="best",
+                        help="a run folder's model: best (best_model.zip, as "
+                        "benchmarks/residual_seeds.py judges it; default) or final (model.zip)")
     parser.add_argument("--seed", type=int, default=HELD_OUT_SEED, help="first seed")
     parser.add_argument("--workers", type=int, default=2,
                         help="processes (default: %(default)s)")
@@ -245,12 +251,13 @@ def main(argv: Sequence[str] | None = None) -> None:
         parser.error(f"--overrides must be a JSON object, got {args.overrides!r}")
     for name in args.agents:
         try:
-            load_agent_or_zero(name)
+            load_agent_or_zero(name, args.checkpoint)
         except (FileNotFoundError, ValueError) as error:
             parser.error(f"--agents {name}: {error}")
     names = [*args.policies, *args.agents]
-    tasks = [(name, water, args.minutes, args.overrides if name in NAMED_POLICIES else {})
-             for name in names for water in waters]
+    runs = [name for name in args.agents if name.removesuffix(ZERO_RESIDUAL) not in PRETRAINED]
+    tasks = [(name, water, args.minutes, args.overrides if name in NAMED_POLICIES else {},
+              args.checkpoint) for name in names for water in waters]
     rows: dict[str, dict[str, dict]] = {name: {} for name in names}
     with ProcessPoolExecutor(args.workers) as pool:
         done = tqdm(pool.map(_hold, tasks), total=len(tasks), desc="holds",
@@ -258,7 +265,8 @@ def main(argv: Sequence[str] | None = None) -> None:
         for name, label, summary in done:
             rows[name][label] = summary
     record = {"minutes": args.minutes, "speed": args.speed, "headings": args.headings,
-              "seed": args.seed, "overrides": args.overrides, "rows": rows}
+              "seed": args.seed, "overrides": args.overrides, "checkpoint": args.checkpoint,
+              "rows": rows}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     summary = (
@@ -267,6 +275,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         f"{args.headings} headings (0 deg: along the robot's axis, from the base towards the "
         f"end-effector), seeds {args.seed}-{args.seed + args.headings}"
         + (f", every controller with {json.dumps(args.overrides)}" if args.overrides else "")
+        + (f", run folders' {args.checkpoint} model" if runs else "")
         + f". Command: `{shlex.join(['python', 'benchmarks/endurance.py', *raw])}`."
     )
     text = table(record)

@@ -44,13 +44,18 @@ from agents.comparison import (
 from agents.pretrained import PRETRAINED, load_pretrained
 from agents.residual_controllers import base_policy_name
 from agents.residual_goals import (
+    HELD_RMS_M,
+    HELD_WORST_M,
+    HOLD_AGENT,
     MISMATCH_AGENT,
     RESIDUAL_AGENT,
     RESIDUAL_AGENTS,
     GoalCheck,
+    endurance_goal_checks,
     goal_checks,
     goal_table,
     mismatch_goal_checks,
+    water_held,
 )
 from agents.training import HELD_OUT_SEED
 from baselines.evaluation import BENCHMARK_CONDITIONS, benchmark_episodes
@@ -76,9 +81,6 @@ CARD_END = "<!-- heldout:end -->"
 CARDS = Path(__file__).resolve().parents[1] / "agents" / "pretrained"
 """The shipped agents' folders, each with its model card ``README.md``."""
 NAMED = frozenset(NAMED_POLICIES)
-HELD_RMS_M, HELD_WORST_M = 0.01, 0.03
-"""A water is held when the RMS error over the hold's last minute is at most ``HELD_RMS_M``
-and no instant after the maneuver is beyond ``HELD_WORST_M`` [m] (issue 44's bar)."""
 ENDURANCE_KEYS = ("minutes", "speed", "headings", "seed", "overrides")
 """What endurance records must share to be reported in one table."""
 
@@ -112,7 +114,7 @@ def endurance_record(paths: Sequence[Path]) -> dict | None:
 
 def endurance_table(record: dict) -> str:
     """Markdown: per policy of an :func:`endurance_record`, the waters it holds (bar:
-    :data:`HELD_RMS_M`, :data:`HELD_WORST_M`), the median and the largest RMS error over the
+    :func:`~agents.residual_goals.water_held`), the median and the largest RMS error over the
     last minute and the mean energy per minute over the last half."""
     lines = [f"Endurance (`python benchmarks/endurance.py`): {record['minutes']:g}-minute holds of "
              f"the thesis maneuver's last point, in still water and a {record['speed']:g} m/s "
@@ -124,8 +126,7 @@ def endurance_table(record: dict) -> str:
              "| --- | --- | --- | --- | --- |"]
     for label, waters in record["rows"].items():
         rms = [w["rms_last_minute_m"] for w in waters.values()]
-        held = sum(w["rms_last_minute_m"] <= HELD_RMS_M and not w["diverged"]
-                   and w["worst_after_maneuver_m"] <= HELD_WORST_M for w in waters.values())
+        held = sum(water_held(w) for w in waters.values())
         energy = np.mean([w["energy_per_minute_j"] for w in waters.values()])
         lines.append(f"| `{label}` | {held} of {len(waters)} | {np.median(rms) * 100:.2f} cm | "
                      f"{max(rms) * 100:.2f} cm | {energy:,.0f} J |")
@@ -138,15 +139,22 @@ def agent_base(name: str) -> str:
     return base_policy_name(load_pretrained(name).config["env_kwargs"])
 
 
-def glance_rows(rows: dict[str, dict[str, dict]], base: str,
-                mismatch_base: str | None = None) -> list[tuple[str, str]]:
-    """The front page's rows as (label, what it is): the shipped residual agent, its base, the
-    agent trained on mismatched plants and its base (where ``mismatch_base`` is given), the
+GLANCE_AGENTS = ((RESIDUAL_AGENT, "the shipped agent"),
+                 (MISMATCH_AGENT, "trained on mismatched plants"),
+                 (HOLD_AGENT, "trained on mismatched plants, on the hold"))
+"""The residual agents of the front page, in its order, and what each is."""
+
+
+def glance_rows(rows: dict[str, dict[str, dict]], bases: dict[str, str]) -> list[tuple[str, str]]:
+    """The front page's rows as (label, what it is): each residual agent of
+    :data:`GLANCE_AGENTS` that ``bases`` names a base for, followed by that base (once), the
     thesis's controller and, per condition, the most accurate named classical controller."""
-    shown = [(RESIDUAL_AGENT, "the shipped agent"), (base, "its base")]
-    if mismatch_base is not None:
-        shown += [(MISMATCH_AGENT, "trained on mismatched plants")]
-        shown += [(mismatch_base, "its base")] if mismatch_base != base else []
+    shown: list[tuple[str, str]] = []
+    for agent, what in GLANCE_AGENTS:
+        if agent in bases:
+            shown.append((agent, what))
+            if bases[agent] not in dict(shown):
+                shown.append((bases[agent], "its base"))
     return _with_bars(rows, shown, NAMED, "the most accurate named controller")
 
 
@@ -203,8 +211,7 @@ def glance(rows: dict[str, dict[str, dict]], bases: dict[str, str],
             f"held-out {seeds}, realistic sensors in (a), (b) and (d), the plant drawn away "
             f"from the design model in (d). Command: "
             f"`python benchmarks/residual_comparison.py`.\n\n"
-            + rows_table(rows, glance_rows(rows, bases[RESIDUAL_AGENT],
-                                           bases.get(MISMATCH_AGENT)), RESIDUAL_AGENT)
+            + rows_table(rows, glance_rows(rows, bases), RESIDUAL_AGENT)
             + f"\n\n{figure_link}\n\nThe residual agents' goals: {verdicts} (the goals and "
             "what limits them: [docs/residual-rl.md](docs/residual-rl.md#results)).")
 
@@ -324,7 +331,10 @@ def main(argv: Sequence[str] | None = None) -> None:
               "zero_residual": zero}
     (out / "comparison.json").write_text(json.dumps(record, indent=2) + "\n")
     checks = {RESIDUAL_AGENT: goal_checks(rows, episodes, classical, base),
-              MISMATCH_AGENT: mismatch_goal_checks(rows, zero[MISMATCH_AGENT], classical)}
+              **{agent: mismatch_goal_checks(rows, zero[agent], classical, agent)
+                 for agent in (MISMATCH_AGENT, HOLD_AGENT)}}
+    for agent in checks:
+        checks[agent] += endurance_goal_checks(endurance, agent, agent + ZERO_RESIDUAL)
     goals = "\n\n".join(f"`{agent}`:\n\n" + "\n".join(goal_table(checks[agent]))
                         for agent in checks)
     zero_tables = "\n\n".join(zero_residual_table(agent, zero[agent]) for agent in zero)

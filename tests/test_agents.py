@@ -744,7 +744,9 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
     table = capsys.readouterr().out
     assert "| reference | Track-v1 | 2 |" in table and "| traditional | Track-v1 | 2 |" in table
     assert "| cli-run | TrackResidual-v1 | 2 |" in table  # its id's defaults: none to list
-    ran = json.loads((report / "evaluation.json").read_text())["policies"]["cli-run"]
+    recorded_run = json.loads((report / "evaluation.json").read_text())
+    assert recorded_run["checkpoint"] == "best"  # the run's best_model.zip, as it says
+    ran = recorded_run["policies"]["cli-run"]
     assert ran["env"] == "usm_gym/TrackResidual-v1"
     for key in ("gate_floor", "observe_drift_norms", "base_policy", "observe_history",
                 "history_stride", "gate_policy"):  # recorded, and what it ran with
@@ -762,6 +764,8 @@ def test_train_and_evaluate_commands_end_to_end(tmp_path, capsys):
         (["evaluate", "--agent", "champion"], "shipped agents are ['track-residual'"),
         (["evaluate", "--policy", "oracle"], "valid: ['reference', 'reference-stable'"),
         (["evaluate", "--seed", "10000"], "periodic-evaluation seeds"),
+        (["evaluate", "--agent", "track-residual", "--checkpoint", "last"],
+         "unknown checkpoint 'last'; valid: ['best', 'final']"),
     ],
 )
 def test_bad_names_get_errors_that_list_the_valid_ones(arguments, message, capsys, tmp_path):
@@ -792,7 +796,7 @@ def test_the_shipped_agent_acts_on_track_residual():
         action, _ = agent.predict(observation)
         assert action.shape == env.action_space.shape and np.isfinite(action).all()
         observation, *_ = env.step(action)
-    valid = "valid: \\['track-residual', 'track-mismatch', 'track-scratch'\\]"
+    valid = "valid: \\['track-residual', 'track-mismatch', 'hold-mismatch', 'track-scratch'\\]"
     with pytest.raises(ValueError, match=valid):
         load_pretrained("track-champion")
 

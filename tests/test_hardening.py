@@ -17,7 +17,7 @@ from gymnasium.wrappers import ClipAction, RescaleAction
 import usm_gym  # noqa: F401  (registers the environments)
 from agents.checkpoints import CHECKPOINT, NORMALIZATION
 from agents.hyperparameters import TrainingError, make_callbacks, parse_policy_kwargs
-from agents.pretrained import Agent
+from agents.pretrained import PRETRAINED, Agent
 from agents.residual import ResidualWrapper, make_track_residual
 from agents.training import RESUMED_SEEDS, TrainConfig, _make_vec_env, train, worker_seed
 from agents.tune import Sweep
@@ -540,7 +540,7 @@ def test_the_input_fuzzer_finds_nothing_silent_or_raising():
     assert [(label, o) for label, o in outcomes if o not in ("refused", "ran")] == []
 
 
-@pytest.mark.parametrize("name", ["track-residual", "track-mismatch", "track-scratch"])
+@pytest.mark.parametrize("name", PRETRAINED)
 def test_a_shipped_agent_loaded_without_pickles_acts_as_sb3s_own_load(name):
     """The model rebuilt from config.json with the file's tensors alone predicts what SB3's
     ``load`` (which unpickles the file's data; safe here, the files are ours) predicts."""

@@ -149,7 +149,7 @@ def test_the_front_page_shows_the_most_accurate_named_controller_of_each_conditi
     rows = {key: {agent: row(0.5, 200), "mass-center kp 1 kd 1 ki 0 kw 0": row(0.1, 1),
                   **{label: row(e, 100) for label, e in zip(named, errors[key], strict=True)}}
             for key in errors}
-    shown = comparison.glance_rows(rows, base)
+    shown = comparison.glance_rows(rows, {agent: base})
     # the unnamed sweep point is more accurate everywhere, but the front page names names
     assert [label for label, _ in shown] == [agent, base, "reference",
                                              "stable-hydro-damped-station"]
@@ -173,10 +173,13 @@ def test_the_comparison_command_runs_end_to_end(tmp_path):
                      "--endurance-from", str(endurance)])
     record = json.loads((tmp_path / "r" / "comparison.json").read_text())
     base, bases = record["base"], record["bases"]
-    assert bases == {"track-residual": base, "track-mismatch": STIFF_REACH}
+    hold = "stable-hydro-damped-mass-center-reach-fused-hold"
+    assert bases == {"track-residual": base, "track-mismatch": STIFF_REACH,
+                     "hold-mismatch": hold}
     for key, rows in record["results"].items():
-        assert set(rows) == {"reference", base, STIFF_REACH, "traditional",
-                             "track-residual", "track-mismatch", "track-scratch"}
+        assert set(rows) == {"reference", base, STIFF_REACH, hold, "traditional",
+                             "track-residual", "track-mismatch", "hold-mismatch",
+                             "track-scratch"}
         for values in rows.values():
             assert values["energy"] == pytest.approx(
                 values["thruster_energy"] + values["joint_energy"]
@@ -197,7 +200,7 @@ def test_the_comparison_command_runs_end_to_end(tmp_path):
     assert "goals met" in glance
     assert (tmp_path / "r" / "frontier.png").stat().st_size > 10_000
     zero = record["zero_residual"]
-    assert set(zero) == {"track-residual", "track-mismatch"}
+    assert set(zero) == {"track-residual", "track-mismatch", "hold-mismatch"}
     for by_condition in zero.values():
         assert set(by_condition) == set(record["results"])
         assert all(z["episodes"] == 1 for z in by_condition.values())
@@ -205,6 +208,8 @@ def test_the_comparison_command_runs_end_to_end(tmp_path):
     assert "| `track-mismatch` | 1 of 1 | 0.40 cm | 0.40 cm | 900 J |" in text
     assert record["endurance"]["rows"]["track-mismatch"]["still"] == water
     assert "M1. (d) more accurate than every classical controller" in text
+    assert "| E1. endurance: holds every water (10 min, " in text  # its one water, held
+    assert "| 1 of 1 held | yes |" in text
     assert "| **track-mismatch** |" in text
     assert "| `track-mismatch` (trained on mismatched" in glance
 
@@ -346,3 +351,107 @@ def test_the_endurance_table_counts_the_waters_held_and_refuses_other_holds(tmp_
     paths[1].write_text(json.dumps({**head, **agent}))
     with pytest.raises(SystemExit, match="repeats the rows \\['agent'\\]"):
         comparison.endurance_record(paths)
+
+
+def test_the_endurance_goals_count_the_waters_held_and_compare_with_the_zero_residual():
+    """E1 needs every water held (the table's bar); E2 a lower mean RMS over the last minute
+    than the zero residual's and no water worse by more than 1 cm; no holds, no goals."""
+    def water(rms_cm: float, worst_cm: float = 1.0) -> dict:
+        return {"rms_last_minute_m": rms_cm / 100, "worst_after_maneuver_m": worst_cm / 100,
+                "diverged": False, "energy_per_minute_j": 1000.0}
+
+    zero = {"still": water(0.5), "east": water(0.5), "west": water(3.0)}
+    record = {"minutes": 10.0, "rows": {
+        "a": {"still": water(0.4), "east": water(0.6), "west": water(0.9)},
+        "a:zero-residual": zero,
+        "b": {"still": water(0.4), "east": water(1.6), "west": water(0.9, 3.2)},
+        "b:zero-residual": zero,
+        "c": {"still": water(0.4)}}}
+    a = residual_goals.endurance_goal_checks(record, "a", "a:zero-residual")
+    assert [(c.name, c.met) for c in a] == [("E1", True), ("E2", True)]
+    assert a[1].measured == "-0.70 cm on average, worst +0.10 cm"
+    b = residual_goals.endurance_goal_checks(record, "b", "b:zero-residual")
+    assert [(c.name, c.met) for c in b] == [("E1", False), ("E2", False)]  # east +1.1 cm
+    assert b[0].measured == "1 of 3 held"
+    c = residual_goals.endurance_goal_checks(record, "c", "c:zero-residual")
+    assert [check.name for check in c] == ["E1"]  # no zero residual on its waters
+    assert residual_goals.endurance_goal_checks(record, "d", "d:zero-residual") == []
+    assert residual_goals.endurance_goal_checks(None, "a", "a:zero-residual") == []
+
+
+def test_the_front_page_lists_each_residual_agent_with_its_base_once():
+    comparison = load_comparison()
+    hold, stiff = "stable-hydro-damped-mass-center-reach-fused-hold", STIFF_REACH
+    agents = (comparison.RESIDUAL_AGENT, comparison.MISMATCH_AGENT, comparison.HOLD_AGENT)
+    bases = dict(zip(agents, ("stable-hydro-quasi-static-fused", stiff, hold), strict=True))
+    rows = {key: {label: row(1.0 + k, 100) for k, label in enumerate(
+        (*agents, *bases.values(), "reference"))} for key in comparison.CONDITIONS}
+    shown = comparison.glance_rows(rows, bases)
+    assert shown[:6] == [(agents[0], "the shipped agent"), (bases[agents[0]], "its base"),
+                         (agents[1], "trained on mismatched plants"), (stiff, "its base"),
+                         (agents[2], "trained on mismatched plants, on the hold"),
+                         (hold, "its base")]
+    assert [label for label, _ in shown[6:]] == ["reference"]
+
+
+def _run_with_a_zero_best(tmp_path):
+    """A run folder: the shipped track-mismatch as its final model, and as its best the same
+    model with a zero output layer (whose residual is exactly zero)."""
+    import shutil
+    from importlib import resources
+
+    from agents import load_pretrained
+    from agents.checkpoints import atomic_save_model
+    from agents.residual_goals import MISMATCH_AGENT
+    from agents.training import zero_output_layer
+
+    shipped = resources.files("agents").joinpath("pretrained", MISMATCH_AGENT)
+    run = tmp_path / "run"
+    run.mkdir()
+    for name in ("config.json", "model.zip", "normalization.npz"):
+        shutil.copyfile(str(shipped.joinpath(name)), run / name)
+    model = load_pretrained(MISMATCH_AGENT).model
+    zero_output_layer(model)
+    atomic_save_model(model, run / "best_model.zip")
+    shutil.copyfile(run / "normalization.npz", run / "best_normalization.npz")
+    return run
+
+
+@pytest.mark.rl
+def test_a_run_folder_is_compared_on_its_best_checkpoint_unless_told_otherwise(tmp_path):
+    """A run folder stands for the model its validation chose (best_model.zip, as
+    residual_seeds.py judges it): here a zero output layer, so the run is its zero residual
+    bit for bit; ``checkpoint="final"`` runs model.zip, which acts. A run without a best model
+    is refused by name, not silently replaced by its final one."""
+    from agents.comparison import ZERO_RESIDUAL, compare, load_agent_or_zero
+    from baselines.evaluation import BENCHMARK_CONDITIONS
+
+    run = _run_with_a_zero_best(tmp_path)
+    kwargs = {**BENCHMARK_CONDITIONS["d"][1], "episode_seconds": 1.0}
+    best, zero = compare([], [str(run), str(run) + ZERO_RESIDUAL], "usm_gym/Track-v1",
+                         kwargs, 1)
+    final, = compare([], [str(run)], "usm_gym/Track-v1", kwargs, 1, checkpoint="final")
+    assert best.episodes == zero.episodes
+    assert final.episodes[0]["thruster_energy"] != pytest.approx(
+        zero.episodes[0]["thruster_energy"], rel=1e-6)
+    (run / "best_model.zip").unlink()
+    with pytest.raises(ValueError, match="no best_model.zip .*final checkpoint"):
+        load_agent_or_zero(str(run))
+    with pytest.raises(ValueError, match=r"unknown checkpoint 'last'; valid: \['best', 'final'\]"):
+        load_agent_or_zero(str(run), "last")
+
+
+@pytest.mark.rl
+def test_endurance_holds_a_run_folders_best_checkpoint_unless_told_otherwise(tmp_path, capsys):
+    endurance = load_benchmark("endurance")
+    run = _run_with_a_zero_best(tmp_path)
+    water = endurance.Condition("axial", (0.15, 0.0, 0.0), 10_000)
+    best = endurance.hold(str(run), water, 0.15)
+    zero = endurance.hold(str(run) + ":zero-residual", water, 0.15)
+    final = endurance.hold(str(run), water, 0.15, checkpoint="final")
+    assert best == zero
+    assert final["energy_per_minute_j"] != pytest.approx(zero["energy_per_minute_j"], rel=1e-6)
+    (run / "best_model.zip").unlink()
+    with pytest.raises(SystemExit):
+        endurance.main(["--agents", str(run), "--out", str(tmp_path / "out")])
+    assert "no best_model.zip" in capsys.readouterr().err
