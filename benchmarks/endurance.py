@@ -3,7 +3,9 @@
 Still water and constant currents from eight headings, realistic sensors.
 
 Run: ``python benchmarks/endurance.py [--minutes 10] [--speed 0.2] [--headings 8]
-[--policies NAME ...] [--seed 20000] [--workers 2] [--out docs/endurance]``. An hour
+[--policies NAME ...] [--agents NAME_OR_RUN ...] [--checkpoint best] [--seed 20000]
+[--workers 2] [--out docs/endurance]`` (a run folder holds its ``best`` model, the one its
+validation chose, unless ``--checkpoint final``). An hour
 (``--minutes 60``) costs about 2.5 minutes of one core per controller and current; ten
 minutes about 25 s. Every controller runs the same episodes: Track-v1 with
 ``trajectory="thesis"`` (the reference ends at 7 s and then holds its last point),
