@@ -275,8 +275,8 @@ def load_agent(path_or_name: str | Path, which: str = "final") -> Agent:
     """A shipped agent by name (:data:`PRETRAINED`) or a run folder of ``usm-gym train``
     (``which``: its ``"final"`` or ``"best"`` checkpoint, as :class:`Agent`; a shipped agent
     has one)."""
-    check_checkpoint(which)
     if str(path_or_name) in PRETRAINED:
+        check_checkpoint(which)  # a run folder's is checked by Agent
         return load_pretrained(str(path_or_name))
     folder = Path(path_or_name)
     if not folder.is_dir():

@@ -79,7 +79,7 @@ def goals_met(run: Path, results: dict[str, list[dict]], classical: dict, args) 
     """The residual-RL goals of ``run``'s agent against ``classical`` (the frontier's rows of
     the same seeds): the goals met and the ones missed, as one table cell each."""
     base = base_name(run)
-    base_episodes = still_water_episodes(base, benchmark_episodes(args.episodes)["a"], args.seed)
+    base_episodes = still_water_episodes(base, len(results["a"]), args.seed)  # the agent's
     rows = {key: {**classical[key], RESIDUAL_AGENT: condition_row(results[key])}
             for key in BENCHMARK_CONDITIONS}
     still = {RESIDUAL_AGENT: PolicyResult(RESIDUAL_AGENT, results["a"], None),
